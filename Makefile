@@ -1,0 +1,33 @@
+# semfuse: `make demo` reconstructs a scan, `make test` runs the test suite.
+# Every target first installs missing Debian packages (scripts/install-deps.sh).
+
+BUILD ?= build
+JOBS ?= $(shell nproc)
+SHARED ?= $(abspath ../shared)
+PYTHON ?= /usr/bin/python3
+
+.PHONY: all deps build test demo bench clean
+
+all: build
+
+deps:
+	@scripts/install-deps.sh
+
+$(BUILD)/CMakeCache.txt:
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
+
+build: deps $(BUILD)/CMakeCache.txt
+	cmake --build $(BUILD) -j $(JOBS)
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j 2
+
+demo: build
+	@scripts/demo.sh $(BUILD) $(SHARED)
+
+bench: build
+	@scripts/install-deps.sh bench
+	$(PYTHON) tools/bench/bench_fusion.py --semfuse $(BUILD)/semfuse --shared $(SHARED)
+
+clean:
+	rm -rf $(BUILD) out

@@ -1,0 +1,154 @@
+#include "engine/vk/buffer.h"
+
+#include <stdexcept>
+#include <utility>
+
+#include "engine/vk/context.h"
+#include "engine/vk/error.h"
+
+namespace semfuse::engine::vk {
+namespace {
+
+std::string mib(VkDeviceSize bytes) {
+  return std::to_string((bytes + (1u << 20) - 1) >> 20) + " MiB";
+}
+
+}  // namespace
+
+Buffer::Buffer(Context& context, VkDeviceSize size, MemoryUse use, std::string name)
+    : context_(&context), size_(size), name_(std::move(name)) {
+  if (size == 0) throw std::invalid_argument("buffer '" + name_ + "' has size 0");
+  const DeviceLimits& limits = context.limits();
+  if (size > limits.max_buffer_size) {
+    throw std::runtime_error("buffer '" + name_ + "' needs " + mib(size) +
+                             ", over the device's largest allocation (" +
+                             mib(limits.max_buffer_size) + "); it must be paged");
+  }
+  VkDevice device = context.device();
+
+  VkBufferCreateInfo bci{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+  bci.size = size;
+  bci.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
+              VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT |
+              VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT | VK_BUFFER_USAGE_VERTEX_BUFFER_BIT |
+              VK_BUFFER_USAGE_INDEX_BUFFER_BIT;
+  bci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+  SEMFUSE_VK_CHECK(vkCreateBuffer(device, &bci, nullptr, &buffer_));
+
+  VkMemoryRequirements req;
+  vkGetBufferMemoryRequirements(device, buffer_, &req);
+  VkMemoryPropertyFlags required = 0;
+  VkMemoryPropertyFlags preferred = 0;
+  switch (use) {
+    case MemoryUse::Device:
+      preferred = VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT;
+      break;
+    case MemoryUse::Upload:
+      required = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT;
+      preferred = VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+      break;
+    case MemoryUse::Readback:
+      required = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT;
+      preferred = VK_MEMORY_PROPERTY_HOST_CACHED_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+      break;
+  }
+  const uint32_t type = context.memory_type(req.memoryTypeBits, required, preferred);
+  const VkMemoryPropertyFlags flags = context.memory_type_flags(type);
+
+  VkMemoryAllocateFlagsInfo afi{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_FLAGS_INFO};
+  afi.flags = VK_MEMORY_ALLOCATE_DEVICE_ADDRESS_BIT;
+  VkMemoryDedicatedAllocateInfo dai{VK_STRUCTURE_TYPE_MEMORY_DEDICATED_ALLOCATE_INFO};
+  dai.buffer = buffer_;
+  afi.pNext = &dai;
+  VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+  mai.pNext = &afi;
+  mai.allocationSize = req.size;
+  mai.memoryTypeIndex = type;
+  VkResult r = vkAllocateMemory(device, &mai, nullptr, &memory_);
+  if (r != VK_SUCCESS) {
+    vkDestroyBuffer(device, buffer_, nullptr);
+    buffer_ = VK_NULL_HANDLE;
+    throw VulkanError("could not allocate " + mib(req.size) + " of device memory for '" + name_ +
+                          "' (" + result_name(r) + "); " + mib(context.allocated_bytes()) +
+                          " already in use",
+                      r);
+  }
+  allocation_size_ = req.size;
+  context.note_allocation(allocation_size_);
+  SEMFUSE_VK_CHECK(vkBindBufferMemory(device, buffer_, memory_, 0));
+
+  VkBufferDeviceAddressInfo bai{VK_STRUCTURE_TYPE_BUFFER_DEVICE_ADDRESS_INFO};
+  bai.buffer = buffer_;
+  address_ = vkGetBufferDeviceAddress(device, &bai);
+
+  if (flags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT) {
+    SEMFUSE_VK_CHECK(vkMapMemory(device, memory_, 0, VK_WHOLE_SIZE, 0, &mapped_));
+    coherent_ = (flags & VK_MEMORY_PROPERTY_HOST_COHERENT_BIT) != 0;
+  }
+}
+
+Buffer::~Buffer() { release(); }
+
+Buffer::Buffer(Buffer&& other) noexcept { *this = std::move(other); }
+
+Buffer& Buffer::operator=(Buffer&& other) noexcept {
+  if (this != &other) {
+    release();
+    context_ = std::exchange(other.context_, nullptr);
+    buffer_ = std::exchange(other.buffer_, VK_NULL_HANDLE);
+    memory_ = std::exchange(other.memory_, VK_NULL_HANDLE);
+    size_ = std::exchange(other.size_, 0);
+    allocation_size_ = std::exchange(other.allocation_size_, 0);
+    address_ = std::exchange(other.address_, 0);
+    mapped_ = std::exchange(other.mapped_, nullptr);
+    coherent_ = other.coherent_;
+    name_ = std::move(other.name_);
+  }
+  return *this;
+}
+
+void Buffer::release() {
+  if (!context_) return;
+  VkDevice device = context_->device();
+  if (buffer_ != VK_NULL_HANDLE) vkDestroyBuffer(device, buffer_, nullptr);
+  if (memory_ != VK_NULL_HANDLE) {
+    vkFreeMemory(device, memory_, nullptr);
+    context_->note_free(allocation_size_);
+  }
+  buffer_ = VK_NULL_HANDLE;
+  memory_ = VK_NULL_HANDLE;
+  mapped_ = nullptr;
+  context_ = nullptr;
+}
+
+void Buffer::flush() const {
+  if (!mapped_ || coherent_) return;
+  VkMappedMemoryRange r{VK_STRUCTURE_TYPE_MAPPED_MEMORY_RANGE};
+  r.memory = memory_;
+  r.size = VK_WHOLE_SIZE;
+  SEMFUSE_VK_CHECK(vkFlushMappedMemoryRanges(context_->device(), 1, &r));
+}
+
+void Buffer::invalidate() const {
+  if (!mapped_ || coherent_) return;
+  VkMappedMemoryRange r{VK_STRUCTURE_TYPE_MAPPED_MEMORY_RANGE};
+  r.memory = memory_;
+  r.size = VK_WHOLE_SIZE;
+  SEMFUSE_VK_CHECK(vkInvalidateMappedMemoryRanges(context_->device(), 1, &r));
+}
+
+BufferRange Buffer::whole() const { return range(0, size_); }
+
+BufferRange Buffer::range(VkDeviceSize offset, VkDeviceSize size) const {
+  if (offset + size > size_) {
+    throw std::out_of_range("binding past the end of buffer '" + name_ + "'");
+  }
+  if (size > context_->limits().max_storage_buffer_range) {
+    throw std::runtime_error("binding of buffer '" + name_ + "' spans " + mib(size) +
+                             ", over maxStorageBufferRange (" +
+                             mib(context_->limits().max_storage_buffer_range) + ")");
+  }
+  return BufferRange{buffer_, offset, size};
+}
+
+}  // namespace semfuse::engine::vk

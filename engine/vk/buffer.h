@@ -1,0 +1,81 @@
+#pragma once
+// Device buffers. Every buffer is usable as a storage buffer, a copy source
+// and target, an indirect-argument buffer and through its device address, and
+// owns one dedicated allocation. A buffer never exceeds the device's
+// maxMemoryAllocationSize; a binding of it never exceeds maxStorageBufferRange
+// (128 MiB on lavapipe). Arrays larger than that live in a PagedArray.
+
+#include <vulkan/vulkan.h>
+
+#include <cstdint>
+#include <string>
+
+namespace semfuse::engine::vk {
+
+class Context;
+
+enum class MemoryUse {
+  // GPU-side storage. Host-visible too where the device has such memory
+  // (lavapipe, integrated GPUs, resizable BAR), which lets uploads skip the
+  // staging copy.
+  Device,
+  // Host-written, device-read staging memory.
+  Upload,
+  // Device-written, host-read memory.
+  Readback,
+};
+
+// A bindable window of a buffer.
+struct BufferRange {
+  VkBuffer buffer = VK_NULL_HANDLE;
+  VkDeviceSize offset = 0;
+  VkDeviceSize size = 0;
+};
+
+class Buffer {
+ public:
+  Buffer() = default;
+  Buffer(Context& context, VkDeviceSize size, MemoryUse use, std::string name);
+  ~Buffer();
+  Buffer(Buffer&& other) noexcept;
+  Buffer& operator=(Buffer&& other) noexcept;
+  Buffer(const Buffer&) = delete;
+  Buffer& operator=(const Buffer&) = delete;
+
+  bool valid() const { return buffer_ != VK_NULL_HANDLE; }
+  VkBuffer handle() const { return buffer_; }
+  VkDeviceSize size() const { return size_; }
+  const std::string& name() const { return name_; }
+  uint64_t device_address() const { return address_; }
+
+  // Host pointer to the contents, or nullptr where the memory is not
+  // host-visible. Call invalidate() before reading what the device wrote and
+  // flush() after writing, both no-ops on coherent memory.
+  void* mapped() const { return mapped_; }
+  template <typename T>
+  T* data() const {
+    return static_cast<T*>(mapped_);
+  }
+  void flush() const;
+  void invalidate() const;
+
+  // The whole buffer, or a window of it, as a storage-buffer binding; throws
+  // when the window exceeds maxStorageBufferRange.
+  BufferRange whole() const;
+  BufferRange range(VkDeviceSize offset, VkDeviceSize size) const;
+
+ private:
+  void release();
+
+  Context* context_ = nullptr;
+  VkBuffer buffer_ = VK_NULL_HANDLE;
+  VkDeviceMemory memory_ = VK_NULL_HANDLE;
+  VkDeviceSize size_ = 0;
+  VkDeviceSize allocation_size_ = 0;
+  uint64_t address_ = 0;
+  void* mapped_ = nullptr;
+  bool coherent_ = true;
+  std::string name_;
+};
+
+}  // namespace semfuse::engine::vk

@@ -1,0 +1,125 @@
+#pragma once
+// The Vulkan compute context: one headless instance, one chosen physical
+// device, one logical device with a compute queue. It owns device selection
+// (SEMFUSE_DEVICE), the optional Khronos validation layer (SEMFUSE_VALIDATION)
+// and the limits every other module must respect (maxStorageBufferRange,
+// maxMemoryAllocationSize, workgroup counts). It also keeps the tally of
+// device memory so a run can report and bound its peak.
+
+#include <vulkan/vulkan.h>
+
+#include <atomic>
+#include <cstdint>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace semfuse::engine::vk {
+
+struct DeviceLimits {
+  VkDeviceSize max_storage_buffer_range = 0;
+  VkDeviceSize max_memory_allocation_size = 0;
+  VkDeviceSize max_buffer_size = 0;
+  uint32_t max_workgroup_count[3] = {0, 0, 0};
+  uint32_t max_workgroup_invocations = 0;
+  uint32_t max_push_constants_size = 0;
+  uint32_t subgroup_size = 0;
+  double timestamp_period_ns = 0.0;   // nanoseconds per timestamp tick
+  bool timestamps_supported = false;  // on the compute queue
+  VkDeviceSize storage_buffer_offset_alignment = 0;
+  VkDeviceSize device_local_heap_bytes = 0;  // the largest device-local heap
+};
+
+struct PhysicalDeviceSummary {
+  uint32_t index = 0;
+  std::string name;
+  VkPhysicalDeviceType type = VK_PHYSICAL_DEVICE_TYPE_OTHER;
+  uint32_t api_version = 0;
+  bool usable = false;        // has every feature semfuse needs
+  std::string missing;        // what it lacks, when not usable
+};
+
+struct ContextOptions {
+  // Index or case-insensitive name substring of the device to use. Empty:
+  // the SEMFUSE_DEVICE environment variable, else the best usable device
+  // (discrete GPU, then integrated, then virtual, then CPU such as lavapipe).
+  std::string device_selector;
+  // Enable VK_LAYER_KHRONOS_validation. Default: SEMFUSE_VALIDATION=1.
+  bool validation = false;
+  bool validation_from_environment = true;
+  // Print the chosen device on stderr.
+  bool log_device = true;
+};
+
+const char* device_type_name(VkPhysicalDeviceType type);
+
+class Context {
+ public:
+  explicit Context(const ContextOptions& options = {});
+  ~Context();
+  Context(const Context&) = delete;
+  Context& operator=(const Context&) = delete;
+
+  VkInstance instance() const { return instance_; }
+  VkPhysicalDevice physical_device() const { return physical_device_; }
+  VkDevice device() const { return device_; }
+  VkQueue queue() const { return queue_; }
+  uint32_t queue_family() const { return queue_family_; }
+  VkCommandPool command_pool() const { return command_pool_; }
+  const DeviceLimits& limits() const { return limits_; }
+  const PhysicalDeviceSummary& device_summary() const { return summary_; }
+  const std::string& device_name() const { return summary_.name; }
+  bool is_cpu_device() const { return summary_.type == VK_PHYSICAL_DEVICE_TYPE_CPU; }
+
+  // Memory type index with all of `required` flags (and, preferably, all of
+  // `preferred`); throws when none exists.
+  uint32_t memory_type(uint32_t type_bits, VkMemoryPropertyFlags required,
+                       VkMemoryPropertyFlags preferred) const;
+  VkMemoryPropertyFlags memory_type_flags(uint32_t index) const;
+
+  // Device memory bookkeeping, updated by Buffer.
+  void note_allocation(VkDeviceSize bytes);
+  void note_free(VkDeviceSize bytes);
+  VkDeviceSize allocated_bytes() const { return allocated_bytes_.load(); }
+  VkDeviceSize peak_allocated_bytes() const { return peak_allocated_bytes_.load(); }
+
+  // Validation: warnings and errors the layer reported so far.
+  bool validation_enabled() const { return validation_enabled_; }
+  std::vector<std::string> validation_messages() const;
+  void clear_validation_messages();
+
+  PFN_vkCmdPushDescriptorSetKHR cmd_push_descriptor_set = nullptr;
+
+  // Internal: called from the debug messenger.
+  void record_validation_message(std::string message);
+
+ private:
+  void create_instance(bool want_validation);
+  void pick_physical_device(const std::string& selector);
+  void create_device();
+  void destroy();
+
+  VkInstance instance_ = VK_NULL_HANDLE;
+  VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
+  VkPhysicalDevice physical_device_ = VK_NULL_HANDLE;
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkQueue queue_ = VK_NULL_HANDLE;
+  uint32_t queue_family_ = 0;
+  VkCommandPool command_pool_ = VK_NULL_HANDLE;
+  DeviceLimits limits_;
+  PhysicalDeviceSummary summary_;
+  VkPhysicalDeviceMemoryProperties memory_properties_{};
+  bool validation_enabled_ = false;
+  bool log_device_ = true;
+
+  std::atomic<VkDeviceSize> allocated_bytes_{0};
+  std::atomic<VkDeviceSize> peak_allocated_bytes_{0};
+
+  mutable std::mutex messages_mutex_;
+  std::vector<std::string> validation_messages_;
+};
+
+// Every physical device the loader reports, with whether semfuse can use it.
+std::vector<PhysicalDeviceSummary> list_physical_devices();
+
+}  // namespace semfuse::engine::vk

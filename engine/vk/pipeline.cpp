@@ -1,0 +1,108 @@
+#include "engine/vk/pipeline.h"
+
+#include <stdexcept>
+#include <utility>
+
+#include "engine/vk/context.h"
+#include "engine/vk/error.h"
+
+namespace semfuse::engine::vk {
+
+ComputePipeline::ComputePipeline(Context& context, const ComputePipelineDesc& desc)
+    : context_(&context),
+      buffer_count_(desc.buffer_count),
+      push_constant_bytes_(desc.push_constant_bytes),
+      name_(desc.shader) {
+  VkDevice device = context.device();
+  if (desc.push_constant_bytes > context.limits().max_push_constants_size) {
+    throw std::runtime_error("pipeline '" + name_ + "' needs " +
+                             std::to_string(desc.push_constant_bytes) +
+                             " bytes of push constants, over the device's limit");
+  }
+  const std::span<const uint32_t> code = embedded_shader(desc.shader);
+
+  std::vector<VkDescriptorSetLayoutBinding> bindings(desc.buffer_count);
+  for (uint32_t i = 0; i < desc.buffer_count; ++i) {
+    bindings[i].binding = i;
+    bindings[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    bindings[i].descriptorCount = 1;
+    bindings[i].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
+  }
+  VkDescriptorSetLayoutCreateInfo dsl{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+  dsl.flags = VK_DESCRIPTOR_SET_LAYOUT_CREATE_PUSH_DESCRIPTOR_BIT_KHR;
+  dsl.bindingCount = desc.buffer_count;
+  dsl.pBindings = bindings.data();
+  SEMFUSE_VK_CHECK(vkCreateDescriptorSetLayout(device, &dsl, nullptr, &set_layout_));
+
+  VkPushConstantRange pcr{VK_SHADER_STAGE_COMPUTE_BIT, 0, desc.push_constant_bytes};
+  VkPipelineLayoutCreateInfo plci{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+  plci.setLayoutCount = 1;
+  plci.pSetLayouts = &set_layout_;
+  plci.pushConstantRangeCount = desc.push_constant_bytes > 0 ? 1 : 0;
+  plci.pPushConstantRanges = &pcr;
+  SEMFUSE_VK_CHECK(vkCreatePipelineLayout(device, &plci, nullptr, &layout_));
+
+  VkShaderModuleCreateInfo smci{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+  smci.codeSize = code.size() * sizeof(uint32_t);
+  smci.pCode = code.data();
+  VkShaderModule module = VK_NULL_HANDLE;
+  SEMFUSE_VK_CHECK(vkCreateShaderModule(device, &smci, nullptr, &module));
+
+  std::vector<VkSpecializationMapEntry> entries;
+  std::vector<uint32_t> values;
+  for (const auto& c : desc.constants) {
+    entries.push_back({c.id, static_cast<uint32_t>(values.size() * sizeof(uint32_t)), sizeof(uint32_t)});
+    values.push_back(c.value);
+  }
+  VkSpecializationInfo spec{};
+  spec.mapEntryCount = static_cast<uint32_t>(entries.size());
+  spec.pMapEntries = entries.data();
+  spec.dataSize = values.size() * sizeof(uint32_t);
+  spec.pData = values.data();
+
+  VkComputePipelineCreateInfo cpci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+  cpci.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
+  cpci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+  cpci.stage.module = module;
+  cpci.stage.pName = "main";
+  cpci.stage.pSpecializationInfo = entries.empty() ? nullptr : &spec;
+  cpci.layout = layout_;
+  const VkResult r = vkCreateComputePipelines(device, VK_NULL_HANDLE, 1, &cpci, nullptr, &pipeline_);
+  vkDestroyShaderModule(device, module, nullptr);
+  if (r != VK_SUCCESS) {
+    release();
+    check(r, ("vkCreateComputePipelines(" + desc.shader + ")").c_str());
+  }
+}
+
+ComputePipeline::~ComputePipeline() { release(); }
+
+ComputePipeline::ComputePipeline(ComputePipeline&& other) noexcept { *this = std::move(other); }
+
+ComputePipeline& ComputePipeline::operator=(ComputePipeline&& other) noexcept {
+  if (this != &other) {
+    release();
+    context_ = std::exchange(other.context_, nullptr);
+    set_layout_ = std::exchange(other.set_layout_, VK_NULL_HANDLE);
+    layout_ = std::exchange(other.layout_, VK_NULL_HANDLE);
+    pipeline_ = std::exchange(other.pipeline_, VK_NULL_HANDLE);
+    buffer_count_ = other.buffer_count_;
+    push_constant_bytes_ = other.push_constant_bytes_;
+    name_ = std::move(other.name_);
+  }
+  return *this;
+}
+
+void ComputePipeline::release() {
+  if (!context_) return;
+  VkDevice device = context_->device();
+  if (pipeline_) vkDestroyPipeline(device, pipeline_, nullptr);
+  if (layout_) vkDestroyPipelineLayout(device, layout_, nullptr);
+  if (set_layout_) vkDestroyDescriptorSetLayout(device, set_layout_, nullptr);
+  pipeline_ = VK_NULL_HANDLE;
+  layout_ = VK_NULL_HANDLE;
+  set_layout_ = VK_NULL_HANDLE;
+  context_ = nullptr;
+}
+
+}  // namespace semfuse::engine::vk

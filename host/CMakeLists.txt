@@ -1,0 +1,12 @@
+# semfuse_host: scan sources, exporters, reports and the command line, on top
+# of the engine. The semfuse binary is host/cli plus this library.
+file(GLOB_RECURSE host_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
+list(FILTER host_sources EXCLUDE REGEX ".*/cli/main\\.cpp$")
+add_library(semfuse_host STATIC ${host_sources})
+target_include_directories(semfuse_host PUBLIC "${PROJECT_SOURCE_DIR}")
+target_link_libraries(semfuse_host PUBLIC semfuse_engine nlohmann_json::nlohmann_json
+                      ${OpenCV_LIBS} ZLIB::ZLIB)
+target_include_directories(semfuse_host SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+
+add_executable(semfuse cli/main.cpp)
+target_link_libraries(semfuse PRIVATE semfuse_host)

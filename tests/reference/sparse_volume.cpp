@@ -1,0 +1,1 @@
+#include "tests/reference/sparse_volume.h"
