@@ -3,6 +3,7 @@
 // exporters write. Arrays are flat (xyz, xyz, ...) so they copy straight to
 // and from GPU buffers and file formats.
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 

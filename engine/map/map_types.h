@@ -1,0 +1,82 @@
+#pragma once
+// Host mirrors of the structs the map's shaders share (shaders/common/
+// block_hash.glsl, voxel_pool.glsl, map_state.glsl). Layouts must match
+// std430 byte for byte; the static_asserts pin the sizes.
+
+#include <array>
+#include <cstdint>
+
+namespace semfuse::engine {
+
+inline constexpr uint32_t kBlockSide = 8;
+inline constexpr uint32_t kBlockVoxels = kBlockSide * kBlockSide * kBlockSide;
+
+inline constexpr uint64_t kHashEmptyKey = 0xFFFFFFFFFFFFFFFFull;
+inline constexpr uint64_t kHashTombstoneKey = 0xFFFFFFFFFFFFFFFEull;
+inline constexpr uint32_t kSlotUnassigned = 0xFFFFFFFFu;
+inline constexpr int32_t kBlockCoordLimit = 1 << 20;
+
+struct BlockCoord {
+  int32_t x = 0, y = 0, z = 0;
+  friend bool operator==(const BlockCoord&, const BlockCoord&) = default;
+};
+
+inline uint64_t pack_block_key(BlockCoord c) {
+  const uint64_t ux = static_cast<uint32_t>(c.x + kBlockCoordLimit);
+  const uint64_t uy = static_cast<uint32_t>(c.y + kBlockCoordLimit);
+  const uint64_t uz = static_cast<uint32_t>(c.z + kBlockCoordLimit);
+  return (uz << 42) | (uy << 21) | ux;
+}
+
+inline BlockCoord unpack_block_key(uint64_t key) {
+  return BlockCoord{static_cast<int32_t>(key & 0x1FFFFF) - kBlockCoordLimit,
+                    static_cast<int32_t>((key >> 21) & 0x1FFFFF) - kBlockCoordLimit,
+                    static_cast<int32_t>((key >> 42) & 0x1FFFFF) - kBlockCoordLimit};
+}
+
+// Host mirror of block_hash() in shaders/common/block_hash.glsl.
+inline uint32_t block_hash(BlockCoord c) {
+  uint32_t h = static_cast<uint32_t>(c.x) * 73856093u ^ static_cast<uint32_t>(c.y) * 19349669u ^
+               static_cast<uint32_t>(c.z) * 83492791u;
+  h ^= h >> 16;
+  h *= 0x85ebca6bu;
+  h ^= h >> 13;
+  h *= 0xc2b2ae35u;
+  h ^= h >> 16;
+  return h;
+}
+
+struct GpuVoxel {
+  float tsdf = 0.0f;
+  float weight = 0.0f;
+  uint32_t rgba = 0;
+};
+static_assert(sizeof(GpuVoxel) == 12);
+
+struct HashEntry {
+  uint64_t key;
+  uint32_t slot;
+  uint32_t stamp;
+};
+static_assert(sizeof(HashEntry) == 16);
+
+// Per-slot record: the block coordinate and whether the slot is in use.
+struct SlotRecord {
+  int32_t x, y, z;
+  uint32_t live;
+};
+static_assert(sizeof(SlotRecord) == 16);
+
+struct MapCounters {
+  int32_t free_count;
+  uint32_t new_count;
+  uint32_t touched_count;
+  uint32_t probe_overflows;
+  uint32_t out_of_range;
+  uint32_t freed_count;
+  uint32_t ray_overflows;
+  uint32_t reserved;
+};
+static_assert(sizeof(MapCounters) == 32);
+
+}  // namespace semfuse::engine

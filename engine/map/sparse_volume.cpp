@@ -1,0 +1,279 @@
+#include "engine/map/sparse_volume.h"
+
+#include <algorithm>
+#include <bit>
+#include <cstddef>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
+#include "engine/vk/context.h"
+
+namespace semfuse::engine {
+namespace {
+
+constexpr uint32_t kLocalSize = 64;
+constexpr uint32_t kMaxPoolPages = 4096;
+
+struct RehashPush {
+  uint32_t old_capacity;
+  uint32_t new_capacity;
+};
+struct CountPush {
+  uint32_t count;
+};
+struct KeysPush {
+  uint32_t count;
+  uint32_t capacity;
+};
+
+std::string mib(uint64_t bytes) { return std::to_string((bytes + (1u << 20) - 1) >> 20) + " MiB"; }
+
+uint32_t next_pow2(uint32_t v) { return std::bit_ceil(std::max<uint32_t>(v, 64)); }
+
+// Bytes one pool block costs: its voxels, its slot record, its free-list entry.
+constexpr uint64_t kBytesPerBlock = kBlockVoxels * sizeof(GpuVoxel) + sizeof(SlotRecord) + sizeof(uint32_t);
+// Bytes one table entry costs: the entry and its places on the two lists.
+constexpr uint64_t kBytesPerEntry = sizeof(HashEntry) + 2 * sizeof(uint32_t);
+
+}  // namespace
+
+SparseVolume::SparseVolume(vk::Context& context, const SparseVolumeParams& params)
+    : context_(&context), params_(params) {
+  if (!(params.voxel_size > 0.0f)) throw std::invalid_argument("voxel size must be positive");
+  budget_ = params.max_memory_bytes;
+  if (budget_ == 0) budget_ = context.limits().device_local_heap_bytes / 4 * 3;
+
+  const uint32_t blocks_per_page = std::max<uint32_t>(1, params.blocks_per_page);
+  voxels_ = vk::PagedArray(context, "voxel blocks", kBlockVoxels * sizeof(GpuVoxel), blocks_per_page,
+                           kMaxPoolPages);
+  counters_ = vk::Buffer(context, sizeof(MapCounters), vk::MemoryUse::Device, "map counters");
+  counters_readback_ = vk::Buffer(context, sizeof(MapCounters), vk::MemoryUse::Readback, "map counters readback");
+  MapCounters zero{};
+  vk::upload(context, counters_, &zero, sizeof(zero));
+
+  const std::vector<uint32_t> spec = spec_constants();
+  auto make = [&](const char* shader, uint32_t buffers, uint32_t push) {
+    vk::ComputePipelineDesc d{shader, buffers, push, {}};
+    for (uint32_t i = 0; i < spec.size(); ++i) d.constants.push_back({i, spec[i]});
+    return vk::ComputePipeline(context, d);
+  };
+  rehash_pipeline_ = make("map/rehash", 4, sizeof(RehashPush));
+  assign_pipeline_ = make("map/assign_pending", 5, sizeof(CountPush));
+  finish_assign_pipeline_ = make("map/finish_assign", 1, sizeof(CountPush));
+  insert_keys_pipeline_ = make("map/insert_keys", 5, sizeof(KeysPush));
+  find_keys_pipeline_ = make("map/find_keys", 3, sizeof(KeysPush));
+  erase_keys_pipeline_ = make("map/erase_keys", 5, sizeof(KeysPush));
+
+  const uint32_t table = next_pow2(params.initial_table_entries);
+  if (bytes_for(params.initial_blocks, table) > budget_) {
+    throw std::runtime_error("the sparse volume's initial size (" + mib(bytes_for(params.initial_blocks, table)) +
+                             ") is over the memory budget of " + mib(budget_) + " (--max-memory)");
+  }
+  // Start from an empty table, then grow it and the pool to their first sizes.
+  table_capacity_ = 0;
+  rehash(table);
+  grow_pool(std::max<uint32_t>(1, params.initial_blocks), 0);
+}
+
+std::vector<uint32_t> SparseVolume::spec_constants() const { return {voxels_.records_per_page()}; }
+
+uint64_t SparseVolume::bytes_for(uint64_t blocks, uint64_t table_entries) const {
+  const uint64_t pages = (blocks + voxels_.records_per_page() - 1) / voxels_.records_per_page();
+  return pages * voxels_.records_per_page() * kBytesPerBlock + table_entries * kBytesPerEntry;
+}
+
+uint64_t SparseVolume::device_bytes() const { return bytes_for(block_capacity_, table_capacity_); }
+
+void SparseVolume::record_reset_pass_counters(vk::CommandRecorder& rec) const {
+  // Everything after free_count, which persists across submissions.
+  rec.fill(counters_, 0, offsetof(MapCounters, new_count), sizeof(MapCounters) - offsetof(MapCounters, new_count));
+}
+
+void SparseVolume::record_counters_readback(vk::CommandRecorder& rec) const {
+  rec.barrier();
+  rec.copy(counters_, 0, counters_readback_, 0, sizeof(MapCounters));
+  rec.host_barrier();
+}
+
+MapCounters SparseVolume::last_counters() const {
+  counters_readback_.invalidate();
+  MapCounters c;
+  std::memcpy(&c, counters_readback_.mapped(), sizeof(c));
+  return c;
+}
+
+bool SparseVolume::reserve_table_entries(uint32_t expected_new_entries) {
+  const double limit = params_.max_table_load * table_capacity_;
+  if (occupied_entries_ + static_cast<double>(expected_new_entries) <= limit) return false;
+  uint32_t capacity = table_capacity_;
+  // Size for the live keys (tombstones vanish in a rehash) plus the new ones.
+  while (live_blocks_ + static_cast<double>(expected_new_entries) > params_.max_table_load * capacity) {
+    capacity *= 2;
+  }
+  rehash(capacity);
+  return true;
+}
+
+void SparseVolume::rehash(uint32_t new_capacity) {
+  new_capacity = next_pow2(new_capacity);
+  const uint64_t bytes = bytes_for(block_capacity_, new_capacity);
+  if (table_capacity_ != 0 && bytes > budget_) {
+    throw std::runtime_error("the block hash table must grow to " + std::to_string(new_capacity) +
+                             " entries (" + mib(bytes) + " in all), over the memory budget of " + mib(budget_) +
+                             "; raise --max-memory or use a larger voxel size");
+  }
+  if (new_capacity * sizeof(HashEntry) > context_->limits().max_storage_buffer_range) {
+    throw std::runtime_error("the block hash table would need " + std::to_string(new_capacity) +
+                             " entries, more than one storage binding holds on this device");
+  }
+  vk::Buffer table(*context_, uint64_t(new_capacity) * sizeof(HashEntry), vk::MemoryUse::Device, "block hash table");
+  vk::Buffer pending(*context_, uint64_t(new_capacity) * sizeof(uint32_t), vk::MemoryUse::Device, "pending entries");
+  vk::Buffer touched(*context_, uint64_t(new_capacity) * sizeof(uint32_t), vk::MemoryUse::Device, "touched entries");
+
+  vk::CommandRecorder rec(*context_, 0);
+  rec.begin();
+  rec.fill(table, 0xFFFFFFFFu);  // every entry: empty key, unassigned slot
+  rec.fill(counters_, 0, offsetof(MapCounters, new_count), sizeof(uint32_t) * 3);  // new, touched, probe overflows
+  rec.barrier();
+  if (table_capacity_ > 0) {
+    const RehashPush push{table_capacity_, new_capacity};
+    rec.dispatch(rehash_pipeline_, {table.whole(), table_.whole(), pending.whole(), counters_.whole()}, push,
+                 vk::grid_for(*context_, table_capacity_, kLocalSize));
+  }
+  record_counters_readback(rec);
+  rec.submit_and_wait();
+  const MapCounters c = last_counters();
+  if (c.probe_overflows != 0) {
+    throw std::logic_error("rehash into " + std::to_string(new_capacity) + " entries lost " +
+                           std::to_string(c.probe_overflows) + " keys to the probe limit");
+  }
+  table_ = std::move(table);
+  pending_ = std::move(pending);
+  touched_ = std::move(touched);
+  table_capacity_ = new_capacity;
+  occupied_entries_ = live_blocks_ + c.new_count;
+}
+
+void SparseVolume::grow_pool(uint32_t new_capacity, int32_t free_now) {
+  const uint32_t per_page = voxels_.records_per_page();
+  new_capacity = (new_capacity + per_page - 1) / per_page * per_page;
+  if (new_capacity <= block_capacity_) return;
+  const uint64_t bytes = bytes_for(new_capacity, table_capacity_);
+  if (bytes > budget_) {
+    throw std::runtime_error("the block pool must grow to " + std::to_string(new_capacity) + " blocks (" +
+                             mib(bytes) + " in all), over the memory budget of " + mib(budget_) +
+                             "; raise --max-memory or use a larger voxel size");
+  }
+  const uint32_t old_capacity = block_capacity_;
+  free_now = std::max(free_now, 0);
+
+  const uint32_t old_pages = voxels_.page_count();
+  voxels_.reserve(new_capacity);
+  vk::Buffer slots(*context_, uint64_t(new_capacity) * sizeof(SlotRecord), vk::MemoryUse::Device, "slot records");
+  vk::Buffer free_slots(*context_, uint64_t(new_capacity) * sizeof(uint32_t), vk::MemoryUse::Device, "free slots");
+
+  vk::CommandRecorder rec(*context_, 0);
+  rec.begin();
+  for (uint32_t p = old_pages; p < voxels_.page_count(); ++p) rec.fill(voxels_.page(p), 0);  // weight 0: unobserved
+  rec.fill(slots, 0);
+  if (old_capacity > 0) {
+    rec.copy(slots_, 0, slots, 0, uint64_t(old_capacity) * sizeof(SlotRecord));
+    rec.copy(free_slots_, 0, free_slots, 0, uint64_t(free_now) * sizeof(uint32_t));
+  }
+  rec.barrier();
+  rec.submit_and_wait();
+
+  // New slots go on top of the free list, highest first, so pops hand out
+  // ascending slots.
+  std::vector<uint32_t> added;
+  added.reserve(new_capacity - old_capacity);
+  for (uint32_t s = new_capacity; s-- > old_capacity;) added.push_back(s);
+  vk::upload(*context_, free_slots, added.data(), added.size() * sizeof(uint32_t),
+             uint64_t(free_now) * sizeof(uint32_t));
+  slots_ = std::move(slots);
+  free_slots_ = std::move(free_slots);
+  block_capacity_ = new_capacity;
+  const int32_t free_count = free_now + static_cast<int32_t>(added.size());
+  vk::upload(*context_, counters_, &free_count, sizeof(free_count), offsetof(MapCounters, free_count));
+}
+
+void SparseVolume::reserve_free_blocks(uint32_t needed, int32_t free_now) {
+  if (free_now >= static_cast<int64_t>(needed)) return;
+  const uint64_t shortfall = needed - std::max(free_now, 0);
+  // Grow geometrically so growth stays rare, but never past the budget when
+  // the exact need would still fit.
+  uint64_t target = std::max<uint64_t>(block_capacity_ + shortfall, uint64_t(block_capacity_) * 3 / 2);
+  if (bytes_for(target, table_capacity_) > budget_) target = block_capacity_ + shortfall;
+  if (target > 0xFFFFFFF0ull) throw std::runtime_error("the block pool cannot address more than 2^32 blocks");
+  grow_pool(static_cast<uint32_t>(target), free_now);
+}
+
+void SparseVolume::record_assign_pending(vk::CommandRecorder& rec, uint32_t pending) const {
+  if (pending == 0) return;
+  const CountPush push{pending};
+  rec.dispatch(assign_pipeline_,
+               {table_.whole(), pending_.whole(), free_slots_.whole(), slots_.whole(), counters_.whole()}, push,
+               vk::grid_for(*context_, pending, kLocalSize));
+  rec.barrier();
+  rec.dispatch(finish_assign_pipeline_, {counters_.whole()}, push, vk::Grid{1, 1, 1});
+  rec.barrier();
+}
+
+void SparseVolume::note_inserted(uint32_t new_entries) {
+  live_blocks_ += new_entries;
+  occupied_entries_ += new_entries;
+}
+
+void SparseVolume::note_freed(uint32_t freed_blocks) { live_blocks_ -= freed_blocks; }
+
+std::vector<std::pair<BlockCoord, uint32_t>> SparseVolume::download_block_slots() const {
+  std::vector<HashEntry> entries(table_capacity_);
+  vk::download(*context_, table_, entries.data(), entries.size() * sizeof(HashEntry));
+  std::vector<std::pair<BlockCoord, uint32_t>> out;
+  for (const HashEntry& e : entries) {
+    if ((e.key >> 63) != 0 || e.slot == kSlotUnassigned) continue;
+    out.emplace_back(unpack_block_key(e.key), e.slot);
+  }
+  return out;
+}
+
+std::vector<DownloadedBlock> SparseVolume::download_blocks() const {
+  std::vector<DownloadedBlock> out;
+  for (const auto& [coord, slot] : download_block_slots()) {
+    DownloadedBlock b;
+    b.coord = coord;
+    b.slot = slot;
+    b.voxels.resize(kBlockVoxels);
+    voxels_.read(slot, b.voxels.data(), 1);
+    out.push_back(std::move(b));
+  }
+  return out;
+}
+
+void SparseVolume::record_insert_keys(vk::CommandRecorder& rec, const vk::Buffer& keys, uint32_t count,
+                                      const vk::Buffer& entry_out) const {
+  const KeysPush push{count, table_capacity_};
+  rec.dispatch(insert_keys_pipeline_,
+               {table_.whole(), keys.whole(), entry_out.whole(), pending_.whole(), counters_.whole()}, push,
+               vk::grid_for(*context_, count, kLocalSize));
+  rec.barrier();
+}
+
+void SparseVolume::record_find_keys(vk::CommandRecorder& rec, const vk::Buffer& keys, uint32_t count,
+                                    const vk::Buffer& slot_out) const {
+  const KeysPush push{count, table_capacity_};
+  rec.dispatch(find_keys_pipeline_, {table_.whole(), keys.whole(), slot_out.whole()}, push,
+               vk::grid_for(*context_, count, kLocalSize));
+  rec.barrier();
+}
+
+void SparseVolume::record_erase_keys(vk::CommandRecorder& rec, const vk::Buffer& keys, uint32_t count) const {
+  const KeysPush push{count, table_capacity_};
+  rec.dispatch(erase_keys_pipeline_,
+               {table_.whole(), keys.whole(), free_slots_.whole(), slots_.whole(), counters_.whole()}, push,
+               vk::grid_for(*context_, count, kLocalSize));
+  rec.barrier();
+}
+
+}  // namespace semfuse::engine

@@ -1,0 +1,138 @@
+#pragma once
+// The sparse voxel volume on the GPU: 8x8x8-voxel blocks in a block pool
+// with a free list, found through a hash table from block coordinates to pool
+// slots. It owns the map's buffers and its growth: the table is rehashed into
+// a larger one before it passes its load limit, the pool gains pages when the
+// free list runs short, both within a memory budget; past the budget a run
+// stops with an error that says what to change, never with silent loss.
+//
+// Passes that modify the map (allocation in engine/fusion, garbage
+// collection, the batch operations below) share its counters buffer; the
+// host reads the counters after each submission and calls the growth
+// functions between submissions, when the device is idle.
+
+#include <cstdint>
+#include <vector>
+
+#include "engine/map/map_types.h"
+#include "engine/vk/buffer.h"
+#include "engine/vk/commands.h"
+#include "engine/vk/paged_array.h"
+#include "engine/vk/pipeline.h"
+
+namespace semfuse::engine {
+
+struct SparseVolumeParams {
+  float voxel_size = 0.02f;          // metres
+  uint32_t initial_blocks = 8192;    // pool capacity at start; grows on demand
+  uint32_t initial_table_entries = 1u << 15;  // rounded up to a power of two
+  uint32_t blocks_per_page = 4096;   // pool growth granularity (24 MiB pages)
+  uint64_t max_memory_bytes = 0;     // 0: 75% of the largest device-local heap
+  double max_table_load = 0.5;       // rehash before live + tombstones pass this
+};
+
+// A block as the host sees it after download (tests, debugging, export).
+struct DownloadedBlock {
+  BlockCoord coord;
+  uint32_t slot = 0;
+  std::vector<GpuVoxel> voxels;  // kBlockVoxels, x fastest, then y, then z
+};
+
+class SparseVolume {
+ public:
+  SparseVolume(vk::Context& context, const SparseVolumeParams& params);
+
+  vk::Context& context() const { return *context_; }
+  float voxel_size() const { return params_.voxel_size; }
+
+  // Buffers the map's passes bind.
+  const vk::Buffer& hash_table() const { return table_; }
+  uint32_t hash_capacity() const { return table_capacity_; }
+  const vk::Buffer& pending_entries() const { return pending_; }   // inserted, awaiting a slot
+  const vk::Buffer& touched_entries() const { return touched_; }   // touched by the current pass
+  const vk::PagedArray& voxel_pages() const { return voxels_; }
+  const vk::Buffer& slot_records() const { return slots_; }
+  const vk::Buffer& free_slots() const { return free_slots_; }
+  const vk::Buffer& counters() const { return counters_; }
+  uint32_t block_capacity() const { return block_capacity_; }
+  uint32_t blocks_per_page() const { return voxels_.records_per_page(); }
+
+  // Zeroes the per-submission counters (all but free_count, which persists).
+  void record_reset_pass_counters(vk::CommandRecorder& rec) const;
+  // Copies the counters where the host can read them after the submission.
+  void record_counters_readback(vk::CommandRecorder& rec) const;
+  MapCounters last_counters() const;
+
+  // Rehashes into a larger table when `expected_new_entries` more entries
+  // would pass the load limit. Device must be idle. Returns whether it did.
+  bool reserve_table_entries(uint32_t expected_new_entries);
+  // Rebuilds the table at `new_capacity` entries (a power of two). Entries
+  // still without a slot go back on the pending list; the touched list is
+  // emptied, since its entry indices refer to the old table.
+  void rehash(uint32_t new_capacity);
+
+  // Makes at least `needed` slots free, growing the pool within the budget.
+  // `free_now` is counters.free_count as last read. Device must be idle.
+  void reserve_free_blocks(uint32_t needed, int32_t free_now);
+
+  // Gives the first `pending` entries of the pending list a slot each.
+  void record_assign_pending(vk::CommandRecorder& rec, uint32_t pending) const;
+
+  // Host bookkeeping after each allocation and collection.
+  void note_inserted(uint32_t new_entries);
+  void note_freed(uint32_t freed_blocks);
+  uint32_t live_blocks() const { return live_blocks_; }
+  uint32_t occupied_entries() const { return occupied_entries_; }
+
+  uint64_t device_bytes() const;
+  uint64_t memory_budget() const { return budget_; }
+
+  // All allocated blocks with their voxels (device must be idle).
+  std::vector<DownloadedBlock> download_blocks() const;
+  // Every live (coordinate, slot) pair, read from the hash table.
+  std::vector<std::pair<BlockCoord, uint32_t>> download_block_slots() const;
+
+  // Batch operations on explicit keys (block coordinates as int4 x,y,z,_),
+  // used by tests and tools. Each records into `rec`; `entry_out` (optional
+  // for insert) receives the entry index per key or -1 on probe overflow,
+  // `slot_out` the slot per key or kSlotUnassigned when absent.
+  void record_insert_keys(vk::CommandRecorder& rec, const vk::Buffer& keys, uint32_t count,
+                          const vk::Buffer& entry_out) const;
+  void record_find_keys(vk::CommandRecorder& rec, const vk::Buffer& keys, uint32_t count,
+                        const vk::Buffer& slot_out) const;
+  void record_erase_keys(vk::CommandRecorder& rec, const vk::Buffer& keys, uint32_t count) const;
+
+ private:
+  uint64_t bytes_for(uint64_t blocks, uint64_t table_entries) const;
+  void grow_pool(uint32_t new_capacity, int32_t free_now);
+  std::vector<uint32_t> spec_constants() const;
+
+  vk::Context* context_;
+  SparseVolumeParams params_;
+  uint64_t budget_ = 0;
+
+  uint32_t table_capacity_ = 0;
+  vk::Buffer table_;
+  vk::Buffer pending_;
+  vk::Buffer touched_;
+
+  uint32_t block_capacity_ = 0;
+  vk::PagedArray voxels_;
+  vk::Buffer slots_;
+  vk::Buffer free_slots_;
+
+  vk::Buffer counters_;
+  vk::Buffer counters_readback_;
+
+  vk::ComputePipeline rehash_pipeline_;
+  vk::ComputePipeline assign_pipeline_;
+  vk::ComputePipeline finish_assign_pipeline_;
+  vk::ComputePipeline insert_keys_pipeline_;
+  vk::ComputePipeline find_keys_pipeline_;
+  vk::ComputePipeline erase_keys_pipeline_;
+
+  uint32_t live_blocks_ = 0;
+  uint32_t occupied_entries_ = 0;  // live keys + tombstones
+};
+
+}  // namespace semfuse::engine

@@ -1,0 +1,92 @@
+#pragma once
+// A CPU ray-cast RGB-D camera for analytic scenes (analytic_scene.h): exact
+// depth plus an optional structured-light sensor model (Kinect-style axial
+// noise growing with depth and incidence angle, grazing-angle and depth-edge
+// holes, random dropouts, a working range), Lambertian colour from a fixed
+// light, handheld camera trajectories, and the scan-folder writer whose
+// output semfuse reads (frame-NNNNNN.{color,depth}.png, .pose.txt,
+// intrinsics.K.txt).
+//
+// Depth is uint16 millimetres along the optical axis (z, not ray length),
+// 0 = no measurement. Poses are camera-to-world; the camera frame is
+// OpenCV's (x right, y down, z forward). Same scene, camera, pose, noise and
+// seed give the same bytes, whatever the thread count.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+#include "tests/reference/analytic_scene.h"
+
+namespace semfuse::reference {
+
+struct DepthNoise {
+  bool enabled = false;  // false: exact depth (only rounded to mm), nothing dropped
+
+  // Axial (z) standard deviation in metres at depth z and incidence angle
+  // theta (between the view ray and the surface normal): Nguyen, Izadi and
+  // Lovell 2012, sigma = 0.0012 + 0.0019 (z - 0.4)^2 + 0.0001 / sqrt(z) * theta^2 / (pi/2 - theta)^2.
+  double axial_sigma(double z, double theta_rad = 0.0) const;
+  double axial_base = 0.0012;       // metres
+  double axial_quadratic = 0.0019;  // metres per (metre - 0.4)^2
+  double axial_angle = 0.0001;      // metres * sqrt(metre), the incidence term's scale
+
+  double grazing_dropout_deg = 80.0;  // no depth where the ray meets the surface beyond this angle from its normal
+  bool edge_dropout = true;           // holes on both sides of a depth discontinuity
+  double edge_jump_m = 0.04;          // a discontinuity: a 4-neighbour differs by more than
+  double edge_jump_per_m = 0.03;      //   edge_jump_m + edge_jump_per_m * z (or has no surface)
+  double dropout_rate = 0.0;          // random missing pixels, probability per pixel
+  double min_range_m = 0.35;          // z outside [min, max] reads 0
+  double max_range_m = 5.0;
+
+  static DepthNoise kinect_like() {
+    DepthNoise n;
+    n.enabled = true;
+    n.dropout_rate = 0.005;
+    return n;
+  }
+};
+
+struct RgbdFrame {
+  int width = 0, height = 0;
+  std::vector<uint16_t> depth_mm;    // width * height, row-major
+  std::vector<uint8_t> rgb;          // width * height * 3, R G B
+  std::vector<uint16_t> object_ids;  // width * height: the object seen (0 = nothing), ignoring depth holes
+  Eigen::Matrix4d camera_to_world = Eigen::Matrix4d::Identity();
+};
+
+// Lambertian shading of an albedo at a normal: ambient plus a fixed light
+// from above; view-independent, so every view sees the same colour.
+Eigen::Vector3d shade(const Eigen::Vector3d& albedo, const Eigen::Vector3d& normal);
+
+// threads 0: std::thread::hardware_concurrency(). The noise comes from one
+// std::mt19937_64 seeded with `seed`, drawn in pixel order after the ray cast.
+RgbdFrame render_rgbd(const AnalyticScene& scene, const PinholeCamera& camera, const Eigen::Matrix4d& camera_to_world,
+                      const DepthNoise& noise, uint64_t seed, int threads = 0);
+
+// A seed for frame `index` of a sequence from one sequence seed (splitmix64).
+uint64_t frame_seed(uint64_t sequence_seed, uint64_t index);
+
+// Camera-to-world pose at `eye` looking at `target`, image "up" towards +z.
+Eigen::Matrix4d look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target);
+
+// One smooth loop of `frames` poses. In a scene with a room: a walk around
+// the room's middle at 1.3-1.7 m above the floor, looking across the room at
+// its contents, with hand shake (a few mm, a few tenths of a degree) and at
+// least 0.5 m from every surface. Without a room: an orbit around the scene's
+// bounds at 2.5 times their radius.
+std::vector<Eigen::Matrix4d> handheld_trajectory(const AnalyticScene& scene, int frames, uint64_t seed);
+
+// The scan folder, file by file (each written to "<name>.partial" and
+// renamed): intrinsics.K.txt (3x3), and per frame frame-NNNNNN.color.png
+// (8-bit RGB), frame-NNNNNN.depth.png (16-bit mm), frame-NNNNNN.pose.txt
+// (4x4 camera-to-world, full precision). Throws std::runtime_error with the
+// path on failure.
+void write_intrinsics(const std::filesystem::path& dir, const PinholeCamera& camera);
+void write_frame(const std::filesystem::path& dir, int index, const RgbdFrame& frame);
+void write_frame_folder(const std::filesystem::path& dir, const PinholeCamera& camera,
+                        const std::vector<RgbdFrame>& frames);
+std::filesystem::path frame_path(const std::filesystem::path& dir, int index, const char* suffix);  // "color.png"
+
+}  // namespace semfuse::reference
