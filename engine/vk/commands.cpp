@@ -139,6 +139,12 @@ void CommandRecorder::fill(const Buffer& dst, uint32_t value, VkDeviceSize offse
   vkCmdFillBuffer(cmd_, dst.handle(), offset, bytes, value);
 }
 
+void CommandRecorder::update(const Buffer& dst, const void* data, VkDeviceSize bytes, VkDeviceSize offset) {
+  if (bytes == 0) return;
+  if (bytes > 65536 || bytes % 4 != 0) throw std::logic_error("vkCmdUpdateBuffer takes up to 64 KiB in whole words");
+  vkCmdUpdateBuffer(cmd_, dst.handle(), offset, bytes, data);
+}
+
 void CommandRecorder::mark(const std::string& stage) {
   if (!queries_) return;
   if (marks_.size() >= max_timestamps_) throw std::logic_error("too many timestamp marks in one submission");

@@ -67,6 +67,9 @@ class CommandRecorder {
             VkDeviceSize bytes);
   void fill(const Buffer& dst, uint32_t value, VkDeviceSize offset = 0,
             VkDeviceSize bytes = VK_WHOLE_SIZE);
+  // Writes up to 64 KiB of host data into `dst` from the command buffer
+  // itself (vkCmdUpdateBuffer): per-frame constants need no staging buffer.
+  void update(const Buffer& dst, const void* data, VkDeviceSize bytes, VkDeviceSize offset = 0);
 
   // From here until the next mark (or the end), device time goes to `stage`.
   void mark(const std::string& stage);

@@ -66,10 +66,12 @@ bool solve_quadratic(double a, double b, double c, double* t0, double* t1) {
 }
 
 Vector3d to_local(const Solid& s, const Vector3d& v) {  // rotation only
+  if (s.sin_yaw == 0.0 && s.cos_yaw == 1.0) return v;
   return {s.cos_yaw * v.x() + s.sin_yaw * v.y(), -s.sin_yaw * v.x() + s.cos_yaw * v.y(), v.z()};
 }
 
 Vector3d to_world(const Solid& s, const Vector3d& v) {
+  if (s.sin_yaw == 0.0 && s.cos_yaw == 1.0) return v;
   return {s.cos_yaw * v.x() - s.sin_yaw * v.y(), s.sin_yaw * v.x() + s.cos_yaw * v.y(), v.z()};
 }
 
@@ -93,27 +95,34 @@ double Solid::signed_distance(const Vector3d& p) const {
   return std::numeric_limits<double>::infinity();
 }
 
-std::optional<double> Solid::crossing(const Vector3d& o, const Vector3d& d, double t_min, double t_max,
-                                      Vector3d* normal, Vector3d* point) const {
-  switch (kind) {
-    case Kind::Box: {
-      const Vector3d lo = to_local(*this, o - centre);
-      const Vector3d ld = to_local(*this, d);
+namespace {
+
+// One body for the lean first pass (t only, kDetails false) and the winner's
+// second pass, so both do the same arithmetic and return the same t.
+template <bool kDetails>
+inline bool crossing_impl(const Solid& s, const Vector3d& o, const Vector3d& d, double t_min, double t_max,
+                          double* t_out, Vector3d* normal, Vector3d* point) {
+  switch (s.kind) {
+    case Solid::Kind::Box: {
+      const Vector3d lo = to_local(s, o - s.centre);
+      const Vector3d ld = to_local(s, d);
       double t_near = -std::numeric_limits<double>::infinity();
       double t_far = std::numeric_limits<double>::infinity();
       int axis_near = -1, axis_far = -1;
       for (int i = 0; i < 3; ++i) {
         if (ld[i] == 0.0) {
-          if (lo[i] < -half[i] || lo[i] > half[i]) return std::nullopt;
+          if (lo[i] < -s.half[i] || lo[i] > s.half[i]) return false;
           continue;
         }
-        double t1 = (-half[i] - lo[i]) / ld[i];
-        double t2 = (half[i] - lo[i]) / ld[i];
+        const double inv = 1.0 / ld[i];
+        double t1 = (-s.half[i] - lo[i]) * inv;
+        double t2 = (s.half[i] - lo[i]) * inv;
         if (t1 > t2) std::swap(t1, t2);
         if (t1 > t_near) t_near = t1, axis_near = i;
         if (t2 < t_far) t_far = t2, axis_far = i;
+        // Out early: the slabs miss each other, or the box is behind or beyond.
+        if (t_near > t_far || t_far <= t_min || t_near >= t_max) return false;
       }
-      if (t_near > t_far) return std::nullopt;
       double t;
       int axis;
       double side;  // which face of the axis: -1 or +1, in local coordinates
@@ -122,70 +131,87 @@ std::optional<double> Solid::crossing(const Vector3d& o, const Vector3d& d, doub
       } else if (t_far > t_min && axis_far >= 0) {
         t = t_far, axis = axis_far, side = ld[axis] > 0 ? 1.0 : -1.0;  // leaving
       } else {
-        return std::nullopt;
+        return false;
       }
-      if (t >= t_max) return std::nullopt;
-      if (normal) {
+      if (t >= t_max) return false;
+      *t_out = t;
+      if constexpr (kDetails) {
         Vector3d n = Vector3d::Zero();
         n[axis] = side;
-        *normal = to_world(*this, n);
-      }
-      if (point) {
+        *normal = to_world(s, n);
         Vector3d lp = lo + t * ld;
-        lp[axis] = side * half[axis];  // exactly on the face
-        for (int i = 0; i < 3; ++i) lp[i] = std::clamp(lp[i], -half[i], half[i]);
-        *point = centre + to_world(*this, lp);
+        lp[axis] = side * s.half[axis];  // exactly on the face
+        for (int i = 0; i < 3; ++i) lp[i] = std::clamp(lp[i], -s.half[i], s.half[i]);
+        *point = s.centre + to_world(s, lp);
       }
-      return t;
+      return true;
     }
-    case Kind::Sphere: {
-      const Vector3d oc = o - centre;
+    case Solid::Kind::Sphere: {
+      const Vector3d oc = o - s.centre;
       double t0, t1;
-      if (!solve_quadratic(1.0, oc.dot(d), oc.squaredNorm() - radius * radius, &t0, &t1)) return std::nullopt;
+      if (!solve_quadratic(1.0, oc.dot(d), oc.squaredNorm() - s.radius * s.radius, &t0, &t1)) return false;
       const double t = t0 > t_min ? t0 : t1;
-      if (!(t > t_min && t < t_max)) return std::nullopt;
-      const Vector3d p = o + t * d;
-      if (normal) *normal = (p - centre).normalized();
-      if (point) *point = p;
-      return t;
+      if (!(t > t_min && t < t_max)) return false;
+      *t_out = t;
+      if constexpr (kDetails) {
+        *point = o + t * d;
+        *normal = (*point - s.centre).normalized();
+      }
+      return true;
     }
-    case Kind::Cylinder: {
-      const Vector3d lo = o - centre;
+    case Solid::Kind::Cylinder: {
+      const Vector3d lo = o - s.centre;
       double best = t_max;
-      Vector3d best_n = Vector3d::Zero(), best_p = Vector3d::Zero();
-      bool found = false;
+      int found = 0;  // 0 none, 1 side, 2 cap
+      double cap_side = 0.0;
       const double a = d.x() * d.x() + d.y() * d.y();
       double t0, t1;
       if (a > 0.0 && solve_quadratic(a, lo.x() * d.x() + lo.y() * d.y(),
-                                     lo.x() * lo.x() + lo.y() * lo.y() - radius * radius, &t0, &t1)) {
+                                     lo.x() * lo.x() + lo.y() * lo.y() - s.radius * s.radius, &t0, &t1)) {
         for (double t : {t0, t1}) {
           if (!(t > t_min && t < best)) continue;
-          const Vector3d lp = lo + t * d;
-          if (std::abs(lp.z()) > half.z()) continue;
-          best = t, found = true;
-          best_n = Vector3d(lp.x(), lp.y(), 0.0).normalized();
-          best_p = lp;
+          if (std::abs(lo.z() + t * d.z()) > s.half.z()) continue;
+          best = t, found = 1;
+          break;  // t0 <= t1
         }
       }
       if (d.z() != 0.0) {
         for (double side : {-1.0, 1.0}) {
-          const double t = (side * half.z() - lo.z()) / d.z();
+          const double t = (side * s.half.z() - lo.z()) / d.z();
           if (!(t > t_min && t < best)) continue;
-          Vector3d lp = lo + t * d;
-          if (lp.x() * lp.x() + lp.y() * lp.y() > radius * radius) continue;
-          lp.z() = side * half.z();
-          best = t, found = true;
-          best_n = Vector3d(0.0, 0.0, side);
-          best_p = lp;
+          const double x = lo.x() + t * d.x(), y = lo.y() + t * d.y();
+          if (x * x + y * y > s.radius * s.radius) continue;
+          best = t, found = 2, cap_side = side;
         }
       }
-      if (!found) return std::nullopt;
-      if (normal) *normal = best_n;
-      if (point) *point = centre + best_p;
-      return best;
+      if (!found) return false;
+      *t_out = best;
+      if constexpr (kDetails) {
+        Vector3d lp = lo + best * d;
+        if (found == 1) {
+          *normal = Vector3d(lp.x(), lp.y(), 0.0).normalized();
+        } else {
+          lp.z() = cap_side * s.half.z();
+          *normal = Vector3d(0.0, 0.0, cap_side);
+        }
+        *point = s.centre + lp;
+      }
+      return true;
     }
   }
-  return std::nullopt;
+  return false;
+}
+
+}  // namespace
+
+std::optional<double> Solid::crossing(const Vector3d& o, const Vector3d& d, double t_min, double t_max,
+                                      Vector3d* normal, Vector3d* point) const {
+  double t;
+  Vector3d n, p;
+  if (!crossing_impl<true>(*this, o, d, t_min, t_max, &t, &n, &p)) return std::nullopt;
+  if (normal) *normal = n;
+  if (point) *point = p;
+  return t;
 }
 
 Eigen::AlignedBox3d Solid::bounds() const {
@@ -229,8 +255,9 @@ std::optional<SurfaceHit> AnalyticScene::intersect(const Vector3d& origin, const
     const double c = oc.squaredNorm() - s.bound_radius * s.bound_radius;
     if (c > 0.0 && (b > 0.0 || b * b < c)) continue;
     if (c > 0.0 && -b - std::sqrt(b * b - c) >= best) continue;
-    if (auto t = s.crossing(origin, d, t_min, best, nullptr, nullptr)) {
-      best = *t;
+    double t;
+    if (crossing_impl<false>(s, origin, d, t_min, best, &t, nullptr, nullptr)) {
+      best = t;
       best_solid = static_cast<int>(i);
     }
   }

@@ -278,11 +278,17 @@ def run_engine(engine, a, scan, out_dir, semfuse_problem):
     return rec
 
 
-def summarize(records):
-    """Median over the successful repeats of one engine on one dataset."""
-    ok = [r for r in records if r["ok"]]
-    if not ok:
+def summarize(records, idle_limit):
+    """Median over the successful repeats of one engine on one dataset.
+
+    Runs during which other processes kept more than idle_limit cores busy are
+    left out when at least one quiet run exists.
+    """
+    ok_all = [r for r in records if r["ok"]]
+    if not ok_all:
         return {"ok": False, "errors": sorted({r["error"] for r in records})}
+    quiet = [r for r in ok_all if (r.get("load", {}).get("background_cores") or 0.0) <= idle_limit]
+    ok = quiet or ok_all
 
     per_run = {}
 
@@ -300,7 +306,8 @@ def summarize(records):
 
     rep = lambda r: r["report"]  # noqa: E731
     s = {
-        "ok": True, "runs": len(ok), "failed_runs": len(records) - len(ok),
+        "ok": True, "runs": len(ok), "quiet_runs": len(quiet), "successful_runs": len(ok_all),
+        "failed_runs": len(records) - len(ok_all),
         "frames_total": int(rep(ok[0])["frames"]["total"]),
         "frames_integrated": rep(ok[0])["frames"].get("integrated"),
         "integrate_median_ms": med(key="integrate_median_ms", f=lambda r: rep(r)["timings_ms"]["integrate"]["median"]),
@@ -367,7 +374,7 @@ def dataset_markdown(ds, a):
     sf = S.get("semfuse", {"ok": False})
     o3d_ok = {e: s for e, s in S.items() if e != "semfuse" and s["ok"]}
     L.append("")
-    hdr = ["engine", "frames", "integrate ms/frame (median)", "integrate total ms", "mesh ms",
+    hdr = ["engine", "runs used", "frames", "integrate ms/frame (median)", "integrate total ms", "mesh ms",
            "end-to-end fps", "peak RSS MiB", "decode ms/frame", "wall s", "other load (cores)",
            "Open3D/semfuse integrate", "Open3D/semfuse mesh",
            "distance to semfuse, voxels (mean / mean within 5)", "vertices"]
@@ -397,8 +404,9 @@ def dataset_markdown(ds, a):
                 ri = rm = "n/a (semfuse failed)"
         frames = f"{s['frames_integrated']}/{s['frames_total']}" if s.get("frames_integrated") is not None \
             else str(s["frames_total"])
+        used = f"{s['runs']}/{s['successful_runs']}" + ("" if s["quiet_runs"] else " (none quiet)")
         L.append("| " + " | ".join([
-            e, frames, fnum(s["integrate_median_ms"]), fnum(s["integrate_total_ms"], "{:.1f}"),
+            e, used, frames, fnum(s["integrate_median_ms"]), fnum(s["integrate_total_ms"], "{:.1f}"),
             fnum(s["mesh_ms"], "{:.1f}"), fnum(s["fps"], "{:.1f}"), fnum(s["peak_rss_mib"], "{:.1f}"),
             fnum(s["decode_median_ms"]), fnum(s["wall_s"]), fnum(s["background_cores_max"]),
             ri, rm, dist, str(s["vertices"])]) + " |")
@@ -452,7 +460,9 @@ def write_results(results, a):
     p = results["parameters"]
     L.append(f"Parameters (all engines): voxel {p['voxel_size']:g} m, truncation {p['trunc_voxels']:g} voxels, "
              f"depth {p['depth_min']:g}..{p['depth_max']:g} m, semfuse --max-weight {p['max_weight']:g} "
-             f"(Open3D does not clamp weights); {a.repeat} run(s) per engine, median shown.")
+             f"(Open3D does not clamp weights); {a.repeat} run(s) per engine; the median over the runs "
+             f"during which other processes used at most {a.idle_limit:g} cores (all runs if none was "
+             "that quiet) is shown.")
     if results.get("semfuse_status"):
         L.append(f"**semfuse: {results['semfuse_status']}**")
     L.append("")
@@ -659,7 +669,7 @@ def run(a):
                     any_failed = True
                     print(f"  {e:18} run {r + 1}: FAILED: {rec['error']}", flush=True)
         ds["runs"] = runs
-        ds["summary"] = {e: summarize(runs[e]) for e in a.engines}
+        ds["summary"] = {e: summarize(runs[e], a.idle_limit) for e in a.engines}
         S = ds["summary"]
         if S.get("open3d-legacy", {}).get("ok") and not results["machine"].get("open3d_threads"):
             results["machine"]["open3d_threads"] = S["open3d-legacy"].get("threads")

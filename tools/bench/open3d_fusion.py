@@ -143,6 +143,8 @@ def tensor_block_capacity(frames, K, a, np, o3d, o3c):
                             f"got {depth.dtype} with shape {depth.shape}")
         depth = depth.copy()
         depth[depth < a.depth_min * a.depth_scale] = 0
+        if not np.any((depth > 0) & (depth <= a.depth_max * a.depth_scale)):
+            continue  # skipped in the timed run too: no depth in range
         coords = probe.compute_unique_block_coordinates(
             o3d.t.geometry.Image(o3c.Tensor(depth)), intrinsic_t,
             o3c.Tensor(np.linalg.inv(pose), dtype=o3c.float64),
@@ -222,6 +224,7 @@ def run(a):
         raise UserError(f"cannot create output folder {a.out}: {e}")
     mesh_path = os.path.join(a.out, "mesh.ply")
     depth_min_units = a.depth_min * a.depth_scale
+    depth_max_units = a.depth_max * a.depth_scale
     sdf_trunc = a.trunc_voxels * a.voxel_size
 
     sizing = None
@@ -301,6 +304,11 @@ def run(a):
         extrinsic = np.linalg.inv(pose)
         depth = depth.copy()
         depth[depth < depth_min_units] = 0
+        if not np.any((depth > 0) & (depth <= depth_max_units)):
+            # Open3D's tensor path raises "No block is touched" on such a frame
+            skipped.append(idx)
+            decode_ms.append((time.perf_counter() - t0) * 1e3)
+            continue
         if a.method == "legacy":
             if intrinsic is None:
                 intrinsic = o3d.camera.PinholeCameraIntrinsic(size[1], size[0], fx, fy, cx, cy)
@@ -327,7 +335,8 @@ def run(a):
         max_threads = max(max_threads, observed_threads() or 0)
 
     if not integrate_ms:
-        raise UserError(f"no frame of {a.scan} has a finite pose; nothing to integrate")
+        raise UserError(f"no frame of {a.scan} has a finite pose and depth within "
+                        f"{a.depth_min:g}..{a.depth_max:g} m; nothing to integrate")
 
     if a.method == "tensor":
         buf, found = vbg.hashmap().find(dummy_key)
@@ -357,6 +366,10 @@ def run(a):
         n_triangles = int(mesh.triangle.indices.shape[0]) if "indices" in mesh.triangle else 0
     mesh_ms = (t2 - t0) * 1e3
     max_threads = max(max_threads, observed_threads() or 0)
+
+    if n_triangles == 0:
+        raise UserError("the extracted mesh is empty (no surface within the depth range?); "
+                        "Open3D cannot write an empty PLY")
 
     # ---- write ----
     t0 = time.perf_counter()
@@ -441,6 +454,10 @@ def main(argv=None):
     except UserError as e:
         print(f"open3d_fusion: error: {e}", file=sys.stderr)
         return 2
+    except RuntimeError as e:  # Open3D reports its errors as RuntimeError
+        msg = re.sub(r"\x1b\[[0-9;]*m", "", str(e)).strip()
+        print(f"open3d_fusion: Open3D failed: {msg}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("open3d_fusion: interrupted", file=sys.stderr)
         return 130

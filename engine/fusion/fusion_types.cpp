@@ -1,0 +1,62 @@
+#include "engine/fusion/fusion_types.h"
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "engine/map/map_types.h"
+
+namespace semfuse::engine {
+namespace {
+
+void require(bool ok, const std::string& what) {
+  if (!ok) throw std::invalid_argument(what);
+}
+
+}  // namespace
+
+void TsdfParams::validate() const {
+  require(voxel_size >= 0.005f && voxel_size <= 0.1f,
+          "voxel size " + std::to_string(voxel_size) + " m is outside 0.005 .. 0.1 m");
+  require(truncation_voxels >= 1.0f && truncation_voxels <= 16.0f,
+          "truncation of " + std::to_string(truncation_voxels) + " voxels is outside 1 .. 16");
+  require(depth_min > 0.0f && depth_max > depth_min,
+          "depth range " + std::to_string(depth_min) + " .. " + std::to_string(depth_max) + " m is empty");
+  require(max_weight >= 1.0f, "the weight cap must be at least 1");
+}
+
+GpuFrameParams make_frame_params(const FusionFrame& frame, const TsdfParams& params, uint32_t pass_id,
+                                 uint32_t table_capacity) {
+  GpuFrameParams p{};
+  const Eigen::Matrix4d& c2w = frame.camera_to_world;
+  Eigen::Matrix4d w2c = Eigen::Matrix4d::Identity();
+  // Rigid inverse: exact transpose of the rotation rather than a general inverse.
+  w2c.topLeftCorner<3, 3>() = c2w.topLeftCorner<3, 3>().transpose();
+  w2c.topRightCorner<3, 1>() = -w2c.topLeftCorner<3, 3>() * c2w.topRightCorner<3, 1>();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 4; ++c) {
+      p.world_to_camera[r * 4 + c] = static_cast<float>(w2c(r, c));
+      p.camera_to_world[r * 4 + c] = static_cast<float>(c2w(r, c));
+    }
+  }
+  p.fx = frame.intrinsics.fx;
+  p.fy = frame.intrinsics.fy;
+  p.cx = frame.intrinsics.cx;
+  p.cy = frame.intrinsics.cy;
+  p.width = frame.width;
+  p.height = frame.height;
+  p.depth_unit = frame.depth_unit;
+  p.depth_min = params.depth_min;
+  p.depth_max = params.depth_max;
+  p.voxel_size = params.voxel_size;
+  p.truncation = params.truncation();
+  p.inv_block_size = 1.0f / (static_cast<float>(kBlockSide) * params.voxel_size);
+  p.max_weight = params.max_weight;
+  p.pass_id = pass_id;
+  p.has_color = frame.rgb != nullptr ? 1u : 0u;
+  p.table_capacity = table_capacity;
+  return p;
+}
+
+}  // namespace semfuse::engine

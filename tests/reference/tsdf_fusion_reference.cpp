@@ -1,0 +1,144 @@
+#include "tests/reference/tsdf_fusion_reference.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace semfuse::reference {
+namespace {
+
+using Vec3 = std::array<float, 3>;
+
+Vec3 transform_point(const float m[12], const Vec3& p) {
+  Vec3 out;
+  for (int r = 0; r < 3; ++r) {
+    out[r] = m[r * 4 + 0] * p[0] + m[r * 4 + 1] * p[1] + m[r * 4 + 2] * p[2] + m[r * 4 + 3];
+  }
+  return out;
+}
+
+float depth_at(const engine::FusionFrame& frame, float depth_unit, uint32_t u, uint32_t v) {
+  return static_cast<float>(frame.depth[v * frame.width + u]) * depth_unit;
+}
+
+}  // namespace
+
+TsdfFusionReference::TsdfFusionReference(const engine::TsdfParams& params) : params_(params) {
+  volume_.voxel_size = params.voxel_size;
+}
+
+void TsdfFusionReference::touch_ray_blocks(const engine::GpuFrameParams& p, const engine::FusionFrame& frame,
+                                           uint32_t u, uint32_t v) {
+  const float d = depth_at(frame, p.depth_unit, u, v);
+  if (d < p.depth_min || d > p.depth_max) return;
+  const float rx = (static_cast<float>(u) - p.cx) / p.fx;
+  const float ry = (static_cast<float>(v) - p.cy) / p.fy;
+  const float z0 = std::max(d - p.truncation, 1e-3f);
+  const float z1 = d + p.truncation;
+  const Vec3 a = transform_point(p.camera_to_world, {rx * z0, ry * z0, z0});
+  const Vec3 b = transform_point(p.camera_to_world, {rx * z1, ry * z1, z1});
+  Vec3 ga, gb, dir;
+  for (int k = 0; k < 3; ++k) {
+    ga[k] = a[k] * p.inv_block_size;
+    gb[k] = b[k] * p.inv_block_size;
+    dir[k] = gb[k] - ga[k];
+  }
+  std::array<int, 3> cell, last, step;
+  Vec3 t_max, t_delta;
+  for (int k = 0; k < 3; ++k) {
+    cell[k] = static_cast<int>(std::floor(ga[k]));
+    last[k] = static_cast<int>(std::floor(gb[k]));
+    step[k] = dir[k] > 0.0f ? 1 : (dir[k] < 0.0f ? -1 : 0);
+    if (dir[k] > 0.0f) {
+      t_max[k] = (std::floor(ga[k]) + 1.0f - ga[k]) / dir[k];
+      t_delta[k] = 1.0f / dir[k];
+    } else if (dir[k] < 0.0f) {
+      t_max[k] = (ga[k] - std::floor(ga[k])) / -dir[k];
+      t_delta[k] = 1.0f / -dir[k];
+    } else {
+      t_max[k] = 2.0f;
+      t_delta[k] = 2.0f;
+    }
+  }
+  for (int i = 0; i < 32; ++i) {
+    const BlockCoord c{cell[0], cell[1], cell[2]};
+    touched_.insert(c);
+    volume_.blocks.try_emplace(c);  // a new block: every voxel unobserved
+    if (cell == last) return;
+    const int axis = (t_max[0] <= t_max[1] && t_max[0] <= t_max[2]) ? 0 : (t_max[1] <= t_max[2] ? 1 : 2);
+    if (t_max[axis] > 1.0f) return;
+    cell[axis] += step[axis];
+    t_max[axis] += t_delta[axis];
+  }
+}
+
+void TsdfFusionReference::integrate_block(const engine::GpuFrameParams& p, const engine::FusionFrame& frame,
+                                          const BlockCoord& b, Block& block) {
+  for (int z = 0; z < kBlockSide; ++z) {
+    for (int y = 0; y < kBlockSide; ++y) {
+      for (int x = 0; x < kBlockSide; ++x) {
+        const int g[3] = {b.x * kBlockSide + x, b.y * kBlockSide + y, b.z * kBlockSide + z};
+        const Vec3 pw = {static_cast<float>(g[0]) * p.voxel_size, static_cast<float>(g[1]) * p.voxel_size,
+                         static_cast<float>(g[2]) * p.voxel_size};
+        const Vec3 c = transform_point(p.world_to_camera, pw);
+        if (c[2] <= 0.0f) continue;
+        const float u = p.fx * (c[0] / c[2]) + p.cx;
+        const float v = p.fy * (c[1] / c[2]) + p.cy;
+        const float ur = std::floor(u + 0.5f);
+        const float vr = std::floor(v + 0.5f);
+        if (ur < 0.0f || vr < 0.0f || ur >= static_cast<float>(p.width) || vr >= static_cast<float>(p.height)) {
+          continue;
+        }
+        const uint32_t ui = static_cast<uint32_t>(ur);
+        const uint32_t vi = static_cast<uint32_t>(vr);
+        const float d = depth_at(frame, p.depth_unit, ui, vi);
+        if (d < p.depth_min || d > p.depth_max) continue;
+        const float sdf = d - c[2];
+        if (sdf < -p.truncation) continue;
+        const float tsdf = std::min(1.0f, sdf / p.truncation);
+
+        Voxel& vox = block[local_index(x, y, z)];
+        const float w = vox.weight;
+        const float nw = w + 1.0f;
+        vox.tsdf = (vox.tsdf * w + tsdf) / nw;
+        if (frame.rgb) {
+          const uint8_t* rgb = frame.rgb + 3 * (static_cast<size_t>(vi) * p.width + ui);
+          for (int k = 0; k < 3; ++k) {
+            const float blended = (static_cast<float>(vox.color[k]) * w + static_cast<float>(rgb[k])) / nw;
+            vox.color[k] = static_cast<uint8_t>(std::clamp(std::nearbyint(blended), 0.0f, 255.0f));
+          }
+        }
+        vox.weight = std::min(nw, p.max_weight);
+      }
+    }
+  }
+}
+
+void TsdfFusionReference::integrate(const engine::FusionFrame& frame) {
+  const engine::GpuFrameParams p = engine::make_frame_params(frame, params_, 0, 0);
+  touched_.clear();
+  for (uint32_t v = 0; v < frame.height; ++v) {
+    for (uint32_t u = 0; u < frame.width; ++u) touch_ray_blocks(p, frame, u, v);
+  }
+  for (const BlockCoord& b : touched_) integrate_block(p, frame, b, volume_.blocks.at(b));
+  ++frames_;
+  if (params_.gc_every_frames > 0 && frames_ % params_.gc_every_frames == 0) collect_garbage();
+}
+
+size_t TsdfFusionReference::collect_garbage() {
+  size_t freed = 0;
+  for (auto it = volume_.blocks.begin(); it != volume_.blocks.end();) {
+    const bool holds_surface = std::any_of(it->second.begin(), it->second.end(), [](const Voxel& v) {
+      return v.weight > 0.0f && std::abs(v.tsdf) < 1.0f;
+    });
+    if (holds_surface) {
+      ++it;
+    } else {
+      it = volume_.blocks.erase(it);
+      ++freed;
+    }
+  }
+  return freed;
+}
+
+}  // namespace semfuse::reference

@@ -1,0 +1,41 @@
+#pragma once
+// Plain CPU TSDF fusion, the twin of engine/fusion: the same block
+// allocation (3-D DDA along each ray's truncation band), the same projective
+// update, the same garbage collection, written as loops over std::map blocks.
+// It computes with the engine's own frame constants (make_frame_params) and
+// the same float operations in the same order, so on lavapipe the two agree
+// bit for bit.
+
+#include <cstddef>
+#include <set>
+
+#include "engine/fusion/fusion_types.h"
+#include "tests/reference/sparse_volume.h"
+
+namespace semfuse::reference {
+
+class TsdfFusionReference {
+ public:
+  explicit TsdfFusionReference(const engine::TsdfParams& params);
+
+  void integrate(const engine::FusionFrame& frame);
+  // Frees blocks with no observed voxel inside the band; returns how many.
+  size_t collect_garbage();
+
+  const SparseVolume& volume() const { return volume_; }
+  // Blocks the last frame's rays touched.
+  const std::set<BlockCoord, BlockCoordLess>& last_touched() const { return touched_; }
+
+ private:
+  void touch_ray_blocks(const engine::GpuFrameParams& p, const engine::FusionFrame& frame, uint32_t u,
+                        uint32_t v);
+  void integrate_block(const engine::GpuFrameParams& p, const engine::FusionFrame& frame, const BlockCoord& b,
+                       Block& block);
+
+  engine::TsdfParams params_;
+  SparseVolume volume_;
+  std::set<BlockCoord, BlockCoordLess> touched_;
+  uint32_t frames_ = 0;
+};
+
+}  // namespace semfuse::reference
