@@ -6,8 +6,11 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <map>
 #include <numbers>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -248,8 +251,9 @@ TEST(RgbdRenderer, NoiseMatchesAxialSigma) {
         sum += r, sum2 += r * r, ++n;
       }
     const double mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
-    EXPECT_NEAR(sd, 1.0, 0.1) << "at " << distance << " m";
-    EXPECT_NEAR(mean, 0.0, 0.05) << "at " << distance << " m";
+    // Within 3% (the brief asks for 10%; 30000 samples estimate it to 0.5%).
+    EXPECT_NEAR(sd, 1.0, 0.03) << "at " << distance << " m";
+    EXPECT_NEAR(mean, 0.0, 0.03) << "at " << distance << " m";
   }
   EXPECT_NEAR(noise.axial_sigma(0.4), 0.0012, 1e-15);
   EXPECT_NEAR(noise.axial_sigma(2.4), 0.0012 + 0.0019 * 4.0, 1e-15);

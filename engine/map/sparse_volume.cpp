@@ -227,6 +227,47 @@ void SparseVolume::note_inserted(uint32_t new_entries) {
 
 void SparseVolume::note_freed(uint32_t freed_blocks) { live_blocks_ -= freed_blocks; }
 
+void SparseVolume::write_blocks(const std::vector<DownloadedBlock>& blocks) {
+  if (blocks.empty()) return;
+  const uint32_t n = static_cast<uint32_t>(blocks.size());
+  std::vector<int32_t> keys(4 * size_t(n));
+  for (uint32_t i = 0; i < n; ++i) {
+    keys[4 * i] = blocks[i].coord.x;
+    keys[4 * i + 1] = blocks[i].coord.y;
+    keys[4 * i + 2] = blocks[i].coord.z;
+    keys[4 * i + 3] = 0;
+  }
+  reserve_table_entries(n);
+  vk::Buffer key_buffer(*context_, keys.size() * sizeof(int32_t), vk::MemoryUse::Device, "write keys");
+  vk::upload(*context_, key_buffer, keys.data(), keys.size() * sizeof(int32_t));
+  vk::Buffer entries(*context_, n * sizeof(int32_t), vk::MemoryUse::Device, "write entries");
+  vk::Buffer slots(*context_, n * sizeof(uint32_t), vk::MemoryUse::Readback, "write slots");
+  vk::CommandRecorder rec(*context_, 0);
+  rec.begin();
+  record_reset_pass_counters(rec);
+  rec.barrier();
+  record_insert_keys(rec, key_buffer, n, entries);
+  record_counters_readback(rec);
+  rec.submit_and_wait();
+  const MapCounters c = last_counters();
+  if (c.probe_overflows != 0 || c.out_of_range != 0) {
+    throw std::runtime_error("write_blocks: " + std::to_string(c.out_of_range) + " block coordinates out of range, " +
+                             std::to_string(c.probe_overflows) + " inserts over the probe limit");
+  }
+  note_inserted(c.new_count);
+  reserve_free_blocks(c.new_count, c.free_count);
+  rec.begin();
+  record_assign_pending(rec, c.new_count);
+  record_find_keys(rec, key_buffer, n, slots);
+  rec.host_barrier();
+  rec.submit_and_wait();
+  slots.invalidate();
+  for (uint32_t i = 0; i < n; ++i) {
+    if (blocks[i].voxels.size() != kBlockVoxels) throw std::invalid_argument("write_blocks: a block needs 512 voxels");
+    voxels_.write(slots.data<uint32_t>()[i], blocks[i].voxels.data(), 1);
+  }
+}
+
 std::vector<std::pair<BlockCoord, uint32_t>> SparseVolume::download_block_slots() const {
   std::vector<HashEntry> entries(table_capacity_);
   vk::download(*context_, table_, entries.data(), entries.size() * sizeof(HashEntry));

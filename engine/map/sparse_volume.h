@@ -87,6 +87,10 @@ class SparseVolume {
   uint64_t device_bytes() const;
   uint64_t memory_budget() const { return budget_; }
 
+  // Allocates the given blocks (where new) and overwrites their voxels: how
+  // tests and tools build a volume from known TSDF values. Device must be idle.
+  void write_blocks(const std::vector<DownloadedBlock>& blocks);
+
   // All allocated blocks with their voxels (device must be idle).
   std::vector<DownloadedBlock> download_blocks() const;
   // Every live (coordinate, slot) pair, read from the hash table.

@@ -293,43 +293,59 @@ def summarize(records, idle_limit):
     per_run = {}
 
     def med(f, key=None):
+        """Median of f(run) over the runs used; key: also keep the per-run values."""
         vals = []
         for r in ok:
             try:
                 v = f(r)
-            except (KeyError, TypeError):
+            except (KeyError, TypeError, ZeroDivisionError):
                 v = None
             vals.append(None if v is None else float(v))
         if key:
             per_run[key] = vals
         return median_or_none(vals)
 
-    rep = lambda r: r["report"]  # noqa: E731
+    def rep(r, *path):
+        v = r["report"]
+        for k in path:
+            v = v[k]
+        return v
+
+    def opt(r, *path):
+        try:
+            return rep(r, *path)
+        except (KeyError, TypeError):
+            return None
+
+    def per_mib(path):
+        return lambda r: rep(r, *path) / 2 ** 20
+
+    first = ok[0]
     s = {
         "ok": True, "runs": len(ok), "quiet_runs": len(quiet), "successful_runs": len(ok_all),
         "failed_runs": len(records) - len(ok_all),
-        "frames_total": int(rep(ok[0])["frames"]["total"]),
-        "frames_integrated": rep(ok[0])["frames"].get("integrated"),
-        "integrate_median_ms": med(key="integrate_median_ms", f=lambda r: rep(r)["timings_ms"]["integrate"]["median"]),
-        "integrate_total_ms": med(key="integrate_total_ms", f=lambda r: rep(r)["timings_ms"]["integrate"]["total"]),
-        "decode_median_ms": med(lambda r: rep(r)["timings_ms"]["decode"]["median"]),
-        "mesh_ms": med(key="mesh_ms", f=lambda r: rep(r)["timings_ms"]["mesh"]["total"]),
-        "write_ms": med(lambda r: rep(r)["timings_ms"]["write"]["total"]),
-        "end_to_end_ms": med(key="end_to_end_ms", f=lambda r: rep(r)["timings_ms"]["end_to_end"]["total"]),
-        "fps": med(lambda r: rep(r)["frames"]["total"] / (rep(r)["timings_ms"]["end_to_end"]["total"] / 1e3)),
-        "peak_rss_mib": med(key="peak_rss_mib", f=lambda r: r["peak_rss_bytes_wait4"] / 2 ** 20),
-        "reported_peak_host_mib": med(lambda r: rep(r)["memory"]["peak_host_bytes"] / 2 ** 20),
-        "reported_peak_device_mib": med(lambda r: rep(r)["memory"]["peak_device_bytes"] / 2 ** 20),
+        "frames_total": int(rep(first, "frames", "total")),
+        "frames_integrated": opt(first, "frames", "integrated"),
+        "integrate_median_ms": med(lambda r: rep(r, "timings_ms", "integrate", "median"), "integrate_median_ms"),
+        "integrate_total_ms": med(lambda r: rep(r, "timings_ms", "integrate", "total"), "integrate_total_ms"),
+        "decode_median_ms": med(lambda r: rep(r, "timings_ms", "decode", "median")),
+        "mesh_ms": med(lambda r: rep(r, "timings_ms", "mesh", "total"), "mesh_ms"),
+        "write_ms": med(lambda r: rep(r, "timings_ms", "write", "total")),
+        "end_to_end_ms": med(lambda r: rep(r, "timings_ms", "end_to_end", "total"), "end_to_end_ms"),
+        "fps": med(lambda r: rep(r, "frames", "total") / (rep(r, "timings_ms", "end_to_end", "total") / 1e3)),
+        "peak_rss_mib": med(lambda r: r["peak_rss_bytes_wait4"] / 2 ** 20, "peak_rss_mib"),
+        "reported_peak_host_mib": med(per_mib(("memory", "peak_host_bytes"))),
+        "reported_peak_device_mib": med(per_mib(("memory", "peak_device_bytes"))),
+        "rss_after_import_mib": med(per_mib(("memory", "host_bytes_after_import"))),
         "wall_s": med(lambda r: r["wall_s"]),
         "background_cores_max": max((r["load"].get("background_cores") or 0.0) for r in ok),
-        "vertices": rep(ok[0])["mesh"].get("vertices"),
-        "triangles": rep(ok[0])["mesh"].get("triangles"),
-        "device": rep(ok[0]).get("device"),
-        "mesh_path": os.path.join(ok[0]["out_dir"], "mesh.ply"),
+        "vertices": opt(first, "mesh", "vertices"),
+        "triangles": opt(first, "mesh", "triangles"),
+        "device": opt(first, "device"),
+        "threads": opt(first, "open3d", "threads", "observed_max"),
+        "mesh_path": os.path.join(first["out_dir"], "mesh.ply"),
+        "per_run": per_run,
     }
-    s["per_run"] = per_run
-    if "open3d" in rep(ok[0]):
-        s["threads"] = rep(ok[0])["open3d"]["threads"].get("observed_max")
     return s
 
 
@@ -411,6 +427,10 @@ def dataset_markdown(ds, a):
             fnum(s["decode_median_ms"]), fnum(s["wall_s"]), fnum(s["background_cores_max"]),
             ri, rm, dist, str(s["vertices"])]) + " |")
     L.append("")
+    for e in ENGINES:
+        if e in S and S[e]["ok"] and S[e]["frames_total"] != ds["frames"]:
+            L.append(f"**Note: {e} reports {S[e]['frames_total']} frames, the scan has {ds['frames']}.**")
+            L.append("")
     busy = [s["background_cores_max"] for s in S.values() if s["ok"]]
     if busy and max(busy) > a.idle_limit:
         L.append(f"**Warning: other processes kept up to {max(busy):.2f} of {os.cpu_count()} cores busy "
@@ -435,6 +455,11 @@ def dataset_markdown(ds, a):
             L.append(f"**semfuse failed, no ratios.** Fastest Open3D CPU path: integration {fi} "
                      f"({o3d_ok[fi]['integrate_median_ms']:.2f} ms/frame median), meshing {fm} "
                      f"({o3d_ok[fm]['mesh_ms']:.1f} ms).")
+        base = [f"{e} {o3d_ok[e]['rss_after_import_mib']:.0f}" for e in ENGINES
+                if e in o3d_ok and o3d_ok[e].get("rss_after_import_mib")]
+        if base:
+            L.append("Open3D's peak RSS includes the Python + Open3D import; RSS right after the import (MiB): "
+                     + ", ".join(base) + ".")
         vs_legacy = []
         for e in ENGINES[2:]:
             d = ds.get("distances", {}).get(e, {}).get("vs_legacy")
@@ -664,7 +689,8 @@ def run(a):
                     t = rec["report"]["timings_ms"]
                     print(f"  {e:18} run {r + 1}: integrate median {float(t['integrate']['median']):8.2f} ms, "
                           f"mesh {float(t['mesh']['total']):8.1f} ms, end-to-end "
-                          f"{float(t['end_to_end']['total']):9.1f} ms, wall {rec['wall_s']:6.2f} s", flush=True)
+                          f"{float(t['end_to_end']['total']):9.1f} ms, wall {rec['wall_s']:6.2f} s, other load "
+                          f"{rec['load'].get('background_cores', float('nan')):.2f} cores", flush=True)
                 else:
                     any_failed = True
                     print(f"  {e:18} run {r + 1}: FAILED: {rec['error']}", flush=True)

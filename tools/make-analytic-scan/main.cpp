@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <future>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
@@ -151,8 +152,8 @@ int main(int argc, char** argv) {
     const DepthNoise noise = args.noise ? DepthNoise::kinect_like() : DepthNoise{};
     const auto poses = handheld_trajectory(*scene, args.frames, args.seed);
 
-    // The description first (so the folder says what it is meant to be),
-    // written last would be just as atomic; frames follow one by one.
+    // What the folder holds, so a scorer can rebuild the exact scene; then
+    // the frames one by one, each file written whole or not at all.
     nlohmann::json meta = {{"scene", args.scene},     {"frames", args.frames}, {"width", args.width},
                            {"height", args.height},   {"hfov_deg", args.hfov}, {"noise", args.noise},
                            {"seed", args.seed},       {"depth_shift", 1000},   {"generator", "semfuse-make-analytic-scan"}};
@@ -162,19 +163,29 @@ int main(int argc, char** argv) {
     const bool tty = isatty(STDERR_FILENO) != 0;
     const int every = std::max(1, args.frames / 10);
     const auto start = std::chrono::steady_clock::now();
+    // Frame i is encoded and written on a second thread while frame i + 1
+    // renders; files still appear in order and an error stops the run.
+    std::future<void> writing;
+    auto report = [&](int done) {
+      if (args.quiet || !(tty || done % every == 0 || done == args.frames)) return;
+      const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double fps = done / std::max(secs, 1e-9);
+      std::fprintf(stderr, "%sframe %d/%d  %.1f fps  ETA %.0f s%s", tty ? "\r" : "", done, args.frames, fps,
+                   (args.frames - done) / fps, tty && done < args.frames ? "" : "\n");
+      std::fflush(stderr);
+    };
     for (int i = 0; i < args.frames; ++i) {
-      const RgbdFrame f = render_rgbd(*scene, camera, poses[static_cast<size_t>(i)], noise,
-                                      frame_seed(args.seed, static_cast<uint64_t>(i)));
-      write_frame(args.out, i, f);
-      const int done = i + 1;
-      if (!args.quiet && (tty || done % every == 0 || done == args.frames)) {
-        const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        const double fps = done / std::max(secs, 1e-9);
-        std::fprintf(stderr, "%sframe %d/%d  %.1f fps  ETA %.0f s%s", tty ? "\r" : "", done, args.frames, fps,
-                     (args.frames - done) / fps, tty && done < args.frames ? "" : "\n");
-        std::fflush(stderr);
+      RgbdFrame f = render_rgbd(*scene, camera, poses[static_cast<size_t>(i)], noise,
+                                frame_seed(args.seed, static_cast<uint64_t>(i)));
+      if (writing.valid()) {
+        writing.get();
+        report(i);
       }
+      writing = std::async(std::launch::async,
+                           [&out = args.out, i, frame = std::move(f)]() { write_frame(out, i, frame); });
     }
+    writing.get();
+    report(args.frames);
     if (!args.quiet) {
       const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       std::fprintf(stderr, "wrote %d frames of %s (%dx%d, noise %d) to %s in %.1f s\n", args.frames,
