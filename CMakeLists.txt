@@ -28,6 +28,8 @@ semfuse_add_shaders(semfuse_shaders "${PROJECT_SOURCE_DIR}/shaders")
 
 add_subdirectory(engine)
 add_subdirectory(host)
+# The CPU references also build the analytic scenes the tools write out.
+add_subdirectory(tests/reference)
 add_subdirectory(tools)
 
 option(SEMFUSE_BUILD_TESTS "Build the GoogleTest suite" ON)

@@ -5,12 +5,6 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-file(GLOB reference_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/reference/*.cpp")
-add_library(semfuse_reference STATIC ${reference_sources})
-target_include_directories(semfuse_reference PUBLIC "${PROJECT_SOURCE_DIR}")
-target_link_libraries(semfuse_reference PUBLIC semfuse_engine ${OpenCV_LIBS})
-target_include_directories(semfuse_reference SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-
 add_library(semfuse_test_support STATIC support/test_main.cpp support/gpu.cpp)
 target_link_libraries(semfuse_test_support PUBLIC semfuse_engine GTest::gtest)
 

@@ -1,2 +1,49 @@
+// semfuse: RGB-D scans in, labelled meshes out, on any Vulkan device.
 #include <cstdio>
-int main() { std::puts("semfuse"); return 0; }
+#include <cstring>
+#include <exception>
+#include <string>
+
+#include "engine/vk/error.h"
+#include "host/cli/args.h"
+#include "host/cli/commands.h"
+#include "host/scan/scan_source.h"
+#include "host/version.h"
+
+namespace {
+
+constexpr const char* kUsage = R"(usage: semfuse COMMAND [options]
+
+commands:
+  reconstruct SCAN -o OUT   fuse a scan's RGB-D frames and write a mesh
+
+Run `semfuse COMMAND --help` for a command's options.
+)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
+    std::fputs(kUsage, argc < 2 ? stderr : stdout);
+    return argc < 2 ? 2 : 0;
+  }
+  if (std::strcmp(argv[1], "--version") == 0) {
+    std::printf("semfuse %s\n", semfuse::host::kVersion);
+    return 0;
+  }
+  const std::string command = argv[1];
+  try {
+    if (command == "reconstruct") return semfuse::host::reconstruct_command(argc, argv);
+    std::fprintf(stderr, "semfuse: unknown command '%s'\n%s", command.c_str(), kUsage);
+    return 2;
+  } catch (const semfuse::host::UsageError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 2;
+  } catch (const semfuse::host::ScanError& e) {
+    std::fprintf(stderr, "semfuse: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "semfuse: %s\n", e.what());
+    return 1;
+  }
+}

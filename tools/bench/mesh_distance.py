@@ -12,6 +12,10 @@ Reported, per direction and together:
               with the fraction of vertices that passed
   symmetric   (mean A->B + mean B->A) / 2, likewise for the others
 
+Before measuring, coincident vertices of each mesh are merged and zero-area
+triangles dropped (the surface is unchanged; the vertex counts reported are
+those after merging).
+
 Vertices of one mesh in regions that the other mesh does not cover (its
 reconstruction saw less, or cut those parts off) have large distances and
 inflate the plain mean. The median and mean_within are robust to that; the
@@ -40,6 +44,15 @@ def _load(path, o3d, np):
         raise UserError(f"{path}: no vertices (not a mesh Open3D can read?)")
     if len(mesh.triangles) == 0:
         raise UserError(f"{path}: has vertices but no triangles")
+    # Merging coincident vertices and dropping zero-area triangles leaves the
+    # surface unchanged; Debian's Open3D 0.16 (built with assert() on) aborts in
+    # RaycastingScene.compute_distance (Eigen AlignedVector3 `w()==0`
+    # assertion) on some marching-cubes meshes with degenerate triangles.
+    mesh.remove_duplicated_vertices()
+    mesh.remove_degenerate_triangles()
+    mesh.remove_unreferenced_vertices()
+    if len(mesh.triangles) == 0:
+        raise UserError(f"{path}: only degenerate triangles")
     verts = np.asarray(mesh.vertices, dtype=np.float32)
     tris = np.asarray(mesh.triangles, dtype=np.uint32)
     if not np.all(np.isfinite(verts)):

@@ -1,0 +1,9 @@
+#pragma once
+// The semfuse subcommands. Each returns the process exit code and prints
+// its own --help.
+
+namespace semfuse::host {
+
+int reconstruct_command(int argc, char** argv);
+
+}  // namespace semfuse::host

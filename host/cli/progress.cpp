@@ -1,0 +1,41 @@
+#include "host/cli/progress.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+
+namespace semfuse::host {
+
+Progress::Progress(std::string what, bool quiet)
+    : what_(std::move(what)),
+      quiet_(quiet),
+      terminal_(isatty(STDERR_FILENO) != 0),
+      start_(std::chrono::steady_clock::now()),
+      last_print_(start_) {}
+
+void Progress::update(size_t done, size_t total) {
+  if (quiet_ || total == 0) return;
+  const auto now = std::chrono::steady_clock::now();
+  const double seconds = std::chrono::duration<double>(now - start_).count();
+  const double rate = seconds > 0 ? done / seconds : 0.0;
+  const double eta = rate > 0 ? (total - done) / rate : 0.0;
+  if (terminal_) {
+    if (done != total && now - last_print_ < std::chrono::milliseconds(200)) return;
+    std::fprintf(stderr, "\r%s %zu/%zu frames  %.1f fps  ETA %.0f s   ", what_.c_str(), done, total, rate, eta);
+    printed_ = true;
+  } else {
+    const size_t decile = done * 10 / total;
+    if (decile == last_decile_ && done != total) return;
+    if (decile == last_decile_ && printed_) return;
+    std::fprintf(stderr, "%s %zu/%zu frames (%.1f fps, ETA %.0f s)\n", what_.c_str(), done, total, rate, eta);
+    last_decile_ = decile;
+    printed_ = true;
+  }
+  last_print_ = now;
+}
+
+void Progress::finish() {
+  if (!quiet_ && terminal_ && printed_) std::fprintf(stderr, "\n");
+}
+
+}  // namespace semfuse::host

@@ -1,0 +1,26 @@
+#pragma once
+// Progress of long work on stderr: a live line (done/total, rate, ETA) on a
+// terminal, a plain line every 10% otherwise, nothing with --quiet.
+
+#include <chrono>
+#include <string>
+
+namespace semfuse::host {
+
+class Progress {
+ public:
+  Progress(std::string what, bool quiet);
+  void update(size_t done, size_t total);
+  void finish();
+
+ private:
+  std::string what_;
+  bool quiet_;
+  bool terminal_;
+  std::chrono::steady_clock::time_point start_;
+  std::chrono::steady_clock::time_point last_print_;
+  size_t last_decile_ = 0;
+  bool printed_ = false;
+};
+
+}  // namespace semfuse::host

@@ -1,0 +1,156 @@
+// semfuse reconstruct SCAN -o OUT: fuse a scan's RGB-D frames into a TSDF
+// volume on the GPU, mesh it, write OUT/mesh.ply and OUT/report.json.
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "engine/vk/context.h"
+#include "host/cli/args.h"
+#include "host/cli/commands.h"
+#include "host/cli/interrupt.h"
+#include "host/cli/progress.h"
+#include "host/io/atomic_file.h"
+#include "host/io/ply_writer.h"
+#include "host/pipeline/reconstruction.h"
+#include "host/version.h"
+
+namespace semfuse::host {
+namespace {
+
+constexpr const char* kUsage = R"(usage: semfuse reconstruct SCAN -o OUT [options]
+
+Fuses the RGB-D frames of SCAN into a sparse TSDF volume on the GPU and
+extracts a coloured triangle mesh. Writes OUT/mesh.ply and OUT/report.json
+(parameters, device, frame counts, timings, mesh size, peak memory).
+
+SCAN is a folder of frame-NNNNNN.depth.png, frame-NNNNNN.color.png|jpg,
+frame-NNNNNN.pose.txt (camera-to-world) and intrinsics.K.txt.
+
+options:
+  -o, --output DIR       output folder (created if needed)
+  --voxel-size M         voxel edge in metres, 0.005 .. 0.1 (default 0.02)
+  --trunc-voxels N       truncation band half-width in voxels, 1 .. 16 (default 4)
+  --depth-min M          ignore depth below M metres (default 0.1)
+  --depth-max M          ignore depth above M metres (default 4.0)
+  --max-weight W         cap on a voxel's running-average weight (default 128)
+  --gc-every N           free blocks without surface every N frames, 0 = never (default 32)
+  --max-memory SIZE      GPU memory budget for the volume, e.g. 2G or 512M
+                         (default: 3/4 of the device's memory)
+  --frames START:END:STEP  which frames to use (default: all)
+  --decode-threads N     frames decoded ahead in parallel (default 2)
+  --quiet                no progress output
+  -h, --help             this help
+
+Environment: SEMFUSE_DEVICE=<index|name> picks the Vulkan device.
+)";
+
+uint64_t peak_host_bytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<uint64_t>(usage.ru_maxrss) * 1024;
+}
+
+}  // namespace
+
+int reconstruct_command(int argc, char** argv) {
+  const auto start = std::chrono::steady_clock::now();
+  std::string output, voxel_size = "0.02", trunc = "4", depth_min = "0.1", depth_max = "4.0", max_weight = "128",
+                      gc_every = "32", max_memory, frames, decode_threads = "2";
+  bool quiet = false, help = false;
+  ArgParser args("semfuse reconstruct");
+  args.option("--output", &output);
+  args.option("--voxel-size", &voxel_size);
+  args.option("--trunc-voxels", &trunc);
+  args.option("--depth-min", &depth_min);
+  args.option("--depth-max", &depth_max);
+  args.option("--max-weight", &max_weight);
+  args.option("--gc-every", &gc_every);
+  args.option("--max-memory", &max_memory);
+  args.option("--frames", &frames);
+  args.option("--decode-threads", &decode_threads);
+  args.flag("--quiet", &quiet);
+  args.flag("--help", &help);
+  args.parse(argc, argv, 2);
+  if (help) {
+    std::fputs(kUsage, stdout);
+    return 0;
+  }
+  if (args.positionals().size() != 1) throw UsageError("semfuse reconstruct: expected one SCAN (see --help)");
+  if (output.empty()) throw UsageError("semfuse reconstruct: -o OUT is required (see --help)");
+  const std::filesystem::path scan_path = args.positionals()[0];
+  const std::filesystem::path out_dir = output;
+
+  ReconstructOptions options;
+  options.tsdf.voxel_size = static_cast<float>(parse_number("--voxel-size", voxel_size));
+  options.tsdf.truncation_voxels = static_cast<float>(parse_number("--trunc-voxels", trunc));
+  options.tsdf.depth_min = static_cast<float>(parse_number("--depth-min", depth_min));
+  options.tsdf.depth_max = static_cast<float>(parse_number("--depth-max", depth_max));
+  options.tsdf.max_weight = static_cast<float>(parse_number("--max-weight", max_weight));
+  options.tsdf.gc_every_frames = static_cast<uint32_t>(parse_number("--gc-every", gc_every));
+  options.decode_threads = static_cast<unsigned>(parse_number("--decode-threads", decode_threads));
+  if (!max_memory.empty()) options.max_memory_bytes = parse_memory_size("--max-memory", max_memory);
+  if (!frames.empty()) options.frames = FrameSelection::parse(frames);
+  try {
+    options.tsdf.validate();
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("semfuse reconstruct: ") + e.what());
+  }
+
+  const std::atomic<bool>& stop = install_interrupt_handler();
+  const std::unique_ptr<ScanSource> scan = open_scan(scan_path);
+  engine::vk::ContextOptions context_options;
+  context_options.log_device = !quiet;
+  engine::vk::Context context(context_options);
+  std::filesystem::create_directories(out_dir);
+
+  Reconstruction reconstruction(context, options);
+  Progress progress("fusing", quiet);
+  ReconstructResult result =
+      reconstruction.run(*scan, [&](size_t done, size_t total) { progress.update(done, total); }, stop);
+  progress.finish();
+  if (result.interrupted) {
+    std::fprintf(stderr, "semfuse reconstruct: interrupted; nothing written to %s\n", out_dir.string().c_str());
+    return 130;
+  }
+
+  const auto write_start = std::chrono::steady_clock::now();
+  write_ply(out_dir / "mesh.ply", result.mesh);
+  const double write_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - write_start).count();
+  result.timings.add("write", write_ms);
+  result.timings.add("end_to_end", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+
+  nlohmann::json report;
+  report["semfuse_version"] = kVersion;
+  report["scan"] = std::filesystem::absolute(scan_path).string();
+  report["layout"] = scan->info().layout;
+  report["device"] = context.device_name();
+  report["device_type"] = engine::vk::device_type_name(context.device_summary().type);
+  report["parameters"] = {{"voxel_size", options.tsdf.voxel_size},
+                          {"trunc_voxels", options.tsdf.truncation_voxels},
+                          {"truncation_m", options.tsdf.truncation()},
+                          {"depth_min", options.tsdf.depth_min},
+                          {"depth_max", options.tsdf.depth_max},
+                          {"max_weight", options.tsdf.max_weight},
+                          {"gc_every_frames", options.tsdf.gc_every_frames},
+                          {"frames", frames.empty() ? "all" : frames}};
+  report["frames"] = {{"total", result.frames_total},
+                      {"integrated", result.frames_integrated},
+                      {"skipped", result.frames_skipped}};
+  report["timings_ms"] = result.timings.to_json();
+  report["mesh"] = {{"vertices", result.mesh.vertex_count()}, {"triangles", result.mesh.triangle_count()}};
+  report["volume"] = {{"blocks", result.live_blocks}, {"bytes", result.volume_bytes}};
+  report["memory"] = {{"peak_host_bytes", peak_host_bytes()}, {"peak_device_bytes", context.peak_allocated_bytes()}};
+  write_file_atomically(out_dir / "report.json", report.dump(2) + "\n");
+
+  if (!quiet) {
+    std::fprintf(stderr, "semfuse: %zu frames fused (%zu skipped), %zu vertices, %zu triangles -> %s\n",
+                 result.frames_integrated, result.frames_skipped, result.mesh.vertex_count(),
+                 result.mesh.triangle_count(), (out_dir / "mesh.ply").string().c_str());
+  }
+  return 0;
+}
+
+}  // namespace semfuse::host

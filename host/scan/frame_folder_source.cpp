@@ -1,0 +1,141 @@
+#include "host/scan/frame_folder_source.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <regex>
+#include <sstream>
+
+namespace semfuse::host {
+namespace fs = std::filesystem;
+namespace {
+
+std::vector<double> read_numbers(const fs::path& file, size_t expected) {
+  std::ifstream in(file);
+  if (!in) throw ScanError(file.string() + ": cannot open");
+  std::vector<double> values;
+  std::string token;
+  while (in >> token) {
+    try {
+      size_t used = 0;
+      values.push_back(std::stod(token, &used));
+      if (used != token.size()) throw std::invalid_argument(token);
+    } catch (const std::exception&) {
+      // "inf"/"nan" parse through stod; anything else is not a number.
+      throw ScanError(file.string() + ": '" + token + "' is not a number");
+    }
+  }
+  if (values.size() != expected) {
+    throw ScanError(file.string() + ": expected " + std::to_string(expected) + " numbers, found " +
+                    std::to_string(values.size()));
+  }
+  return values;
+}
+
+engine::PinholeIntrinsics read_intrinsics(const fs::path& file) {
+  const std::vector<double> k = read_numbers(file, 9);
+  if (!(k[0] > 0 && k[4] > 0) || k[1] != 0 || k[3] != 0 || k[6] != 0 || k[7] != 0 || k[8] != 1) {
+    throw ScanError(file.string() + ": not a 3x3 pinhole matrix [fx 0 cx; 0 fy cy; 0 0 1]");
+  }
+  return {static_cast<float>(k[0]), static_cast<float>(k[4]), static_cast<float>(k[2]), static_cast<float>(k[5])};
+}
+
+}  // namespace
+
+bool FrameFolderSource::detect(const fs::path& dir) {
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("frame-", 0) == 0 && name.size() > 10 && name.find(".depth.png") != std::string::npos) return true;
+  }
+  return false;
+}
+
+FrameFolderSource::FrameFolderSource(const fs::path& dir) : dir_(dir) {
+  static const std::regex depth_name(R"(frame-(\d+)\.depth\.png)");
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    std::smatch m;
+    const std::string name = e.path().filename().string();
+    if (!std::regex_match(name, m, depth_name)) continue;
+    Entry entry;
+    entry.number = static_cast<uint32_t>(std::stoul(m[1].str()));
+    const std::string stem = "frame-" + m[1].str();
+    entry.depth = e.path();
+    entry.pose = dir / (stem + ".pose.txt");
+    for (const char* ext : {".color.png", ".color.jpg"}) {
+      if (fs::exists(dir / (stem + ext))) entry.color = dir / (stem + ext);
+    }
+    entries_.push_back(entry);
+  }
+  if (entries_.empty()) throw ScanError(dir.string() + ": no frame-NNNNNN.depth.png files");
+  std::sort(entries_.begin(), entries_.end(), [](const Entry& a, const Entry& b) { return a.number < b.number; });
+
+  fs::path intrinsics;
+  for (const char* name : {"intrinsics.K.txt", "camera-intrinsics.txt", "intrinsic_depth.txt"}) {
+    if (fs::exists(dir / name)) {
+      intrinsics = dir / name;
+      break;
+    }
+  }
+  if (intrinsics.empty()) throw ScanError(dir.string() + ": no intrinsics.K.txt (3x3 pinhole matrix)");
+  info_.layout = "frame folder";
+  info_.frame_count = entries_.size();
+  info_.depth_intrinsics = read_intrinsics(intrinsics);
+  info_.depth_unit = 0.001f;
+  const cv::Mat first = cv::imread(entries_.front().depth.string(), cv::IMREAD_UNCHANGED);
+  if (first.empty()) throw ScanError(entries_.front().depth.string() + ": not a readable PNG image");
+  info_.depth_width = static_cast<uint32_t>(first.cols);
+  info_.depth_height = static_cast<uint32_t>(first.rows);
+}
+
+Frame FrameFolderSource::read_frame(size_t i) const {
+  const auto start = std::chrono::steady_clock::now();
+  if (i >= entries_.size()) throw std::out_of_range("frame position out of range");
+  const Entry& e = entries_[i];
+  Frame f;
+  f.index = e.number;
+  f.depth_unit = info_.depth_unit;
+  f.intrinsics = info_.depth_intrinsics;
+
+  const cv::Mat depth = cv::imread(e.depth.string(), cv::IMREAD_UNCHANGED);
+  if (depth.empty()) throw ScanError(e.depth.string() + ": missing or not a readable PNG image");
+  if (depth.type() != CV_16UC1) {
+    throw ScanError(e.depth.string() + ": depth must be a 16-bit single-channel PNG");
+  }
+  if (static_cast<uint32_t>(depth.cols) != info_.depth_width ||
+      static_cast<uint32_t>(depth.rows) != info_.depth_height) {
+    throw ScanError(e.depth.string() + ": " + std::to_string(depth.cols) + "x" + std::to_string(depth.rows) +
+                    " differs from the scan's " + std::to_string(info_.depth_width) + "x" +
+                    std::to_string(info_.depth_height));
+  }
+  f.width = info_.depth_width;
+  f.height = info_.depth_height;
+  f.depth.assign(depth.ptr<uint16_t>(), depth.ptr<uint16_t>() + size_t(f.width) * f.height);
+
+  if (!e.color.empty()) {
+    cv::Mat color = cv::imread(e.color.string(), cv::IMREAD_COLOR);
+    if (color.empty()) throw ScanError(e.color.string() + ": not a readable image");
+    // Colour at another resolution is assumed to share the depth camera's
+    // field of view and is resampled onto the depth pixels.
+    if (color.cols != depth.cols || color.rows != depth.rows) {
+      cv::resize(color, color, depth.size(), 0, 0, cv::INTER_AREA);
+    }
+    cv::cvtColor(color, color, cv::COLOR_BGR2RGB);
+    f.rgb.assign(color.data, color.data + size_t(f.width) * f.height * 3);
+  }
+
+  if (!fs::exists(e.pose)) throw ScanError(e.pose.string() + ": missing pose file");
+  const std::vector<double> m = read_numbers(e.pose, 16);
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) f.camera_to_world(r, c) = m[r * 4 + c];
+  }
+  f.pose_valid = f.camera_to_world.allFinite();
+  f.decode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return f;
+}
+
+}  // namespace semfuse::host

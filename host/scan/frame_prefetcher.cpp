@@ -1,0 +1,63 @@
+#include "host/scan/frame_prefetcher.h"
+
+#include <algorithm>
+#include <chrono>
+
+namespace semfuse::host {
+
+FramePrefetcher::FramePrefetcher(const ScanSource& source, std::vector<size_t> positions, unsigned threads,
+                                 size_t depth)
+    : source_(source), positions_(std::move(positions)), depth_(std::max<size_t>(1, depth)) {
+  for (unsigned i = 0; i < std::max(1u, threads); ++i) workers_.emplace_back([this] { work(); });
+}
+
+FramePrefetcher::~FramePrefetcher() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  room_.notify_all();
+  ready_.notify_all();
+  for (auto& t : workers_) t.join();
+}
+
+void FramePrefetcher::work() {
+  for (;;) {
+    size_t k;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      room_.wait(lock, [&] {
+        return stopping_ || next_to_decode_ >= positions_.size() || next_to_decode_ < next_to_hand_out_ + depth_;
+      });
+      if (stopping_ || next_to_decode_ >= positions_.size()) return;
+      k = next_to_decode_++;
+    }
+    try {
+      Frame f = source_.read_frame(positions_[k]);
+      std::lock_guard<std::mutex> lock(mutex_);
+      decoded_.emplace(k, std::move(f));
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      failed_.emplace(k, std::current_exception());
+    }
+    ready_.notify_all();
+  }
+}
+
+std::optional<Frame> FramePrefetcher::next(double* wait_ms) {
+  const auto start = std::chrono::steady_clock::now();
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (next_to_hand_out_ >= positions_.size()) return std::nullopt;
+  const size_t k = next_to_hand_out_;
+  ready_.wait(lock, [&] { return decoded_.count(k) || failed_.count(k); });
+  if (wait_ms) *wait_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  if (auto f = failed_.find(k); f != failed_.end()) std::rethrow_exception(f->second);
+  Frame frame = std::move(decoded_.at(k));
+  decoded_.erase(k);
+  ++next_to_hand_out_;
+  lock.unlock();
+  room_.notify_all();
+  return frame;
+}
+
+}  // namespace semfuse::host

@@ -1,0 +1,68 @@
+#pragma once
+// Scan sources: where RGB-D frames come from. A source knows its layout on
+// disk and decodes one frame on request; read_frame is safe to call from
+// several threads at once, so decoding can run ahead of the GPU.
+//
+// Every error names the file (and frame) and what is wrong.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "engine/fusion/fusion_types.h"
+
+namespace semfuse::host {
+
+// Bad or missing input: the message names the file and what is wrong.
+class ScanError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct Frame {
+  uint32_t index = 0;  // the frame's number in the scan
+  uint32_t width = 0, height = 0;
+  std::vector<uint16_t> depth;   // sensor units, 0 = none
+  float depth_unit = 0.001f;     // metres per unit
+  std::vector<uint8_t> rgb;      // RGB at depth resolution, or empty
+  engine::PinholeIntrinsics intrinsics;  // of the depth image
+  Eigen::Matrix4d camera_to_world = Eigen::Matrix4d::Identity();
+  bool pose_valid = true;        // false where the pose holds inf or NaN
+  double decode_ms = 0.0;        // time spent reading and decoding
+};
+
+struct ScanInfo {
+  std::string layout;            // e.g. "frame folder"
+  size_t frame_count = 0;
+  uint32_t depth_width = 0, depth_height = 0;
+  engine::PinholeIntrinsics depth_intrinsics;
+  float depth_unit = 0.001f;
+};
+
+class ScanSource {
+ public:
+  virtual ~ScanSource() = default;
+  virtual const ScanInfo& info() const = 0;
+  // Decodes frame `i` (0-based position in the scan, not its number).
+  virtual Frame read_frame(size_t i) const = 0;
+};
+
+// Detects the layout of `path` and opens it; throws ScanError when it is
+// not a scan semfuse can read.
+std::unique_ptr<ScanSource> open_scan(const std::filesystem::path& path);
+
+// Which frames to use: START:END:STEP over positions, END exclusive, any part
+// optional ("100:", ":500", "::5").
+struct FrameSelection {
+  size_t start = 0;
+  size_t end = SIZE_MAX;
+  size_t step = 1;
+  static FrameSelection parse(const std::string& text);
+  std::vector<size_t> positions(size_t frame_count) const;
+};
+
+}  // namespace semfuse::host
