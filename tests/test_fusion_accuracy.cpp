@@ -40,7 +40,8 @@ class FusionAccuracy : public GpuTest {
       f.width = frame.width;
       f.height = frame.height;
       f.depth = frame.depth_mm.data();
-      f.rgb = frame.rgb.data();
+      const std::vector<uint32_t> rgba = engine::pack_rgba(frame.rgb.data(), frame.rgb.size() / 3);
+      f.rgba = rgba.data();
       f.intrinsics = {float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy)};
       f.camera_to_world = frame.camera_to_world;
       fusion.integrate(f);

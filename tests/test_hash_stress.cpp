@@ -57,9 +57,9 @@ class HashStress : public GpuTest {
       ASSERT_EQ(it->second, entry_of[i]) << "one key landed in two entries";
     }
     volume.note_inserted(c.new_count);
-    volume.reserve_free_blocks(c.new_count, c.free_count);
+    const int32_t free_top = volume.reserve_free_blocks(c.new_count, c.free_count);
     rec.begin();
-    volume.record_assign_pending(rec, c.new_count);
+    volume.record_assign_pending(rec, 0, c.new_count, free_top);
     volume.record_counters_readback(rec);
     rec.submit_and_wait();
     inserted_total_ += n;

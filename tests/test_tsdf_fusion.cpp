@@ -115,7 +115,8 @@ class TsdfFusion : public GpuTest {
       f.width = w;
       f.height = h;
       f.depth = r.depth.data();
-      f.rgb = r.rgb.data();
+      const std::vector<uint32_t> rgba = engine::pack_rgba(r.rgb.data(), r.rgb.size() / 3);
+      f.rgba = rgba.data();
       f.intrinsics = k;
       f.camera_to_world = r.pose;
       const auto stats = gpu_fusion.integrate(f);

@@ -27,7 +27,7 @@ void TsdfParams::validate() const {
 }
 
 GpuFrameParams make_frame_params(const FusionFrame& frame, const TsdfParams& params, uint32_t pass_id,
-                                 uint32_t table_capacity) {
+                                 uint32_t table_capacity, uint32_t gc_epoch) {
   GpuFrameParams p{};
   const Eigen::Matrix4d& c2w = frame.camera_to_world;
   Eigen::Matrix4d w2c = Eigen::Matrix4d::Identity();
@@ -54,9 +54,21 @@ GpuFrameParams make_frame_params(const FusionFrame& frame, const TsdfParams& par
   p.inv_block_size = 1.0f / (static_cast<float>(kBlockSide) * params.voxel_size);
   p.max_weight = params.max_weight;
   p.pass_id = pass_id;
-  p.has_color = frame.rgb != nullptr ? 1u : 0u;
+  p.has_color = frame.rgba != nullptr ? 1u : 0u;
   p.table_capacity = table_capacity;
+  p.inv_fx = 1.0f / p.fx;
+  p.inv_fy = 1.0f / p.fy;
+  p.inv_truncation = 1.0f / p.truncation;
+  p.gc_epoch = gc_epoch;
   return p;
+}
+
+std::vector<uint32_t> pack_rgba(const uint8_t* rgb, size_t pixels) {
+  std::vector<uint32_t> out(pixels);
+  for (size_t i = 0; i < pixels; ++i, rgb += 3) {
+    out[i] = uint32_t(rgb[0]) | (uint32_t(rgb[1]) << 8) | (uint32_t(rgb[2]) << 16) | 0xFF000000u;
+  }
+  return out;
 }
 
 }  // namespace semfuse::engine

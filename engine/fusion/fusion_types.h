@@ -5,7 +5,9 @@
 // so the CPU reference integrates from the very same floats.
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <cstdint>
+#include <vector>
 
 namespace semfuse::engine {
 
@@ -17,7 +19,7 @@ struct FusionFrame {
   uint32_t width = 0, height = 0;
   const uint16_t* depth = nullptr;  // width*height sensor units, 0 = no measurement
   float depth_unit = 0.001f;        // metres per unit (1 / ScanNet's depth shift)
-  const uint8_t* rgb = nullptr;     // optional width*height*3, registered to depth
+  const uint32_t* rgba = nullptr;   // optional width*height RGBA8 (R in the low byte), registered to depth
   PinholeIntrinsics intrinsics;
   Eigen::Matrix4d camera_to_world = Eigen::Matrix4d::Identity();
 };
@@ -50,10 +52,16 @@ struct GpuFrameParams {
   uint32_t pass_id;
   uint32_t has_color;
   uint32_t table_capacity;
+  float inv_fx, inv_fy;
+  float inv_truncation;
+  uint32_t gc_epoch;
 };
-static_assert(sizeof(GpuFrameParams) == 160);
+static_assert(sizeof(GpuFrameParams) == 176);
 
 GpuFrameParams make_frame_params(const FusionFrame& frame, const TsdfParams& params, uint32_t pass_id,
-                                 uint32_t table_capacity);
+                                 uint32_t table_capacity, uint32_t gc_epoch = 0);
+
+// RGB bytes to the RGBA8 words FusionFrame takes.
+std::vector<uint32_t> pack_rgba(const uint8_t* rgb, size_t pixels);
 
 }  // namespace semfuse::engine

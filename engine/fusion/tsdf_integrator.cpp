@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstddef>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -11,19 +12,22 @@
 namespace semfuse::engine {
 namespace {
 
+// Pixels per allocation invocation, a run along a row (RUN_LENGTH in
+// fusion/allocate_blocks).
+constexpr uint32_t kAllocationRun = 16;
+
 struct WorkPush {
   uint32_t first;
   uint32_t count;
+  uint32_t from_counters;
 };
-struct CollectPush {
-  uint32_t slot_count;
+struct EpochPush {
+  uint32_t epoch;
+};
+struct ReleasePush {
+  uint32_t epoch;
   uint32_t table_capacity;
 };
-
-vk::ComputePipeline make_pipeline(vk::Context& ctx, const SparseVolume& volume, const char* shader,
-                                  uint32_t buffers, uint32_t push_bytes) {
-  return vk::ComputePipeline(ctx, {shader, buffers, push_bytes, {{0, volume.blocks_per_page()}}});
-}
 
 void append_stages(std::vector<vk::StageTime>& into, const std::vector<vk::StageTime>& from) {
   for (const auto& s : from) {
@@ -36,8 +40,6 @@ void append_stages(std::vector<vk::StageTime>& into, const std::vector<vk::Stage
   }
 }
 
-bool finite_pose(const Eigen::Matrix4d& m) { return m.allFinite(); }
-
 }  // namespace
 
 TsdfIntegrator::TsdfIntegrator(vk::Context& context, SparseVolume& volume, const TsdfParams& params)
@@ -46,10 +48,21 @@ TsdfIntegrator::TsdfIntegrator(vk::Context& context, SparseVolume& volume, const
   if (std::abs(volume.voxel_size() - params.voxel_size) > 1e-9f) {
     throw std::invalid_argument("the TSDF parameters and the volume disagree on the voxel size");
   }
-  allocate_ = make_pipeline(context, volume, "fusion/allocate_blocks", 6, 0);
-  integrate_ = make_pipeline(context, volume, "fusion/integrate_tsdf", 6, sizeof(WorkPush));
-  collect_ = make_pipeline(context, volume, "fusion/free_empty_blocks", 5, sizeof(CollectPush));
+  auto make = [&](const char* shader, uint32_t buffers, uint32_t push_bytes) {
+    return vk::ComputePipeline(context, {shader, buffers, push_bytes, {{0, volume.blocks_per_page()}}});
+  };
+  allocate_ = make("fusion/allocate_blocks", 6, 0);
+  integrate_ = make("fusion/integrate_tsdf", 9, sizeof(WorkPush));
+  plan_collection_ = make("fusion/plan_collection", 1, 0);
+  find_surface_ = make("fusion/find_surface_blocks", 4, sizeof(EpochPush));
+  free_empty_ = make("fusion/free_empty_blocks", 4, sizeof(EpochPush));
+  release_empty_ = make("fusion/release_empty_blocks", 5, sizeof(ReleasePush));
   frame_params_ = vk::Buffer(context, sizeof(GpuFrameParams), vk::MemoryUse::Device, "frame params");
+  free_blocks_ = static_cast<int32_t>(volume.block_capacity() - volume.live_blocks());
+}
+
+uint64_t TsdfIntegrator::allocation_invocations() const {
+  return uint64_t((image_width_ + kAllocationRun - 1) / kAllocationRun) * image_height_;
 }
 
 void TsdfIntegrator::prepare_images(const FusionFrame& frame) {
@@ -65,110 +78,163 @@ void TsdfIntegrator::prepare_images(const FusionFrame& frame) {
   }
   std::memcpy(depth_.host_data(), frame.depth, pixels * sizeof(uint16_t));
   if (pixels % 2) static_cast<uint16_t*>(depth_.host_data())[pixels] = 0;
-  if (frame.rgb) {
-    auto* dst = static_cast<uint32_t*>(color_.host_data());
-    const uint8_t* src = frame.rgb;
-    for (uint64_t i = 0; i < pixels; ++i, src += 3) {
-      dst[i] = uint32_t(src[0]) | (uint32_t(src[1]) << 8) | (uint32_t(src[2]) << 16) | 0xFF000000u;
-    }
-  }
+  has_color_ = frame.rgba != nullptr;
+  if (has_color_) std::memcpy(color_.host_data(), frame.rgba, pixels * sizeof(uint32_t));
 }
 
-void TsdfIntegrator::record_allocation(vk::CommandRecorder& rec, const GpuFrameParams& params,
-                                       bool reset_counters) {
+void TsdfIntegrator::record_allocation(vk::CommandRecorder& rec, const GpuFrameParams& params) {
   rec.update(frame_params_, &params, sizeof(params));
-  if (reset_counters) volume_.record_reset_pass_counters(rec);
+  volume_.record_reset_pass_counters(rec);
   rec.barrier();
   rec.mark("allocate");
-  const vk::Grid grid{(image_width_ + 7) / 8, (image_height_ + 7) / 8, 1};
   rec.dispatch(allocate_,
                {volume_.hash_table().whole(), volume_.counters().whole(), frame_params_.whole(),
                 depth_.device().whole(), volume_.pending_entries().whole(), volume_.touched_entries().whole()},
-               nullptr, 0, grid);
-  volume_.record_counters_readback(rec);
+               nullptr, 0, vk::grid_for(context_, allocation_invocations(), 64));
+  rec.barrier();
+}
+
+void TsdfIntegrator::record_integration(vk::CommandRecorder& rec, const vk::Buffer& work, uint32_t first,
+                                        uint32_t count, bool from_counters) {
+  rec.mark("integrate");
+  const WorkPush push{first, count, from_counters ? 1u : 0u};
+  const std::initializer_list<vk::BufferRange> buffers = {
+      volume_.hash_table().whole(), volume_.voxel_pages().page_table().whole(), frame_params_.whole(),
+      depth_.device().whole(),      color_.device().whole(),                     work.whole(),
+      volume_.counters().whole(),   volume_.slot_records().whole(),              volume_.collection_candidates().whole()};
+  if (from_counters) {
+    rec.dispatch_indirect(integrate_, buffers, push, volume_.counters(), offsetof(MapCounters, integrate_args));
+  } else {
+    rec.dispatch(integrate_, buffers, push, vk::grid_for(context_, count, 1));
+  }
+  rec.barrier();
 }
 
 void TsdfIntegrator::record_collection(vk::CommandRecorder& rec) {
   rec.mark("collect");
-  const CollectPush push{volume_.block_capacity(), volume_.hash_capacity()};
-  rec.dispatch(collect_,
-               {volume_.hash_table().whole(), volume_.voxel_pages().page_table().whole(),
-                volume_.counters().whole(), volume_.slot_records().whole(), volume_.free_slots().whole()},
-               push, vk::grid_for(context_, volume_.block_capacity(), 1));
+  const auto& counters = volume_.counters();
+  const auto& pages = volume_.voxel_pages().page_table();
+  const auto& slots = volume_.slot_records();
+  const auto& candidates = volume_.collection_candidates();
+  rec.dispatch(plan_collection_, {counters.whole()}, nullptr, 0, vk::Grid{1, 1, 1});
   rec.barrier();
+  const EpochPush epoch{gc_epoch_};
+  rec.dispatch_indirect(find_surface_, {pages.whole(), counters.whole(), slots.whole(), candidates.whole()}, epoch,
+                        counters, offsetof(MapCounters, collect_args));
+  rec.barrier();
+  rec.dispatch_indirect(free_empty_, {pages.whole(), counters.whole(), slots.whole(), candidates.whole()}, epoch,
+                        counters, offsetof(MapCounters, collect_args));
+  rec.barrier();
+  const ReleasePush release{gc_epoch_, volume_.hash_capacity()};
+  rec.dispatch_indirect(release_empty_,
+                        {volume_.hash_table().whole(), counters.whole(), slots.whole(), candidates.whole(),
+                         volume_.free_slots().whole()},
+                        release, counters, offsetof(MapCounters, release_args));
+  rec.barrier();
+  // The candidate list starts over for the next epoch.
+  rec.fill(counters, 0, offsetof(MapCounters, gc_candidates), sizeof(uint32_t));
+  rec.barrier();
+  ++gc_epoch_;
 }
 
 FrameIntegrationStats TsdfIntegrator::integrate(const FusionFrame& frame) {
   const auto start = std::chrono::steady_clock::now();
-  if (!finite_pose(frame.camera_to_world)) {
+  if (!frame.camera_to_world.allFinite()) {
     throw std::invalid_argument("fusion frame has a pose with inf or NaN entries");
   }
   FrameIntegrationStats stats;
   prepare_images(frame);
-  // Make room before the pass so in-pass rehashes stay rare.
+  // Make room ahead so repairs stay rare: a frame rarely touches or creates
+  // twice as many blocks as any before it.
   volume_.reserve_table_entries(std::max<uint32_t>(2 * max_touched_, 1024));
+  free_blocks_ = volume_.reserve_free_blocks(std::max<uint32_t>(2 * max_new_, 256), free_blocks_);
 
-  // Submission 1: upload and allocate.
-  GpuFrameParams params = make_frame_params(frame, params_, ++pass_id_, volume_.hash_capacity());
+  ++frames_;
+  const bool collect = params_.gc_every_frames > 0 && frames_ % params_.gc_every_frames == 0;
+  const GpuFrameParams params = make_frame_params(frame, params_, ++pass_id_, volume_.hash_capacity(), gc_epoch_);
   recorder_.begin();
   recorder_.mark("upload");
   depth_.record_upload(recorder_, depth_.size());
-  if (frame.rgb) color_.record_upload(recorder_, color_.size());
-  record_allocation(recorder_, params, true);
-  recorder_.submit_and_wait();
-  append_stages(stats.gpu_stages, recorder_.stage_times());
-  MapCounters c = volume_.last_counters();
-  stats.out_of_range_blocks = c.out_of_range;
-  if (c.ray_overflows != 0) {
-    throw std::logic_error("allocation: " + std::to_string(c.ray_overflows) +
-                           " rays crossed more blocks than one pass walks");
-  }
-  // An insert that ran out of probes left its block out: grow the table and
-  // walk the rays again. Blocks already inserted are found, not duplicated.
-  while (c.probe_overflows != 0) {
-    if (++stats.rehashes > 8) throw std::runtime_error("the block hash table keeps overflowing");
-    volume_.rehash(volume_.hash_capacity() * 2);
-    params = make_frame_params(frame, params_, ++pass_id_, volume_.hash_capacity());
-    recorder_.begin();
-    record_allocation(recorder_, params, false);
-    recorder_.submit_and_wait();
-    append_stages(stats.gpu_stages, recorder_.stage_times());
-    c = volume_.last_counters();
-  }
-  stats.new_blocks = c.new_count;
-  stats.touched_blocks = c.touched_count;
-  max_touched_ = std::max(max_touched_, c.touched_count);
-  volume_.note_inserted(c.new_count);
-  volume_.reserve_free_blocks(c.new_count, c.free_count);
-
-  // Submission 2: slots for the new blocks, integration, collection.
-  ++frames_;
-  const bool collect = params_.gc_every_frames > 0 && frames_ % params_.gc_every_frames == 0;
-  recorder_.begin();
-  volume_.record_reset_pass_counters(recorder_);
-  recorder_.barrier();
+  if (has_color_) color_.record_upload(recorder_, color_.size());
+  record_allocation(recorder_, params);
   recorder_.mark("assign");
-  volume_.record_assign_pending(recorder_, c.new_count);
-  recorder_.mark("integrate");
-  if (c.touched_count > 0) {
-    const WorkPush push{0, c.touched_count};
-    recorder_.dispatch(integrate_,
-                       {volume_.hash_table().whole(), volume_.voxel_pages().page_table().whole(),
-                        frame_params_.whole(), depth_.device().whole(), color_.device().whole(),
-                        volume_.touched_entries().whole()},
-                       push, vk::grid_for(context_, c.touched_count, 1));
-    recorder_.barrier();
-  }
+  volume_.record_plan_and_assign(recorder_);
+  record_integration(recorder_, volume_.touched_entries(), 0, 0, true);
   if (collect) record_collection(recorder_);
   volume_.record_counters_readback(recorder_);
   recorder_.submit_and_wait();
   append_stages(stats.gpu_stages, recorder_.stage_times());
-  if (collect) {
-    stats.freed_blocks = volume_.last_counters().freed_count;
-    volume_.note_freed(stats.freed_blocks);
+
+  const MapCounters c = volume_.last_counters();
+  if (c.ray_overflows != 0) {
+    throw std::logic_error("allocation: " + std::to_string(c.ray_overflows) +
+                           " rays crossed more blocks than one walk takes");
   }
+  stats.out_of_range_blocks = c.out_of_range;
+  stats.touched_blocks = c.touched_count;
+  stats.new_blocks = c.new_count;
+  stats.freed_blocks = c.freed_count;
+  volume_.note_inserted(c.new_count);
+  if (collect) volume_.note_freed(c.freed_count);
+  free_blocks_ = c.free_count;
+  // Collection ran before any repair: repaired blocks become candidates of
+  // the next epoch, which is when they would have been checked anyway.
+  if (c.probe_overflows != 0 || c.assigned_count < c.new_count) repair(frame, c, stats);
+  max_touched_ = std::max(max_touched_, stats.touched_blocks);
+  max_new_ = std::max(max_new_, stats.new_blocks);
   stats.host_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return stats;
+}
+
+void TsdfIntegrator::repair(const FusionFrame& frame, MapCounters c, FrameIntegrationStats& stats) {
+  // Blocks left out so far: pending entries [first, first + count) have no
+  // slot and were not integrated.
+  uint32_t first = c.assigned_count;
+  uint32_t count = c.new_count - c.assigned_count;
+  while (c.probe_overflows != 0) {
+    // Inserts ran out of probes: rebuild the table larger (entries without a
+    // slot go back on the pending list) and walk this frame's rays again;
+    // blocks already present are found, the missing ones are inserted.
+    if (++stats.rehashes > 8) throw std::runtime_error("the block hash table keeps overflowing");
+    volume_.rehash(volume_.hash_capacity() * 2);
+    const uint32_t carried = volume_.last_counters().new_count;
+    const GpuFrameParams params = make_frame_params(frame, params_, ++pass_id_, volume_.hash_capacity(), gc_epoch_);
+    recorder_.begin();
+    recorder_.update(frame_params_, &params, sizeof(params));
+    // Keep new_count (the carried entries) and reset the rest of the pass.
+    recorder_.fill(volume_.counters(), 0, offsetof(MapCounters, touched_count),
+                   offsetof(MapCounters, assigned_count) - offsetof(MapCounters, touched_count));
+    recorder_.barrier();
+    recorder_.mark("allocate");
+      recorder_.dispatch(allocate_,
+                       {volume_.hash_table().whole(), volume_.counters().whole(), frame_params_.whole(),
+                        depth_.device().whole(), volume_.pending_entries().whole(),
+                        volume_.touched_entries().whole()},
+                       nullptr, 0, vk::grid_for(context_, allocation_invocations(), 64));
+    volume_.record_counters_readback(recorder_);
+    recorder_.submit_and_wait();
+    append_stages(stats.gpu_stages, recorder_.stage_times());
+    ++stats.repairs;
+    c = volume_.last_counters();
+    stats.touched_blocks = c.touched_count;  // the rerun lists every block the frame touches
+    const uint32_t inserted = c.new_count - carried;
+    volume_.note_inserted(inserted);
+    stats.new_blocks += inserted;
+    first = 0;
+    count = c.new_count;
+    free_blocks_ = c.free_count;
+  }
+  if (count == 0) return;
+  free_blocks_ = volume_.reserve_free_blocks(count, free_blocks_);
+  recorder_.begin();
+  recorder_.mark("assign");
+  volume_.record_assign_pending(recorder_, first, count, free_blocks_);
+  record_integration(recorder_, volume_.pending_entries(), first, count, false);
+  volume_.record_counters_readback(recorder_);
+  recorder_.submit_and_wait();
+  append_stages(stats.gpu_stages, recorder_.stage_times());
+  ++stats.repairs;
+  free_blocks_ = volume_.last_counters().free_count;
 }
 
 uint32_t TsdfIntegrator::collect_garbage() {
@@ -178,9 +244,10 @@ uint32_t TsdfIntegrator::collect_garbage() {
   record_collection(recorder_);
   volume_.record_counters_readback(recorder_);
   recorder_.submit_and_wait();
-  const uint32_t freed = volume_.last_counters().freed_count;
-  volume_.note_freed(freed);
-  return freed;
+  const MapCounters c = volume_.last_counters();
+  volume_.note_freed(c.freed_count);
+  free_blocks_ = c.free_count;
+  return c.freed_count;
 }
 
 }  // namespace semfuse::engine

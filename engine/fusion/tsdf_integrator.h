@@ -1,18 +1,22 @@
 #pragma once
 // TSDF fusion into a SparseVolume, one RGB-D frame at a time.
 //
-// Per frame, two submissions:
-//   1. upload the images; allocate: every valid depth ray inserts the blocks
-//      it crosses within the truncation band and lists the blocks it touched
-//      (fusion/allocate_blocks);
-//   -- the host reads the counters, rehashes a too-full table and repeats
-//      the allocation if an insert ran out of probes, and grows the pool to
-//      fit the new blocks;
-//   2. give the new blocks slots, integrate TSDF, weight and colour into
-//      every touched block (fusion/integrate_tsdf), and every N frames free
-//      the blocks that hold no surface (fusion/free_empty_blocks).
-// The touched blocks are exactly the blocks in view that a ray's band
-// reaches: blocks the band never reaches would only gain "far" votes.
+// Each frame is one submission, planned on the device so the host waits once:
+//   allocate   every valid depth ray inserts the blocks it crosses within the
+//              truncation band and lists the blocks it touched
+//              (fusion/allocate_blocks);
+//   assign     new blocks take slots from the free list (map/plan_assign);
+//   integrate  TSDF, weight and colour into every touched block
+//              (fusion/integrate_tsdf);
+//   collect    every N frames, blocks changed since the last collection
+//              that hold no surface are freed (fusion/*_blocks).
+// The host grows the table and the pool ahead of need. When a frame still
+// outgrows them (an insert ran out of probes, or the free list ran dry), the
+// counters say so and the host repairs that frame: it grows what was short,
+// gives the left-out blocks slots and integrates exactly those.
+//
+// The touched blocks are the blocks in view that some ray's band reaches;
+// blocks the band never reaches would gain nothing but "far" votes.
 
 #include <cstdint>
 #include <string>
@@ -30,7 +34,8 @@ struct FrameIntegrationStats {
   uint32_t touched_blocks = 0;
   uint32_t new_blocks = 0;
   uint32_t freed_blocks = 0;
-  uint32_t rehashes = 0;                 // table rebuilds this frame
+  uint32_t repairs = 0;                  // extra submissions this frame needed
+  uint32_t rehashes = 0;                 // table rebuilds inside this frame
   uint32_t out_of_range_blocks = 0;      // blocks beyond the coordinate range, skipped
   double host_ms = 0.0;                  // wall time of integrate(), upload to last wait
   std::vector<vk::StageTime> gpu_stages; // device time per stage
@@ -42,7 +47,8 @@ class TsdfIntegrator {
 
   FrameIntegrationStats integrate(const FusionFrame& frame);
 
-  // Frees every block that holds no surface now; returns how many.
+  // Frees the blocks changed since the last collection that hold no surface
+  // now; returns how many.
   uint32_t collect_garbage();
 
   const TsdfParams& params() const { return params_; }
@@ -50,8 +56,12 @@ class TsdfIntegrator {
 
  private:
   void prepare_images(const FusionFrame& frame);
-  void record_allocation(vk::CommandRecorder& rec, const GpuFrameParams& params, bool reset_counters);
+  uint64_t allocation_invocations() const;
+  void record_allocation(vk::CommandRecorder& rec, const GpuFrameParams& params);
+  void record_integration(vk::CommandRecorder& rec, const vk::Buffer& work, uint32_t first, uint32_t count,
+                          bool from_counters);
   void record_collection(vk::CommandRecorder& rec);
+  void repair(const FusionFrame& frame, MapCounters c, FrameIntegrationStats& stats);
 
   vk::Context& context_;
   SparseVolume& volume_;
@@ -59,17 +69,24 @@ class TsdfIntegrator {
 
   vk::ComputePipeline allocate_;
   vk::ComputePipeline integrate_;
-  vk::ComputePipeline collect_;
+  vk::ComputePipeline plan_collection_;
+  vk::ComputePipeline find_surface_;
+  vk::ComputePipeline free_empty_;
+  vk::ComputePipeline release_empty_;
 
   vk::StagedBuffer depth_;
   vk::StagedBuffer color_;
   vk::Buffer frame_params_;
   uint32_t image_width_ = 0, image_height_ = 0;
+  bool has_color_ = false;
   vk::CommandRecorder recorder_;
 
   uint32_t frames_ = 0;
   uint32_t pass_id_ = 0;
+  uint32_t gc_epoch_ = 1;
   uint32_t max_touched_ = 0;
+  uint32_t max_new_ = 0;
+  int32_t free_blocks_ = 0;  // counters.free_count as last read
 };
 
 }  // namespace semfuse::engine

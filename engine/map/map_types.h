@@ -60,23 +60,34 @@ struct HashEntry {
 };
 static_assert(sizeof(HashEntry) == 16);
 
-// Per-slot record: the block coordinate and whether the slot is in use.
+// Per-slot record: the block coordinate, whether the slot is in use, and the
+// garbage collector's marks (which collection listed the block as changed,
+// which found surface in it).
 struct SlotRecord {
   int32_t x, y, z;
   uint32_t live;
+  uint32_t candidate_epoch;
+  uint32_t surface_epoch;
+  uint32_t pad0, pad1;
 };
-static_assert(sizeof(SlotRecord) == 16);
+static_assert(sizeof(SlotRecord) == 32);
 
 struct MapCounters {
-  int32_t free_count;
-  uint32_t new_count;
-  uint32_t touched_count;
-  uint32_t probe_overflows;
-  uint32_t out_of_range;
-  uint32_t freed_count;
-  uint32_t ray_overflows;
-  uint32_t reserved;
+  int32_t free_count;        // slots on the free list; persists
+  uint32_t new_count;        // entries inserted by this submission
+  uint32_t touched_count;    // entries touched by this submission's rays
+  uint32_t probe_overflows;  // inserts that ran out of probes
+  uint32_t out_of_range;     // blocks beyond the packable coordinates
+  uint32_t freed_count;      // blocks freed by garbage collection
+  uint32_t ray_overflows;    // rays that crossed more blocks than one walk takes
+  uint32_t assigned_count;   // new entries that got a slot in this submission
+  int32_t free_before;       // free_count when that assignment began
+  uint32_t gc_candidates;    // slots changed since the last collection; persists
+  uint32_t assign_args[3];   // indirect dispatch arguments
+  uint32_t integrate_args[3];
+  uint32_t collect_args[3];   // one workgroup per collection candidate
+  uint32_t release_args[3];   // one invocation per collection candidate
 };
-static_assert(sizeof(MapCounters) == 32);
+static_assert(sizeof(MapCounters) == 88);
 
 }  // namespace semfuse::engine

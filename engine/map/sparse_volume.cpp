@@ -22,6 +22,12 @@ struct RehashPush {
 struct CountPush {
   uint32_t count;
 };
+struct AssignPush {
+  uint32_t first;
+  uint32_t count;
+  int32_t free_top;
+  uint32_t from_counters;
+};
 struct KeysPush {
   uint32_t count;
   uint32_t capacity;
@@ -31,8 +37,9 @@ std::string mib(uint64_t bytes) { return std::to_string((bytes + (1u << 20) - 1)
 
 uint32_t next_pow2(uint32_t v) { return std::bit_ceil(std::max<uint32_t>(v, 64)); }
 
-// Bytes one pool block costs: its voxels, its slot record, its free-list entry.
-constexpr uint64_t kBytesPerBlock = kBlockVoxels * sizeof(GpuVoxel) + sizeof(SlotRecord) + sizeof(uint32_t);
+// Bytes one pool block costs: its voxels, its slot record, its places on the
+// free list and on the collection candidates.
+constexpr uint64_t kBytesPerBlock = kBlockVoxels * sizeof(GpuVoxel) + sizeof(SlotRecord) + 2 * sizeof(uint32_t);
 // Bytes one table entry costs: the entry and its places on the two lists.
 constexpr uint64_t kBytesPerEntry = sizeof(HashEntry) + 2 * sizeof(uint32_t);
 
@@ -59,7 +66,8 @@ SparseVolume::SparseVolume(vk::Context& context, const SparseVolumeParams& param
     return vk::ComputePipeline(context, d);
   };
   rehash_pipeline_ = make("map/rehash", 4, sizeof(RehashPush));
-  assign_pipeline_ = make("map/assign_pending", 5, sizeof(CountPush));
+  plan_assign_pipeline_ = make("map/plan_assign", 1, 0);
+  assign_pipeline_ = make("map/assign_pending", 5, sizeof(AssignPush));
   finish_assign_pipeline_ = make("map/finish_assign", 1, sizeof(CountPush));
   insert_keys_pipeline_ = make("map/insert_keys", 5, sizeof(KeysPush));
   find_keys_pipeline_ = make("map/find_keys", 3, sizeof(KeysPush));
@@ -86,8 +94,10 @@ uint64_t SparseVolume::bytes_for(uint64_t blocks, uint64_t table_entries) const 
 uint64_t SparseVolume::device_bytes() const { return bytes_for(block_capacity_, table_capacity_); }
 
 void SparseVolume::record_reset_pass_counters(vk::CommandRecorder& rec) const {
-  // Everything after free_count, which persists across submissions.
-  rec.fill(counters_, 0, offsetof(MapCounters, new_count), sizeof(MapCounters) - offsetof(MapCounters, new_count));
+  // new_count .. free_before. free_count and gc_candidates persist across
+  // submissions; the dispatch arguments are rewritten before each use.
+  rec.fill(counters_, 0, offsetof(MapCounters, new_count),
+           offsetof(MapCounters, gc_candidates) - offsetof(MapCounters, new_count));
 }
 
 void SparseVolume::record_counters_readback(vk::CommandRecorder& rec) const {
@@ -155,10 +165,10 @@ void SparseVolume::rehash(uint32_t new_capacity) {
   occupied_entries_ = live_blocks_ + c.new_count;
 }
 
-void SparseVolume::grow_pool(uint32_t new_capacity, int32_t free_now) {
+int32_t SparseVolume::grow_pool(uint32_t new_capacity, int32_t free_now) {
   const uint32_t per_page = voxels_.records_per_page();
   new_capacity = (new_capacity + per_page - 1) / per_page * per_page;
-  if (new_capacity <= block_capacity_) return;
+  if (new_capacity <= block_capacity_) return free_now;
   const uint64_t bytes = bytes_for(new_capacity, table_capacity_);
   if (bytes > budget_) {
     throw std::runtime_error("the block pool must grow to " + std::to_string(new_capacity) + " blocks (" +
@@ -172,6 +182,8 @@ void SparseVolume::grow_pool(uint32_t new_capacity, int32_t free_now) {
   voxels_.reserve(new_capacity);
   vk::Buffer slots(*context_, uint64_t(new_capacity) * sizeof(SlotRecord), vk::MemoryUse::Device, "slot records");
   vk::Buffer free_slots(*context_, uint64_t(new_capacity) * sizeof(uint32_t), vk::MemoryUse::Device, "free slots");
+  vk::Buffer candidates(*context_, uint64_t(new_capacity) * sizeof(uint32_t), vk::MemoryUse::Device,
+                        "collection candidates");
 
   vk::CommandRecorder rec(*context_, 0);
   rec.begin();
@@ -180,6 +192,7 @@ void SparseVolume::grow_pool(uint32_t new_capacity, int32_t free_now) {
   if (old_capacity > 0) {
     rec.copy(slots_, 0, slots, 0, uint64_t(old_capacity) * sizeof(SlotRecord));
     rec.copy(free_slots_, 0, free_slots, 0, uint64_t(free_now) * sizeof(uint32_t));
+    rec.copy(candidates_, 0, candidates, 0, uint64_t(old_capacity) * sizeof(uint32_t));
   }
   rec.barrier();
   rec.submit_and_wait();
@@ -193,30 +206,43 @@ void SparseVolume::grow_pool(uint32_t new_capacity, int32_t free_now) {
              uint64_t(free_now) * sizeof(uint32_t));
   slots_ = std::move(slots);
   free_slots_ = std::move(free_slots);
+  candidates_ = std::move(candidates);
   block_capacity_ = new_capacity;
   const int32_t free_count = free_now + static_cast<int32_t>(added.size());
   vk::upload(*context_, counters_, &free_count, sizeof(free_count), offsetof(MapCounters, free_count));
+  return free_count;
 }
 
-void SparseVolume::reserve_free_blocks(uint32_t needed, int32_t free_now) {
-  if (free_now >= static_cast<int64_t>(needed)) return;
+int32_t SparseVolume::reserve_free_blocks(uint32_t needed, int32_t free_now) {
+  if (free_now >= static_cast<int64_t>(needed)) return free_now;
   const uint64_t shortfall = needed - std::max(free_now, 0);
   // Grow geometrically so growth stays rare, but never past the budget when
   // the exact need would still fit.
   uint64_t target = std::max<uint64_t>(block_capacity_ + shortfall, uint64_t(block_capacity_) * 3 / 2);
   if (bytes_for(target, table_capacity_) > budget_) target = block_capacity_ + shortfall;
   if (target > 0xFFFFFFF0ull) throw std::runtime_error("the block pool cannot address more than 2^32 blocks");
-  grow_pool(static_cast<uint32_t>(target), free_now);
+  return grow_pool(static_cast<uint32_t>(target), free_now);
 }
 
-void SparseVolume::record_assign_pending(vk::CommandRecorder& rec, uint32_t pending) const {
-  if (pending == 0) return;
-  const CountPush push{pending};
+void SparseVolume::record_plan_and_assign(vk::CommandRecorder& rec) const {
+  rec.dispatch(plan_assign_pipeline_, {counters_.whole()}, nullptr, 0, vk::Grid{1, 1, 1});
+  rec.barrier();
+  const AssignPush push{0, 0, 0, 1};
+  rec.dispatch_indirect(assign_pipeline_,
+                        {table_.whole(), pending_.whole(), free_slots_.whole(), slots_.whole(), counters_.whole()},
+                        push, counters_, offsetof(MapCounters, assign_args));
+  rec.barrier();
+}
+
+void SparseVolume::record_assign_pending(vk::CommandRecorder& rec, uint32_t first, uint32_t count,
+                                         int32_t free_top) const {
+  if (count == 0) return;
+  const AssignPush push{first, count, free_top, 0};
   rec.dispatch(assign_pipeline_,
                {table_.whole(), pending_.whole(), free_slots_.whole(), slots_.whole(), counters_.whole()}, push,
-               vk::grid_for(*context_, pending, kLocalSize));
+               vk::grid_for(*context_, count, kLocalSize));
   rec.barrier();
-  rec.dispatch(finish_assign_pipeline_, {counters_.whole()}, push, vk::Grid{1, 1, 1});
+  rec.dispatch(finish_assign_pipeline_, {counters_.whole()}, CountPush{count}, vk::Grid{1, 1, 1});
   rec.barrier();
 }
 
@@ -255,9 +281,9 @@ void SparseVolume::write_blocks(const std::vector<DownloadedBlock>& blocks) {
                              std::to_string(c.probe_overflows) + " inserts over the probe limit");
   }
   note_inserted(c.new_count);
-  reserve_free_blocks(c.new_count, c.free_count);
+  const int32_t free_top = reserve_free_blocks(c.new_count, c.free_count);
   rec.begin();
-  record_assign_pending(rec, c.new_count);
+  record_assign_pending(rec, 0, c.new_count, free_top);
   record_find_keys(rec, key_buffer, n, slots);
   rec.host_barrier();
   rec.submit_and_wait();

@@ -53,11 +53,14 @@ class SparseVolume {
   const vk::PagedArray& voxel_pages() const { return voxels_; }
   const vk::Buffer& slot_records() const { return slots_; }
   const vk::Buffer& free_slots() const { return free_slots_; }
+  // Slots changed since the last garbage collection (engine/fusion).
+  const vk::Buffer& collection_candidates() const { return candidates_; }
   const vk::Buffer& counters() const { return counters_; }
   uint32_t block_capacity() const { return block_capacity_; }
   uint32_t blocks_per_page() const { return voxels_.records_per_page(); }
 
-  // Zeroes the per-submission counters (all but free_count, which persists).
+  // Zeroes the per-submission counters (free_count and the collection
+  // candidates persist).
   void record_reset_pass_counters(vk::CommandRecorder& rec) const;
   // Copies the counters where the host can read them after the submission.
   void record_counters_readback(vk::CommandRecorder& rec) const;
@@ -72,11 +75,18 @@ class SparseVolume {
   void rehash(uint32_t new_capacity);
 
   // Makes at least `needed` slots free, growing the pool within the budget.
-  // `free_now` is counters.free_count as last read. Device must be idle.
-  void reserve_free_blocks(uint32_t needed, int32_t free_now);
+  // `free_now` is counters.free_count as last read; returns the free count
+  // after growth. Device must be idle.
+  int32_t reserve_free_blocks(uint32_t needed, int32_t free_now);
 
-  // Gives the first `pending` entries of the pending list a slot each.
-  void record_assign_pending(vk::CommandRecorder& rec, uint32_t pending) const;
+  // Slot assignment planned on the device, without a host round trip:
+  // plan_assign gives as many pending entries a slot as the free list holds
+  // and sizes the indirect dispatches (integration's too); the host checks
+  // counters.assigned_count < new_count afterwards and repairs.
+  void record_plan_and_assign(vk::CommandRecorder& rec) const;
+  // Host-driven: gives pending entries [first, first + count) a slot each,
+  // taking them from the top of a free list `free_top` long.
+  void record_assign_pending(vk::CommandRecorder& rec, uint32_t first, uint32_t count, int32_t free_top) const;
 
   // Host bookkeeping after each allocation and collection.
   void note_inserted(uint32_t new_entries);
@@ -108,7 +118,7 @@ class SparseVolume {
 
  private:
   uint64_t bytes_for(uint64_t blocks, uint64_t table_entries) const;
-  void grow_pool(uint32_t new_capacity, int32_t free_now);
+  int32_t grow_pool(uint32_t new_capacity, int32_t free_now);
   std::vector<uint32_t> spec_constants() const;
 
   vk::Context* context_;
@@ -124,11 +134,13 @@ class SparseVolume {
   vk::PagedArray voxels_;
   vk::Buffer slots_;
   vk::Buffer free_slots_;
+  vk::Buffer candidates_;
 
   vk::Buffer counters_;
   vk::Buffer counters_readback_;
 
   vk::ComputePipeline rehash_pipeline_;
+  vk::ComputePipeline plan_assign_pipeline_;
   vk::ComputePipeline assign_pipeline_;
   vk::ComputePipeline finish_assign_pipeline_;
   vk::ComputePipeline insert_keys_pipeline_;

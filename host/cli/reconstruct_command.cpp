@@ -40,7 +40,8 @@ options:
   --max-memory SIZE      GPU memory budget for the volume, e.g. 2G or 512M
                          (default: 3/4 of the device's memory)
   --frames START:END:STEP  which frames to use (default: all)
-  --decode-threads N     frames decoded ahead in parallel (default 2)
+  --decode-threads N     threads decoding frames ahead of fusion (default 2);
+                         0 decodes in turn with fusion (cleaner per-stage timings)
   --quiet                no progress output
   -h, --help             this help
 

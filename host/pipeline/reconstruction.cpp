@@ -51,7 +51,7 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
       f.height = frame->height;
       f.depth = frame->depth.data();
       f.depth_unit = frame->depth_unit;
-      f.rgb = frame->rgb.empty() ? nullptr : frame->rgb.data();
+      f.rgba = frame->rgba.empty() ? nullptr : frame->rgba.data();
       f.intrinsics = frame->intrinsics;
       f.camera_to_world = frame->camera_to_world;
       const engine::FrameIntegrationStats stats = fusion.integrate(f);

@@ -124,8 +124,9 @@ Frame FrameFolderSource::read_frame(size_t i) const {
     if (color.cols != depth.cols || color.rows != depth.rows) {
       cv::resize(color, color, depth.size(), 0, 0, cv::INTER_AREA);
     }
-    cv::cvtColor(color, color, cv::COLOR_BGR2RGB);
-    f.rgb.assign(color.data, color.data + size_t(f.width) * f.height * 3);
+    f.rgba.resize(size_t(f.width) * f.height);
+    cv::Mat rgba(color.rows, color.cols, CV_8UC4, f.rgba.data());
+    cv::cvtColor(color, rgba, cv::COLOR_BGR2RGBA);
   }
 
   if (!fs::exists(e.pose)) throw ScanError(e.pose.string() + ": missing pose file");

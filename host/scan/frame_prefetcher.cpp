@@ -8,7 +8,7 @@ namespace semfuse::host {
 FramePrefetcher::FramePrefetcher(const ScanSource& source, std::vector<size_t> positions, unsigned threads,
                                  size_t depth)
     : source_(source), positions_(std::move(positions)), depth_(std::max<size_t>(1, depth)) {
-  for (unsigned i = 0; i < std::max(1u, threads); ++i) workers_.emplace_back([this] { work(); });
+  for (unsigned i = 0; i < threads; ++i) workers_.emplace_back([this] { work(); });
 }
 
 FramePrefetcher::~FramePrefetcher() {
@@ -46,6 +46,13 @@ void FramePrefetcher::work() {
 
 std::optional<Frame> FramePrefetcher::next(double* wait_ms) {
   const auto start = std::chrono::steady_clock::now();
+  if (workers_.empty()) {
+    // No workers: decode here, in order, with nothing running beside it.
+    if (next_to_hand_out_ >= positions_.size()) return std::nullopt;
+    Frame f = source_.read_frame(positions_[next_to_hand_out_++]);
+    if (wait_ms) *wait_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    return f;
+  }
   std::unique_lock<std::mutex> lock(mutex_);
   if (next_to_hand_out_ >= positions_.size()) return std::nullopt;
   const size_t k = next_to_hand_out_;

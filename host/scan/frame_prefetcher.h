@@ -2,7 +2,8 @@
 // Decodes frames on worker threads ahead of the consumer, in order, with at
 // most `depth` frames decoded and waiting, so a scan's frame rate is set by
 // the slower of decoding and fusion rather than by their sum. A decode error
-// is re-thrown to the consumer at that frame.
+// is re-thrown to the consumer at that frame. With no threads, next()
+// decodes in the caller, so nothing runs beside the GPU work (for timing).
 
 #include <condition_variable>
 #include <cstddef>

@@ -28,7 +28,7 @@ struct Frame {
   uint32_t width = 0, height = 0;
   std::vector<uint16_t> depth;   // sensor units, 0 = none
   float depth_unit = 0.001f;     // metres per unit
-  std::vector<uint8_t> rgb;      // RGB at depth resolution, or empty
+  std::vector<uint32_t> rgba;    // RGBA8 (R in the low byte) at depth resolution, or empty
   engine::PinholeIntrinsics intrinsics;  // of the depth image
   Eigen::Matrix4d camera_to_world = Eigen::Matrix4d::Identity();
   bool pose_valid = true;        // false where the pose holds inf or NaN

@@ -20,10 +20,13 @@ struct FrameParams {
   uint pass_id;             // stamps the entries this frame touches
   uint has_color;
   uint table_capacity;
+  float inv_fx, inv_fy;     // reciprocals, so passes multiply instead of divide
+  float inv_truncation;
+  uint gc_epoch;            // the garbage collector's current epoch
 };
 
-layout(std430, set = 0, binding = FRAME_BINDING) readonly buffer FrameBlock { FrameParams frame; };
-layout(std430, set = 0, binding = DEPTH_BINDING) readonly buffer DepthImage { uint depth_words[]; };
+layout(std430, set = 0, binding = FRAME_BINDING) restrict readonly buffer FrameBlock { FrameParams frame; };
+layout(std430, set = 0, binding = DEPTH_BINDING) restrict readonly buffer DepthImage { uint depth_words[]; };
 #ifdef COLOR_BINDING
 layout(std430, set = 0, binding = COLOR_BINDING) readonly buffer ColorImage { uint color_rgba[]; };
 #endif

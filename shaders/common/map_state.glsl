@@ -13,7 +13,22 @@ layout(std430, set = 0, binding = MAP_COUNTERS_BINDING) coherent buffer MapCount
   uint out_of_range;     // blocks outside the packable coordinate range
   uint freed_count;      // blocks freed by garbage collection
   uint ray_overflows;    // rays that crossed more blocks than one pass walks
-  uint reserved;
+  uint assigned_count;   // new entries that got a slot in this submission
+  int free_before;       // free_count when that assignment began
+  uint gc_candidates;    // slots changed since the last collection
+  uint assign_args[3];   // indirect dispatch arguments
+  uint integrate_args[3];
+  uint collect_args[3];  // one workgroup per collection candidate
+  uint release_args[3];  // one invocation per collection candidate
 } counters;
+
+// Per-slot record (engine/map/map_types.h: SlotRecord).
+struct SlotRecord {
+  ivec3 coord;
+  uint live;
+  uint candidate_epoch;  // the collection epoch that last listed this slot
+  uint surface_epoch;    // the collection epoch that found surface in it
+  uint pad0, pad1;
+};
 
 #endif  // MAP_STATE_GLSL

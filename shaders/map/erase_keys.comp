@@ -8,7 +8,6 @@
 #define MAP_COUNTERS_BINDING 4
 #include "common/map_state.glsl"
 
-struct SlotRecord { ivec3 coord; uint live; };
 
 layout(local_size_x = 64) in;
 layout(std430, set = 0, binding = 1) readonly buffer Keys { ivec4 keys[]; };

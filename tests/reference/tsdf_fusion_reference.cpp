@@ -31,8 +31,8 @@ void TsdfFusionReference::touch_ray_blocks(const engine::GpuFrameParams& p, cons
                                            uint32_t u, uint32_t v) {
   const float d = depth_at(frame, p.depth_unit, u, v);
   if (d < p.depth_min || d > p.depth_max) return;
-  const float rx = (static_cast<float>(u) - p.cx) / p.fx;
-  const float ry = (static_cast<float>(v) - p.cy) / p.fy;
+  const float rx = (static_cast<float>(u) - p.cx) * p.inv_fx;
+  const float ry = (static_cast<float>(v) - p.cy) * p.inv_fy;
   const float z0 = std::max(d - p.truncation, 1e-3f);
   const float z1 = d + p.truncation;
   const Vec3 a = transform_point(p.camera_to_world, {rx * z0, ry * z0, z0});
@@ -48,16 +48,14 @@ void TsdfFusionReference::touch_ray_blocks(const engine::GpuFrameParams& p, cons
   for (int k = 0; k < 3; ++k) {
     cell[k] = static_cast<int>(std::floor(ga[k]));
     last[k] = static_cast<int>(std::floor(gb[k]));
-    step[k] = dir[k] > 0.0f ? 1 : (dir[k] < 0.0f ? -1 : 0);
-    if (dir[k] > 0.0f) {
-      t_max[k] = (std::floor(ga[k]) + 1.0f - ga[k]) / dir[k];
-      t_delta[k] = 1.0f / dir[k];
-    } else if (dir[k] < 0.0f) {
-      t_max[k] = (ga[k] - std::floor(ga[k])) / -dir[k];
-      t_delta[k] = 1.0f / -dir[k];
-    } else {
-      t_max[k] = 2.0f;
-      t_delta[k] = 2.0f;
+    step[k] = 0;
+    t_max[k] = 2.0f;
+    t_delta[k] = 2.0f;
+    if (dir[k] != 0.0f) {
+      t_delta[k] = 1.0f / std::abs(dir[k]);
+      const float to_boundary = dir[k] > 0.0f ? std::floor(ga[k]) + 1.0f - ga[k] : ga[k] - std::floor(ga[k]);
+      t_max[k] = to_boundary * t_delta[k];
+      step[k] = dir[k] > 0.0f ? 1 : -1;
     }
   }
   for (int i = 0; i < 32; ++i) {
@@ -82,8 +80,9 @@ void TsdfFusionReference::integrate_block(const engine::GpuFrameParams& p, const
                          static_cast<float>(g[2]) * p.voxel_size};
         const Vec3 c = transform_point(p.world_to_camera, pw);
         if (c[2] <= 0.0f) continue;
-        const float u = p.fx * (c[0] / c[2]) + p.cx;
-        const float v = p.fy * (c[1] / c[2]) + p.cy;
+        const float inv_z = 1.0f / c[2];
+        const float u = p.fx * (c[0] * inv_z) + p.cx;
+        const float v = p.fy * (c[1] * inv_z) + p.cy;
         const float ur = std::floor(u + 0.5f);
         const float vr = std::floor(v + 0.5f);
         if (ur < 0.0f || vr < 0.0f || ur >= static_cast<float>(p.width) || vr >= static_cast<float>(p.height)) {
@@ -95,20 +94,21 @@ void TsdfFusionReference::integrate_block(const engine::GpuFrameParams& p, const
         if (d < p.depth_min || d > p.depth_max) continue;
         const float sdf = d - c[2];
         if (sdf < -p.truncation) continue;
-        const float tsdf = std::min(1.0f, sdf / p.truncation);
+        const float tsdf = std::min(1.0f, sdf * p.inv_truncation);
 
         Voxel& vox = block[local_index(x, y, z)];
         const float w = vox.weight;
-        const float nw = w + 1.0f;
-        vox.tsdf = (vox.tsdf * w + tsdf) / nw;
-        if (frame.rgb) {
-          const uint8_t* rgb = frame.rgb + 3 * (static_cast<size_t>(vi) * p.width + ui);
+        const float inv_nw = 1.0f / (w + 1.0f);
+        vox.tsdf = (vox.tsdf * w + tsdf) * inv_nw;
+        if (frame.rgba) {
+          const uint32_t rgba = frame.rgba[static_cast<size_t>(vi) * p.width + ui];
           for (int k = 0; k < 3; ++k) {
-            const float blended = (static_cast<float>(vox.color[k]) * w + static_cast<float>(rgb[k])) / nw;
+            const float channel = static_cast<float>((rgba >> (8 * k)) & 0xFF);
+            const float blended = (static_cast<float>(vox.color[k]) * w + channel) * inv_nw;
             vox.color[k] = static_cast<uint8_t>(std::clamp(std::nearbyint(blended), 0.0f, 255.0f));
           }
         }
-        vox.weight = std::min(nw, p.max_weight);
+        vox.weight = std::min(w + 1.0f, p.max_weight);
       }
     }
   }
