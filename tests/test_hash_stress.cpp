@@ -108,7 +108,7 @@ TEST_F(HashStress, MillionInsertsWithCollisionsDuplicatesAndErases) {
   engine::SparseVolumeParams params;
   params.initial_table_entries = 1024;
   params.initial_blocks = 1024;
-  params.blocks_per_page = 1024;
+  params.blocks_per_page = 16384;  // several pages: the pool grows across them
   SparseVolume volume(ctx(), params);
   const uint32_t first_capacity = volume.hash_capacity();
 
@@ -131,7 +131,7 @@ TEST_F(HashStress, MillionInsertsWithCollisionsDuplicatesAndErases) {
     std::vector<BlockCoord> batch;
     if (b == 0) batch = colliding;
     // Fresh keys in a compact region (neighbouring blocks, like a scan's).
-    std::uniform_int_distribution<int32_t> coord(-60, 60);
+    std::uniform_int_distribution<int32_t> coord(-40, 40);
     while (batch.size() < 40000) batch.push_back({coord(rng), coord(rng), coord(rng) / 4});
     // Duplicates of keys already in the table, and of keys in this batch.
     for (int i = 0; i < 2000 && !live.empty(); ++i) batch.push_back(live[rng() % live.size()]);

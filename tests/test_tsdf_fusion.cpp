@@ -182,7 +182,7 @@ TEST_F(TsdfFusion, MatchesReferenceWhileTableAndPoolGrow) {
   engine::SparseVolumeParams vp;
   vp.initial_table_entries = 64;
   vp.initial_blocks = 16;
-  vp.blocks_per_page = 64;
+  vp.blocks_per_page = 2048;  // the frames' blocks span several pages
   const auto totals = fuse_and_compare(params, 3, 0.0, vp);
   EXPECT_GT(totals.rehashes, 0u) << "the first frame should overflow the 64-entry table";
 }
@@ -193,7 +193,6 @@ TEST_F(TsdfFusion, RunFailsClearlyPastTheMemoryBudget) {
   engine::SparseVolumeParams vp;
   vp.voxel_size = params.voxel_size;
   vp.initial_blocks = 64;
-  vp.blocks_per_page = 64;
   vp.initial_table_entries = 256;
   vp.max_memory_bytes = 2u << 20;  // 2 MiB: a few hundred blocks
   engine::SparseVolume volume(ctx(), vp);

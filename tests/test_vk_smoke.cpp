@@ -26,7 +26,7 @@ struct FillPush {
 class VkSmoke : public GpuTest {};
 
 TEST_F(VkSmoke, DispatchWritesBitExactFloats) {
-  ComputePipeline pipeline(ctx(), {"vk/fill_sequence", 1, sizeof(FillPush), {}});
+  ComputePipeline pipeline(ctx(), {"vk/fill_sequence", engine::vk::storage_bindings(1), sizeof(FillPush), {}});
   const uint32_t n = 100000;
   Buffer out(ctx(), n * sizeof(float), MemoryUse::Device, "out");
   CommandRecorder rec(ctx());

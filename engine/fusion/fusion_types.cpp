@@ -46,6 +46,7 @@ GpuFrameParams make_frame_params(const FusionFrame& frame, const TsdfParams& par
   p.cy = frame.intrinsics.cy;
   p.width = frame.width;
   p.height = frame.height;
+  p.depth_pitch = depth_pitch_for(frame.width);
   p.depth_unit = frame.depth_unit;
   p.depth_min = params.depth_min;
   p.depth_max = params.depth_max;

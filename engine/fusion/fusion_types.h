@@ -43,6 +43,7 @@ struct GpuFrameParams {
   float camera_to_world[12];
   float fx, fy, cx, cy;
   uint32_t width, height;
+  uint32_t depth_pitch;
   float depth_unit;
   float depth_min, depth_max;
   float voxel_size;
@@ -55,8 +56,12 @@ struct GpuFrameParams {
   float inv_fx, inv_fy;
   float inv_truncation;
   uint32_t gc_epoch;
+  uint32_t pad[3];
 };
-static_assert(sizeof(GpuFrameParams) == 176);
+static_assert(sizeof(GpuFrameParams) == 192);
+
+// Depth rows on the device are padded to a multiple of 8 pixels.
+inline uint32_t depth_pitch_for(uint32_t width) { return (width + 7) / 8 * 8; }
 
 GpuFrameParams make_frame_params(const FusionFrame& frame, const TsdfParams& params, uint32_t pass_id,
                                  uint32_t table_capacity, uint32_t gc_epoch = 0);

@@ -1,6 +1,7 @@
 #include "engine/fusion/tsdf_integrator.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstddef>
 #include <cstring>
@@ -29,6 +30,23 @@ struct ReleasePush {
   uint32_t table_capacity;
 };
 
+using vk::BindingDesc;
+using vk::BindingKind;
+
+const BindingDesc kStorage{BindingKind::Storage, 1};
+const BindingDesc kUniform{BindingKind::Uniform, 1};
+const BindingDesc kVoxelPages{BindingKind::Storage, kMaxVoxelPages};
+
+// Binding ranges in order, the voxel pages spliced in where `pages` is.
+std::vector<vk::BufferRange> with_pages(std::initializer_list<vk::BufferRange> before,
+                                        const std::array<vk::BufferRange, kMaxVoxelPages>& pages,
+                                        std::initializer_list<vk::BufferRange> after) {
+  std::vector<vk::BufferRange> out(before);
+  out.insert(out.end(), pages.begin(), pages.end());
+  out.insert(out.end(), after);
+  return out;
+}
+
 void append_stages(std::vector<vk::StageTime>& into, const std::vector<vk::StageTime>& from) {
   for (const auto& s : from) {
     auto it = std::find_if(into.begin(), into.end(), [&](const vk::StageTime& t) { return t.stage == s.stage; });
@@ -48,17 +66,33 @@ TsdfIntegrator::TsdfIntegrator(vk::Context& context, SparseVolume& volume, const
   if (std::abs(volume.voxel_size() - params.voxel_size) > 1e-9f) {
     throw std::invalid_argument("the TSDF parameters and the volume disagree on the voxel size");
   }
-  auto make = [&](const char* shader, uint32_t buffers, uint32_t push_bytes) {
-    return vk::ComputePipeline(context, {shader, buffers, push_bytes, {{0, volume.blocks_per_page()}}});
+  auto make = [&](const char* shader, std::vector<BindingDesc> bindings, uint32_t push_bytes) {
+    return vk::ComputePipeline(context, {shader, std::move(bindings), push_bytes, {{0, volume.blocks_per_page()}}});
   };
-  allocate_ = make("fusion/allocate_blocks", 6, 0);
-  integrate_ = make("fusion/integrate_tsdf", 9, sizeof(WorkPush));
-  plan_collection_ = make("fusion/plan_collection", 1, 0);
-  find_surface_ = make("fusion/find_surface_blocks", 4, sizeof(EpochPush));
-  free_empty_ = make("fusion/free_empty_blocks", 4, sizeof(EpochPush));
-  release_empty_ = make("fusion/release_empty_blocks", 5, sizeof(ReleasePush));
+  allocate_ = make("fusion/allocate_blocks", {kStorage, kStorage, kUniform, kStorage, kStorage, kStorage}, 0);
+  plan_collection_ = make("fusion/plan_collection", {kStorage}, 0);
+  release_empty_ = make("fusion/release_empty_blocks", vk::storage_bindings(5), sizeof(ReleasePush));
+  build_voxel_pipelines();
   frame_params_ = vk::Buffer(context, sizeof(GpuFrameParams), vk::MemoryUse::Device, "frame params");
   free_blocks_ = static_cast<int32_t>(volume.block_capacity() - volume.live_blocks());
+}
+
+void TsdfIntegrator::build_voxel_pipelines() {
+  if (pipelines_page_count_ == volume_.page_count()) return;
+  const std::vector<vk::SpecializationConstant> pool = volume_.voxel_pool_constants();
+  for (uint32_t color = 0; color < 2; ++color) {
+    std::vector<vk::SpecializationConstant> constants = pool;
+    constants.push_back({1, color});
+    integrate_[color] = vk::ComputePipeline(
+        context_, {"fusion/integrate_tsdf",
+                   {kStorage, kVoxelPages, kUniform, kStorage, kStorage, kStorage, kStorage, kStorage, kStorage},
+                   sizeof(WorkPush), constants});
+  }
+  find_surface_ = vk::ComputePipeline(
+      context_, {"fusion/find_surface_blocks", {kVoxelPages, kStorage, kStorage, kStorage}, sizeof(EpochPush), pool});
+  free_empty_ = vk::ComputePipeline(
+      context_, {"fusion/free_empty_blocks", {kVoxelPages, kStorage, kStorage, kStorage}, sizeof(EpochPush), pool});
+  pipelines_page_count_ = volume_.page_count();
 }
 
 uint64_t TsdfIntegrator::allocation_invocations() const {
@@ -70,14 +104,22 @@ void TsdfIntegrator::prepare_images(const FusionFrame& frame) {
     throw std::invalid_argument("fusion frame has no depth image");
   }
   const uint64_t pixels = uint64_t(frame.width) * frame.height;
+  const uint32_t pitch = depth_pitch_for(frame.width);
   if (frame.width != image_width_ || frame.height != image_height_) {
-    depth_ = vk::StagedBuffer(context_, (pixels + 1) / 2 * sizeof(uint32_t), "depth image");
+    depth_ = vk::StagedBuffer(context_, uint64_t(pitch) * frame.height * sizeof(uint16_t), "depth image");
+    std::memset(depth_.host_data(), 0, depth_.size());  // the row padding stays zero: no depth
     color_ = vk::StagedBuffer(context_, pixels * sizeof(uint32_t), "color image");
     image_width_ = frame.width;
     image_height_ = frame.height;
   }
-  std::memcpy(depth_.host_data(), frame.depth, pixels * sizeof(uint16_t));
-  if (pixels % 2) static_cast<uint16_t*>(depth_.host_data())[pixels] = 0;
+  auto* depth = static_cast<uint16_t*>(depth_.host_data());
+  if (pitch == frame.width) {
+    std::memcpy(depth, frame.depth, pixels * sizeof(uint16_t));
+  } else {
+    for (uint32_t v = 0; v < frame.height; ++v) {
+      std::memcpy(depth + size_t(v) * pitch, frame.depth + size_t(v) * frame.width, frame.width * sizeof(uint16_t));
+    }
+  }
   has_color_ = frame.rgba != nullptr;
   if (has_color_) std::memcpy(color_.host_data(), frame.rgba, pixels * sizeof(uint32_t));
 }
@@ -98,14 +140,16 @@ void TsdfIntegrator::record_integration(vk::CommandRecorder& rec, const vk::Buff
                                         uint32_t count, bool from_counters) {
   rec.mark("integrate");
   const WorkPush push{first, count, from_counters ? 1u : 0u};
-  const std::initializer_list<vk::BufferRange> buffers = {
-      volume_.hash_table().whole(), volume_.voxel_pages().page_table().whole(), frame_params_.whole(),
-      depth_.device().whole(),      color_.device().whole(),                     work.whole(),
-      volume_.counters().whole(),   volume_.slot_records().whole(),              volume_.collection_candidates().whole()};
+  const std::vector<vk::BufferRange> buffers =
+      with_pages({volume_.hash_table().whole()}, volume_.voxel_page_ranges(),
+                 {frame_params_.whole(), depth_.device().whole(), color_.device().whole(), work.whole(),
+                  volume_.counters().whole(), volume_.slot_records().whole(),
+                  volume_.collection_candidates().whole()});
+  const vk::ComputePipeline& pipeline = integrate_[has_color_ ? 1 : 0];
   if (from_counters) {
-    rec.dispatch_indirect(integrate_, buffers, push, volume_.counters(), offsetof(MapCounters, integrate_args));
+    rec.dispatch_indirect(pipeline, buffers, push, volume_.counters(), offsetof(MapCounters, integrate_args));
   } else {
-    rec.dispatch(integrate_, buffers, push, vk::grid_for(context_, count, 1));
+    rec.dispatch(pipeline, buffers, push, vk::grid_for(context_, count, 1));
   }
   rec.barrier();
 }
@@ -113,17 +157,16 @@ void TsdfIntegrator::record_integration(vk::CommandRecorder& rec, const vk::Buff
 void TsdfIntegrator::record_collection(vk::CommandRecorder& rec) {
   rec.mark("collect");
   const auto& counters = volume_.counters();
-  const auto& pages = volume_.voxel_pages().page_table();
   const auto& slots = volume_.slot_records();
   const auto& candidates = volume_.collection_candidates();
   rec.dispatch(plan_collection_, {counters.whole()}, nullptr, 0, vk::Grid{1, 1, 1});
   rec.barrier();
   const EpochPush epoch{gc_epoch_};
-  rec.dispatch_indirect(find_surface_, {pages.whole(), counters.whole(), slots.whole(), candidates.whole()}, epoch,
-                        counters, offsetof(MapCounters, collect_args));
+  const std::vector<vk::BufferRange> buffers =
+      with_pages({}, volume_.voxel_page_ranges(), {counters.whole(), slots.whole(), candidates.whole()});
+  rec.dispatch_indirect(find_surface_, buffers, epoch, counters, offsetof(MapCounters, collect_args));
   rec.barrier();
-  rec.dispatch_indirect(free_empty_, {pages.whole(), counters.whole(), slots.whole(), candidates.whole()}, epoch,
-                        counters, offsetof(MapCounters, collect_args));
+  rec.dispatch_indirect(free_empty_, buffers, epoch, counters, offsetof(MapCounters, collect_args));
   rec.barrier();
   const ReleasePush release{gc_epoch_, volume_.hash_capacity()};
   rec.dispatch_indirect(release_empty_,
@@ -148,6 +191,7 @@ FrameIntegrationStats TsdfIntegrator::integrate(const FusionFrame& frame) {
   // twice as many blocks as any before it.
   volume_.reserve_table_entries(std::max<uint32_t>(2 * max_touched_, 1024));
   free_blocks_ = volume_.reserve_free_blocks(std::max<uint32_t>(2 * max_new_, 256), free_blocks_);
+  build_voxel_pipelines();
 
   ++frames_;
   const bool collect = params_.gc_every_frames > 0 && frames_ % params_.gc_every_frames == 0;
@@ -226,6 +270,7 @@ void TsdfIntegrator::repair(const FusionFrame& frame, MapCounters c, FrameIntegr
   }
   if (count == 0) return;
   free_blocks_ = volume_.reserve_free_blocks(count, free_blocks_);
+  build_voxel_pipelines();
   recorder_.begin();
   recorder_.mark("assign");
   volume_.record_assign_pending(recorder_, first, count, free_blocks_);

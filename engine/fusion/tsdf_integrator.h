@@ -55,6 +55,8 @@ class TsdfIntegrator {
   uint32_t frames_integrated() const { return frames_; }
 
  private:
+  // (Re)builds the pipelines specialised on the voxel pool's page count.
+  void build_voxel_pipelines();
   void prepare_images(const FusionFrame& frame);
   uint64_t allocation_invocations() const;
   void record_allocation(vk::CommandRecorder& rec, const GpuFrameParams& params);
@@ -67,8 +69,9 @@ class TsdfIntegrator {
   SparseVolume& volume_;
   TsdfParams params_;
 
+  uint32_t pipelines_page_count_ = 0;
   vk::ComputePipeline allocate_;
-  vk::ComputePipeline integrate_;
+  vk::ComputePipeline integrate_[2];  // without, with colour
   vk::ComputePipeline plan_collection_;
   vk::ComputePipeline find_surface_;
   vk::ComputePipeline free_empty_;

@@ -11,6 +11,11 @@ namespace semfuse::engine {
 inline constexpr uint32_t kBlockSide = 8;
 inline constexpr uint32_t kBlockVoxels = kBlockSide * kBlockSide * kBlockSide;
 
+// Pages the block pool spreads over (MAX_VOXEL_PAGES in voxel_pool.glsl).
+inline constexpr uint32_t kMaxVoxelPages = 8;
+// A block's bytes in a page: 512 TSDF floats, 512 weight floats, 512 RGBA8.
+inline constexpr uint32_t kBlockBytes = kBlockVoxels * 12;
+
 inline constexpr uint64_t kHashEmptyKey = 0xFFFFFFFFFFFFFFFFull;
 inline constexpr uint64_t kHashTombstoneKey = 0xFFFFFFFFFFFFFFFEull;
 inline constexpr uint32_t kSlotUnassigned = 0xFFFFFFFFu;
@@ -36,7 +41,7 @@ inline BlockCoord unpack_block_key(uint64_t key) {
 
 // Host mirror of block_hash() in shaders/common/block_hash.glsl.
 inline uint32_t block_hash(BlockCoord c) {
-  uint32_t h = static_cast<uint32_t>(c.x) * 73856093u ^ static_cast<uint32_t>(c.y) * 19349669u ^
+  uint32_t h = static_cast<uint32_t>(c.x) * 73856093u + static_cast<uint32_t>(c.y) * 19349669u +
                static_cast<uint32_t>(c.z) * 83492791u;
   h ^= h >> 16;
   h *= 0x85ebca6bu;

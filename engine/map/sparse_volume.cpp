@@ -13,7 +13,9 @@ namespace semfuse::engine {
 namespace {
 
 constexpr uint32_t kLocalSize = 64;
-constexpr uint32_t kMaxPoolPages = 4096;
+// A voxel page is never larger than this, so pools on devices with huge
+// bindings still grow in steps a run can afford.
+constexpr uint64_t kMaxPageBytes = 1ull << 30;
 
 struct RehashPush {
   uint32_t old_capacity;
@@ -39,7 +41,7 @@ uint32_t next_pow2(uint32_t v) { return std::bit_ceil(std::max<uint32_t>(v, 64))
 
 // Bytes one pool block costs: its voxels, its slot record, its places on the
 // free list and on the collection candidates.
-constexpr uint64_t kBytesPerBlock = kBlockVoxels * sizeof(GpuVoxel) + sizeof(SlotRecord) + 2 * sizeof(uint32_t);
+constexpr uint64_t kBytesPerBlock = kBlockBytes + sizeof(SlotRecord) + 2 * sizeof(uint32_t);
 // Bytes one table entry costs: the entry and its places on the two lists.
 constexpr uint64_t kBytesPerEntry = sizeof(HashEntry) + 2 * sizeof(uint32_t);
 
@@ -51,9 +53,10 @@ SparseVolume::SparseVolume(vk::Context& context, const SparseVolumeParams& param
   budget_ = params.max_memory_bytes;
   if (budget_ == 0) budget_ = context.limits().device_local_heap_bytes / 4 * 3;
 
-  const uint32_t blocks_per_page = std::max<uint32_t>(1, params.blocks_per_page);
-  voxels_ = vk::PagedArray(context, "voxel blocks", kBlockVoxels * sizeof(GpuVoxel), blocks_per_page,
-                           kMaxPoolPages);
+  const uint64_t page_limit = std::min({context.limits().max_storage_buffer_range,
+                                        context.limits().max_buffer_size, kMaxPageBytes});
+  blocks_per_page_ = static_cast<uint32_t>(page_limit / kBlockBytes);
+  if (params.blocks_per_page > 0) blocks_per_page_ = std::min(blocks_per_page_, params.blocks_per_page);
   counters_ = vk::Buffer(context, sizeof(MapCounters), vk::MemoryUse::Device, "map counters");
   counters_readback_ = vk::Buffer(context, sizeof(MapCounters), vk::MemoryUse::Readback, "map counters readback");
   MapCounters zero{};
@@ -61,7 +64,7 @@ SparseVolume::SparseVolume(vk::Context& context, const SparseVolumeParams& param
 
   const std::vector<uint32_t> spec = spec_constants();
   auto make = [&](const char* shader, uint32_t buffers, uint32_t push) {
-    vk::ComputePipelineDesc d{shader, buffers, push, {}};
+    vk::ComputePipelineDesc d{shader, vk::storage_bindings(buffers), push, {}};
     for (uint32_t i = 0; i < spec.size(); ++i) d.constants.push_back({i, spec[i]});
     return vk::ComputePipeline(context, d);
   };
@@ -84,11 +87,73 @@ SparseVolume::SparseVolume(vk::Context& context, const SparseVolumeParams& param
   grow_pool(std::max<uint32_t>(1, params.initial_blocks), 0);
 }
 
-std::vector<uint32_t> SparseVolume::spec_constants() const { return {voxels_.records_per_page()}; }
+std::vector<uint32_t> SparseVolume::spec_constants() const { return {blocks_per_page_}; }
+
+std::vector<vk::SpecializationConstant> SparseVolume::voxel_pool_constants() const {
+  return {{0, blocks_per_page_}, {2, page_count()}};
+}
 
 uint64_t SparseVolume::bytes_for(uint64_t blocks, uint64_t table_entries) const {
-  const uint64_t pages = (blocks + voxels_.records_per_page() - 1) / voxels_.records_per_page();
-  return pages * voxels_.records_per_page() * kBytesPerBlock + table_entries * kBytesPerEntry;
+  return blocks * kBytesPerBlock + table_entries * kBytesPerEntry;
+}
+
+void SparseVolume::grow_pages(uint32_t new_capacity) {
+  // Fill the last page up to its full size first, then start new ones.
+  vk::CommandRecorder rec(*context_, 0);
+  rec.begin();
+  uint32_t capacity = block_capacity_;
+  while (capacity < new_capacity) {
+    const uint32_t in_last = capacity % blocks_per_page_;
+    const bool last_is_partial = !pages_.empty() && in_last != 0;
+    if (!last_is_partial && pages_.size() == kMaxVoxelPages) {
+      throw std::runtime_error("the block pool is at its limit of " + std::to_string(kMaxVoxelPages) + " pages (" +
+                               std::to_string(capacity) + " blocks); use a larger voxel size");
+    }
+    const uint32_t page_start = last_is_partial ? capacity - in_last : capacity;
+    const uint32_t blocks = std::min(blocks_per_page_, new_capacity - page_start);
+    vk::Buffer page(*context_, uint64_t(blocks) * kBlockBytes, vk::MemoryUse::Device,
+                    "voxel page " + std::to_string(page_start / blocks_per_page_));
+    rec.fill(page, 0);  // weight 0: unobserved
+    if (last_is_partial) {
+      rec.barrier();
+      rec.copy(pages_.back(), 0, page, 0, uint64_t(in_last) * kBlockBytes);
+      // The old page must outlive the copy: submit before replacing it.
+      rec.barrier();
+      rec.submit_and_wait();
+      rec.begin();
+      pages_.back() = std::move(page);
+    } else {
+      pages_.push_back(std::move(page));
+    }
+    capacity = page_start + blocks;
+  }
+  rec.barrier();
+  rec.submit_and_wait();
+  for (uint32_t i = 0; i < kMaxVoxelPages; ++i) {
+    page_ranges_[i] = pages_[i < pages_.size() ? i : 0].whole();
+  }
+}
+
+void SparseVolume::read_voxels(uint32_t slot, GpuVoxel* out) const {
+  std::vector<uint32_t> words(kBlockBytes / 4);
+  vk::download(*context_, pages_[slot / blocks_per_page_], words.data(), kBlockBytes,
+               uint64_t(slot % blocks_per_page_) * kBlockBytes);
+  for (uint32_t i = 0; i < kBlockVoxels; ++i) {
+    std::memcpy(&out[i].tsdf, &words[i], 4);
+    std::memcpy(&out[i].weight, &words[kBlockVoxels + i], 4);
+    out[i].rgba = words[2 * kBlockVoxels + i];
+  }
+}
+
+void SparseVolume::write_voxels(uint32_t slot, const GpuVoxel* in) {
+  std::vector<uint32_t> words(kBlockBytes / 4);
+  for (uint32_t i = 0; i < kBlockVoxels; ++i) {
+    std::memcpy(&words[i], &in[i].tsdf, 4);
+    std::memcpy(&words[kBlockVoxels + i], &in[i].weight, 4);
+    words[2 * kBlockVoxels + i] = in[i].rgba;
+  }
+  vk::upload(*context_, pages_[slot / blocks_per_page_], words.data(), kBlockBytes,
+             uint64_t(slot % blocks_per_page_) * kBlockBytes);
 }
 
 uint64_t SparseVolume::device_bytes() const { return bytes_for(block_capacity_, table_capacity_); }
@@ -166,9 +231,11 @@ void SparseVolume::rehash(uint32_t new_capacity) {
 }
 
 int32_t SparseVolume::grow_pool(uint32_t new_capacity, int32_t free_now) {
-  const uint32_t per_page = voxels_.records_per_page();
-  new_capacity = (new_capacity + per_page - 1) / per_page * per_page;
-  if (new_capacity <= block_capacity_) return free_now;
+  new_capacity = std::min<uint64_t>(new_capacity, uint64_t(blocks_per_page_) * kMaxVoxelPages);
+  if (new_capacity <= block_capacity_) {
+    throw std::runtime_error("the block pool is at its limit of " + std::to_string(block_capacity_) +
+                             " blocks (" + std::to_string(kMaxVoxelPages) + " pages); use a larger voxel size");
+  }
   const uint64_t bytes = bytes_for(new_capacity, table_capacity_);
   if (bytes > budget_) {
     throw std::runtime_error("the block pool must grow to " + std::to_string(new_capacity) + " blocks (" +
@@ -178,8 +245,7 @@ int32_t SparseVolume::grow_pool(uint32_t new_capacity, int32_t free_now) {
   const uint32_t old_capacity = block_capacity_;
   free_now = std::max(free_now, 0);
 
-  const uint32_t old_pages = voxels_.page_count();
-  voxels_.reserve(new_capacity);
+  grow_pages(new_capacity);
   vk::Buffer slots(*context_, uint64_t(new_capacity) * sizeof(SlotRecord), vk::MemoryUse::Device, "slot records");
   vk::Buffer free_slots(*context_, uint64_t(new_capacity) * sizeof(uint32_t), vk::MemoryUse::Device, "free slots");
   vk::Buffer candidates(*context_, uint64_t(new_capacity) * sizeof(uint32_t), vk::MemoryUse::Device,
@@ -187,8 +253,8 @@ int32_t SparseVolume::grow_pool(uint32_t new_capacity, int32_t free_now) {
 
   vk::CommandRecorder rec(*context_, 0);
   rec.begin();
-  for (uint32_t p = old_pages; p < voxels_.page_count(); ++p) rec.fill(voxels_.page(p), 0);  // weight 0: unobserved
   rec.fill(slots, 0);
+  rec.barrier();
   if (old_capacity > 0) {
     rec.copy(slots_, 0, slots, 0, uint64_t(old_capacity) * sizeof(SlotRecord));
     rec.copy(free_slots_, 0, free_slots, 0, uint64_t(free_now) * sizeof(uint32_t));
@@ -220,8 +286,14 @@ int32_t SparseVolume::reserve_free_blocks(uint32_t needed, int32_t free_now) {
   // the exact need would still fit.
   uint64_t target = std::max<uint64_t>(block_capacity_ + shortfall, uint64_t(block_capacity_) * 3 / 2);
   if (bytes_for(target, table_capacity_) > budget_) target = block_capacity_ + shortfall;
-  if (target > 0xFFFFFFF0ull) throw std::runtime_error("the block pool cannot address more than 2^32 blocks");
-  return grow_pool(static_cast<uint32_t>(target), free_now);
+  const uint64_t limit = uint64_t(blocks_per_page_) * kMaxVoxelPages;
+  if (block_capacity_ + shortfall > limit) {
+    throw std::runtime_error("the block pool would need " + std::to_string(block_capacity_ + shortfall) +
+                             " blocks, over its limit of " + std::to_string(limit) + " (" +
+                             std::to_string(kMaxVoxelPages) + " pages of " + std::to_string(blocks_per_page_) +
+                             "); use a larger voxel size");
+  }
+  return grow_pool(static_cast<uint32_t>(std::min(target, limit)), free_now);
 }
 
 void SparseVolume::record_plan_and_assign(vk::CommandRecorder& rec) const {
@@ -290,7 +362,7 @@ void SparseVolume::write_blocks(const std::vector<DownloadedBlock>& blocks) {
   slots.invalidate();
   for (uint32_t i = 0; i < n; ++i) {
     if (blocks[i].voxels.size() != kBlockVoxels) throw std::invalid_argument("write_blocks: a block needs 512 voxels");
-    voxels_.write(slots.data<uint32_t>()[i], blocks[i].voxels.data(), 1);
+    write_voxels(slots.data<uint32_t>()[i], blocks[i].voxels.data());
   }
 }
 
@@ -312,7 +384,7 @@ std::vector<DownloadedBlock> SparseVolume::download_blocks() const {
     b.coord = coord;
     b.slot = slot;
     b.voxels.resize(kBlockVoxels);
-    voxels_.read(slot, b.voxels.data(), 1);
+    read_voxels(slot, b.voxels.data());
     out.push_back(std::move(b));
   }
   return out;

@@ -1,7 +1,9 @@
 #pragma once
 // The sparse voxel volume on the GPU: 8x8x8-voxel blocks in a block pool
 // with a free list, found through a hash table from block coordinates to pool
-// slots. It owns the map's buffers and its growth: the table is rehashed into
+// slots. The pool's voxels live in up to kMaxVoxelPages pages, each its own
+// buffer within the device's binding and allocation limits; the last page
+// grows by reallocation until full, then the next one starts. It owns the map's buffers and its growth: the table is rehashed into
 // a larger one before it passes its load limit, the pool gains pages when the
 // free list runs short, both within a memory budget; past the budget a run
 // stops with an error that says what to change, never with silent loss.
@@ -11,13 +13,13 @@
 // host reads the counters after each submission and calls the growth
 // functions between submissions, when the device is idle.
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
 #include "engine/map/map_types.h"
 #include "engine/vk/buffer.h"
 #include "engine/vk/commands.h"
-#include "engine/vk/paged_array.h"
 #include "engine/vk/pipeline.h"
 
 namespace semfuse::engine {
@@ -26,7 +28,7 @@ struct SparseVolumeParams {
   float voxel_size = 0.02f;          // metres
   uint32_t initial_blocks = 8192;    // pool capacity at start; grows on demand
   uint32_t initial_table_entries = 1u << 15;  // rounded up to a power of two
-  uint32_t blocks_per_page = 4096;   // pool growth granularity (24 MiB pages)
+  uint32_t blocks_per_page = 0;      // blocks per voxel page; 0: as many as one binding holds
   uint64_t max_memory_bytes = 0;     // 0: 75% of the largest device-local heap
   double max_table_load = 0.5;       // rehash before live + tombstones pass this
 };
@@ -50,14 +52,21 @@ class SparseVolume {
   uint32_t hash_capacity() const { return table_capacity_; }
   const vk::Buffer& pending_entries() const { return pending_; }   // inserted, awaiting a slot
   const vk::Buffer& touched_entries() const { return touched_; }   // touched by the current pass
-  const vk::PagedArray& voxel_pages() const { return voxels_; }
+  // The voxel pages as the VOXEL_PAGES_BINDING array of shaders/common/
+  // voxel_pool.glsl (unused entries repeat page 0).
+  const std::array<vk::BufferRange, kMaxVoxelPages>& voxel_page_ranges() const { return page_ranges_; }
   const vk::Buffer& slot_records() const { return slots_; }
   const vk::Buffer& free_slots() const { return free_slots_; }
   // Slots changed since the last garbage collection (engine/fusion).
   const vk::Buffer& collection_candidates() const { return candidates_; }
   const vk::Buffer& counters() const { return counters_; }
   uint32_t block_capacity() const { return block_capacity_; }
-  uint32_t blocks_per_page() const { return voxels_.records_per_page(); }
+  uint32_t blocks_per_page() const { return blocks_per_page_; }
+  // Voxel pages in use. Shaders are specialised on it (VOXEL_PAGE_COUNT),
+  // so passes rebuild their pipelines when it changes.
+  uint32_t page_count() const { return static_cast<uint32_t>(pages_.size()); }
+  // Specialisation constants every pass over the voxels needs.
+  std::vector<vk::SpecializationConstant> voxel_pool_constants() const;
 
   // Zeroes the per-submission counters (free_count and the collection
   // candidates persist).
@@ -118,6 +127,9 @@ class SparseVolume {
 
  private:
   uint64_t bytes_for(uint64_t blocks, uint64_t table_entries) const;
+  void grow_pages(uint32_t new_capacity);
+  void read_voxels(uint32_t slot, GpuVoxel* out) const;
+  void write_voxels(uint32_t slot, const GpuVoxel* in);
   int32_t grow_pool(uint32_t new_capacity, int32_t free_now);
   std::vector<uint32_t> spec_constants() const;
 
@@ -131,7 +143,9 @@ class SparseVolume {
   vk::Buffer touched_;
 
   uint32_t block_capacity_ = 0;
-  vk::PagedArray voxels_;
+  uint32_t blocks_per_page_ = 0;
+  std::vector<vk::Buffer> pages_;
+  std::array<vk::BufferRange, kMaxVoxelPages> page_ranges_{};
   vk::Buffer slots_;
   vk::Buffer free_slots_;
   vk::Buffer candidates_;

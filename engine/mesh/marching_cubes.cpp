@@ -9,13 +9,12 @@
 
 #include "engine/mesh/mc_table.h"
 #include "engine/vk/context.h"
-#include "engine/vk/paged_array.h"
 
 namespace semfuse::engine {
 namespace {
 
 constexpr uint32_t kNoBlock = 0xFFFFFFFFu;
-constexpr uint32_t kScratchBytesPerBlock = 2 * kBlockVoxels * sizeof(uint16_t);
+constexpr uint32_t kRowsPerBlock = 64;
 
 struct MeshBlock {
   int32_t x, y, z;
@@ -25,10 +24,8 @@ struct LinkPush {
   uint32_t block_count;
   uint32_t table_capacity;
 };
-struct CountPush {
-  uint32_t block_count;
-};
-struct EmitPush {
+// The push constants every row pass shares (shaders/common/mesh_volume.glsl).
+struct MeshPush {
   uint32_t first_block;
   uint32_t block_count;
   uint32_t vertex_base;
@@ -54,26 +51,41 @@ struct Chunk {
   uint64_t vertices = 0, triangles = 0;
 };
 
+// The binding list of the row passes: voxel pages, then 14 single buffers.
+std::vector<vk::BindingDesc> row_pass_bindings() {
+  std::vector<vk::BindingDesc> b(15);
+  b[0].count = kMaxVoxelPages;
+  b[10].kind = vk::BindingKind::Uniform;
+  return b;
+}
+
 }  // namespace
 
 MarchingCubes::MarchingCubes(vk::Context& context, const SparseVolume& volume, uint64_t max_chunk_bytes)
     : context_(context), volume_(volume), max_chunk_bytes_(max_chunk_bytes) {
-  const uint64_t page_limit = std::min(context.limits().max_buffer_size, context.limits().max_storage_buffer_range);
-  scratch_blocks_per_page_ = static_cast<uint32_t>(std::min<uint64_t>(65536, page_limit / kScratchBytesPerBlock));
-  const std::vector<vk::SpecializationConstant> spec = {{0, volume.blocks_per_page()},
-                                                        {1, scratch_blocks_per_page_}};
-  link_ = vk::ComputePipeline(context, {"mesh/link_neighbors", 4, sizeof(LinkPush), spec});
-  classify_ = vk::ComputePipeline(context, {"mesh/classify", 4, sizeof(CountPush), spec});
-  count_ = vk::ComputePipeline(context, {"mesh/count", 6, sizeof(CountPush), spec});
-  emit_ = vk::ComputePipeline(context, {"mesh/emit", 10, sizeof(EmitPush), spec});
+  link_ = vk::ComputePipeline(context, {"mesh/link_neighbors", vk::storage_bindings(4), sizeof(LinkPush), {}});
+  cubes_ = vk::ComputePipeline(context, {"mesh/cubes", row_pass_bindings(), sizeof(MeshPush), {}});
+  vertices_ = vk::ComputePipeline(context, {"mesh/vertices", row_pass_bindings(), sizeof(MeshPush), {}});
+  prefix_ = vk::ComputePipeline(context, {"mesh/prefix", row_pass_bindings(), sizeof(MeshPush), {}});
+  build_voxel_pipelines();
   const std::vector<int32_t> table = mc_table_for_gpu();
   static_assert(kMcGpuRowWidth == 16, "the mesh shaders index the case table in rows of 16");
   mc_table_ = vk::Buffer(context, table.size() * sizeof(int32_t), vk::MemoryUse::Device, "marching cubes table");
   vk::upload(context, mc_table_, table.data(), table.size() * sizeof(int32_t));
+  placeholder_ = vk::Buffer(context, 256, vk::MemoryUse::Device, "unused binding");
+}
+
+void MarchingCubes::build_voxel_pipelines() {
+  if (pipelines_page_count_ == volume_.page_count()) return;
+  const std::vector<vk::SpecializationConstant> pool = volume_.voxel_pool_constants();
+  occupancy_ = vk::ComputePipeline(context_, {"mesh/occupancy", row_pass_bindings(), sizeof(MeshPush), pool});
+  emit_ = vk::ComputePipeline(context_, {"mesh/emit", row_pass_bindings(), sizeof(MeshPush), pool});
+  pipelines_page_count_ = volume_.page_count();
 }
 
 TriangleMesh MarchingCubes::extract(MeshExtractionStats* stats_out) {
   const auto start = std::chrono::steady_clock::now();
+  build_voxel_pipelines();
   MeshExtractionStats stats;
   TriangleMesh mesh;
 
@@ -88,8 +100,10 @@ TriangleMesh MarchingCubes::extract(MeshExtractionStats* stats_out) {
     if (stats_out) *stats_out = stats;
     return mesh;
   }
-  if (uint64_t(n) * 27 * sizeof(uint32_t) > context_.limits().max_storage_buffer_range) {
-    throw std::runtime_error("meshing " + std::to_string(n) + " blocks exceeds one neighbour-table binding");
+  const uint64_t row_bytes = uint64_t(n) * kRowsPerBlock * sizeof(uint32_t);
+  if (row_bytes > context_.limits().max_storage_buffer_range ||
+      uint64_t(n) * 27 * sizeof(uint32_t) > context_.limits().max_storage_buffer_range) {
+    throw std::runtime_error("meshing " + std::to_string(n) + " blocks exceeds one storage binding");
   }
 
   std::vector<MeshBlock> list(n);
@@ -98,18 +112,37 @@ TriangleMesh MarchingCubes::extract(MeshExtractionStats* stats_out) {
     list[i] = {blocks[i].first.x, blocks[i].first.y, blocks[i].first.z, blocks[i].second};
     mesh_index_of_slot[blocks[i].second] = i;
   }
-  vk::Buffer mesh_blocks(context_, n * sizeof(MeshBlock), vk::MemoryUse::Device, "mesh blocks");
+  auto device_buffer = [&](uint64_t bytes, const char* name) {
+    return vk::Buffer(context_, bytes, vk::MemoryUse::Device, name);
+  };
+  vk::Buffer mesh_blocks = device_buffer(n * sizeof(MeshBlock), "mesh blocks");
   vk::upload(context_, mesh_blocks, list.data(), n * sizeof(MeshBlock));
-  vk::Buffer slot_to_mesh(context_, mesh_index_of_slot.size() * sizeof(uint32_t), vk::MemoryUse::Device,
-                          "mesh index of slot");
+  vk::Buffer slot_to_mesh = device_buffer(mesh_index_of_slot.size() * sizeof(uint32_t), "mesh index of slot");
   vk::upload(context_, slot_to_mesh, mesh_index_of_slot.data(), mesh_index_of_slot.size() * sizeof(uint32_t));
-  vk::Buffer neighbors(context_, uint64_t(n) * 27 * sizeof(uint32_t), vk::MemoryUse::Device, "block neighbours");
-  vk::PagedArray scratch(context_, "mesh scratch", kScratchBytesPerBlock, scratch_blocks_per_page_,
-                         (n + scratch_blocks_per_page_ - 1) / scratch_blocks_per_page_);
-  scratch.reserve(n);
-  vk::Buffer counts(context_, n * sizeof(uint32_t) * 2, vk::MemoryUse::Readback, "block mesh counts");
+  vk::Buffer neighbors = device_buffer(uint64_t(n) * 27 * sizeof(uint32_t), "block neighbours");
+  vk::Buffer occupancy = device_buffer(row_bytes, "row occupancy");
+  vk::Buffer cubes = device_buffer(row_bytes, "row cubes");
+  vk::Buffer vertex_masks = device_buffer(row_bytes, "row vertices");
+  vk::Buffer counts = device_buffer(row_bytes, "row counts");
+  vk::Buffer prefix = device_buffer(row_bytes, "row prefix");
+  vk::Buffer totals(context_, n * sizeof(uint32_t) * 2, vk::MemoryUse::Readback, "block mesh totals");
+  vk::Buffer block_offsets = device_buffer(n * sizeof(uint32_t) * 2, "block offsets");
 
-  const auto& voxel_table = volume_.voxel_pages().page_table();
+  // Binding list for a row pass; the outputs exist only for emit.
+  auto bindings = [&](const vk::Buffer& positions, const vk::Buffer& normals, const vk::Buffer& colors,
+                      const vk::Buffer& indices) {
+    std::vector<vk::BufferRange> r(volume_.voxel_page_ranges().begin(), volume_.voxel_page_ranges().end());
+    for (const vk::Buffer* b : std::initializer_list<const vk::Buffer*>{&mesh_blocks, &neighbors, &occupancy, &cubes, &vertex_masks, &counts, &prefix,
+                                &block_offsets, &totals, &mc_table_, &positions, &normals, &colors, &indices}) {
+      r.push_back(b->whole());
+    }
+    return r;
+  };
+  const std::vector<vk::BufferRange> counting =
+      bindings(placeholder_, placeholder_, placeholder_, placeholder_);
+  const MeshPush all{0, n, 0, 0, volume_.voxel_size()};
+  const vk::Grid per_block = vk::grid_for(context_, n, 1);
+
   vk::CommandRecorder rec(context_);
   rec.begin();
   rec.mark("mesh link");
@@ -117,21 +150,21 @@ TriangleMesh MarchingCubes::extract(MeshExtractionStats* stats_out) {
                LinkPush{n, volume_.hash_capacity()}, vk::grid_for(context_, uint64_t(n) * 27, 64));
   rec.barrier();
   rec.mark("mesh classify");
-  rec.dispatch(classify_, {voxel_table.whole(), mesh_blocks.whole(), neighbors.whole(), scratch.page_table().whole()},
-               CountPush{n}, vk::grid_for(context_, n, 1));
+  rec.dispatch(occupancy_, counting, all, per_block);
+  rec.barrier();
+  rec.dispatch(cubes_, counting, all, per_block);
   rec.barrier();
   rec.mark("mesh count");
-  rec.dispatch(count_,
-               {voxel_table.whole(), mesh_blocks.whole(), neighbors.whole(), scratch.page_table().whole(),
-                counts.whole(), mc_table_.whole()},
-               CountPush{n}, vk::grid_for(context_, n, 1));
+  rec.dispatch(vertices_, counting, all, per_block);
+  rec.barrier();
+  rec.dispatch(prefix_, counting, all, vk::grid_for(context_, n, 64));
   rec.host_barrier();
   rec.submit_and_wait();
   append_stages(stats.gpu_stages, rec.stage_times());
 
   // Exclusive scan over blocks, and chunks whose output fits the bound.
-  counts.invalidate();
-  const uint32_t* c = counts.data<uint32_t>();
+  totals.invalidate();
+  const uint32_t* c = totals.data<uint32_t>();
   std::vector<uint32_t> offsets(2 * size_t(n));
   const uint64_t max_vertices = max_chunk_bytes_ / (3 * sizeof(float));
   const uint64_t max_triangles = max_chunk_bytes_ / (3 * sizeof(uint32_t));
@@ -166,7 +199,6 @@ TriangleMesh MarchingCubes::extract(MeshExtractionStats* stats_out) {
     return mesh;
   }
 
-  vk::Buffer block_offsets(context_, offsets.size() * sizeof(uint32_t), vk::MemoryUse::Device, "block offsets");
   vk::upload(context_, block_offsets, offsets.data(), offsets.size() * sizeof(uint32_t));
   uint64_t chunk_vertices = 1, chunk_triangles = 1;
   for (const Chunk& ch : chunks) {
@@ -177,17 +209,14 @@ TriangleMesh MarchingCubes::extract(MeshExtractionStats* stats_out) {
   vk::Buffer normals(context_, chunk_vertices * 3 * sizeof(float), vk::MemoryUse::Readback, "mesh normals");
   vk::Buffer colors(context_, chunk_vertices * sizeof(uint32_t), vk::MemoryUse::Readback, "mesh colors");
   vk::Buffer indices(context_, chunk_triangles * 3 * sizeof(uint32_t), vk::MemoryUse::Readback, "mesh indices");
+  const std::vector<vk::BufferRange> emitting = bindings(positions, normals, colors, indices);
 
   for (const Chunk& ch : chunks) {
     rec.begin();
     rec.mark("mesh emit");
-    const EmitPush push{ch.first, ch.count, static_cast<uint32_t>(ch.vertex_base),
+    const MeshPush push{ch.first, ch.count, static_cast<uint32_t>(ch.vertex_base),
                         static_cast<uint32_t>(ch.triangle_base), volume_.voxel_size()};
-    rec.dispatch(emit_,
-                 {voxel_table.whole(), mesh_blocks.whole(), neighbors.whole(), scratch.page_table().whole(),
-                  mc_table_.whole(), block_offsets.whole(), positions.whole(), normals.whole(), colors.whole(),
-                  indices.whole()},
-                 push, vk::grid_for(context_, ch.count, 1));
+    rec.dispatch(emit_, emitting, push, vk::grid_for(context_, ch.count, 1));
     rec.host_barrier();
     rec.submit_and_wait();
     append_stages(stats.gpu_stages, rec.stage_times());

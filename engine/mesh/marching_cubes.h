@@ -5,11 +5,13 @@
 // seams. Blocks are meshed in (z, y, x) order and voxels in local order, so
 // the same volume always gives the same vertex and triangle order.
 //
-// Passes (shaders/mesh): link_neighbors (each block's 26 neighbours through
-// the hash table), classify (cube completeness and corner signs per voxel),
-// count (vertices and triangles per voxel, prefix sums per block), then a host
-// scan over blocks, then emit, in chunks of blocks whose output fits a bounded
-// buffer, each read back before the next.
+// Passes (shaders/mesh), one invocation per x-row of 8 voxels, speaking in
+// 8-bit row masks: link_neighbors (each block's 26 neighbours through the
+// hash table), occupancy (observed and inside voxels), cubes (complete cubes,
+// crossing edges), vertices (edges that carry a vertex; counts per row),
+// prefix (per-block sums of the rows), then the host's scan over blocks,
+// then emit, in chunks of blocks whose output fits a bounded buffer, each read
+// back before the next.
 
 #include <cstdint>
 #include <vector>
@@ -41,12 +43,17 @@ class MarchingCubes {
   vk::Context& context_;
   const SparseVolume& volume_;
   uint64_t max_chunk_bytes_;
-  uint32_t scratch_blocks_per_page_;
+  void build_voxel_pipelines();
+
+  uint32_t pipelines_page_count_ = 0;
   vk::ComputePipeline link_;
-  vk::ComputePipeline classify_;
-  vk::ComputePipeline count_;
+  vk::ComputePipeline occupancy_;
+  vk::ComputePipeline cubes_;
+  vk::ComputePipeline vertices_;
+  vk::ComputePipeline prefix_;
   vk::ComputePipeline emit_;
   vk::Buffer mc_table_;
+  vk::Buffer placeholder_;  // bound where a pass does not use a binding
 };
 
 }  // namespace semfuse::engine

@@ -28,9 +28,9 @@ Buffer::Buffer(Context& context, VkDeviceSize size, MemoryUse use, std::string n
 
   VkBufferCreateInfo bci{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
   bci.size = size;
-  bci.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
+  bci.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
               VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT |
-              VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT | VK_BUFFER_USAGE_VERTEX_BUFFER_BIT |
+              VK_BUFFER_USAGE_VERTEX_BUFFER_BIT |
               VK_BUFFER_USAGE_INDEX_BUFFER_BIT;
   bci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
   SEMFUSE_VK_CHECK(vkCreateBuffer(device, &bci, nullptr, &buffer_));
@@ -55,13 +55,10 @@ Buffer::Buffer(Context& context, VkDeviceSize size, MemoryUse use, std::string n
   const uint32_t type = context.memory_type(req.memoryTypeBits, required, preferred);
   const VkMemoryPropertyFlags flags = context.memory_type_flags(type);
 
-  VkMemoryAllocateFlagsInfo afi{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_FLAGS_INFO};
-  afi.flags = VK_MEMORY_ALLOCATE_DEVICE_ADDRESS_BIT;
   VkMemoryDedicatedAllocateInfo dai{VK_STRUCTURE_TYPE_MEMORY_DEDICATED_ALLOCATE_INFO};
   dai.buffer = buffer_;
-  afi.pNext = &dai;
   VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-  mai.pNext = &afi;
+  mai.pNext = &dai;
   mai.allocationSize = req.size;
   mai.memoryTypeIndex = type;
   VkResult r = vkAllocateMemory(device, &mai, nullptr, &memory_);
@@ -76,10 +73,6 @@ Buffer::Buffer(Context& context, VkDeviceSize size, MemoryUse use, std::string n
   allocation_size_ = req.size;
   context.note_allocation(allocation_size_);
   SEMFUSE_VK_CHECK(vkBindBufferMemory(device, buffer_, memory_, 0));
-
-  VkBufferDeviceAddressInfo bai{VK_STRUCTURE_TYPE_BUFFER_DEVICE_ADDRESS_INFO};
-  bai.buffer = buffer_;
-  address_ = vkGetBufferDeviceAddress(device, &bai);
 
   if (flags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT) {
     SEMFUSE_VK_CHECK(vkMapMemory(device, memory_, 0, VK_WHOLE_SIZE, 0, &mapped_));
@@ -99,7 +92,6 @@ Buffer& Buffer::operator=(Buffer&& other) noexcept {
     memory_ = std::exchange(other.memory_, VK_NULL_HANDLE);
     size_ = std::exchange(other.size_, 0);
     allocation_size_ = std::exchange(other.allocation_size_, 0);
-    address_ = std::exchange(other.address_, 0);
     mapped_ = std::exchange(other.mapped_, nullptr);
     coherent_ = other.coherent_;
     name_ = std::move(other.name_);

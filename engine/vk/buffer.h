@@ -1,9 +1,10 @@
 #pragma once
-// Device buffers. Every buffer is usable as a storage buffer, a copy source
-// and target, an indirect-argument buffer and through its device address, and
+// Device buffers. Every buffer is usable as a storage or uniform buffer, a
+// copy source and target, an indirect-argument, vertex and index buffer, and
 // owns one dedicated allocation. A buffer never exceeds the device's
 // maxMemoryAllocationSize; a binding of it never exceeds maxStorageBufferRange
-// (128 MiB on lavapipe). Arrays larger than that live in a PagedArray.
+// (128 MiB on lavapipe): arrays larger than that are split into pages, each
+// its own buffer (the voxel pool does this, engine/map/sparse_volume.h).
 
 #include <vulkan/vulkan.h>
 
@@ -46,7 +47,6 @@ class Buffer {
   VkBuffer handle() const { return buffer_; }
   VkDeviceSize size() const { return size_; }
   const std::string& name() const { return name_; }
-  uint64_t device_address() const { return address_; }
 
   // Host pointer to the contents, or nullptr where the memory is not
   // host-visible. Call invalidate() before reading what the device wrote and
@@ -72,7 +72,6 @@ class Buffer {
   VkDeviceMemory memory_ = VK_NULL_HANDLE;
   VkDeviceSize size_ = 0;
   VkDeviceSize allocation_size_ = 0;
-  uint64_t address_ = 0;
   void* mapped_ = nullptr;
   bool coherent_ = true;
   std::string name_;

@@ -57,12 +57,12 @@ void CommandRecorder::begin() {
   recording_ = true;
 }
 
-void CommandRecorder::bind(const ComputePipeline& pipeline, std::initializer_list<BufferRange> buffers,
+void CommandRecorder::bind(const ComputePipeline& pipeline, std::span<const BufferRange> buffers,
                            const void* push, uint32_t push_bytes) {
   if (!recording_) throw std::logic_error("dispatch outside begin/submit");
-  if (buffers.size() != pipeline.buffer_count()) {
+  if (buffers.size() != pipeline.descriptor_count()) {
     throw std::logic_error("pipeline '" + pipeline.name() + "' takes " +
-                           std::to_string(pipeline.buffer_count()) + " buffers, got " +
+                           std::to_string(pipeline.descriptor_count()) + " buffers, got " +
                            std::to_string(buffers.size()));
   }
   if (push_bytes != pipeline.push_constant_bytes()) {
@@ -75,16 +75,18 @@ void CommandRecorder::bind(const ComputePipeline& pipeline, std::initializer_lis
     std::vector<VkDescriptorBufferInfo> infos;
     std::vector<VkWriteDescriptorSet> writes;
     infos.reserve(buffers.size());
-    writes.reserve(buffers.size());
-    uint32_t binding = 0;
-    for (const BufferRange& b : buffers) {
-      infos.push_back({b.buffer, b.offset, b.size});
+    for (const BufferRange& b : buffers) infos.push_back({b.buffer, b.offset, b.size});
+    size_t first = 0;
+    for (uint32_t binding = 0; binding < pipeline.bindings().size(); ++binding) {
+      const BindingDesc& d = pipeline.bindings()[binding];
       VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-      w.dstBinding = binding++;
-      w.descriptorCount = 1;
-      w.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-      w.pBufferInfo = &infos.back();
+      w.dstBinding = binding;
+      w.descriptorCount = d.count;
+      w.descriptorType =
+          d.kind == BindingKind::Uniform ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+      w.pBufferInfo = &infos[first];
       writes.push_back(w);
+      first += d.count;
     }
     context_.cmd_push_descriptor_set(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline.layout(), 0,
                                      static_cast<uint32_t>(writes.size()), writes.data());
@@ -94,14 +96,14 @@ void CommandRecorder::bind(const ComputePipeline& pipeline, std::initializer_lis
   }
 }
 
-void CommandRecorder::dispatch(const ComputePipeline& pipeline, std::initializer_list<BufferRange> buffers,
+void CommandRecorder::dispatch(const ComputePipeline& pipeline, std::span<const BufferRange> buffers,
                                const void* push, uint32_t push_bytes, Grid grid) {
   bind(pipeline, buffers, push, push_bytes);
   vkCmdDispatch(cmd_, grid.x, grid.y, grid.z);
 }
 
-void CommandRecorder::dispatch_indirect(const ComputePipeline& pipeline,
-                                        std::initializer_list<BufferRange> buffers, const void* push,
+void CommandRecorder::dispatch_indirect(const ComputePipeline& pipeline, std::span<const BufferRange> buffers,
+                                        const void* push,
                                         uint32_t push_bytes, const Buffer& args,
                                         VkDeviceSize args_offset) {
   bind(pipeline, buffers, push, push_bytes);

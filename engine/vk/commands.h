@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <initializer_list>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -40,19 +41,35 @@ class CommandRecorder {
 
   void begin();
 
-  void dispatch(const ComputePipeline& pipeline, std::initializer_list<BufferRange> buffers,
-                const void* push, uint32_t push_bytes, Grid grid);
+  // `buffers`: one range per descriptor, in binding order (an array
+  // binding takes as many consecutive ranges as it has elements).
+  void dispatch(const ComputePipeline& pipeline, std::span<const BufferRange> buffers, const void* push,
+                uint32_t push_bytes, Grid grid);
+  void dispatch(const ComputePipeline& pipeline, std::initializer_list<BufferRange> buffers, const void* push,
+                uint32_t push_bytes, Grid grid) {
+    dispatch(pipeline, std::span<const BufferRange>(buffers.begin(), buffers.size()), push, push_bytes, grid);
+  }
   template <typename Push>
-  void dispatch(const ComputePipeline& pipeline, std::initializer_list<BufferRange> buffers,
-                const Push& push, Grid grid) {
+  void dispatch(const ComputePipeline& pipeline, std::initializer_list<BufferRange> buffers, const Push& push,
+                Grid grid) {
     dispatch(pipeline, buffers, &push, sizeof(Push), grid);
   }
-  void dispatch_indirect(const ComputePipeline& pipeline, std::initializer_list<BufferRange> buffers,
-                         const void* push, uint32_t push_bytes, const Buffer& args,
-                         VkDeviceSize args_offset);
+  template <typename Push>
+  void dispatch(const ComputePipeline& pipeline, std::span<const BufferRange> buffers, const Push& push,
+                Grid grid) {
+    dispatch(pipeline, buffers, &push, sizeof(Push), grid);
+  }
+  void dispatch_indirect(const ComputePipeline& pipeline, std::span<const BufferRange> buffers, const void* push,
+                         uint32_t push_bytes, const Buffer& args, VkDeviceSize args_offset);
   template <typename Push>
   void dispatch_indirect(const ComputePipeline& pipeline, std::initializer_list<BufferRange> buffers,
                          const Push& push, const Buffer& args, VkDeviceSize args_offset = 0) {
+    dispatch_indirect(pipeline, std::span<const BufferRange>(buffers.begin(), buffers.size()), &push,
+                      sizeof(Push), args, args_offset);
+  }
+  template <typename Push>
+  void dispatch_indirect(const ComputePipeline& pipeline, std::span<const BufferRange> buffers, const Push& push,
+                         const Buffer& args, VkDeviceSize args_offset = 0) {
     dispatch_indirect(pipeline, buffers, &push, sizeof(Push), args, args_offset);
   }
 
@@ -83,8 +100,8 @@ class CommandRecorder {
   VkCommandBuffer handle() const { return cmd_; }
 
  private:
-  void bind(const ComputePipeline& pipeline, std::initializer_list<BufferRange> buffers,
-            const void* push, uint32_t push_bytes);
+  void bind(const ComputePipeline& pipeline, std::span<const BufferRange> buffers, const void* push,
+            uint32_t push_bytes);
 
   Context& context_;
   VkCommandBuffer cmd_ = VK_NULL_HANDLE;

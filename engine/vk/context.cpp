@@ -87,9 +87,17 @@ std::string missing_requirements(VkPhysicalDevice pd) {
     f2.pNext = &f12;
     vkGetPhysicalDeviceFeatures2(pd, &f2);
     if (!f11.storageBuffer16BitAccess) missing.push_back("storageBuffer16BitAccess");
-    if (!f12.bufferDeviceAddress) missing.push_back("bufferDeviceAddress");
     if (!f12.shaderBufferInt64Atomics) missing.push_back("shaderBufferInt64Atomics");
     if (!f2.features.shaderInt64) missing.push_back("shaderInt64");
+  }
+  VkPhysicalDeviceSubgroupProperties sub{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
+  VkPhysicalDeviceProperties2 p2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+  p2.pNext = &sub;
+  vkGetPhysicalDeviceProperties2(pd, &p2);
+  const VkSubgroupFeatureFlags needed_subgroup = VK_SUBGROUP_FEATURE_BASIC_BIT | VK_SUBGROUP_FEATURE_VOTE_BIT;
+  if ((sub.supportedOperations & needed_subgroup) != needed_subgroup ||
+      !(sub.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT)) {
+    missing.push_back("subgroup basic and vote operations in compute shaders");
   }
   if (!has_device_extension(pd, VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME)) {
     missing.push_back(VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME);
@@ -353,7 +361,6 @@ void Context::create_device() {
   f11.storageBuffer16BitAccess = VK_TRUE;
   VkPhysicalDeviceVulkan12Features f12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
   f12.pNext = &f11;
-  f12.bufferDeviceAddress = VK_TRUE;
   f12.shaderBufferInt64Atomics = VK_TRUE;
   VkPhysicalDeviceFeatures2 f2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
   f2.pNext = &f12;

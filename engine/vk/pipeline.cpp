@@ -11,11 +11,10 @@
 
 namespace semfuse::engine::vk {
 
+std::vector<BindingDesc> storage_bindings(uint32_t n) { return std::vector<BindingDesc>(n); }
+
 ComputePipeline::ComputePipeline(Context& context, const ComputePipelineDesc& desc)
-    : context_(&context),
-      buffer_count_(desc.buffer_count),
-      push_constant_bytes_(desc.push_constant_bytes),
-      name_(desc.shader) {
+    : context_(&context), bindings_(desc.bindings), push_constant_bytes_(desc.push_constant_bytes), name_(desc.shader) {
   VkDevice device = context.device();
   if (desc.push_constant_bytes > context.limits().max_push_constants_size) {
     throw std::runtime_error("pipeline '" + name_ + "' needs " +
@@ -24,16 +23,18 @@ ComputePipeline::ComputePipeline(Context& context, const ComputePipelineDesc& de
   }
   const std::span<const uint32_t> code = embedded_shader(desc.shader);
 
-  std::vector<VkDescriptorSetLayoutBinding> bindings(desc.buffer_count);
-  for (uint32_t i = 0; i < desc.buffer_count; ++i) {
+  std::vector<VkDescriptorSetLayoutBinding> bindings(desc.bindings.size());
+  for (uint32_t i = 0; i < desc.bindings.size(); ++i) {
     bindings[i].binding = i;
-    bindings[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    bindings[i].descriptorCount = 1;
+    bindings[i].descriptorType = desc.bindings[i].kind == BindingKind::Uniform ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER
+                                                                                : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    bindings[i].descriptorCount = desc.bindings[i].count;
     bindings[i].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
+    descriptor_count_ += desc.bindings[i].count;
   }
   VkDescriptorSetLayoutCreateInfo dsl{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
   dsl.flags = VK_DESCRIPTOR_SET_LAYOUT_CREATE_PUSH_DESCRIPTOR_BIT_KHR;
-  dsl.bindingCount = desc.buffer_count;
+  dsl.bindingCount = static_cast<uint32_t>(bindings.size());
   dsl.pBindings = bindings.data();
   SEMFUSE_VK_CHECK(vkCreateDescriptorSetLayout(device, &dsl, nullptr, &set_layout_));
 
@@ -96,7 +97,8 @@ ComputePipeline& ComputePipeline::operator=(ComputePipeline&& other) noexcept {
     set_layout_ = std::exchange(other.set_layout_, VK_NULL_HANDLE);
     layout_ = std::exchange(other.layout_, VK_NULL_HANDLE);
     pipeline_ = std::exchange(other.pipeline_, VK_NULL_HANDLE);
-    buffer_count_ = other.buffer_count_;
+    bindings_ = std::move(other.bindings_);
+    descriptor_count_ = other.descriptor_count_;
     push_constant_bytes_ = other.push_constant_bytes_;
     name_ = std::move(other.name_);
   }

@@ -1,8 +1,14 @@
 #pragma once
 // Compute pipelines, built once from embedded SPIR-V. Each pipeline's
-// resources are storage buffers at set 0, bindings 0..N-1, pushed per
-// dispatch (VK_KHR_push_descriptor), plus one push-constant block. Workgroup
-// sizes and other compile-time choices come in as specialization constants.
+// resources are buffers at set 0, bindings 0..N-1 (storage buffers, or
+// uniform buffers for small read-only constants, possibly arrays of them),
+// pushed per dispatch (VK_KHR_push_descriptor), plus one push-constant block.
+// Workgroup sizes and other compile-time choices come in as specialization
+// constants.
+//
+// Why uniform buffers matter: lavapipe reads a storage buffer one lane at a
+// time even at a uniform offset, but reads a uniform buffer at a uniform
+// offset once for all lanes.
 
 #include <vulkan/vulkan.h>
 
@@ -24,10 +30,20 @@ struct SpecializationConstant {
   uint32_t value = 0;
 };
 
+enum class BindingKind { Storage, Uniform };
+
+struct BindingDesc {
+  BindingKind kind = BindingKind::Storage;
+  uint32_t count = 1;  // > 1: an array of buffers at this binding
+};
+
+// `n` single storage-buffer bindings.
+std::vector<BindingDesc> storage_bindings(uint32_t n);
+
 struct ComputePipelineDesc {
-  std::string shader;               // e.g. "fusion/integrate_tsdf"
-  uint32_t buffer_count = 0;        // storage buffers at bindings 0..buffer_count-1
-  uint32_t push_constant_bytes = 0; // size of the push-constant block
+  std::string shader;                // e.g. "fusion/integrate_tsdf"
+  std::vector<BindingDesc> bindings; // binding i; a dispatch passes one range per array element
+  uint32_t push_constant_bytes = 0;  // size of the push-constant block
   std::vector<SpecializationConstant> constants;
 };
 
@@ -43,7 +59,9 @@ class ComputePipeline {
 
   VkPipeline handle() const { return pipeline_; }
   VkPipelineLayout layout() const { return layout_; }
-  uint32_t buffer_count() const { return buffer_count_; }
+  const std::vector<BindingDesc>& bindings() const { return bindings_; }
+  // Buffer ranges one dispatch passes: the sum of the bindings' counts.
+  uint32_t descriptor_count() const { return descriptor_count_; }
   uint32_t push_constant_bytes() const { return push_constant_bytes_; }
   const std::string& name() const { return name_; }
 
@@ -54,7 +72,8 @@ class ComputePipeline {
   VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
   VkPipelineLayout layout_ = VK_NULL_HANDLE;
   VkPipeline pipeline_ = VK_NULL_HANDLE;
-  uint32_t buffer_count_ = 0;
+  std::vector<BindingDesc> bindings_;
+  uint32_t descriptor_count_ = 0;
   uint32_t push_constant_bytes_ = 0;
   std::string name_;
 };

@@ -32,6 +32,9 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
   vp.max_memory_bytes = options_.max_memory_bytes;
   engine::SparseVolume volume(context_, vp);
   engine::TsdfIntegrator fusion(context_, volume, options_.tsdf);
+  // Built before the first frame: creating pipelines compiles shaders (on
+  // lavapipe, tens of milliseconds), which belongs to setup, not meshing.
+  engine::MarchingCubes mesher(context_, volume);
 
   FramePrefetcher prefetcher(source, positions, options_.decode_threads, options_.prefetch_depth);
   size_t done = 0;
@@ -65,9 +68,8 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
   if (result.interrupted) return result;
 
   const auto mesh_start = std::chrono::steady_clock::now();
-  engine::MarchingCubes mc(context_, volume);
   engine::MeshExtractionStats mesh_stats;
-  result.mesh = mc.extract(&mesh_stats);
+  result.mesh = mesher.extract(&mesh_stats);
   result.timings.add("mesh", since_ms(mesh_start));
   for (const auto& s : mesh_stats.gpu_stages) result.timings.add("gpu_" + s.stage, s.milliseconds);
   result.live_blocks = volume.live_blocks();

@@ -45,8 +45,10 @@ ivec3 unpack_block_key(uint64_t key) {
 bool is_block_key(uint64_t key) { return (key >> 63) == 0ul; }
 
 uint block_hash(ivec3 c) {
-  uint h = uint(c.x) * 73856093u ^ uint(c.y) * 19349669u ^ uint(c.z) * 83492791u;
-  // Final avalanche so nearby blocks spread over the table.
+  // A linear combination is one-to-one on any box of blocks a scan spans
+  // (the classic XOR of the same products is not: it collides heavily on
+  // small coordinates), and the avalanche spreads neighbours over the table.
+  uint h = uint(c.x) * 73856093u + uint(c.y) * 19349669u + uint(c.z) * 83492791u;
   h ^= h >> 16;
   h *= 0x85ebca6bu;
   h ^= h >> 13;

@@ -2,7 +2,6 @@
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #extension GL_EXT_shader_atomic_int64 : require
 #extension GL_KHR_memory_scope_semantics : require
-#extension GL_EXT_buffer_reference : require
 
 // Flat index of this workgroup in a 2-D grid (engine/vk/commands.h: grid_for),
 // since one grid dimension holds at most 65,535 groups.

@@ -1,6 +1,8 @@
-// One RGB-D frame as the fusion passes see it (engine/fusion/frame_params.h
-// mirrors FrameParams). Depth is uint16 in sensor units, two per word; colour
-// is RGBA8 at depth resolution. Before including, define FRAME_BINDING and
+// One RGB-D frame as the fusion passes see it (engine/fusion/fusion_types.h
+// mirrors FrameParams). Depth is uint16 in sensor units, two per word, rows
+// `depth_pitch` pixels apart (a multiple of 8, so a row's 8-pixel groups are
+// aligned uvec4 words); colour is RGBA8 at depth resolution, rows `width`
+// pixels apart. Before including, define FRAME_BINDING and
 // DEPTH_BINDING, and COLOR_BINDING when the pass reads colour.
 
 #ifndef FRAME_GLSL
@@ -11,6 +13,7 @@ struct FrameParams {
   vec4 camera_to_world[3];
   float fx, fy, cx, cy;
   uint width, height;
+  uint depth_pitch;         // pixels from one depth row to the next
   float depth_unit;         // metres per depth unit (1 / depth shift)
   float depth_min, depth_max;
   float voxel_size;
@@ -23,21 +26,23 @@ struct FrameParams {
   float inv_fx, inv_fy;     // reciprocals, so passes multiply instead of divide
   float inv_truncation;
   uint gc_epoch;            // the garbage collector's current epoch
+  uint pad0, pad1, pad2;
 };
 
-layout(std430, set = 0, binding = FRAME_BINDING) restrict readonly buffer FrameBlock { FrameParams frame; };
-layout(std430, set = 0, binding = DEPTH_BINDING) restrict readonly buffer DepthImage { uint depth_words[]; };
+// A uniform buffer: lavapipe reads it once for all lanes at a uniform
+// offset, where a storage buffer is read lane by lane.
+layout(std140, set = 0, binding = FRAME_BINDING) uniform FrameBlock { FrameParams frame; };
+// Eight depth pixels per uvec4, two per word, low half first.
+layout(std430, set = 0, binding = DEPTH_BINDING) readonly buffer DepthImage { uvec4 depth_quads[]; };
 #ifdef COLOR_BINDING
 layout(std430, set = 0, binding = COLOR_BINDING) readonly buffer ColorImage { uint color_rgba[]; };
 #endif
 
-// Depth in metres at pixel (u, v); 0 where the sensor gave none.
-float depth_at(uint u, uint v) {
-  uint i = v * frame.width + u;
-  uint word = depth_words[i >> 1];
-  uint raw = (i & 1u) == 0u ? (word & 0xFFFFu) : (word >> 16);
-  precise float d = float(raw) * frame.depth_unit;
-  return d;
+// The raw depth of pixel (u, v).
+uint raw_depth_at(uint u, uint v) {
+  uint i = v * frame.depth_pitch + u;
+  uint word = depth_quads[i >> 3][(i >> 1) & 3u];
+  return (i & 1u) == 0u ? (word & 0xFFFFu) : (word >> 16);
 }
 
 // p transformed by the 3x4 rows m, summed left to right as the CPU reference

@@ -1,111 +1,106 @@
-// What the marching-cubes passes share (engine/mesh/marching_cubes.h): the
-// sorted list of blocks being meshed, each block's 27 neighbours (as indices
-// into that list), the voxels through the pool's page table, and per-voxel
-// scratch in pages of their own (uint16 words: cube info, then vertex info).
-//
-// Before including, define VOXEL_PAGE_TABLE_BINDING, MESH_BLOCKS_BINDING,
-// NEIGHBORS_BINDING and SCRATCH_PAGE_TABLE_BINDING. Specialization constant 1
-// is the scratch's blocks per page.
+// What the marching-cubes passes share (engine/mesh/marching_cubes.h). The
+// volume is meshed block by block, one invocation per x-row of 8 voxels
+// (row r = y + 8z), and the passes speak in 8-bit row masks, so a row's
+// cubes are classified with a handful of bit operations rather than 64 voxel
+// reads:
+//   occupancy  bits 0-7 observed (weight > 0), bits 8-15 inside (tsdf < 0)
+//   cubes      bits 0-7 the cube anchored at x is complete (8 observed
+//              corners); bits 8-15, 16-23, 24-31: the voxel's owned edge
+//              along x, y, z crosses the surface (ends observed, signs differ)
+//   vertices   bits 0-7, 8-15, 16-23: that owned edge carries a vertex (it
+//              crosses and lies on a complete cube)
+//   counts     bits 0-7 the row's vertices, bits 8-15 its triangles
+//   prefix     bits 0-15 vertices, bits 16-31 triangles in earlier rows of
+//              the block
+// Every pass binds the same list (engine/mesh/marching_cubes.cpp).
 
 #ifndef MESH_VOLUME_GLSL
 #define MESH_VOLUME_GLSL
 
-#extension GL_EXT_shader_16bit_storage : require
-#extension GL_EXT_shader_explicit_arithmetic_types_int16 : require
-
+#define VOXEL_PAGES_BINDING 0
+#define VOXEL_POOL_READONLY
 #include "common/voxel_pool.glsl"
 
 const uint NO_BLOCK = 0xFFFFFFFFu;
-
-// cube info: the cube whose lowest corner is this voxel, and the edges the
-// voxel owns (to +x, +y, +z).
-const uint CUBE_CONFIG_MASK = 0xFFu;  // bit c: corner c inside (tsdf < 0)
-const uint CUBE_COMPLETE = 0x100u;    // all 8 corners observed
-const uint EDGE_CROSSED_SHIFT = 9u;   // 3 bits: both ends observed, signs differ
-// vertex info: which owned edges carry a vertex, and the block-local index of
-// the voxel's first vertex.
-const uint VERTEX_BITS_MASK = 0x7u;
-const uint VERTEX_PREFIX_SHIFT = 3u;
 
 struct MeshBlock {
   ivec3 coord;
   uint slot;
 };
 
-layout(constant_id = 1) const uint SCRATCH_BLOCKS_PER_PAGE = 1024u;
+layout(std430, set = 0, binding = 1) readonly buffer MeshBlocks { MeshBlock mesh_blocks[]; };
+layout(std430, set = 0, binding = 2) readonly buffer Neighbors { uint neighbors[]; };
+layout(std430, set = 0, binding = 3) buffer Occupancy { uint occupancy[]; };
+layout(std430, set = 0, binding = 4) buffer Cubes { uint cubes[]; };
+layout(std430, set = 0, binding = 5) buffer Vertices { uint vertex_masks[]; };
+layout(std430, set = 0, binding = 6) buffer Counts { uvec4 row_counts[]; };   // 16 per block
+layout(std430, set = 0, binding = 7) buffer Prefix { uvec4 row_prefix[]; };   // 16 per block
+layout(std430, set = 0, binding = 8) readonly buffer BlockOffsets { uvec2 block_offsets[]; };
+layout(std430, set = 0, binding = 9) writeonly buffer BlockTotals { uvec2 block_totals[]; };
+// Triangle count and edges per configuration (engine/mesh/mc_table.h), 16
+// ints a row, as ivec4s: a uniform buffer, read with one gather per lane.
+layout(std140, set = 0, binding = 10) uniform McTable { ivec4 mc_table[1024]; };
 
-layout(std430, set = 0, binding = MESH_BLOCKS_BINDING) readonly buffer MeshBlocks { MeshBlock mesh_blocks[]; };
-layout(std430, set = 0, binding = NEIGHBORS_BINDING) readonly buffer Neighbors { uint neighbors[]; };
+layout(push_constant) uniform Push {
+  uint first_block;
+  uint block_count;
+  uint vertex_base;
+  uint triangle_base;
+  float voxel_size;
+} pc;
 
-layout(buffer_reference, std430, buffer_reference_align = 2) buffer ScratchPage { uint16_t words[]; };
-layout(std430, set = 0, binding = SCRATCH_PAGE_TABLE_BINDING) readonly buffer ScratchPageTable {
-  uint64_t scratch_pages[];
-};
+uint mesh_block_index() { return pc.first_block + flat_workgroup_index(); }
 
 uint neighbor_of(uint b, ivec3 d) {
   if (d == ivec3(0)) return b;
   return neighbors[b * 27u + uint((d.x + 1) + 3 * (d.y + 1) + 9 * (d.z + 1))];
 }
 
-// The block and local coordinate of voxel `l` given relative to block `b`
-// (each component in -8 .. 15); false when that block is not allocated.
-bool locate_voxel(uint b, ivec3 l, out uint nb, out uvec3 nl) {
-  nb = neighbor_of(b, l >> 3);  // arithmetic shift: -1 >> 3 == -1
-  nl = uvec3(l & 7);
-  return nb != NO_BLOCK;
+// The block holding voxel `l`, given relative to block b (each component
+// in -8 .. 15), and its local coordinate there; NO_BLOCK when absent.
+uint block_of(uint b, ivec3 l, out uvec3 local) {
+  local = uvec3(l & 7);
+  return neighbor_of(b, l >> 3);  // arithmetic shift: -1 >> 3 == -1
 }
 
-// The voxel at `l` relative to block `b`; false when it is not observed.
-bool observed_voxel(uint b, ivec3 l, out Voxel v) {
-  uint nb;
-  uvec3 nl;
-  v = Voxel(0.0, 0.0, 0u);
-  if (!locate_voxel(b, l, nb, nl)) return false;
-  uint slot = mesh_blocks[nb].slot;
-  v = voxel_page(slot).voxels[voxel_index_in_page(slot, local_voxel_index(nl))];
-  return v.weight > 0.0;
+// Global index of the row holding voxel `l` relative to b, or NO_BLOCK.
+uint row_index(uint b, ivec3 l) {
+  uvec3 local;
+  uint nb = block_of(b, l, local);
+  return nb == NO_BLOCK ? NO_BLOCK : nb * 64u + local.y + 8u * local.z;
 }
 
-ScratchPage scratch_page(uint b) { return ScratchPage(scratch_pages[b / SCRATCH_BLOCKS_PER_PAGE]); }
-uint cube_info_index(uint b, uint local) { return (b % SCRATCH_BLOCKS_PER_PAGE) * 1024u + local; }
-uint vertex_info_index(uint b, uint local) { return (b % SCRATCH_BLOCKS_PER_PAGE) * 1024u + 512u + local; }
+// The row mask word of row (dy, dz) relative to (y, z) in the block dx
+// along x, from `buffer_name`; 0 where the block is absent.
+#define ROW_WORD(buffer_name, b, dx, y, z)                               \
+  (row_index((b), ivec3(8 * (dx), (y), (z))) == NO_BLOCK                 \
+       ? 0u                                                              \
+       : buffer_name[row_index((b), ivec3(8 * (dx), (y), (z)))])
 
-uint read_cube_info(uint b, uvec3 l) {
-  return uint(scratch_page(b).words[cube_info_index(b, local_voxel_index(l))]);
-}
-uint read_vertex_info(uint b, uvec3 l) {
-  return uint(scratch_page(b).words[vertex_info_index(b, local_voxel_index(l))]);
-}
-
-// Cube info of the voxel at `l` relative to `b`; 0 (incomplete, no crossings)
-// when its block is absent.
-uint cube_info_at(uint b, ivec3 l) {
-  uint nb;
-  uvec3 nl;
-  if (!locate_voxel(b, l, nb, nl)) return 0u;
-  return read_cube_info(nb, nl);
+uint cube_config(uint x, uint i00, uint i10, uint i01, uint i11) {
+  // Corner c = (dx, dy, dz) sits in row (dy, dz) at bit x + dx; 9-bit rows.
+  return ((i00 >> x) & 1u) | (((i00 >> (x + 1u)) & 1u) << 1) | (((i10 >> x) & 1u) << 2) |
+         (((i10 >> (x + 1u)) & 1u) << 3) | (((i01 >> x) & 1u) << 4) | (((i01 >> (x + 1u)) & 1u) << 5) |
+         (((i11 >> x) & 1u) << 6) | (((i11 >> (x + 1u)) & 1u) << 7);
 }
 
-ivec3 unit_axis(uint a) { return ivec3(a == 0u ? 1 : 0, a == 1u ? 1 : 0, a == 2u ? 1 : 0); }
+int mc_entry(uint config, uint k) { return mc_table[config * 4u + (k >> 2)][k & 3u]; }
 
-// The two axes other than `a`, in increasing order.
-uvec2 other_axes(uint a) { return a == 0u ? uvec2(1u, 2u) : (a == 1u ? uvec2(0u, 2u) : uvec2(0u, 1u)); }
-
-// Edge e of a cube (engine/mesh/mc_table.h): axis e / 4, owner voxel at the
-// offset given by the bits of e % 4 along the other two axes.
-ivec3 edge_owner_offset(uint e, out uint axis) {
-  axis = e / 4u;
-  uint k = e % 4u;
-  uvec2 o = other_axes(axis);
-  ivec3 off = ivec3(0);
-  off[o.x] = int(k & 1u);
-  off[o.y] = int(k >> 1);
-  return off;
+// The 9-bit inside masks of the four rows a row's cubes span: row (y+dy,
+// z+dz), with bit 8 the first voxel of the same row in the +x block.
+void cube_rows(uint b, int y, int z, out uint i00, out uint i10, out uint i01, out uint i11) {
+  uint r00 = ROW_WORD(occupancy, b, 0, y, z), p00 = ROW_WORD(occupancy, b, 1, y, z);
+  uint r10 = ROW_WORD(occupancy, b, 0, y + 1, z), p10 = ROW_WORD(occupancy, b, 1, y + 1, z);
+  uint r01 = ROW_WORD(occupancy, b, 0, y, z + 1), p01 = ROW_WORD(occupancy, b, 1, y, z + 1);
+  uint r11 = ROW_WORD(occupancy, b, 0, y + 1, z + 1), p11 = ROW_WORD(occupancy, b, 1, y + 1, z + 1);
+  i00 = ((r00 >> 8) & 0xFFu) | (((p00 >> 8) & 1u) << 8);
+  i10 = ((r10 >> 8) & 0xFFu) | (((p10 >> 8) & 1u) << 8);
+  i01 = ((r01 >> 8) & 0xFFu) | (((p01 >> 8) & 1u) << 8);
+  i11 = ((r11 >> 8) & 0xFFu) | (((p11 >> 8) & 1u) << 8);
 }
 
-// The workgroup layout all mesh passes share: 64 invocations per block, each
-// taking 8 voxels that are consecutive in local-index order (x = 0..7 at
-// y = i % 8, z = i / 8), so per-invocation prefix sums compose in mesh order.
-uvec3 voxel_of(uint invocation, uint x) { return uvec3(x, invocation & 7u, invocation >> 3); }
+uint row_vertex_count(uint b, uint r) { return row_counts[b * 16u + (r >> 2)][r & 3u] & 0xFFu; }
+
+uint bits_below(uint mask, uint x) { return bitCount(mask & ((1u << x) - 1u)); }
 
 #endif  // MESH_VOLUME_GLSL

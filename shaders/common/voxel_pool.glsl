@@ -1,39 +1,88 @@
-// The block pool's voxels (engine/map/block_pool.h): 8x8x8 voxels per block,
-// blocks in pages reached through a table of buffer device addresses, since
-// the pool outgrows one binding (128 MiB on lavapipe) and lavapipe cannot
-// index descriptor arrays non-uniformly.
+// The block pool's voxels (engine/map/sparse_volume.h). A block is 8x8x8
+// voxels stored field by field: 512 TSDF values, 512 weights, 512 RGBA8
+// colours, each in local order (x fastest), read and written as quads of 4
+// voxels along x, since lavapipe pays per memory access, not per byte.
+// Blocks live in up to MAX_VOXEL_PAGES pages, each its own buffer within
+// the binding limit (128 MiB on lavapipe), bound as an array and indexed with
+// constants only (lavapipe has no non-uniform descriptor indexing).
 //
-// Before including, define VOXEL_PAGE_TABLE_BINDING. The pipeline sets
-// specialization constant 0 to the blocks per page.
+// Before including, define VOXEL_PAGES_BINDING, and VOXEL_POOL_READONLY for
+// passes that only read. Specialization constant 0 is the blocks per page.
 
 #ifndef VOXEL_POOL_GLSL
 #define VOXEL_POOL_GLSL
 
 const uint BLOCK_SIDE = 8u;
 const uint BLOCK_VOXELS = 512u;
+const uint MAX_VOXEL_PAGES = 8u;
+const uint BLOCK_QUADS = 384u;      // 3 fields x 128 quads
+const uint FIELD_TSDF = 0u;         // quad offset of each field in a block
+const uint FIELD_WEIGHT = 128u;
+const uint FIELD_COLOR = 256u;
 
 layout(constant_id = 0) const uint BLOCKS_PER_PAGE = 4096u;
+// Pages the pool has now (1 .. MAX_VOXEL_PAGES): users rebuild their
+// pipelines when it grows (SparseVolume::page_count).
+layout(constant_id = 2) const uint VOXEL_PAGE_COUNT = 1u;
 
-struct Voxel {
-  float tsdf;    // signed distance / truncation, in [-1, 1]
-  float weight;  // 0: never observed
-  uint rgba;     // running-average colour, RGBA8 (alpha unused)
-};
+#ifdef VOXEL_POOL_READONLY
+#define VOXEL_POOL_ACCESS readonly
+#else
+#define VOXEL_POOL_ACCESS
+#endif
 
-layout(buffer_reference, std430, buffer_reference_align = 4) buffer VoxelPage {
-  Voxel voxels[];
-};
-
-layout(std430, set = 0, binding = VOXEL_PAGE_TABLE_BINDING) readonly buffer VoxelPageTable {
-  uint64_t voxel_pages[];
-};
-
-VoxelPage voxel_page(uint slot) { return VoxelPage(voxel_pages[slot / BLOCKS_PER_PAGE]); }
-
-uint voxel_index_in_page(uint slot, uint local) {
-  return (slot % BLOCKS_PER_PAGE) * BLOCK_VOXELS + local;
-}
+layout(std430, set = 0, binding = VOXEL_PAGES_BINDING) VOXEL_POOL_ACCESS buffer VoxelPages {
+  uvec4 quads[];
+} voxel_pages[MAX_VOXEL_PAGES];
 
 uint local_voxel_index(uvec3 v) { return v.x + BLOCK_SIDE * (v.y + BLOCK_SIDE * v.z); }
+
+uint voxel_quad_index(uint slot, uint field, uint quad) {
+  return (slot % BLOCKS_PER_PAGE) * BLOCK_QUADS + field + quad;
+}
+
+// The page of a slot is chosen by a chain of tests against constant page
+// indices, cut at VOXEL_PAGE_COUNT when the pipeline is built: lavapipe runs
+// every branch of an if or switch (masked), so each page present costs one
+// masked access, and a one-page pool costs none.
+#define VOXEL_PAGE_CHAIN(statement_for_page)                         \
+  uint page = slot / BLOCKS_PER_PAGE;                                \
+  if (VOXEL_PAGE_COUNT == 1u || page == 0u) { statement_for_page(0) } \
+  else if (VOXEL_PAGE_COUNT > 1u && page == 1u) { statement_for_page(1) } \
+  else if (VOXEL_PAGE_COUNT > 2u && page == 2u) { statement_for_page(2) } \
+  else if (VOXEL_PAGE_COUNT > 3u && page == 3u) { statement_for_page(3) } \
+  else if (VOXEL_PAGE_COUNT > 4u && page == 4u) { statement_for_page(4) } \
+  else if (VOXEL_PAGE_COUNT > 5u && page == 5u) { statement_for_page(5) } \
+  else if (VOXEL_PAGE_COUNT > 6u && page == 6u) { statement_for_page(6) } \
+  else if (VOXEL_PAGE_COUNT > 7u) { statement_for_page(7) }
+
+// `quad` is local_voxel_index / 4: voxels 4q .. 4q+3 of the block.
+uvec4 load_voxel_quad(uint slot, uint field, uint quad) {
+  uint i = voxel_quad_index(slot, field, quad);
+  uvec4 value = uvec4(0u);
+#define LOAD_QUAD(k) value = voxel_pages[k].quads[i];
+  VOXEL_PAGE_CHAIN(LOAD_QUAD)
+#undef LOAD_QUAD
+  return value;
+}
+
+uint load_voxel_word(uint slot, uint field, uint voxel) {
+  uint i = voxel_quad_index(slot, field, voxel >> 2);
+  uint c = voxel & 3u;
+  uint value = 0u;
+#define LOAD_WORD(k) value = voxel_pages[k].quads[i][c];
+  VOXEL_PAGE_CHAIN(LOAD_WORD)
+#undef LOAD_WORD
+  return value;
+}
+
+#ifndef VOXEL_POOL_READONLY
+void store_voxel_quad(uint slot, uint field, uint quad, uvec4 value) {
+  uint i = voxel_quad_index(slot, field, quad);
+#define STORE_QUAD(k) voxel_pages[k].quads[i] = value;
+  VOXEL_PAGE_CHAIN(STORE_QUAD)
+#undef STORE_QUAD
+}
+#endif
 
 #endif  // VOXEL_POOL_GLSL

@@ -7,10 +7,13 @@
 // slots next); every entry this frame touches is stamped and listed once, and
 // that list is what integration visits.
 //
-// Neighbouring pixels cross nearly the same blocks, so each invocation walks
-// a run of pixels along a row and skips the blocks it touched last: the hash
-// table sees each block a few times per frame rather than once per pixel,
-// and lavapipe, whose cost is per invocation, runs far fewer of them.
+// Each invocation walks a run of 16 pixels of one row, read as two 16-byte
+// loads, gathers the distinct blocks the run crosses in registers, and
+// touches them after the walk. Neighbouring pixels cross nearly the same
+// blocks, so the hash table sees each block a few times per frame rather
+// than once per pixel. The walk's loop holds no memory access: lavapipe runs
+// a loop body, ifs and all, for every lane until the last lane is done, so
+// hash probes inside it would run at every step of every ray.
 
 #define BLOCK_HASH_BINDING 0
 #include "common/block_hash.glsl"
@@ -24,25 +27,28 @@ layout(local_size_x = 64) in;
 layout(std430, set = 0, binding = 4) writeonly buffer Pending { uint pending[]; };
 layout(std430, set = 0, binding = 5) writeonly buffer Touched { uint touched[]; };
 
-// Pixels per invocation, along a row (engine/fusion/tsdf_integrator.cpp sizes
-// the grid with the same number).
+// Pixels per invocation (engine/fusion/tsdf_integrator.cpp sizes the grid
+// with the same number).
 const uint RUN_LENGTH = 16u;
 // The band spans at most 2 * 16 voxels = 4 blocks; a DDA over a segment of
 // length L blocks visits at most 3 * (L + 1) cells.
 const uint MAX_CELLS_PER_RAY = 32u;
-// The last blocks an invocation touched, newest first: plain locals, not an
-// array, so they live in registers.
-struct Recent {
-  ivec3 b0, b1, b2, b3;
+
+// The distinct blocks a run crossed, in plain locals (not an array, which
+// lavapipe would keep in memory); `count` may pass 8: the extra blocks then
+// are not held, and the run is walked again with direct touches.
+struct Gathered {
+  ivec3 b0, b1, b2, b3, b4, b5, b6, b7;
+  uint count;
 };
 
-void touch_block(ivec3 c, uint table_capacity, uint pass_id) {
+void touch_block(ivec3 c) {
   if (!block_coord_in_range(c)) {
     atomicAdd(counters.out_of_range, 1u);
     return;
   }
   bool inserted;
-  int e = hash_insert(c, table_capacity, inserted);
+  int e = hash_insert(c, frame.table_capacity, inserted);
   if (e < 0) {
     atomicAdd(counters.probe_overflows, 1u);
     return;
@@ -52,44 +58,45 @@ void touch_block(ivec3 c, uint table_capacity, uint pass_id) {
     pending[n] = uint(e);
   }
   // The plain read skips the atomic for blocks other invocations listed.
+  uint pass_id = frame.pass_id;
   if (hash_entries[e].stamp != pass_id && atomicExchange(hash_entries[e].stamp, pass_id) != pass_id) {
     uint t = atomicAdd(counters.touched_count, 1u);
     touched[t] = uint(e);
   }
 }
 
-// Touches `c` unless this invocation touched it lately.
-void touch_block_once(ivec3 c, inout Recent recent, uint table_capacity, uint pass_id) {
-  if (c == recent.b0 || c == recent.b1 || c == recent.b2 || c == recent.b3) return;
-  touch_block(c, table_capacity, pass_id);
-  recent.b3 = recent.b2;
-  recent.b2 = recent.b1;
-  recent.b1 = recent.b0;
-  recent.b0 = c;
+void gather_block(ivec3 c, inout Gathered g) {
+  bool seen = (g.count > 0u && c == g.b0) || (g.count > 1u && c == g.b1) || (g.count > 2u && c == g.b2) ||
+              (g.count > 3u && c == g.b3) || (g.count > 4u && c == g.b4) || (g.count > 5u && c == g.b5) ||
+              (g.count > 6u && c == g.b6) || (g.count > 7u && c == g.b7);
+  if (seen) return;
+  // Slot `count` takes the block; selects, not indexing, keep it in registers.
+  g.b0 = g.count == 0u ? c : g.b0;
+  g.b1 = g.count == 1u ? c : g.b1;
+  g.b2 = g.count == 2u ? c : g.b2;
+  g.b3 = g.count == 3u ? c : g.b3;
+  g.b4 = g.count == 4u ? c : g.b4;
+  g.b5 = g.count == 5u ? c : g.b5;
+  g.b6 = g.count == 6u ? c : g.b6;
+  g.b7 = g.count == 7u ? c : g.b7;
+  g.count += 1u;
 }
 
-// The frame constants this pass needs, read once per invocation: lavapipe
-// would otherwise reload them from memory for every pixel.
-struct Camera {
-  vec4 c2w[3];
-  float cx, cy, inv_fx, inv_fy;
-  float depth_unit, depth_min, depth_max, truncation, inv_block_size;
-  uint width, table_capacity, pass_id;
-};
-
-void walk_pixel(Camera cam, uint u, uint v, uint raw, inout Recent recent) {
-  precise float d = float(raw) * cam.depth_unit;
-  if (d < cam.depth_min || d > cam.depth_max) return;
+// Walks the blocks of pixel (u, v)'s band; each goes to gather_block, or,
+// with `direct`, straight to touch_block.
+void walk_pixel(uint u, uint v, uint raw, inout Gathered gathered, bool direct) {
+  precise float d = float(raw) * frame.depth_unit;
+  if (d < frame.depth_min || d > frame.depth_max) return;
 
   // The pixel's ray at unit depth; the band is depth d - trunc .. d + trunc.
-  precise float rx = (float(u) - cam.cx) * cam.inv_fx;
-  precise float ry = (float(v) - cam.cy) * cam.inv_fy;
-  precise float z0 = max(d - cam.truncation, 1e-3);
-  precise float z1 = d + cam.truncation;
-  vec3 a = transform_point(cam.c2w, vec3(rx * z0, ry * z0, z0));
-  vec3 b = transform_point(cam.c2w, vec3(rx * z1, ry * z1, z1));
-  precise vec3 ga = a * cam.inv_block_size;  // in block units
-  precise vec3 gb = b * cam.inv_block_size;
+  precise float rx = (float(u) - frame.cx) * frame.inv_fx;
+  precise float ry = (float(v) - frame.cy) * frame.inv_fy;
+  precise float z0 = max(d - frame.truncation, 1e-3);
+  precise float z1 = d + frame.truncation;
+  vec3 a = transform_point(frame.camera_to_world, vec3(rx * z0, ry * z0, z0));
+  vec3 b = transform_point(frame.camera_to_world, vec3(rx * z1, ry * z1, z1));
+  precise vec3 ga = a * frame.inv_block_size;  // in block units
+  precise vec3 gb = b * frame.inv_block_size;
   precise vec3 dir = gb - ga;
 
   ivec3 cell = ivec3(floor(ga));
@@ -115,7 +122,11 @@ void walk_pixel(Camera cam, uint u, uint v, uint raw, inout Recent recent) {
     step_dir.z = dir.z > 0.0 ? 1 : -1;
   }
   for (uint i = 0u; i < MAX_CELLS_PER_RAY; ++i) {
-    touch_block_once(cell, recent, cam.table_capacity, cam.pass_id);
+    if (direct) {
+      touch_block(cell);
+    } else {
+      gather_block(cell, gathered);
+    }
     if (cell == last) return;
     // Step across the nearest cell boundary (ties: x, then y, then z).
     if (t_max.x <= t_max.y && t_max.x <= t_max.z) {
@@ -136,36 +147,39 @@ void walk_pixel(Camera cam, uint u, uint v, uint raw, inout Recent recent) {
 }
 
 void main() {
-  Camera cam;
-  cam.c2w = frame.camera_to_world;
-  cam.cx = frame.cx;
-  cam.cy = frame.cy;
-  cam.inv_fx = frame.inv_fx;
-  cam.inv_fy = frame.inv_fy;
-  cam.depth_unit = frame.depth_unit;
-  cam.depth_min = frame.depth_min;
-  cam.depth_max = frame.depth_max;
-  cam.truncation = frame.truncation;
-  cam.inv_block_size = frame.inv_block_size;
-  cam.width = frame.width;
-  cam.table_capacity = frame.table_capacity;
-  cam.pass_id = frame.pass_id;
-  uint height = frame.height;
-
-  // Runs are RUN_LENGTH pixels of one row; the width is a multiple of 2, so
-  // a run starts on a word boundary of the packed depth image.
-  uint runs_per_row = (cam.width + RUN_LENGTH - 1u) / RUN_LENGTH;
+  uint width = frame.width;
+  uint runs_per_row = (width + RUN_LENGTH - 1u) / RUN_LENGTH;
   uint run = flat_invocation_index();
   uint v = run / runs_per_row;
-  if (v >= height) return;
+  if (v >= frame.height) return;
   uint u0 = (run % runs_per_row) * RUN_LENGTH;
-  uint u1 = min(u0 + RUN_LENGTH, cam.width);
-  // No block has this coordinate: nothing matches before the first touch.
-  const ivec3 none = ivec3(-BLOCK_COORD_LIMIT - 1);
-  Recent recent = Recent(none, none, none, none);
-  for (uint u = u0; u < u1; ++u) {
-    uint i = v * cam.width + u;
-    uint word = depth_words[i >> 1];
-    walk_pixel(cam, u, v, (i & 1u) == 0u ? (word & 0xFFFFu) : (word >> 16), recent);
+  // Rows are padded to a multiple of 8 pixels, so a run is 1 or 2 quads.
+  uint q = (v * frame.depth_pitch + u0) >> 3;
+  uvec4 first = depth_quads[q];
+  uvec4 second = u0 + 8u < width ? depth_quads[q + 1u] : uvec4(0u);
+
+  Gathered gathered;
+  gathered.count = 0u;
+  uint run_end = min(RUN_LENGTH, width - u0);
+  for (uint k = 0u; k < run_end; ++k) {
+    uint word = (k < 8u ? first : second)[(k >> 1) & 3u];
+    walk_pixel(u0 + k, v, (k & 1u) == 0u ? (word & 0xFFFFu) : (word >> 16), gathered, false);
+  }
+  // All lanes touch their k-th block together.
+  if (gathered.count > 0u) touch_block(gathered.b0);
+  if (gathered.count > 1u) touch_block(gathered.b1);
+  if (gathered.count > 2u) touch_block(gathered.b2);
+  if (gathered.count > 3u) touch_block(gathered.b3);
+  if (gathered.count > 4u) touch_block(gathered.b4);
+  if (gathered.count > 5u) touch_block(gathered.b5);
+  if (gathered.count > 6u) touch_block(gathered.b6);
+  if (gathered.count > 7u) touch_block(gathered.b7);
+  // A run that crossed more than 8 blocks (steep, far surfaces) is walked
+  // again with direct touches; touching a block twice changes nothing.
+  if (gathered.count > 8u) {
+    for (uint k = 0u; k < run_end; ++k) {
+      uint word = (k < 8u ? first : second)[(k >> 1) & 3u];
+      walk_pixel(u0 + k, v, (k & 1u) == 0u ? (word & 0xFFFFu) : (word >> 16), gathered, true);
+    }
   }
 }

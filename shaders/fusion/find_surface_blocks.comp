@@ -5,29 +5,35 @@
 #extension GL_KHR_shader_subgroup_vote : require
 // Garbage collection, step 1: of the blocks changed since the last
 // collection, mark those that hold surface (an observed voxel inside the
-// truncation band, |tsdf| < 1) with the current epoch.
+// truncation band, |tsdf| < 1) with the current epoch. One workgroup per
+// candidate, one invocation per x-row of the block.
 
-#define VOXEL_PAGE_TABLE_BINDING 0
+#define VOXEL_PAGES_BINDING 0
+#define VOXEL_POOL_READONLY
 #include "common/voxel_pool.glsl"
 #define MAP_COUNTERS_BINDING 1
 #include "common/map_state.glsl"
 
-layout(local_size_x = 8, local_size_y = 8) in;
+layout(local_size_x = 64) in;
 layout(std430, set = 0, binding = 2) buffer Slots { SlotRecord slots[]; };
 layout(std430, set = 0, binding = 3) readonly buffer Candidates { uint gc_candidates[]; };
 layout(push_constant) uniform Push { uint epoch; } pc;
+
+bool holds_surface(uvec4 tsdf_bits, uvec4 weight_bits) {
+  bvec4 observed = greaterThan(uintBitsToFloat(weight_bits), vec4(0.0));
+  bvec4 in_band = lessThan(abs(uintBitsToFloat(tsdf_bits)), vec4(1.0));
+  return any(bvec4(observed.x && in_band.x, observed.y && in_band.y, observed.z && in_band.z,
+                   observed.w && in_band.w));
+}
 
 void main() {
   uint item = flat_workgroup_index();
   if (item >= counters.gc_candidates) return;
   uint slot = gc_candidates[item];
   if (slots[slot].live == 0u) return;
-  VoxelPage page = voxel_page(slot);
-  bool surface = false;
-  for (uint z = 0u; z < BLOCK_SIDE; ++z) {
-    Voxel v = page.voxels[voxel_index_in_page(slot, local_voxel_index(uvec3(gl_LocalInvocationID.xy, z)))];
-    surface = surface || (v.weight > 0.0 && abs(v.tsdf) < 1.0);
-  }
+  uint q = 2u * gl_LocalInvocationID.x;
+  bool surface = holds_surface(load_voxel_quad(slot, FIELD_TSDF, q), load_voxel_quad(slot, FIELD_WEIGHT, q)) ||
+                 holds_surface(load_voxel_quad(slot, FIELD_TSDF, q + 1u), load_voxel_quad(slot, FIELD_WEIGHT, q + 1u));
   // One atomic per subgroup that saw surface, not one per invocation.
   if (subgroupAny(surface) && subgroupElect()) atomicMax(slots[slot].surface_epoch, pc.epoch);
 }

@@ -2,17 +2,18 @@
 #extension GL_GOOGLE_include_directive : require
 #include "common/core.glsl"
 // Projective TSDF integration: one workgroup per block of the work list, one
-// invocation per (x, y) column of 8 voxels. Each voxel projects into the
-// depth image (nearest pixel); where the depth is valid and the voxel lies no
-// deeper than the truncation band behind the surface, the truncated distance
-// and the pixel colour join a running average, weight capped at max_weight.
-// Each block is also listed, once per collection epoch, as a candidate for
-// the garbage collector: only blocks that changed can have lost their surface.
+// invocation per x-row of 8 voxels, read and written as two quads per field.
+// Each voxel projects into the depth image (nearest pixel); where the depth
+// is valid and the voxel lies no deeper than the truncation band behind the
+// surface, the truncated distance and the pixel colour join a running
+// average, weight capped at max_weight. Each block is also listed, once per
+// collection epoch, as a candidate for the garbage collector: only blocks
+// that changed can have lost their surface.
 
 #define BLOCK_HASH_BINDING 0
 #define BLOCK_HASH_READONLY
 #include "common/block_hash.glsl"
-#define VOXEL_PAGE_TABLE_BINDING 1
+#define VOXEL_PAGES_BINDING 1
 #include "common/voxel_pool.glsl"
 #define FRAME_BINDING 2
 #define DEPTH_BINDING 3
@@ -21,7 +22,11 @@
 #define MAP_COUNTERS_BINDING 6
 #include "common/map_state.glsl"
 
-layout(local_size_x = 8, local_size_y = 8) in;
+layout(local_size_x = 64) in;
+// Whether frames carry colour: a pipeline variant rather than a branch on
+// frame.has_color, since lavapipe runs such a branch around a memory read
+// tens of times slower than the code without it.
+layout(constant_id = 1) const bool INTEGRATE_COLOR = true;
 layout(std430, set = 0, binding = 5) readonly buffer Work { uint work_entries[]; };
 layout(std430, set = 0, binding = 7) buffer Slots { SlotRecord slots[]; };
 layout(std430, set = 0, binding = 8) writeonly buffer Candidates { uint gc_candidates[]; };
@@ -39,6 +44,33 @@ uint blend_color(uint old_rgba, uint new_rgba, float w, float inv_nw) {
   return q.x | (q.y << 8) | (q.z << 16);
 }
 
+// Integrates the voxel at global coordinate g (tsdf and weight as raw bits).
+void integrate_voxel(ivec3 g, inout uint tsdf_bits, inout uint weight_bits, inout uint rgba) {
+  precise vec3 p = vec3(g) * frame.voxel_size;
+  vec3 c = transform_point(frame.world_to_camera, p);
+  if (c.z <= 0.0) return;
+  precise float inv_z = 1.0 / c.z;
+  precise float u = frame.fx * (c.x * inv_z) + frame.cx;
+  precise float v = frame.fy * (c.y * inv_z) + frame.cy;
+  precise float ur = floor(u + 0.5);
+  precise float vr = floor(v + 0.5);
+  if (ur < 0.0 || vr < 0.0 || ur >= float(frame.width) || vr >= float(frame.height)) return;
+  uint ui = uint(ur);
+  uint vi = uint(vr);
+  precise float d = float(raw_depth_at(ui, vi)) * frame.depth_unit;
+  if (d < frame.depth_min || d > frame.depth_max) return;
+  precise float sdf = d - c.z;
+  if (sdf < -frame.truncation) return;
+  precise float tsdf = min(1.0, sdf * frame.inv_truncation);
+
+  precise float w = uintBitsToFloat(weight_bits);
+  precise float inv_nw = 1.0 / (w + 1.0);
+  precise float blended = (uintBitsToFloat(tsdf_bits) * w + tsdf) * inv_nw;
+  tsdf_bits = floatBitsToUint(blended);
+  if (INTEGRATE_COLOR) rgba = blend_color(rgba, color_rgba[vi * frame.width + ui], w, inv_nw);
+  weight_bits = floatBitsToUint(min(w + 1.0, frame.max_weight));
+}
+
 void main() {
   uint item = flat_workgroup_index();
   uint count = pc.from_counters != 0u ? counters.touched_count : pc.count;
@@ -47,55 +79,33 @@ void main() {
   uint slot = hash_entries[e].slot;
   if (slot == SLOT_UNASSIGNED) return;  // no room this submission: repaired later
   ivec3 block = unpack_block_key(hash_entries[e].key);
-  VoxelPage page = voxel_page(slot);
 
-  if (gl_LocalInvocationIndex == 0u && slots[slot].candidate_epoch != frame.gc_epoch) {
+  uint row = gl_LocalInvocationID.x;  // y = row % 8, z = row / 8
+  if (row == 0u && slots[slot].candidate_epoch != frame.gc_epoch) {
     // One workgroup per block in a dispatch: no other invocation writes here.
     slots[slot].candidate_epoch = frame.gc_epoch;
     gc_candidates[atomicAdd(counters.gc_candidates, 1u)] = slot;
   }
 
-  // The frame constants in registers: read from the buffer inside the loop,
-  // lavapipe would load them again for every voxel.
-  vec4 w2c[3] = frame.world_to_camera;
-  float voxel_size = frame.voxel_size;
-  float fx = frame.fx, fy = frame.fy, cx = frame.cx, cy = frame.cy;
-  uint width = frame.width, height = frame.height;
-  float depth_unit = frame.depth_unit, depth_min = frame.depth_min, depth_max = frame.depth_max;
-  float truncation = frame.truncation, inv_truncation = frame.inv_truncation;
-  float max_weight = frame.max_weight;
-  bool has_color = frame.has_color != 0u;
-
-  for (uint z = 0u; z < BLOCK_SIDE; ++z) {
-    uvec3 local = uvec3(gl_LocalInvocationID.xy, z);
-    ivec3 g = block * int(BLOCK_SIDE) + ivec3(local);
-    precise vec3 p = vec3(g) * voxel_size;
-    vec3 c = transform_point(w2c, p);
-    if (c.z <= 0.0) continue;
-    precise float inv_z = 1.0 / c.z;
-    precise float u = fx * (c.x * inv_z) + cx;
-    precise float v = fy * (c.y * inv_z) + cy;
-    precise float ur = floor(u + 0.5);
-    precise float vr = floor(v + 0.5);
-    if (ur < 0.0 || vr < 0.0 || ur >= float(width) || vr >= float(height)) continue;
-    uint ui = uint(ur);
-    uint vi = uint(vr);
-    uint pixel = vi * width + ui;
-    uint word = depth_words[pixel >> 1];
-    precise float d = float((pixel & 1u) == 0u ? (word & 0xFFFFu) : (word >> 16)) * depth_unit;
-    if (d < depth_min || d > depth_max) continue;
-    precise float sdf = d - c.z;
-    if (sdf < -truncation) continue;
-    precise float tsdf = min(1.0, sdf * inv_truncation);
-
-    uint idx = voxel_index_in_page(slot, local_voxel_index(local));
-    Voxel vox = page.voxels[idx];
-    precise float w = vox.weight;
-    precise float inv_nw = 1.0 / (w + 1.0);
-    precise float blended = (vox.tsdf * w + tsdf) * inv_nw;
-    vox.tsdf = blended;
-    if (has_color) vox.rgba = blend_color(vox.rgba, color_rgba[pixel], w, inv_nw);
-    vox.weight = min(w + 1.0, max_weight);
-    page.voxels[idx] = vox;
-  }
+  ivec3 g = block * int(BLOCK_SIDE) + ivec3(0, int(row & 7u), int(row >> 3));
+  uint q = 2u * row;
+  uvec4 t0 = load_voxel_quad(slot, FIELD_TSDF, q), t1 = load_voxel_quad(slot, FIELD_TSDF, q + 1u);
+  uvec4 w0 = load_voxel_quad(slot, FIELD_WEIGHT, q), w1 = load_voxel_quad(slot, FIELD_WEIGHT, q + 1u);
+  uvec4 c0 = load_voxel_quad(slot, FIELD_COLOR, q), c1 = load_voxel_quad(slot, FIELD_COLOR, q + 1u);
+  // Unrolled by hand: a loop would index the quads dynamically, which
+  // lavapipe spills to memory.
+  integrate_voxel(g + ivec3(0, 0, 0), t0.x, w0.x, c0.x);
+  integrate_voxel(g + ivec3(1, 0, 0), t0.y, w0.y, c0.y);
+  integrate_voxel(g + ivec3(2, 0, 0), t0.z, w0.z, c0.z);
+  integrate_voxel(g + ivec3(3, 0, 0), t0.w, w0.w, c0.w);
+  integrate_voxel(g + ivec3(4, 0, 0), t1.x, w1.x, c1.x);
+  integrate_voxel(g + ivec3(5, 0, 0), t1.y, w1.y, c1.y);
+  integrate_voxel(g + ivec3(6, 0, 0), t1.z, w1.z, c1.z);
+  integrate_voxel(g + ivec3(7, 0, 0), t1.w, w1.w, c1.w);
+  store_voxel_quad(slot, FIELD_TSDF, q, t0);
+  store_voxel_quad(slot, FIELD_TSDF, q + 1u, t1);
+  store_voxel_quad(slot, FIELD_WEIGHT, q, w0);
+  store_voxel_quad(slot, FIELD_WEIGHT, q + 1u, w1);
+  store_voxel_quad(slot, FIELD_COLOR, q, c0);
+  store_voxel_quad(slot, FIELD_COLOR, q + 1u, c1);
 }

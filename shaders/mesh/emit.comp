@@ -1,48 +1,48 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "common/core.glsl"
-// Writes the mesh: each voxel's vertices (position interpolated on its owned
-// edge, normal from the TSDF gradient, interpolated colour) at its block's
-// vertex offset plus its prefix, and its cube's triangles, whose edges map to
-// the vertex of the voxel owning each edge, in this block or a neighbour.
-// One dispatch covers a chunk of blocks; outputs are relative to its base.
-#define VOXEL_PAGE_TABLE_BINDING 0
-#define MESH_BLOCKS_BINDING 1
-#define NEIGHBORS_BINDING 2
-#define SCRATCH_PAGE_TABLE_BINDING 3
+// Marching cubes, step 5: write the mesh. Each row writes its voxels'
+// vertices (position interpolated along the owned edge, normal from the TSDF
+// gradient, interpolated colour) at its block's vertex offset plus the row's
+// prefix, then the triangles of its complete cubes, whose edges map to the
+// vertex of the voxel owning each edge, in this block or a neighbour. One
+// dispatch covers a chunk of blocks; outputs are relative to its base.
 #include "common/mesh_volume.glsl"
 
 layout(local_size_x = 64) in;
-layout(std430, set = 0, binding = 4) readonly buffer McTable { int mc_table[]; };
-layout(std430, set = 0, binding = 5) readonly buffer BlockOffsets { uvec2 block_offsets[]; };
-layout(std430, set = 0, binding = 6) writeonly buffer Positions { float positions[]; };
-layout(std430, set = 0, binding = 7) writeonly buffer Normals { float normals[]; };
-layout(std430, set = 0, binding = 8) writeonly buffer Colors { uint colors[]; };
-layout(std430, set = 0, binding = 9) writeonly buffer Indices { uint indices[]; };
-layout(push_constant) uniform Push {
-  uint first_block;
-  uint block_count;
-  uint vertex_base;
-  uint triangle_base;
-  float voxel_size;
-} pc;
+layout(std430, set = 0, binding = 11) writeonly buffer Positions { float positions[]; };
+layout(std430, set = 0, binding = 12) writeonly buffer Normals { float normals[]; };
+layout(std430, set = 0, binding = 13) writeonly buffer Colors { uint colors[]; };
+layout(std430, set = 0, binding = 14) writeonly buffer Indices { uint indices[]; };
 
-shared uint scan[64];
+ivec3 unit_axis(uint a) { return ivec3(a == 0u ? 1 : 0, a == 1u ? 1 : 0, a == 2u ? 1 : 0); }
 
-float tsdf_or(uint b, ivec3 l, out bool ok) {
-  Voxel v;
-  ok = observed_voxel(b, l, v);
-  return v.tsdf;
+// The slot and local index of voxel l (relative to block b); false when its
+// block is absent.
+bool locate_voxel(uint b, ivec3 l, out uint slot, out uint index) {
+  uvec3 local;
+  uint nb = block_of(b, l, local);
+  slot = nb == NO_BLOCK ? 0u : mesh_blocks[nb].slot;
+  index = local_voxel_index(local);
+  return nb != NO_BLOCK;
+}
+
+// TSDF of voxel l (relative to block b); false when unobserved.
+bool sample_voxel(uint b, ivec3 l, out float tsdf) {
+  uint slot, i;
+  bool present = locate_voxel(b, l, slot, i);
+  tsdf = uintBitsToFloat(load_voxel_word(slot, FIELD_TSDF, i));
+  return present && uintBitsToFloat(load_voxel_word(slot, FIELD_WEIGHT, i)) > 0.0;
 }
 
 // D_k at voxel l: central difference where both neighbours are observed,
-// doubled one-sided difference where one is, else 0.
+// doubled one-sided difference where one is, else 0 (as the CPU reference).
 vec3 gradient_at(uint b, ivec3 l, float f) {
   precise vec3 d = vec3(0.0);
   for (uint k = 0u; k < 3u; ++k) {
-    bool has_plus, has_minus;
-    float plus = tsdf_or(b, l + unit_axis(k), has_plus);
-    float minus = tsdf_or(b, l - unit_axis(k), has_minus);
+    float plus, minus;
+    bool has_plus = sample_voxel(b, l + unit_axis(k), plus);
+    bool has_minus = sample_voxel(b, l - unit_axis(k), minus);
     if (has_plus && has_minus) {
       d[k] = plus - minus;
     } else if (has_plus) {
@@ -61,11 +61,14 @@ uint lerp_channel(uint a, uint b, float t) {
 }
 
 void emit_vertex(uint b, ivec3 l, uint axis, uint index) {
-  Voxel va, vb;
-  observed_voxel(b, l, va);
-  observed_voxel(b, l + unit_axis(axis), vb);
-  precise float fa = va.tsdf;
-  precise float fb = vb.tsdf;
+  // Both ends of a vertex's edge are observed voxels.
+  uint slot_a, ia, slot_b, ib;
+  locate_voxel(b, l, slot_a, ia);
+  locate_voxel(b, l + unit_axis(axis), slot_b, ib);
+  float fa = uintBitsToFloat(load_voxel_word(slot_a, FIELD_TSDF, ia));
+  float fb = uintBitsToFloat(load_voxel_word(slot_b, FIELD_TSDF, ib));
+  uint ca = load_voxel_word(slot_a, FIELD_COLOR, ia);
+  uint cb = load_voxel_word(slot_b, FIELD_COLOR, ib);
   precise float t = fa / (fa - fb);
   ivec3 g = mesh_blocks[b].coord * int(BLOCK_SIDE) + l;
   uint out_index = index - pc.vertex_base;
@@ -86,62 +89,76 @@ void emit_vertex(uint b, ivec3 l, uint axis, uint index) {
     n = n / len;
   }
   for (uint i = 0u; i < 3u; ++i) normals[3u * out_index + i] = n[i];
-  uint r = lerp_channel(va.rgba & 0xFFu, vb.rgba & 0xFFu, t);
-  uint gr = lerp_channel((va.rgba >> 8) & 0xFFu, (vb.rgba >> 8) & 0xFFu, t);
-  uint bl = lerp_channel((va.rgba >> 16) & 0xFFu, (vb.rgba >> 16) & 0xFFu, t);
+  uint r = lerp_channel(ca & 0xFFu, cb & 0xFFu, t);
+  uint gr = lerp_channel((ca >> 8) & 0xFFu, (cb >> 8) & 0xFFu, t);
+  uint bl = lerp_channel((ca >> 16) & 0xFFu, (cb >> 16) & 0xFFu, t);
   colors[out_index] = r | (gr << 8) | (bl << 16) | 0xFF000000u;
 }
 
-// Global index of the vertex on cube edge e of the cube at l in block b.
+// Global index of the vertex on edge e of the cube anchored at l in block b:
+// edge e runs along axis e / 4 from the voxel at l + offset (engine/mesh/
+// mc_table.h), whose row lists its vertices voxel by voxel, x, y, z.
 uint edge_vertex(uint b, ivec3 l, uint e) {
-  uint axis;
-  ivec3 owner = l + edge_owner_offset(e, axis);
-  uint nb;
-  uvec3 nl;
-  locate_voxel(b, owner, nb, nl);  // a complete cube's owners always exist
-  uint vinfo = read_vertex_info(nb, nl);
-  uint rank = bitCount(vinfo & VERTEX_BITS_MASK & ((1u << axis) - 1u));
-  return block_offsets[nb].x + (vinfo >> VERTEX_PREFIX_SHIFT) + rank;
+  uint axis = e / 4u;
+  uint k = e % 4u;
+  uvec2 others = axis == 0u ? uvec2(1u, 2u) : (axis == 1u ? uvec2(0u, 2u) : uvec2(0u, 1u));
+  ivec3 owner = l;
+  owner[others.x] += int(k & 1u);
+  owner[others.y] += int(k >> 1);
+  uvec3 local;
+  uint nb = block_of(b, owner, local);  // a complete cube's owners always exist
+  uint r = local.y + 8u * local.z;
+  uint masks = vertex_masks[nb * 64u + r];
+  uint vx = masks & 0xFFu, vy = (masks >> 8) & 0xFFu, vz = (masks >> 16) & 0xFFu;
+  uint x = local.x;
+  uint before = bits_below(vx, x) + bits_below(vy, x) + bits_below(vz, x);
+  uint rank = (axis > 0u ? (vx >> x) & 1u : 0u) + (axis > 1u ? (vy >> x) & 1u : 0u);
+  uint prefix = row_prefix[nb * 16u + (r >> 2)][r & 3u] & 0xFFFFu;
+  return block_offsets[nb].x + prefix + before + rank;
 }
 
 void main() {
   uint item = flat_workgroup_index();
   if (item >= pc.block_count) return;
   uint b = pc.first_block + item;
-  uint inv = gl_LocalInvocationID.x;
+  uint r = gl_LocalInvocationID.x;
+  int y = int(r & 7u), z = int(r >> 3);
+  uint row = b * 64u + r;
+  uint masks = vertex_masks[row];
+  uint complete = cubes[row] & 0xFFu;
+  if (masks == 0u && complete == 0u) return;
+  uint prefix = row_prefix[b * 16u + (r >> 2)][r & 3u];
+  uvec2 offsets = block_offsets[b];
 
-  uint triangles = 0u;
-  for (uint x = 0u; x < BLOCK_SIDE; ++x) {
-    uint info = read_cube_info(b, voxel_of(inv, x));
-    if ((info & CUBE_COMPLETE) != 0u) triangles += uint(mc_table[(info & CUBE_CONFIG_MASK) * 16u]);
+  // Loops run over set bits only: lavapipe executes a loop body for every
+  // lane until all are done, and a body skipped by an if costs as much as
+  // one run, so iterating over all 24 possible vertices would run emit_vertex
+  // 24 times per row. Bit 3x + a of `order` is edge a of voxel x: lowest
+  // first is mesh order.
+  uint order = 0u;
+  for (uint x = 0u; x < 8u; ++x) {
+    for (uint a = 0u; a < 3u; ++a) order |= ((masks >> (8u * a + x)) & 1u) << (3u * x + a);
   }
-  scan[inv] = triangles;
-  barrier();
-  for (uint offset = 1u; offset < 64u; offset <<= 1) {
-    uint add = inv >= offset ? scan[inv - offset] : 0u;
-    barrier();
-    scan[inv] += add;
-    barrier();
+  uint vertex = offsets.x + (prefix & 0xFFFFu);
+  while (order != 0u) {
+    uint k = uint(findLSB(order));
+    order &= order - 1u;
+    emit_vertex(b, ivec3(int(k / 3u), y, z), k % 3u, vertex);
+    ++vertex;
   }
-  uint triangle = block_offsets[b].y + scan[inv] - triangles;
-
-  for (uint x = 0u; x < BLOCK_SIDE; ++x) {
-    uvec3 l = voxel_of(inv, x);
-    uint vinfo = read_vertex_info(b, l);
-    uint vertex = block_offsets[b].x + (vinfo >> VERTEX_PREFIX_SHIFT);
-    for (uint a = 0u; a < 3u; ++a) {
-      if ((vinfo & (1u << a)) == 0u) continue;
-      emit_vertex(b, ivec3(l), a, vertex);
-      ++vertex;
-    }
-    uint info = read_cube_info(b, l);
-    if ((info & CUBE_COMPLETE) == 0u) continue;
-    uint row = (info & CUBE_CONFIG_MASK) * 16u;
-    int count = mc_table[row];
+  if (complete == 0u) return;
+  uint i00, i10, i01, i11;
+  cube_rows(b, y, z, i00, i10, i01, i11);
+  uint triangle = offsets.y + (prefix >> 16) - pc.triangle_base;
+  uint left = complete;
+  while (left != 0u) {
+    uint x = uint(findLSB(left));
+    left &= left - 1u;
+    uint config = cube_config(x, i00, i10, i01, i11);
+    int count = mc_entry(config, 0u);
     for (int j = 0; j < count; ++j) {
-      uint out_tri = triangle - pc.triangle_base;
-      for (int k = 0; k < 3; ++k) {
-        indices[3u * out_tri + uint(k)] = edge_vertex(b, ivec3(l), uint(mc_table[row + 1u + uint(3 * j + k)]));
+      for (uint k = 0u; k < 3u; ++k) {
+        indices[3u * triangle + k] = edge_vertex(b, ivec3(int(x), y, z), uint(mc_entry(config, 1u + 3u * uint(j) + k)));
       }
       ++triangle;
     }
