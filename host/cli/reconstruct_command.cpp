@@ -121,7 +121,12 @@ int reconstruct_command(int argc, char** argv) {
   write_ply(out_dir / "mesh.ply", result.mesh);
   const double write_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - write_start).count();
   result.timings.add("write", write_ms);
-  result.timings.add("end_to_end", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+  const auto written = std::chrono::steady_clock::now();
+  // setup: device, volume and pipelines; end_to_end: first frame read to mesh
+  // written, the span the benchmark compares.
+  result.timings.add("setup", std::chrono::duration<double, std::milli>(result.first_frame_read - start).count());
+  result.timings.add("end_to_end",
+                     std::chrono::duration<double, std::milli>(written - result.first_frame_read).count());
 
   nlohmann::json report;
   report["semfuse_version"] = kVersion;

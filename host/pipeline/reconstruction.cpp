@@ -36,6 +36,7 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
   // lavapipe, tens of milliseconds), which belongs to setup, not meshing.
   engine::MarchingCubes mesher(context_, volume);
 
+  result.first_frame_read = std::chrono::steady_clock::now();
   FramePrefetcher prefetcher(source, positions, options_.decode_threads, options_.prefetch_depth);
   size_t done = 0;
   double wait_ms = 0;

@@ -4,6 +4,7 @@
 // in the object, so one process can reconstruct many scans in turn.
 
 #include <atomic>
+#include <chrono>
 #include <functional>
 #include <string>
 
@@ -35,6 +36,9 @@ struct ReconstructResult {
   uint32_t live_blocks = 0;
   uint64_t volume_bytes = 0;
   Timings timings;               // per-frame series and one-off stages
+  // When the first frame's decoding began: end-to-end times start here, after
+  // the volume and the pipelines are set up.
+  std::chrono::steady_clock::time_point first_frame_read;
 };
 
 // Called after each frame with (frames done, frames total).

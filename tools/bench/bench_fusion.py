@@ -239,7 +239,10 @@ def engine_command(engine, a, scan, out_dir):
         return [a.semfuse, "reconstruct", scan, "-o", out_dir,
                 "--voxel-size", f"{a.voxel_size:g}", "--trunc-voxels", f"{a.trunc_voxels:g}",
                 "--depth-min", f"{a.depth_min:g}", "--depth-max", f"{a.depth_max:g}",
-                "--max-weight", f"{a.max_weight:g}", "--quiet"]
+                "--max-weight", f"{a.max_weight:g}", "--quiet",
+                # Decode in turn with fusion, as the Open3D scripts do, so the
+                # per-stage times of both sides are taken alike.
+                "--decode-threads", "0"]
     script = os.path.join(HERE, "open3d_fusion.py")
     if engine == "open3d-legacy":
         m = ["--method", "legacy"]
