@@ -44,3 +44,13 @@ foreach(src IN LISTS test_sources)
   gtest_add_tests(TARGET ${name} SOURCES "${src}" TEST_LIST tests_of_${name})
   set_tests_properties(${tests_of_${name}} PROPERTIES TIMEOUT ${timeout} ENVIRONMENT "${test_env}")
 endforeach()
+
+# The command line: help, and one clear error line for bad input.
+add_test(NAME cli.help COMMAND semfuse reconstruct --help)
+set_tests_properties(cli.help PROPERTIES PASS_REGULAR_EXPRESSION "usage: semfuse reconstruct" TIMEOUT 30)
+add_test(NAME cli.missing_scan COMMAND semfuse reconstruct /nonexistent/scan -o ${CMAKE_CURRENT_BINARY_DIR}/cli-out)
+set_tests_properties(cli.missing_scan PROPERTIES WILL_FAIL TRUE TIMEOUT 30)
+add_test(NAME cli.missing_scan_message COMMAND sh -c "$<TARGET_FILE:semfuse> reconstruct /nonexistent/scan -o x 2>&1; true")
+set_tests_properties(cli.missing_scan_message PROPERTIES PASS_REGULAR_EXPRESSION "/nonexistent/scan: no such file" TIMEOUT 30)
+add_test(NAME cli.bad_option COMMAND sh -c "$<TARGET_FILE:semfuse> reconstruct x -o y --voxel-size 7 2>&1; true")
+set_tests_properties(cli.bad_option PROPERTIES PASS_REGULAR_EXPRESSION "voxel size .* outside" TIMEOUT 30)

@@ -1,0 +1,156 @@
+// The host side end to end: the frame-folder reader on real RGB-D frames
+// (../shared/data/tsdf-fusion-sample, skipped when absent) and on folders we
+// break on purpose, and a whole Reconstruction run into a PLY that reads back.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+
+#include "host/io/ply_writer.h"
+#include "host/pipeline/reconstruction.h"
+#include "host/scan/scan_source.h"
+#include "tests/reference/analytic_scene.h"
+#include "tests/reference/rgbd_renderer.h"
+#include "tests/support/gpu.h"
+
+namespace semfuse::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path fresh_dir(const std::string& name) {
+  fs::path dir = fs::temp_directory_path() / ("semfuse-test-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// A small synthetic scan in the frame-folder layout.
+fs::path write_small_scan(const std::string& name, int frames) {
+  const fs::path dir = fresh_dir(name);
+  const auto scene = reference::AnalyticScene::box_room();
+  const auto camera = reference::PinholeCamera::with_fov(160, 120, 60.0);
+  const auto poses = reference::handheld_trajectory(scene, frames, 3);
+  std::vector<reference::RgbdFrame> rendered;
+  for (int i = 0; i < frames; ++i) {
+    rendered.push_back(reference::render_rgbd(scene, camera, poses[i], {}, reference::frame_seed(3, i)));
+  }
+  reference::write_frame_folder(dir, camera, rendered);
+  return dir;
+}
+
+class ScanReconstruct : public GpuTest {};
+
+TEST_F(ScanReconstruct, ReadsTheRealSample) {
+  const auto data = shared_data_dir();
+  if (!data || !fs::exists(*data / "tsdf-fusion-sample")) GTEST_SKIP() << "../shared/data not present";
+  const auto scan = host::open_scan(*data / "tsdf-fusion-sample");
+  EXPECT_EQ(scan->info().layout, "frame folder");
+  EXPECT_EQ(scan->info().frame_count, 50u);
+  EXPECT_EQ(scan->info().depth_width, 640u);
+  EXPECT_EQ(scan->info().depth_height, 480u);
+  EXPECT_NEAR(scan->info().depth_intrinsics.fx, 615.195f, 1e-3);
+  const host::Frame f = scan->read_frame(0);
+  EXPECT_EQ(f.index, 15u);  // the sample's frames are numbered 15, 17, ...
+  EXPECT_EQ(f.rgba.size(), 640u * 480u);
+  EXPECT_TRUE(f.pose_valid);
+  EXPECT_TRUE(f.camera_to_world.isApprox(Eigen::Matrix4d::Identity(), 1e-6));
+}
+
+TEST_F(ScanReconstruct, ReconstructsTheRealSample) {
+  const auto data = shared_data_dir();
+  if (!data || !fs::exists(*data / "tsdf-fusion-sample")) GTEST_SKIP() << "../shared/data not present";
+  const auto scan = host::open_scan(*data / "tsdf-fusion-sample");
+  host::ReconstructOptions options;
+  options.frames = host::FrameSelection::parse("0:50:5");
+  host::Reconstruction r(ctx(), options);
+  std::atomic<bool> stop{false};
+  const host::ReconstructResult result = r.run(*scan, nullptr, stop);
+  EXPECT_EQ(result.frames_integrated, 10u);
+  EXPECT_GT(result.mesh.triangle_count(), 2000u);
+}
+
+TEST_F(ScanReconstruct, SyntheticScanToPlyAndBack) {
+  const fs::path dir = write_small_scan("synthetic", 6);
+  const auto scan = host::open_scan(dir);
+  host::Reconstruction r(ctx(), {});
+  std::atomic<bool> stop{false};
+  const host::ReconstructResult result = r.run(*scan, nullptr, stop);
+  ASSERT_EQ(result.frames_integrated, 6u);
+  ASSERT_GT(result.mesh.triangle_count(), 1000u);
+  host::write_ply(dir / "mesh.ply", result.mesh);
+  EXPECT_FALSE(fs::exists(dir / "mesh.ply.partial"));
+  const engine::TriangleMesh back = host::read_ply(dir / "mesh.ply");
+  EXPECT_EQ(back.positions, result.mesh.positions);
+  EXPECT_EQ(back.normals, result.mesh.normals);
+  EXPECT_EQ(back.colors, result.mesh.colors);
+  EXPECT_EQ(back.indices, result.mesh.indices);
+  fs::remove_all(dir);
+}
+
+TEST_F(ScanReconstruct, InvalidPosesAreSkippedAndCounted) {
+  const fs::path dir = write_small_scan("badpose", 4);
+  {
+    std::ofstream pose(dir / "frame-000002.pose.txt");
+    pose << "-inf -inf -inf -inf\n-inf -inf -inf -inf\n-inf -inf -inf -inf\n-inf -inf -inf -inf\n";
+  }
+  const auto scan = host::open_scan(dir);
+  host::Reconstruction r(ctx(), {});
+  std::atomic<bool> stop{false};
+  const host::ReconstructResult result = r.run(*scan, nullptr, stop);
+  EXPECT_EQ(result.frames_total, 4u);
+  EXPECT_EQ(result.frames_integrated, 3u);
+  EXPECT_EQ(result.frames_skipped, 1u);
+  fs::remove_all(dir);
+}
+
+// Bad input: one clear error that names the file.
+void expect_scan_error(const fs::path& dir, const std::string& file_part, const std::string& what_part) {
+  try {
+    const auto scan = host::open_scan(dir);
+    for (size_t i = 0; i < scan->info().frame_count; ++i) scan->read_frame(i);
+    FAIL() << "expected a ScanError";
+  } catch (const host::ScanError& e) {
+    EXPECT_NE(std::string(e.what()).find(file_part), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(what_part), std::string::npos) << e.what();
+  }
+}
+
+TEST(ScanErrors, MissingFolderNamesIt) { expect_scan_error("/nonexistent/scan", "/nonexistent/scan", "no such"); }
+
+TEST(ScanErrors, BrokenFilesAreNamed) {
+  const fs::path dir = write_small_scan("broken", 3);
+  fs::remove(dir / "intrinsics.K.txt");
+  expect_scan_error(dir, dir.string(), "intrinsics");
+  reference::write_intrinsics(dir, reference::PinholeCamera::with_fov(160, 120, 60.0));
+  {
+    std::ofstream png(dir / "frame-000001.depth.png", std::ios::trunc);
+    png << "not a png";
+  }
+  expect_scan_error(dir, "frame-000001.depth.png", "PNG");
+  fs::remove_all(dir);
+  const fs::path dir2 = write_small_scan("broken2", 2);
+  {
+    std::ofstream pose(dir2 / "frame-000001.pose.txt", std::ios::trunc);
+    pose << "1 0 0\n";
+  }
+  expect_scan_error(dir2, "frame-000001.pose.txt", "16 numbers");
+  fs::remove(dir2 / "frame-000000.pose.txt");
+  expect_scan_error(dir2, "frame-000000.pose.txt", "missing");
+  fs::remove_all(dir2);
+}
+
+TEST(FrameSelection, ParsesRanges) {
+  EXPECT_EQ(host::FrameSelection::parse("2:10:3").positions(100), (std::vector<size_t>{2, 5, 8}));
+  EXPECT_EQ(host::FrameSelection::parse("::40").positions(100), (std::vector<size_t>{0, 40, 80}));
+  EXPECT_EQ(host::FrameSelection::parse("98:").positions(100), (std::vector<size_t>{98, 99}));
+  EXPECT_EQ(host::FrameSelection::parse("7").positions(100), (std::vector<size_t>{7}));
+  EXPECT_THROW(host::FrameSelection::parse("1:2:0"), std::invalid_argument);
+  EXPECT_THROW(host::FrameSelection::parse("a:b"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace semfuse::test
