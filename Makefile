@@ -1,4 +1,5 @@
-# semfuse: `make demo` reconstructs a scan, `make test` runs the test suite.
+# semfuse: `make demo` reconstructs a scan, `make test` runs the test suite,
+# `make bench` measures semfuse against Open3D (results in out/bench/).
 # Every target first installs missing Debian packages (scripts/install-deps.sh).
 
 BUILD ?= build
@@ -27,7 +28,8 @@ demo: build
 
 bench: build
 	@scripts/install-deps.sh bench
-	$(PYTHON) tools/bench/bench_fusion.py --semfuse $(BUILD)/semfuse --shared $(SHARED)
+	$(PYTHON) tools/bench/bench_fusion.py --semfuse $(BUILD)/semfuse --shared $(SHARED) \
+	  --make-synthetic --frames 300 --repeat 3 --out out/bench
 
 clean:
 	rm -rf $(BUILD) out
