@@ -47,17 +47,6 @@ std::vector<vk::BufferRange> with_pages(std::initializer_list<vk::BufferRange> b
   return out;
 }
 
-void append_stages(std::vector<vk::StageTime>& into, const std::vector<vk::StageTime>& from) {
-  for (const auto& s : from) {
-    auto it = std::find_if(into.begin(), into.end(), [&](const vk::StageTime& t) { return t.stage == s.stage; });
-    if (it == into.end()) {
-      into.push_back(s);
-    } else {
-      it->milliseconds += s.milliseconds;
-    }
-  }
-}
-
 }  // namespace
 
 TsdfIntegrator::TsdfIntegrator(vk::Context& context, SparseVolume& volume, const TsdfParams& params)
@@ -207,7 +196,7 @@ FrameIntegrationStats TsdfIntegrator::integrate(const FusionFrame& frame) {
   if (collect) record_collection(recorder_);
   volume_.record_counters_readback(recorder_);
   recorder_.submit_and_wait();
-  append_stages(stats.gpu_stages, recorder_.stage_times());
+  vk::add_stage_times(stats.gpu_stages, recorder_.stage_times());
 
   const MapCounters c = volume_.last_counters();
   if (c.ray_overflows != 0) {
@@ -257,7 +246,7 @@ void TsdfIntegrator::repair(const FusionFrame& frame, MapCounters c, FrameIntegr
                        nullptr, 0, vk::grid_for(context_, allocation_invocations(), 64));
     volume_.record_counters_readback(recorder_);
     recorder_.submit_and_wait();
-    append_stages(stats.gpu_stages, recorder_.stage_times());
+    vk::add_stage_times(stats.gpu_stages, recorder_.stage_times());
     ++stats.repairs;
     c = volume_.last_counters();
     stats.touched_blocks = c.touched_count;  // the rerun lists every block the frame touches
@@ -277,7 +266,7 @@ void TsdfIntegrator::repair(const FusionFrame& frame, MapCounters c, FrameIntegr
   record_integration(recorder_, volume_.pending_entries(), first, count, false);
   volume_.record_counters_readback(recorder_);
   recorder_.submit_and_wait();
-  append_stages(stats.gpu_stages, recorder_.stage_times());
+  vk::add_stage_times(stats.gpu_stages, recorder_.stage_times());
   ++stats.repairs;
   free_blocks_ = volume_.last_counters().free_count;
 }

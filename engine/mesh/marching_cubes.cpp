@@ -33,17 +33,6 @@ struct MeshPush {
   float voxel_size;
 };
 
-void append_stages(std::vector<vk::StageTime>& into, const std::vector<vk::StageTime>& from) {
-  for (const auto& s : from) {
-    auto it = std::find_if(into.begin(), into.end(), [&](const vk::StageTime& t) { return t.stage == s.stage; });
-    if (it == into.end()) {
-      into.push_back(s);
-    } else {
-      it->milliseconds += s.milliseconds;
-    }
-  }
-}
-
 // One emit chunk: blocks [first, first + count) and where their output starts.
 struct Chunk {
   uint32_t first = 0, count = 0;
@@ -160,7 +149,7 @@ TriangleMesh MarchingCubes::extract(MeshExtractionStats* stats_out) {
   rec.dispatch(prefix_, counting, all, vk::grid_for(context_, n, 64));
   rec.host_barrier();
   rec.submit_and_wait();
-  append_stages(stats.gpu_stages, rec.stage_times());
+  vk::add_stage_times(stats.gpu_stages, rec.stage_times());
 
   // Exclusive scan over blocks, and chunks whose output fits the bound.
   totals.invalidate();
@@ -219,7 +208,7 @@ TriangleMesh MarchingCubes::extract(MeshExtractionStats* stats_out) {
     rec.dispatch(emit_, emitting, push, vk::grid_for(context_, ch.count, 1));
     rec.host_barrier();
     rec.submit_and_wait();
-    append_stages(stats.gpu_stages, rec.stage_times());
+    vk::add_stage_times(stats.gpu_stages, rec.stage_times());
     positions.invalidate();
     normals.invalidate();
     colors.invalidate();

@@ -10,6 +10,17 @@
 
 namespace semfuse::engine::vk {
 
+void add_stage_times(std::vector<StageTime>& into, const std::vector<StageTime>& from) {
+  for (const auto& s : from) {
+    auto it = std::find_if(into.begin(), into.end(), [&](const StageTime& t) { return t.stage == s.stage; });
+    if (it == into.end()) {
+      into.push_back(s);
+    } else {
+      it->milliseconds += s.milliseconds;
+    }
+  }
+}
+
 Grid grid_for(const Context& context, uint64_t items, uint32_t items_per_group) {
   const uint64_t groups = std::max<uint64_t>(1, (items + items_per_group - 1) / items_per_group);
   const uint64_t max_x = context.limits().max_workgroup_count[0];

@@ -32,6 +32,9 @@ struct StageTime {
   double milliseconds = 0.0;
 };
 
+// Adds `from` into `into`, summing stages both name.
+void add_stage_times(std::vector<StageTime>& into, const std::vector<StageTime>& from);
+
 class CommandRecorder {
  public:
   explicit CommandRecorder(Context& context, uint32_t max_timestamps = 64);

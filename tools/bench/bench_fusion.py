@@ -42,6 +42,8 @@ import sys
 import threading
 import time
 
+from machine import cpu_model
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 ENGINES = ("semfuse", "open3d-legacy", "open3d-tensor-r8", "open3d-tensor-r16")
@@ -54,17 +56,6 @@ class UserError(Exception):
 
 
 # ---------------------------------------------------------------- helpers --
-
-def cpu_model():
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
 
 def mem_total_bytes():
     try:

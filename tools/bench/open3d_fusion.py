@@ -38,6 +38,8 @@ import statistics
 import sys
 import time
 
+from machine import cpu_model
+
 
 class UserError(Exception):
     """An error caused by the user's input; printed without a traceback."""
@@ -91,17 +93,6 @@ def observed_threads():
     except OSError:
         pass
     return None
-
-
-def cpu_model():
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "unknown CPU"
 
 
 # SLOT0_WORKAROUND. Open3D 0.16's VoxelBlockGrid.extract_triangle_mesh (CPU)

@@ -1,0 +1,15 @@
+"""What machine a benchmark ran on, for the reports of both bench scripts."""
+
+import platform
+
+
+def cpu_model():
+    """The CPU's model name from /proc/cpuinfo, or a fallback."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
