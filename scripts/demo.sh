@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # make demo: reconstructs two scans and says where the meshes are.
 #   1. the real RGB-D frames in ../shared/data/tsdf-fusion-sample, when present
-#   2. a synthetic room rendered from exact geometry (always), scored against
-#      its true surface
+#   2. a synthetic room rendered from exact geometry (always), then scored
+#      against its true surface
 set -euo pipefail
 build=${1:-build}
 shared=${2:-../shared}
@@ -23,6 +23,7 @@ fi
 echo "== synthetic room: 120 frames, 640x480, Kinect-like depth noise"
 "$make_scan" --out "$out/analytic-room-scan" --frames 120 --size 640x480 --noise 1 --seed 7 --force --quiet
 "$semfuse" reconstruct "$out/analytic-room-scan" -o "$out/analytic-room"
+"$build/semfuse-mesh-error" "$out/analytic-room-scan" "$out/analytic-room/mesh.ply"
 
 echo
 for d in "$out"/tsdf-fusion-sample "$out"/analytic-room; do

@@ -91,9 +91,23 @@ engine::TriangleMesh read_ply(const std::filesystem::path& path) {
     offset[name] = {stride, type};
     stride += size_of[type];
   }
-  if (!offset.count("x") || offset["x"].second != "float") {
-    throw std::runtime_error(path.string() + ": vertices need float x y z");
+  if (!offset.count("x") || !offset.count("y") || !offset.count("z")) {
+    throw std::runtime_error(path.string() + ": vertices need x y z");
   }
+  // Coordinates and normals may be float or double (Open3D writes double).
+  auto read_real = [&](const char* p, const std::pair<size_t, std::string>& at) -> float {
+    if (at.second == "double") {
+      double d;
+      std::memcpy(&d, p + at.first, 8);
+      return static_cast<float>(d);
+    }
+    if (at.second != "float" && at.second != "float32") {
+      throw std::runtime_error(path.string() + ": vertex property of type " + at.second + " where a real was expected");
+    }
+    float f;
+    std::memcpy(&f, p + at.first, 4);
+    return f;
+  };
   engine::TriangleMesh mesh;
   std::vector<char> data(nv * stride);
   in.read(data.data(), static_cast<std::streamsize>(data.size()));
@@ -101,17 +115,9 @@ engine::TriangleMesh read_ply(const std::filesystem::path& path) {
   const bool has_normals = offset.count("nx"), has_colors = offset.count("red");
   for (size_t v = 0; v < nv; ++v) {
     const char* p = &data[v * stride];
-    for (const char* n : {"x", "y", "z"}) {
-      float f;
-      std::memcpy(&f, p + offset[n].first, 4);
-      mesh.positions.push_back(f);
-    }
+    for (const char* n : {"x", "y", "z"}) mesh.positions.push_back(read_real(p, offset[n]));
     if (has_normals) {
-      for (const char* n : {"nx", "ny", "nz"}) {
-        float f;
-        std::memcpy(&f, p + offset[n].first, 4);
-        mesh.normals.push_back(f);
-      }
+      for (const char* n : {"nx", "ny", "nz"}) mesh.normals.push_back(read_real(p, offset[n]));
     }
     if (has_colors) {
       for (const char* n : {"red", "green", "blue"}) mesh.colors.push_back(static_cast<uint8_t>(p[offset[n].first]));

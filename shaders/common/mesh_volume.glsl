@@ -49,8 +49,6 @@ layout(push_constant) uniform Push {
   float voxel_size;
 } pc;
 
-uint mesh_block_index() { return pc.first_block + flat_workgroup_index(); }
-
 uint neighbor_of(uint b, ivec3 d) {
   if (d == ivec3(0)) return b;
   return neighbors[b * 27u + uint((d.x + 1) + 3 * (d.y + 1) + 9 * (d.z + 1))];
@@ -98,8 +96,6 @@ void cube_rows(uint b, int y, int z, out uint i00, out uint i10, out uint i01, o
   i01 = ((r01 >> 8) & 0xFFu) | (((p01 >> 8) & 1u) << 8);
   i11 = ((r11 >> 8) & 0xFFu) | (((p11 >> 8) & 1u) << 8);
 }
-
-uint row_vertex_count(uint b, uint r) { return row_counts[b * 16u + (r >> 2)][r & 3u] & 0xFFu; }
 
 uint bits_below(uint mask, uint x) { return bitCount(mask & ((1u << x) - 1u)); }
 
