@@ -179,7 +179,7 @@ FrameIntegrationStats TsdfIntegrator::integrate(const FusionFrame& frame) {
   // Make room ahead so repairs stay rare: a frame rarely touches or creates
   // twice as many blocks as any before it.
   volume_.reserve_table_entries(std::max<uint32_t>(2 * max_touched_, 1024));
-  free_blocks_ = volume_.reserve_free_blocks(std::max<uint32_t>(2 * max_new_, 256), free_blocks_);
+  free_blocks_ = volume_.reserve_headroom(std::max<uint32_t>(2 * max_new_, 256), free_blocks_);
   build_voxel_pipelines();
 
   ++frames_;

@@ -77,14 +77,17 @@ SparseVolume::SparseVolume(vk::Context& context, const SparseVolumeParams& param
   erase_keys_pipeline_ = make("map/erase_keys", 5, sizeof(KeysPush));
 
   const uint32_t table = next_pow2(params.initial_table_entries);
-  if (bytes_for(params.initial_blocks, table) > budget_) {
-    throw std::runtime_error("the sparse volume's initial size (" + mib(bytes_for(params.initial_blocks, table)) +
+  // A small budget starts with a smaller pool rather than failing at once.
+  uint32_t initial_blocks = std::max<uint32_t>(1, params.initial_blocks);
+  while (initial_blocks > 64 && bytes_for(initial_blocks, table) > budget_) initial_blocks /= 2;
+  if (bytes_for(initial_blocks, table) > budget_) {
+    throw std::runtime_error("the sparse volume's smallest start (" + mib(bytes_for(initial_blocks, table)) +
                              ") is over the memory budget of " + mib(budget_) + " (--max-memory)");
   }
   // Start from an empty table, then grow it and the pool to their first sizes.
   table_capacity_ = 0;
   rehash(table);
-  grow_pool(std::max<uint32_t>(1, params.initial_blocks), 0);
+  grow_pool(initial_blocks, 0);
 }
 
 std::vector<uint32_t> SparseVolume::spec_constants() const { return {blocks_per_page_}; }
@@ -304,6 +307,17 @@ void SparseVolume::record_plan_and_assign(vk::CommandRecorder& rec) const {
                         {table_.whole(), pending_.whole(), free_slots_.whole(), slots_.whole(), counters_.whole()},
                         push, counters_, offsetof(MapCounters, assign_args));
   rec.barrier();
+}
+
+int32_t SparseVolume::reserve_headroom(uint32_t wanted, int32_t free_now) {
+  if (free_now >= static_cast<int64_t>(wanted)) return free_now;
+  const uint64_t limit = uint64_t(blocks_per_page_) * kMaxVoxelPages;
+  uint64_t target = std::min<uint64_t>(block_capacity_ + (wanted - std::max(free_now, 0)), limit);
+  while (target > block_capacity_ && bytes_for(target, table_capacity_) > budget_) {
+    target = block_capacity_ + (target - block_capacity_) / 2;
+  }
+  if (target <= block_capacity_) return free_now;
+  return grow_pool(static_cast<uint32_t>(target), free_now);
 }
 
 void SparseVolume::record_assign_pending(vk::CommandRecorder& rec, uint32_t first, uint32_t count,

@@ -87,6 +87,9 @@ class SparseVolume {
   // `free_now` is counters.free_count as last read; returns the free count
   // after growth. Device must be idle.
   int32_t reserve_free_blocks(uint32_t needed, int32_t free_now);
+  // The same for headroom ahead of need: grows only as far as the budget
+  // and page limit allow, and never throws for lack of room.
+  int32_t reserve_headroom(uint32_t wanted, int32_t free_now);
 
   // Slot assignment planned on the device, without a host round trip:
   // plan_assign gives as many pending entries a slot as the free list holds
