@@ -62,11 +62,8 @@ SparseVolume::SparseVolume(vk::Context& context, const SparseVolumeParams& param
   MapCounters zero{};
   vk::upload(context, counters_, &zero, sizeof(zero));
 
-  const std::vector<uint32_t> spec = spec_constants();
   auto make = [&](const char* shader, uint32_t buffers, uint32_t push) {
-    vk::ComputePipelineDesc d{shader, vk::storage_bindings(buffers), push, {}};
-    for (uint32_t i = 0; i < spec.size(); ++i) d.constants.push_back({i, spec[i]});
-    return vk::ComputePipeline(context, d);
+    return vk::ComputePipeline(context, {shader, vk::storage_bindings(buffers), push, {}});
   };
   rehash_pipeline_ = make("map/rehash", 4, sizeof(RehashPush));
   plan_assign_pipeline_ = make("map/plan_assign", 1, 0);
@@ -89,8 +86,6 @@ SparseVolume::SparseVolume(vk::Context& context, const SparseVolumeParams& param
   rehash(table);
   grow_pool(initial_blocks, 0);
 }
-
-std::vector<uint32_t> SparseVolume::spec_constants() const { return {blocks_per_page_}; }
 
 std::vector<vk::SpecializationConstant> SparseVolume::voxel_pool_constants() const {
   return {{0, blocks_per_page_}, {2, page_count()}};

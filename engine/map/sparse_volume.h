@@ -134,7 +134,6 @@ class SparseVolume {
   void read_voxels(uint32_t slot, GpuVoxel* out) const;
   void write_voxels(uint32_t slot, const GpuVoxel* in);
   int32_t grow_pool(uint32_t new_capacity, int32_t free_now);
-  std::vector<uint32_t> spec_constants() const;
 
   vk::Context* context_;
   SparseVolumeParams params_;
