@@ -135,10 +135,7 @@ TEST_F(MarchingCubesTest, SphereIsAccurateAndWatertight) {
   ASSERT_GT(mesh.triangle_count(), 1000u);
   const double mean = mean_vertex_distance(mesh, sdf) / 0.02;
   EXPECT_LE(mean, 0.1) << "mean distance to the sphere in voxels";
-  const EdgeCounts e = count_edges(mesh);
-  EXPECT_EQ(e.boundary, 0u);
-  EXPECT_EQ(e.non_manifold, 0u);
-  EXPECT_EQ(e.misoriented, 0u);
+  EXPECT_CLOSED_AND_ORIENTED(mesh);
   // Euler characteristic of a sphere: V - E + F = 2.
   const long long v = mesh.vertex_count(), f = mesh.triangle_count(), edges = 3 * f / 2;
   EXPECT_EQ(v - edges + f, 2);
@@ -158,10 +155,7 @@ TEST_F(MarchingCubesTest, BoxRoomIsAccurateAndWatertight) {
   ASSERT_GT(mesh.triangle_count(), 1000u);
   const double mean = mean_vertex_distance(mesh, sdf) / 0.02;
   EXPECT_LE(mean, 0.1) << "mean distance to the walls in voxels";
-  const EdgeCounts e = count_edges(mesh);
-  EXPECT_EQ(e.boundary, 0u);
-  EXPECT_EQ(e.non_manifold, 0u);
-  EXPECT_EQ(e.misoriented, 0u);
+  EXPECT_CLOSED_AND_ORIENTED(mesh);
 }
 
 TEST_F(MarchingCubesTest, NoCracksAtBlockSeams) {

@@ -55,7 +55,6 @@ GpuFrameParams make_frame_params(const FusionFrame& frame, const TsdfParams& par
   p.inv_block_size = 1.0f / (static_cast<float>(kBlockSide) * params.voxel_size);
   p.max_weight = params.max_weight;
   p.pass_id = pass_id;
-  p.has_color = frame.rgba != nullptr ? 1u : 0u;
   p.table_capacity = table_capacity;
   p.inv_fx = 1.0f / p.fx;
   p.inv_fy = 1.0f / p.fy;

@@ -51,7 +51,7 @@ struct GpuFrameParams {
   float inv_block_size;
   float max_weight;
   uint32_t pass_id;
-  uint32_t has_color;
+  uint32_t reserved;
   uint32_t table_capacity;
   float inv_fx, inv_fy;
   float inv_truncation;

@@ -79,14 +79,11 @@ std::string missing_requirements(VkPhysicalDevice pd) {
   VkPhysicalDeviceProperties props;
   vkGetPhysicalDeviceProperties(pd, &props);
   if (props.apiVersion < VK_API_VERSION_1_2) missing.push_back("Vulkan 1.2");
-  VkPhysicalDeviceVulkan11Features f11{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_FEATURES};
   VkPhysicalDeviceVulkan12Features f12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
   VkPhysicalDeviceFeatures2 f2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
   if (props.apiVersion >= VK_API_VERSION_1_2) {
-    f12.pNext = &f11;
     f2.pNext = &f12;
     vkGetPhysicalDeviceFeatures2(pd, &f2);
-    if (!f11.storageBuffer16BitAccess) missing.push_back("storageBuffer16BitAccess");
     if (!f12.shaderBufferInt64Atomics) missing.push_back("shaderBufferInt64Atomics");
     if (!f2.features.shaderInt64) missing.push_back("shaderInt64");
   }
@@ -325,9 +322,7 @@ void Context::pick_physical_device(const std::string& selector) {
   for (int i = 0; i < 3; ++i) limits_.max_workgroup_count[i] = l.maxComputeWorkGroupCount[i];
   limits_.max_workgroup_invocations = l.maxComputeWorkGroupInvocations;
   limits_.max_push_constants_size = l.maxPushConstantsSize;
-  limits_.subgroup_size = sub.subgroupSize;
   limits_.timestamp_period_ns = l.timestampPeriod;
-  limits_.storage_buffer_offset_alignment = l.minStorageBufferOffsetAlignment;
 
   vkGetPhysicalDeviceMemoryProperties(physical_device_, &memory_properties_);
   for (uint32_t h = 0; h < memory_properties_.memoryHeapCount; ++h) {
@@ -357,10 +352,7 @@ void Context::create_device() {
   qci.queueCount = 1;
   qci.pQueuePriorities = &priority;
 
-  VkPhysicalDeviceVulkan11Features f11{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_FEATURES};
-  f11.storageBuffer16BitAccess = VK_TRUE;
   VkPhysicalDeviceVulkan12Features f12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
-  f12.pNext = &f11;
   f12.shaderBufferInt64Atomics = VK_TRUE;
   VkPhysicalDeviceFeatures2 f2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
   f2.pNext = &f12;

@@ -23,10 +23,8 @@ struct DeviceLimits {
   uint32_t max_workgroup_count[3] = {0, 0, 0};
   uint32_t max_workgroup_invocations = 0;
   uint32_t max_push_constants_size = 0;
-  uint32_t subgroup_size = 0;
   double timestamp_period_ns = 0.0;   // nanoseconds per timestamp tick
   bool timestamps_supported = false;  // on the compute queue
-  VkDeviceSize storage_buffer_offset_alignment = 0;
   VkDeviceSize device_local_heap_bytes = 0;  // the largest device-local heap
 };
 

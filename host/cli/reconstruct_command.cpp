@@ -147,10 +147,18 @@ int reconstruct_command(int argc, char** argv) {
                       {"skipped", result.frames_skipped}};
   report["timings_ms"] = result.timings.to_json();
   report["mesh"] = {{"vertices", result.mesh.vertex_count()}, {"triangles", result.mesh.triangle_count()}};
-  report["volume"] = {{"blocks", result.live_blocks}, {"bytes", result.volume_bytes}};
+  report["volume"] = {{"blocks", result.live_blocks},
+                      {"bytes", result.volume_bytes},
+                      {"out_of_range_blocks", result.out_of_range_blocks}};
   report["memory"] = {{"peak_host_bytes", peak_host_bytes()}, {"peak_device_bytes", context.peak_allocated_bytes()}};
   write_file_atomically(out_dir / "report.json", report.dump(2) + "\n");
 
+  if (result.out_of_range_blocks > 0) {
+    std::fprintf(stderr,
+                 "semfuse: warning: %llu block visits lay more than 2^20 blocks from the origin and were left out "
+                 "(poses far from the origin?)\n",
+                 static_cast<unsigned long long>(result.out_of_range_blocks));
+  }
   if (!quiet) {
     std::fprintf(stderr, "semfuse: %zu frames fused (%zu skipped), %zu vertices, %zu triangles -> %s\n",
                  result.frames_integrated, result.frames_skipped, result.mesh.vertex_count(),

@@ -60,6 +60,7 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
       f.camera_to_world = frame->camera_to_world;
       const engine::FrameIntegrationStats stats = fusion.integrate(f);
       result.timings.add("integrate", stats.host_ms);
+      result.out_of_range_blocks += stats.out_of_range_blocks;
       for (const auto& s : stats.gpu_stages) result.timings.add("gpu_" + s.stage, s.milliseconds);
       ++result.frames_integrated;
     }

@@ -34,6 +34,7 @@ struct ReconstructResult {
   size_t frames_skipped = 0;     // invalid poses
   bool interrupted = false;
   uint32_t live_blocks = 0;
+  uint64_t out_of_range_blocks = 0;  // blocks beyond the volume's coordinate range, left out
   uint64_t volume_bytes = 0;
   Timings timings;               // per-frame series and one-off stages
   // When the first frame's decoding began: end-to-end times start here, after

@@ -21,7 +21,7 @@ struct FrameParams {
   float inv_block_size;     // 1 / (8 * voxel_size)
   float max_weight;
   uint pass_id;             // stamps the entries this frame touches
-  uint has_color;
+  uint reserved;             // was has_color: integration is specialised on colour instead
   uint table_capacity;
   float inv_fx, inv_fy;     // reciprocals, so passes multiply instead of divide
   float inv_truncation;

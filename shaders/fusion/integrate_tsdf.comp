@@ -24,7 +24,7 @@
 
 layout(local_size_x = 64) in;
 // Whether frames carry colour: a pipeline variant rather than a branch on
-// frame.has_color, since lavapipe runs such a branch around a memory read
+// a frame constant, since lavapipe runs such a branch around a memory read
 // tens of times slower than the code without it.
 layout(constant_id = 1) const bool INTEGRATE_COLOR = true;
 layout(std430, set = 0, binding = 5) readonly buffer Work { uint work_entries[]; };

@@ -1,6 +1,8 @@
 #pragma once
 // Topology and accuracy checks on triangle meshes, shared by the mesh tests.
 
+#include <gtest/gtest.h>
+
 #include <functional>
 #include <map>
 #include <utility>
@@ -35,6 +37,15 @@ inline EdgeCounts count_edges(const engine::TriangleMesh& mesh) {
   }
   return out;
 }
+
+// A closed surface: every edge in exactly two triangles, wound consistently.
+#define EXPECT_CLOSED_AND_ORIENTED(mesh)                      \
+  do {                                                        \
+    const ::semfuse::test::EdgeCounts edges_ = ::semfuse::test::count_edges(mesh); \
+    EXPECT_EQ(edges_.boundary, 0u) << "open edges";           \
+    EXPECT_EQ(edges_.non_manifold, 0u) << "non-manifold edges"; \
+    EXPECT_EQ(edges_.misoriented, 0u) << "inconsistent winding"; \
+  } while (0)
 
 // Mean of |distance(vertex)| over the mesh's vertices.
 inline double mean_vertex_distance(const engine::TriangleMesh& mesh,

@@ -1,1 +1,0 @@
-#include "tests/reference/sparse_volume.h"
