@@ -173,6 +173,15 @@ TEST_F(TsdfFusion, MatchesReferenceWithNoiseWeightCapAndCollection) {
   EXPECT_GT(totals.freed_blocks, 0u) << "collection should free the blocks noise allocated";
 }
 
+TEST_F(TsdfFusion, MatchesReferenceWithWideTruncation) {
+  // Bands three blocks long: the allocation walks past its four unrolled DDA
+  // steps into the loop, and a run's blocks leave its gathering box.
+  TsdfParams params;
+  params.truncation_voxels = 12.0f;
+  params.gc_every_frames = 0;
+  fuse_and_compare(params, 4, 0.002, {});
+}
+
 TEST_F(TsdfFusion, MatchesReferenceWhileTableAndPoolGrow) {
   // Tiny initial table and pool: the first frame overflows both, forcing an
   // in-pass rehash and pool growth.

@@ -30,7 +30,12 @@ size_t Timings::count(const std::string& stage) const {
 nlohmann::json Timings::to_json() const {
   nlohmann::json out = nlohmann::json::object();
   for (const auto& [stage, values] : series_) {
-    out[stage] = {{"median", median(stage)}, {"total", total(stage)}, {"count", values.size()}};
+    const auto [lowest, highest] = std::minmax_element(values.begin(), values.end());
+    out[stage] = {{"median", median(stage)},
+                  {"min", values.empty() ? 0.0 : *lowest},
+                  {"max", values.empty() ? 0.0 : *highest},
+                  {"total", total(stage)},
+                  {"count", values.size()}};
   }
   return out;
 }

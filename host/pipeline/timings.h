@@ -1,5 +1,5 @@
 #pragma once
-// Named series of per-frame times (milliseconds), summarised as median and
+// Named series of per-frame times (milliseconds), summarised as median, extremes and
 // total for reports.
 
 #include <map>
@@ -15,7 +15,7 @@ class Timings {
   double total(const std::string& stage) const;
   double median(const std::string& stage) const;
   size_t count(const std::string& stage) const;
-  // {"stage": {"median": .., "total": .., "count": ..}, ...}
+  // {"stage": {"median": .., "min": .., "max": .., "total": .., "count": ..}, ...}
   nlohmann::json to_json() const;
 
  private:

@@ -8,8 +8,8 @@
 // that list is what integration visits.
 //
 // Each invocation walks a run of 16 pixels of one row, read as two 16-byte
-// loads, gathers the distinct blocks the run crosses in registers, and
-// touches them after the walk. Neighbouring pixels cross nearly the same
+// loads, gathers the distinct blocks the run crosses as bits in registers,
+// and touches them after the walk. Neighbouring pixels cross nearly the same
 // blocks, so the hash table sees each block a few times per frame rather
 // than once per pixel. The walk's loop holds no memory access: lavapipe runs
 // a loop body, ifs and all, for every lane until the last lane is done, so
@@ -34,12 +34,17 @@ const uint RUN_LENGTH = 16u;
 // length L blocks visits at most 3 * (L + 1) cells.
 const uint MAX_CELLS_PER_RAY = 32u;
 
-// The distinct blocks a run crossed, in plain locals (not an array, which
-// lavapipe would keep in memory); `count` may pass 8: the extra blocks then
-// are not held, and the run is walked again with direct touches.
+// The distinct blocks a run crossed, as bits of a 4x4x4 box of blocks around
+// the first band it met: setting a bit is a few register operations, where
+// comparing against a list of blocks costs one compare per entry at every
+// step. A run whose blocks leave the box (a depth edge inside the run, a long
+// band) sets `overflow` and is walked again with direct touches; that is
+// about 3% of runs on a furnished room at the default truncation.
 struct Gathered {
-  ivec3 b0, b1, b2, b3, b4, b5, b6, b7;
-  uint count;
+  ivec3 base;
+  uvec2 bits;     // bit x + 4y + 16z of the box; .x holds bits 0..31, .y 32..63
+  bool empty;     // no band met yet (base unset)
+  bool overflow;  // a block fell outside the box
 };
 
 void touch_block(ivec3 c) {
@@ -65,21 +70,71 @@ void touch_block(ivec3 c) {
   }
 }
 
-void gather_block(ivec3 c, inout Gathered g) {
-  bool seen = (g.count > 0u && c == g.b0) || (g.count > 1u && c == g.b1) || (g.count > 2u && c == g.b2) ||
-              (g.count > 3u && c == g.b3) || (g.count > 4u && c == g.b4) || (g.count > 5u && c == g.b5) ||
-              (g.count > 6u && c == g.b6) || (g.count > 7u && c == g.b7);
-  if (seen) return;
-  // Slot `count` takes the block; selects, not indexing, keep it in registers.
-  g.b0 = g.count == 0u ? c : g.b0;
-  g.b1 = g.count == 1u ? c : g.b1;
-  g.b2 = g.count == 2u ? c : g.b2;
-  g.b3 = g.count == 3u ? c : g.b3;
-  g.b4 = g.count == 4u ? c : g.b4;
-  g.b5 = g.count == 5u ? c : g.b5;
-  g.b6 = g.count == 6u ? c : g.b6;
-  g.b7 = g.count == 7u ? c : g.b7;
-  g.count += 1u;
+// Sets block c's bit when `take` holds.
+void gather_block(ivec3 c, bool take, inout Gathered g) {
+  ivec3 o = c - g.base;
+  bool inside = all(greaterThanEqual(o, ivec3(0))) && all(lessThan(o, ivec3(4)));
+  uint index = uint(o.x + 4 * o.y + 16 * o.z) & 63u;
+  uint bit = 1u << (index & 31u);
+  g.bits.x |= (take && inside && index < 32u) ? bit : 0u;
+  g.bits.y |= (take && inside && index >= 32u) ? bit : 0u;
+  g.overflow = g.overflow || (take && !inside);
+}
+
+// A 3-D DDA over the block grid along one band: the current cell, where the
+// segment (t in 0..1) leaves it on each axis, and how far t goes per cell.
+struct BandWalk {
+  ivec3 cell;
+  ivec3 last;
+  ivec3 step_dir;
+  vec3 t_max;
+  vec3 t_delta;
+  bool walking;  // false once the walk has reached `last` or t > 1
+};
+
+// One DDA step written with selects instead of branches: gathers the current
+// cell, then crosses the nearest cell boundary (ties: x, then y, then z) or
+// ends the walk. The same decisions as the loop in walk_band_loop.
+void gather_and_step(inout BandWalk w, inout Gathered g) {
+  gather_block(w.cell, w.walking, g);
+  bool along_x = w.t_max.x <= w.t_max.y && w.t_max.x <= w.t_max.z;
+  bool along_y = !along_x && w.t_max.y <= w.t_max.z;
+  bool along_z = !along_x && !along_y;
+  float t = along_x ? w.t_max.x : (along_y ? w.t_max.y : w.t_max.z);
+  w.walking = w.walking && w.cell != w.last && t <= 1.0;
+  w.cell.x += (w.walking && along_x) ? w.step_dir.x : 0;
+  w.cell.y += (w.walking && along_y) ? w.step_dir.y : 0;
+  w.cell.z += (w.walking && along_z) ? w.step_dir.z : 0;
+  w.t_max.x = (w.walking && along_x) ? w.t_max.x + w.t_delta.x : w.t_max.x;
+  w.t_max.y = (w.walking && along_y) ? w.t_max.y + w.t_delta.y : w.t_max.y;
+  w.t_max.z = (w.walking && along_z) ? w.t_max.z + w.t_delta.z : w.t_max.z;
+}
+
+// The DDA as a loop from the walk's current cell, gathering or (`direct`)
+// touching each cell.
+void walk_band_loop(inout BandWalk w, inout Gathered g, bool direct, uint max_cells) {
+  for (uint i = 0u; i < max_cells; ++i) {
+    if (direct) {
+      touch_block(w.cell);
+    } else {
+      gather_block(w.cell, true, g);
+    }
+    if (w.cell == w.last) return;
+    if (w.t_max.x <= w.t_max.y && w.t_max.x <= w.t_max.z) {
+      if (w.t_max.x > 1.0) return;
+      w.cell.x += w.step_dir.x;
+      w.t_max.x += w.t_delta.x;
+    } else if (w.t_max.y <= w.t_max.z) {
+      if (w.t_max.y > 1.0) return;
+      w.cell.y += w.step_dir.y;
+      w.t_max.y += w.t_delta.y;
+    } else {
+      if (w.t_max.z > 1.0) return;
+      w.cell.z += w.step_dir.z;
+      w.t_max.z += w.t_delta.z;
+    }
+  }
+  atomicAdd(counters.ray_overflows, 1u);
 }
 
 // Walks the blocks of pixel (u, v)'s band; each goes to gather_block, or,
@@ -98,52 +153,56 @@ void walk_pixel(uint u, uint v, uint raw, inout Gathered gathered, bool direct) 
   precise vec3 ga = a * frame.inv_block_size;  // in block units
   precise vec3 gb = b * frame.inv_block_size;
   precise vec3 dir = gb - ga;
+  // The box is centred on the first band the run meets (which is at most one
+  // block long at the default truncation), 1.5 blocks each way.
+  gathered.base = gathered.empty ? ivec3(floor(0.5 * (ga + gb) - 1.5)) : gathered.base;
+  gathered.empty = false;
 
-  ivec3 cell = ivec3(floor(ga));
-  ivec3 last = ivec3(floor(gb));
-  // Along the segment (t in 0..1): where it leaves the current cell on each
-  // axis, and how far t goes per cell.
+  BandWalk w;
+  w.cell = ivec3(floor(ga));
+  w.last = ivec3(floor(gb));
+  w.walking = true;
   precise vec3 t_delta = vec3(2.0);
   precise vec3 t_max = vec3(2.0);
-  ivec3 step_dir = ivec3(0);
+  w.step_dir = ivec3(0);
   if (dir.x != 0.0) {
     t_delta.x = 1.0 / abs(dir.x);
     t_max.x = (dir.x > 0.0 ? floor(ga.x) + 1.0 - ga.x : ga.x - floor(ga.x)) * t_delta.x;
-    step_dir.x = dir.x > 0.0 ? 1 : -1;
+    w.step_dir.x = dir.x > 0.0 ? 1 : -1;
   }
   if (dir.y != 0.0) {
     t_delta.y = 1.0 / abs(dir.y);
     t_max.y = (dir.y > 0.0 ? floor(ga.y) + 1.0 - ga.y : ga.y - floor(ga.y)) * t_delta.y;
-    step_dir.y = dir.y > 0.0 ? 1 : -1;
+    w.step_dir.y = dir.y > 0.0 ? 1 : -1;
   }
   if (dir.z != 0.0) {
     t_delta.z = 1.0 / abs(dir.z);
     t_max.z = (dir.z > 0.0 ? floor(ga.z) + 1.0 - ga.z : ga.z - floor(ga.z)) * t_delta.z;
-    step_dir.z = dir.z > 0.0 ? 1 : -1;
+    w.step_dir.z = dir.z > 0.0 ? 1 : -1;
   }
-  for (uint i = 0u; i < MAX_CELLS_PER_RAY; ++i) {
-    if (direct) {
-      touch_block(cell);
-    } else {
-      gather_block(cell, gathered);
-    }
-    if (cell == last) return;
-    // Step across the nearest cell boundary (ties: x, then y, then z).
-    if (t_max.x <= t_max.y && t_max.x <= t_max.z) {
-      if (t_max.x > 1.0) return;
-      cell.x += step_dir.x;
-      t_max.x += t_delta.x;
-    } else if (t_max.y <= t_max.z) {
-      if (t_max.y > 1.0) return;
-      cell.y += step_dir.y;
-      t_max.y += t_delta.y;
-    } else {
-      if (t_max.z > 1.0) return;
-      cell.z += step_dir.z;
-      t_max.z += t_delta.z;
-    }
+  w.t_delta = t_delta;
+  w.t_max = t_max;
+  if (direct) {
+    walk_band_loop(w, gathered, true, MAX_CELLS_PER_RAY);
+    return;
   }
-  atomicAdd(counters.ray_overflows, 1u);
+  // A band at the default truncation crosses at most four blocks: those
+  // steps run without branches, and only longer bands (oblique rays, larger
+  // truncation) go on in the loop. lavapipe runs a loop for every lane until
+  // the last lane leaves it, so the loop costs little when no lane is in it.
+  gather_and_step(w, gathered);
+  gather_and_step(w, gathered);
+  gather_and_step(w, gathered);
+  gather_and_step(w, gathered);
+  if (w.walking) walk_band_loop(w, gathered, false, MAX_CELLS_PER_RAY - 4u);
+}
+
+// The 32-bit word holding pixel k of the run, by selects: indexing a vector
+// with a loop counter puts it in memory on lavapipe.
+uint depth_word(uvec4 first, uvec4 second, uint k) {
+  uvec4 quad = k < 8u ? first : second;
+  uint j = (k >> 1) & 3u;
+  return j == 0u ? quad.x : (j == 1u ? quad.y : (j == 2u ? quad.z : quad.w));
 }
 
 void main() {
@@ -159,27 +218,32 @@ void main() {
   uvec4 second = u0 + 8u < width ? depth_quads[q + 1u] : uvec4(0u);
 
   Gathered gathered;
-  gathered.count = 0u;
+  gathered.base = ivec3(0);
+  gathered.bits = uvec2(0u);
+  gathered.empty = true;
+  gathered.overflow = false;
   uint run_end = min(RUN_LENGTH, width - u0);
   for (uint k = 0u; k < run_end; ++k) {
-    uint word = (k < 8u ? first : second)[(k >> 1) & 3u];
+    uint word = depth_word(first, second, k);
     walk_pixel(u0 + k, v, (k & 1u) == 0u ? (word & 0xFFFFu) : (word >> 16), gathered, false);
   }
-  // All lanes touch their k-th block together.
-  if (gathered.count > 0u) touch_block(gathered.b0);
-  if (gathered.count > 1u) touch_block(gathered.b1);
-  if (gathered.count > 2u) touch_block(gathered.b2);
-  if (gathered.count > 3u) touch_block(gathered.b3);
-  if (gathered.count > 4u) touch_block(gathered.b4);
-  if (gathered.count > 5u) touch_block(gathered.b5);
-  if (gathered.count > 6u) touch_block(gathered.b6);
-  if (gathered.count > 7u) touch_block(gathered.b7);
-  // A run that crossed more than 8 blocks (steep, far surfaces) is walked
-  // again with direct touches; touching a block twice changes nothing.
-  if (gathered.count > 8u) {
+  if (gathered.overflow) {
     for (uint k = 0u; k < run_end; ++k) {
-      uint word = (k < 8u ? first : second)[(k >> 1) & 3u];
+      uint word = depth_word(first, second, k);
       walk_pixel(u0 + k, v, (k & 1u) == 0u ? (word & 0xFFFFu) : (word >> 16), gathered, true);
+    }
+    return;
+  }
+  // All lanes touch their next block together, lowest bit first.
+  for (uint i = 0u; i < 64u; ++i) {
+    if (gathered.bits == uvec2(0u)) break;
+    bool low = gathered.bits.x != 0u;
+    uint index = low ? uint(findLSB(gathered.bits.x)) : 32u + uint(findLSB(gathered.bits.y));
+    touch_block(gathered.base + ivec3(int(index & 3u), int((index >> 2) & 3u), int(index >> 4)));
+    if (low) {
+      gathered.bits.x &= gathered.bits.x - 1u;
+    } else {
+      gathered.bits.y &= gathered.bits.y - 1u;
     }
   }
 }
