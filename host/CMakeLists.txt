@@ -7,6 +7,11 @@ target_include_directories(semfuse_host PUBLIC "${PROJECT_SOURCE_DIR}")
 target_link_libraries(semfuse_host PUBLIC semfuse_engine nlohmann_json::nlohmann_json
                       ${OpenCV_LIBS} ZLIB::ZLIB)
 target_include_directories(semfuse_host SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+# Debian ships tinygltf as a shared library (libtinygltf.so, built with its
+# stb image support), so no TINYGLTF_IMPLEMENTATION translation unit and no
+# stb headers are needed here; the glTF code keeps it out of public headers.
+find_package(TinyGLTF REQUIRED)
+target_link_libraries(semfuse_host PRIVATE TinyGLTF::TinyGLTF)
 
 add_executable(semfuse cli/main.cpp)
 target_link_libraries(semfuse PRIVATE semfuse_host)
