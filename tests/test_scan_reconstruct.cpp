@@ -1,6 +1,7 @@
 // The host side end to end: the frame-folder reader on real RGB-D frames
 // (../shared/data/tsdf-fusion-sample, skipped when absent) and on folders we
-// break on purpose, and a whole Reconstruction run into a PLY that reads back.
+// break on purpose, a whole Reconstruction run into a PLY that reads back, and
+// the reconstruct command's outputs (mesh.ply, mesh.glb, report.json).
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -8,7 +9,10 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
+#include "host/cli/commands.h"
+#include "host/io/gltf_reader.h"
 #include "host/io/ply_writer.h"
 #include "host/pipeline/reconstruction.h"
 #include "host/scan/scan_source.h"
@@ -88,6 +92,33 @@ TEST_F(ScanReconstruct, SyntheticScanToPlyAndBack) {
   EXPECT_EQ(back.normals, result.mesh.normals);
   EXPECT_EQ(back.colors, result.mesh.colors);
   EXPECT_EQ(back.indices, result.mesh.indices);
+  fs::remove_all(dir);
+}
+
+TEST_F(ScanReconstruct, CommandWritesPlyGlbAndReport) {
+  const fs::path dir = write_small_scan("command", 4);
+  const fs::path out = dir / "out";
+  const std::string scan_arg = dir.string(), out_arg = out.string();
+  const char* argv[] = {"semfuse", "reconstruct", scan_arg.c_str(), "-o", out_arg.c_str(), "--quiet", "--voxel-size", "0.04"};
+  ASSERT_EQ(host::reconstruct_command(8, const_cast<char**>(argv)), 0);
+  for (const char* name : {"mesh.ply", "mesh.glb", "report.json"}) {
+    EXPECT_TRUE(fs::exists(out / name)) << name;
+    EXPECT_FALSE(fs::exists(out / (std::string(name) + ".partial"))) << name;
+  }
+  nlohmann::json report;
+  std::ifstream(out / "report.json") >> report;
+  const engine::TriangleMesh ply = host::read_ply(out / "mesh.ply");
+  const host::GlbContents glb = host::read_glb(out / "mesh.glb");
+  ASSERT_GT(ply.vertex_count(), 100u);
+  EXPECT_EQ(glb.mesh.vertex_count(), report["mesh"]["vertices"].get<size_t>());
+  EXPECT_EQ(glb.mesh.vertex_count(), ply.vertex_count());
+  EXPECT_EQ(glb.mesh.triangle_count(), ply.triangle_count());
+  // Both files carry the same mesh; the glTF one also the run's parameters.
+  EXPECT_EQ(glb.mesh.positions, ply.positions);
+  EXPECT_EQ(glb.mesh.colors, ply.colors);
+  EXPECT_EQ(glb.mesh.indices, ply.indices);
+  EXPECT_EQ(glb.extras["parameters"], report["parameters"]);
+  EXPECT_EQ(glb.extras["parameters"]["voxel_size"].get<float>(), 0.04f);
   fs::remove_all(dir);
 }
 

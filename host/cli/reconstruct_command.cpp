@@ -1,5 +1,6 @@
 // semfuse reconstruct SCAN -o OUT: fuse a scan's RGB-D frames into a TSDF
-// volume on the GPU, mesh it, write OUT/mesh.ply and OUT/report.json.
+// volume on the GPU, mesh it, write OUT/mesh.ply, OUT/mesh.glb and
+// OUT/report.json.
 #include <sys/resource.h>
 
 #include <chrono>
@@ -13,6 +14,7 @@
 #include "host/cli/interrupt.h"
 #include "host/cli/progress.h"
 #include "host/io/atomic_file.h"
+#include "host/io/gltf_writer.h"
 #include "host/io/ply_writer.h"
 #include "host/pipeline/reconstruction.h"
 #include "host/version.h"
@@ -23,8 +25,9 @@ namespace {
 constexpr const char* kUsage = R"(usage: semfuse reconstruct SCAN -o OUT [options]
 
 Fuses the RGB-D frames of SCAN into a sparse TSDF volume on the GPU and
-extracts a coloured triangle mesh. Writes OUT/mesh.ply and OUT/report.json
-(parameters, device, frame counts, timings, mesh size, peak memory).
+extracts a coloured triangle mesh. Writes OUT/mesh.ply, OUT/mesh.glb (glTF 2.0
+binary, the parameters in asset.extras) and OUT/report.json (parameters,
+device, frame counts, timings, mesh size, peak memory).
 
 SCAN is a folder of frame-NNNNNN.depth.png, frame-NNNNNN.color.png|jpg,
 frame-NNNNNN.pose.txt (camera-to-world) and intrinsics.K.txt.
@@ -128,20 +131,28 @@ int reconstruct_command(int argc, char** argv) {
   result.timings.add("end_to_end",
                      std::chrono::duration<double, std::milli>(written - result.first_frame_read).count());
 
+  const nlohmann::json parameters = {{"voxel_size", options.tsdf.voxel_size},
+                                     {"trunc_voxels", options.tsdf.truncation_voxels},
+                                     {"truncation_m", options.tsdf.truncation()},
+                                     {"depth_min", options.tsdf.depth_min},
+                                     {"depth_max", options.tsdf.depth_max},
+                                     {"max_weight", options.tsdf.max_weight},
+                                     {"gc_every_frames", options.tsdf.gc_every_frames},
+                                     {"frames", frames.empty() ? "all" : frames}};
+  // The glTF copy is timed on its own, after end_to_end: that span stays
+  // comparable with the benchmark's Open3D runs, which write one PLY.
+  const auto glb_start = std::chrono::steady_clock::now();
+  write_glb(out_dir / "mesh.glb", result.mesh, {{"parameters", parameters}});
+  result.timings.add("write_glb",
+                     std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - glb_start).count());
+
   nlohmann::json report;
   report["semfuse_version"] = kVersion;
   report["scan"] = std::filesystem::absolute(scan_path).string();
   report["layout"] = scan->info().layout;
   report["device"] = context.device_name();
   report["device_type"] = engine::vk::device_type_name(context.device_summary().type);
-  report["parameters"] = {{"voxel_size", options.tsdf.voxel_size},
-                          {"trunc_voxels", options.tsdf.truncation_voxels},
-                          {"truncation_m", options.tsdf.truncation()},
-                          {"depth_min", options.tsdf.depth_min},
-                          {"depth_max", options.tsdf.depth_max},
-                          {"max_weight", options.tsdf.max_weight},
-                          {"gc_every_frames", options.tsdf.gc_every_frames},
-                          {"frames", frames.empty() ? "all" : frames}};
+  report["parameters"] = parameters;
   report["frames"] = {{"total", result.frames_total},
                       {"integrated", result.frames_integrated},
                       {"skipped", result.frames_skipped}};
@@ -160,9 +171,10 @@ int reconstruct_command(int argc, char** argv) {
                  static_cast<unsigned long long>(result.out_of_range_blocks));
   }
   if (!quiet) {
-    std::fprintf(stderr, "semfuse: %zu frames fused (%zu skipped), %zu vertices, %zu triangles -> %s\n",
+    std::fprintf(stderr, "semfuse: %zu frames fused (%zu skipped), %zu vertices, %zu triangles -> %s, %s\n",
                  result.frames_integrated, result.frames_skipped, result.mesh.vertex_count(),
-                 result.mesh.triangle_count(), (out_dir / "mesh.ply").string().c_str());
+                 result.mesh.triangle_count(), (out_dir / "mesh.ply").string().c_str(),
+                 (out_dir / "mesh.glb").string().c_str());
   }
   return 0;
 }
