@@ -54,3 +54,51 @@ add_test(NAME cli.missing_scan_message COMMAND sh -c "$<TARGET_FILE:semfuse> rec
 set_tests_properties(cli.missing_scan_message PROPERTIES PASS_REGULAR_EXPRESSION "/nonexistent/scan: no such file" TIMEOUT 30)
 add_test(NAME cli.bad_option COMMAND sh -c "$<TARGET_FILE:semfuse> reconstruct x -o y --voxel-size 7 2>&1; true")
 set_tests_properties(cli.bad_option PROPERTIES PASS_REGULAR_EXPRESSION "voxel size .* outside" TIMEOUT 30)
+
+# Exports read by other programs: the Khronos glTF-Validator (node,
+# tools/gltf-validator, installed by scripts/install-deps.sh) and Open3D
+# (Debian python3-open3d for /usr/bin/python3). A tiny synthetic scan goes
+# through the semfuse CLI once (fixtures), semfuse_gltf_samples writes the
+# glTF cases a reconstruction does not produce, and each check reads those
+# files. A check whose program is missing exits 77 and is reported SKIPPED,
+# never passed.
+set(export_dir "${CMAKE_CURRENT_BINARY_DIR}/export-check")
+add_test(NAME export.make_scan
+         COMMAND semfuse-make-analytic-scan --out "${export_dir}/scan" --frames 6 --size 160x120 --noise 1 --force --quiet)
+set_tests_properties(export.make_scan PROPERTIES FIXTURES_SETUP export_scan TIMEOUT 60)
+add_test(NAME export.reconstruct COMMAND semfuse reconstruct "${export_dir}/scan" -o "${export_dir}/out" --quiet)
+set_tests_properties(export.reconstruct PROPERTIES FIXTURES_REQUIRED export_scan FIXTURES_SETUP export_mesh
+                     TIMEOUT 120 ENVIRONMENT "${test_env}")
+add_executable(semfuse_gltf_samples tools/gltf_samples.cpp)
+target_link_libraries(semfuse_gltf_samples PRIVATE semfuse_host)
+add_test(NAME export.gltf_samples COMMAND semfuse_gltf_samples "${export_dir}/samples")
+set_tests_properties(export.gltf_samples PROPERTIES FIXTURES_SETUP export_samples TIMEOUT 30)
+
+find_program(SEMFUSE_NODE node)
+set(validate_mjs "${PROJECT_SOURCE_DIR}/tools/gltf-validator/validate.mjs")
+if(SEMFUSE_NODE)
+  set(node_command "${SEMFUSE_NODE}" "${validate_mjs}")
+else()
+  set(node_command sh -c "echo 'node not found: skipped' && exit 77" validate)
+endif()
+add_test(NAME gltf.validator
+         COMMAND ${node_command} "${export_dir}/out/mesh.glb" "${export_dir}/samples/empty.glb"
+                 "${export_dir}/samples/repaired.glb" "${export_dir}/samples/classes.glb")
+set_tests_properties(gltf.validator PROPERTIES FIXTURES_REQUIRED "export_mesh;export_samples"
+                     SKIP_RETURN_CODE 77 TIMEOUT 60)
+# The harness itself: a file with non-unit normals (written by GltfBuilder,
+# which leaves repair to write_glb) must make the validator fail.
+add_test(NAME gltf.validator_reports_errors COMMAND ${node_command} "${export_dir}/samples/non-unit-normals.glb")
+set_tests_properties(gltf.validator_reports_errors PROPERTIES FIXTURES_REQUIRED export_samples
+                     SKIP_RETURN_CODE 77 PASS_REGULAR_EXPRESSION "error ACCESSOR_VECTOR3_NON_UNIT" TIMEOUT 60)
+
+find_program(SEMFUSE_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(SEMFUSE_SYSTEM_PYTHON)
+  set(python_command "${SEMFUSE_SYSTEM_PYTHON}")
+else()
+  set(python_command sh -c "echo '/usr/bin/python3 not found: skipped' && exit 77" check)
+endif()
+add_test(NAME ply.open3d
+         COMMAND ${python_command} "${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_ply_open3d.py"
+                 "${export_dir}/out/mesh.ply" "${export_dir}/out/report.json")
+set_tests_properties(ply.open3d PROPERTIES FIXTURES_REQUIRED export_mesh SKIP_RETURN_CODE 77 TIMEOUT 60)
