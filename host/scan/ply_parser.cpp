@@ -1,0 +1,303 @@
+#include "host/scan/ply_parser.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iomanip>
+#include <iterator>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <string_view>
+
+#include "host/scan/scan_source.h"
+
+namespace semfuse::host {
+namespace {
+
+struct TypeInfo {
+  PlyType type;
+  const char* name;  // the PLY 1.0 name
+  const char* alias;  // the sized name many writers use
+  size_t size;
+};
+
+constexpr TypeInfo kTypes[] = {
+    {PlyType::Int8, "char", "int8", 1},       {PlyType::UInt8, "uchar", "uint8", 1},
+    {PlyType::Int16, "short", "int16", 2},    {PlyType::UInt16, "ushort", "uint16", 2},
+    {PlyType::Int32, "int", "int32", 4},      {PlyType::UInt32, "uint", "uint32", 4},
+    {PlyType::Float32, "float", "float32", 4}, {PlyType::Float64, "double", "float64", 8},
+};
+
+const TypeInfo& info_of(PlyType t) { return kTypes[static_cast<size_t>(t)]; }
+
+std::optional<PlyType> parse_type(const std::string& word) {
+  for (const TypeInfo& t : kTypes) {
+    if (word == t.name || word == t.alias) return t.type;
+  }
+  return std::nullopt;
+}
+
+std::string read_whole_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ScanError(path.string() + ": cannot open");
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) throw ScanError(path.string() + ": read failed");
+  return bytes;
+}
+
+// Parses the header; `data_start` receives the offset of the first data byte.
+PlyHeader parse_header(const std::filesystem::path& path, const std::string& bytes, size_t& data_start) {
+  const std::string where = path.string() + ": bad PLY header: ";
+  size_t pos = 0;
+  size_t line_number = 0;
+  auto next_line = [&](std::string& line) {
+    if (pos >= bytes.size()) return false;
+    size_t end = bytes.find('\n', pos);
+    if (end == std::string::npos) end = bytes.size();
+    line.assign(bytes, pos, end - pos);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    pos = std::min(end + 1, bytes.size());
+    ++line_number;
+    return true;
+  };
+
+  std::string line;
+  if (!next_line(line) || line != "ply") throw ScanError(path.string() + ": not a PLY file (no 'ply' magic line)");
+  PlyHeader header;
+  bool have_format = false;
+  while (true) {
+    if (!next_line(line)) throw ScanError(where + "no end_header line");
+    const std::string at = "line " + std::to_string(line_number) + " '" + line + "': ";
+    std::istringstream s(line);
+    std::string word;
+    s >> word;
+    if (word.empty() || word == "comment" || word == "obj_info") continue;
+    if (word == "end_header") break;
+    if (word == "format") {
+      std::string format, version;
+      s >> format >> version;
+      if (format == "ascii") {
+        header.ascii = true;
+      } else if (format == "binary_little_endian") {
+        header.ascii = false;
+      } else if (format == "binary_big_endian") {
+        throw ScanError(path.string() + ": binary_big_endian PLY is not supported (ascii and binary_little_endian are)");
+      } else {
+        throw ScanError(where + at + "unknown format");
+      }
+      if (version != "1.0") throw ScanError(where + at + "unknown version (expected 1.0)");
+      have_format = true;
+    } else if (word == "element") {
+      PlyElement e;
+      std::string count;
+      s >> e.name >> count;
+      size_t n = 0;
+      const auto [end, ec] = std::from_chars(count.data(), count.data() + count.size(), n);
+      if (e.name.empty() || count.empty() || ec != std::errc() || end != count.data() + count.size()) {
+        throw ScanError(where + at + "expected 'element NAME COUNT'");
+      }
+      e.count = n;
+      header.elements.push_back(std::move(e));
+    } else if (word == "property") {
+      if (header.elements.empty()) throw ScanError(where + at + "property before any element");
+      PlyProperty p;
+      std::string type;
+      s >> type;
+      if (type == "list") {
+        std::string count_type, item_type;
+        s >> count_type >> item_type >> p.name;
+        const auto ct = parse_type(count_type), it = parse_type(item_type);
+        if (!ct || !it || p.name.empty()) throw ScanError(where + at + "expected 'property list COUNT_TYPE ITEM_TYPE NAME'");
+        if (*ct == PlyType::Float32 || *ct == PlyType::Float64) {
+          throw ScanError(where + at + "a list count must have an integer type");
+        }
+        p.is_list = true;
+        p.count_type = *ct;
+        p.type = *it;
+      } else {
+        s >> p.name;
+        const auto t = parse_type(type);
+        if (!t) throw ScanError(where + at + "unknown property type '" + type + "'");
+        if (p.name.empty()) throw ScanError(where + at + "property without a name");
+        p.type = *t;
+      }
+      header.elements.back().properties.push_back(std::move(p));
+    } else {
+      throw ScanError(where + at + "unknown keyword '" + word + "'");
+    }
+  }
+  if (!have_format) throw ScanError(where + "no format line");
+  data_start = pos;
+  return header;
+}
+
+// The data after the header, one value at a time, in either encoding.
+class ValueStream {
+ public:
+  ValueStream(const std::string& bytes, size_t start, bool ascii) : bytes_(bytes), pos_(start), ascii_(ascii) {}
+
+  // False when the data ended; throws (via `fail`) on a malformed token.
+  template <typename Fail>
+  bool next(PlyType type, double& out, Fail&& fail) {
+    return ascii_ ? next_token(out, fail) : next_binary(type, out);
+  }
+
+  size_t remaining() const { return bytes_.size() - pos_; }
+
+ private:
+  bool next_binary(PlyType type, double& out) {
+    const size_t n = info_of(type).size;
+    if (bytes_.size() - pos_ < n) return false;
+    const char* p = bytes_.data() + pos_;
+    pos_ += n;
+    switch (type) {
+      case PlyType::Int8: out = load<int8_t>(p); break;
+      case PlyType::UInt8: out = load<uint8_t>(p); break;
+      case PlyType::Int16: out = load<int16_t>(p); break;
+      case PlyType::UInt16: out = load<uint16_t>(p); break;
+      case PlyType::Int32: out = load<int32_t>(p); break;
+      case PlyType::UInt32: out = load<uint32_t>(p); break;
+      case PlyType::Float32: out = load<float>(p); break;
+      case PlyType::Float64: out = load<double>(p); break;
+    }
+    return true;
+  }
+
+  template <typename Fail>
+  bool next_token(double& out, Fail&& fail) {
+    auto space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; };
+    while (pos_ < bytes_.size() && space(bytes_[pos_])) ++pos_;
+    if (pos_ >= bytes_.size()) return false;
+    size_t end = pos_;
+    while (end < bytes_.size() && !space(bytes_[end])) ++end;
+    const char* first = bytes_.data() + pos_;
+    const char* last = bytes_.data() + end;
+    // from_chars rejects a leading '+', which some writers emit.
+    if (*first == '+') ++first;
+    const auto [stop, ec] = std::from_chars(first, last, out);
+    if (ec != std::errc() || stop != last) fail("'" + std::string(bytes_.data() + pos_, end - pos_) + "' is not a number");
+    pos_ = end;
+    return true;
+  }
+
+  template <typename T>
+  static double load(const char* p) {
+    T v;
+    std::memcpy(&v, p, sizeof(T));  // PLY data is unaligned and little endian, like x86 and ARM
+    return static_cast<double>(v);
+  }
+
+  const std::string& bytes_;
+  size_t pos_;
+  bool ascii_;
+};
+
+bool is_integer_type(PlyType t) { return t != PlyType::Float32 && t != PlyType::Float64; }
+
+}  // namespace
+
+const PlyProperty* PlyElement::find(const std::string& property) const {
+  for (const PlyProperty& p : properties) {
+    if (p.name == property) return &p;
+  }
+  return nullptr;
+}
+
+const PlyElement* PlyHeader::find(const std::string& element) const {
+  for (const PlyElement& e : elements) {
+    if (e.name == element) return &e;
+  }
+  return nullptr;
+}
+
+const char* ply_type_name(PlyType type) { return info_of(type).name; }
+
+PlyContents read_ply_contents(const std::filesystem::path& path, const PlyRequest& request) {
+  const std::string bytes = read_whole_file(path);
+  size_t data_start = 0;
+  PlyContents out;
+  out.header = parse_header(path, bytes, data_start);
+  ValueStream values(bytes, data_start, out.header.ascii);
+
+  for (const PlyElement& element : out.header.elements) {
+    const auto wanted_it = request.find(element.name);
+    const std::set<std::string> wanted = wanted_it == request.end()
+                                             ? std::set<std::string>{}
+                                             : std::set<std::string>(wanted_it->second.begin(), wanted_it->second.end());
+    size_t record = 0;
+    auto where = [&]() {
+      return path.string() + ": " + element.name + " " + std::to_string(record) + " of " + std::to_string(element.count);
+    };
+    auto fail = [&](const std::string& what) { throw ScanError(where() + ": " + what); };
+    auto truncated = [&]() {
+      throw ScanError(path.string() + ": truncated PLY: the data ends in " + element.name + " " +
+                      std::to_string(record) + " of " + std::to_string(element.count));
+    };
+
+    // A fixed-size binary element must fit in what is left; checking before
+    // reserving keeps a lying header from allocating terabytes.
+    size_t fixed_size = 0;
+    bool fixed = !out.header.ascii;
+    for (const PlyProperty& p : element.properties) {
+      if (p.is_list) fixed = false;
+      fixed_size += info_of(p.type).size;
+    }
+    if (fixed && fixed_size > 0 && element.count > values.remaining() / fixed_size) {
+      record = values.remaining() / fixed_size;
+      truncated();
+    }
+    // Every record takes at least one byte (or two characters in ascii).
+    const size_t reserve = std::min(element.count, values.remaining() / (out.header.ascii ? 2 : 1) + 1);
+
+    // Where each wanted property's values go (nullptr: skipped).
+    std::vector<std::vector<double>*> scalar_sink(element.properties.size(), nullptr);
+    std::vector<PlyList*> list_sink(element.properties.size(), nullptr);
+    for (size_t i = 0; i < element.properties.size(); ++i) {
+      const PlyProperty& p = element.properties[i];
+      if (!wanted.count(p.name)) continue;
+      if (p.is_list) {
+        list_sink[i] = &out.lists[element.name][p.name];
+        list_sink[i]->offsets.reserve(reserve + 1);
+        list_sink[i]->offsets.push_back(0);
+      } else {
+        scalar_sink[i] = &out.scalars[element.name][p.name];
+        scalar_sink[i]->reserve(reserve);
+      }
+    }
+
+    for (record = 0; record < element.count; ++record) {
+      for (size_t i = 0; i < element.properties.size(); ++i) {
+        const PlyProperty& p = element.properties[i];
+        double v = 0;
+        if (!p.is_list) {
+          if (!values.next(p.type, v, fail)) truncated();
+          if (scalar_sink[i]) scalar_sink[i]->push_back(v);
+          continue;
+        }
+        double count = 0;
+        if (!values.next(p.count_type, count, fail)) truncated();
+        if (count < 0 || count > 4294967295.0 || count != std::floor(count)) {
+          fail("list '" + p.name + "' has a bad item count");
+        }
+        const size_t n = static_cast<size_t>(count);
+        if (!out.header.ascii && n > values.remaining() / info_of(p.type).size) truncated();
+        for (size_t k = 0; k < n; ++k) {
+          if (!values.next(p.type, v, fail)) truncated();
+          if (out.header.ascii && is_integer_type(p.type) && v != std::floor(v)) {
+            std::ostringstream text;
+            text << std::setprecision(10) << v;
+            fail("list '" + p.name + "' item " + text.str() + " is not an integer");
+          }
+          if (list_sink[i]) list_sink[i]->items.push_back(v);
+        }
+        if (list_sink[i]) list_sink[i]->offsets.push_back(list_sink[i]->items.size());
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace semfuse::host
