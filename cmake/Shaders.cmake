@@ -1,7 +1,12 @@
-# Compiles every GLSL compute shader under shaders/ to SPIR-V with
-# glslangValidator, checks it with spirv-val and embeds the words in the
-# semfuse_shaders library. glslang writes a depfile, so editing an include in
-# shaders/common/ rebuilds exactly the shaders that include it.
+# Compiles every GLSL shader under shaders/ to SPIR-V with glslangValidator,
+# checks it with spirv-val and embeds the words in the semfuse_shaders
+# library. glslang writes a depfile, so editing an include in shaders/common/
+# rebuilds exactly the shaders that include it.
+#
+# Embedded names: a compute shader is named by its path without the
+# extension ("fusion/integrate_tsdf"); a graphics stage keeps its extension
+# ("render/label_mesh.vert", "render/label_mesh.frag"), so a vertex and a
+# fragment shader of one pipeline can share a base name.
 
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 find_program(SPIRV_VAL spirv-val REQUIRED)
@@ -15,7 +20,7 @@ function(semfuse_add_shaders target shader_root)
   set(includes "")
   foreach(src IN LISTS sources)
     file(RELATIVE_PATH rel "${shader_root}" "${src}")
-    string(REGEX REPLACE "\\.(comp|vert|frag)$" "" key "${rel}")
+    string(REGEX REPLACE "\\.comp$" "" key "${rel}")
     string(MAKE_C_IDENTIFIER "${key}" ident)
     set(spv "${out_dir}/${rel}.spv")
     set(inc "${out_dir}/${rel}.inc")

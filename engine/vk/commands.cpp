@@ -141,6 +141,14 @@ void CommandRecorder::host_barrier() {
                        VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
 }
 
+void CommandRecorder::memory_barrier(VkPipelineStageFlags src_stages, VkAccessFlags src_access,
+                                     VkPipelineStageFlags dst_stages, VkAccessFlags dst_access) {
+  VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+  mb.srcAccessMask = src_access;
+  mb.dstAccessMask = dst_access;
+  vkCmdPipelineBarrier(cmd_, src_stages, dst_stages, 0, 1, &mb, 0, nullptr, 0, nullptr);
+}
+
 void CommandRecorder::copy(const Buffer& src, VkDeviceSize src_offset, const Buffer& dst,
                            VkDeviceSize dst_offset, VkDeviceSize bytes) {
   if (bytes == 0) return;

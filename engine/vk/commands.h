@@ -1,7 +1,9 @@
 #pragma once
 // Command recording for compute work: dispatches with pushed descriptors and
 // push constants, the barriers between dependent passes, copies, and GPU
-// timestamps that attribute device time to named stages. One recorder owns
+// timestamps that attribute device time to named stages. Graphics users
+// (engine/render) record their render pass through handle() between begin()
+// and submit_and_wait(). One recorder owns
 // one command buffer and one fence; record, submit, wait, read the times.
 
 #include <vulkan/vulkan.h>
@@ -82,6 +84,10 @@ class CommandRecorder {
   void barrier();
   // Makes earlier device writes visible to the host once the fence signals.
   void host_barrier();
+  // A barrier between named stages and accesses, for work outside the
+  // compute pattern above (the renderer's vertex input and attachments).
+  void memory_barrier(VkPipelineStageFlags src_stages, VkAccessFlags src_access, VkPipelineStageFlags dst_stages,
+                      VkAccessFlags dst_access);
 
   void copy(const Buffer& src, VkDeviceSize src_offset, const Buffer& dst, VkDeviceSize dst_offset,
             VkDeviceSize bytes);

@@ -57,18 +57,22 @@ bool has_device_extension(VkPhysicalDevice pd, const char* name) {
 }
 
 // A queue family that can run compute shaders; prefers one that also does
-// graphics (the renderer shares it) and has timestamps.
+// graphics (the renderer shares it), then one with timestamps.
 int compute_queue_family(VkPhysicalDevice pd) {
   uint32_t count = 0;
   vkGetPhysicalDeviceQueueFamilyProperties(pd, &count, nullptr);
   std::vector<VkQueueFamilyProperties> families(count);
   vkGetPhysicalDeviceQueueFamilyProperties(pd, &count, families.data());
   int best = -1;
+  int best_score = -1;
   for (uint32_t i = 0; i < count; ++i) {
     const auto flags = families[i].queueFlags;
     if (!(flags & VK_QUEUE_COMPUTE_BIT)) continue;
-    if (best < 0) best = static_cast<int>(i);
-    if ((flags & VK_QUEUE_GRAPHICS_BIT) && families[i].timestampValidBits > 0) return static_cast<int>(i);
+    const int score = ((flags & VK_QUEUE_GRAPHICS_BIT) ? 2 : 0) + (families[i].timestampValidBits > 0 ? 1 : 0);
+    if (score > best_score) {
+      best = static_cast<int>(i);
+      best_score = score;
+    }
   }
   return best;
 }
@@ -345,6 +349,14 @@ void Context::create_device() {
   std::vector<VkQueueFamilyProperties> families(family_count);
   vkGetPhysicalDeviceQueueFamilyProperties(physical_device_, &family_count, families.data());
   limits_.timestamps_supported = families[queue_family_].timestampValidBits > 0;
+  queue_flags_ = families[queue_family_].queueFlags;
+
+  // Indexed draws over meshes of more than 2^24 vertices need the full
+  // 32-bit index range; enable it where the device has it. Without it,
+  // 2^24 - 1 is what every device guarantees.
+  VkPhysicalDeviceFeatures supported{};
+  vkGetPhysicalDeviceFeatures(physical_device_, &supported);
+  limits_.max_draw_indexed_index_value = supported.fullDrawIndexUint32 ? UINT32_MAX - 1 : (1u << 24) - 1;
 
   const float priority = 1.0f;
   VkDeviceQueueCreateInfo qci{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
@@ -357,6 +369,7 @@ void Context::create_device() {
   VkPhysicalDeviceFeatures2 f2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
   f2.pNext = &f12;
   f2.features.shaderInt64 = VK_TRUE;
+  f2.features.fullDrawIndexUint32 = supported.fullDrawIndexUint32;
 
   const char* extensions[] = {VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME};
   VkDeviceCreateInfo dci{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};

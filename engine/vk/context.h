@@ -1,6 +1,7 @@
 #pragma once
-// The Vulkan compute context: one headless instance, one chosen physical
-// device, one logical device with a compute queue. It owns device selection
+// The Vulkan context: one headless instance, one chosen physical device, one
+// logical device with a compute queue (that also does graphics where the
+// device allows, for engine/render). It owns device selection
 // (SEMFUSE_DEVICE), the optional Khronos validation layer (SEMFUSE_VALIDATION)
 // and the limits every other module must respect (maxStorageBufferRange,
 // maxMemoryAllocationSize, workgroup counts). It also keeps the tally of
@@ -26,6 +27,10 @@ struct DeviceLimits {
   double timestamp_period_ns = 0.0;   // nanoseconds per timestamp tick
   bool timestamps_supported = false;  // on the compute queue
   VkDeviceSize device_local_heap_bytes = 0;  // the largest device-local heap
+  // The largest index value an indexed draw may use: 2^32 - 2 with
+  // fullDrawIndexUint32 (enabled where supported; 2^32 - 1 is the primitive
+  // restart value), else 2^24 - 1, the least maxDrawIndexedIndexValue.
+  uint32_t max_draw_indexed_index_value = 0;
 };
 
 struct PhysicalDeviceSummary {
@@ -63,6 +68,9 @@ class Context {
   VkDevice device() const { return device_; }
   VkQueue queue() const { return queue_; }
   uint32_t queue_family() const { return queue_family_; }
+  // What the one queue can do: always compute; graphics where the device's
+  // families allow (the renderer needs it, see compute_queue_family).
+  VkQueueFlags queue_flags() const { return queue_flags_; }
   VkCommandPool command_pool() const { return command_pool_; }
   const DeviceLimits& limits() const { return limits_; }
   const PhysicalDeviceSummary& device_summary() const { return summary_; }
@@ -103,6 +111,7 @@ class Context {
   VkDevice device_ = VK_NULL_HANDLE;
   VkQueue queue_ = VK_NULL_HANDLE;
   uint32_t queue_family_ = 0;
+  VkQueueFlags queue_flags_ = 0;
   VkCommandPool command_pool_ = VK_NULL_HANDLE;
   DeviceLimits limits_;
   PhysicalDeviceSummary summary_;

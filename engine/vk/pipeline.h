@@ -22,7 +22,9 @@ namespace semfuse::engine::vk {
 
 class Context;
 
-// The SPIR-V words of a shader compiled at build time (shaders/<name>.comp).
+// The SPIR-V words of a shader compiled at build time: "fusion/integrate_tsdf"
+// for shaders/fusion/integrate_tsdf.comp; graphics stages keep their
+// extension, "render/label_mesh.vert" for shaders/render/label_mesh.vert.
 std::span<const uint32_t> embedded_shader(std::string_view name);
 
 struct SpecializationConstant {
