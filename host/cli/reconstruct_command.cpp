@@ -16,6 +16,7 @@
 #include "host/io/atomic_file.h"
 #include "host/io/gltf_writer.h"
 #include "host/io/ply_writer.h"
+#include "host/pipeline/mesh_preview.h"
 #include "host/pipeline/reconstruction.h"
 #include "host/version.h"
 
@@ -45,6 +46,7 @@ options:
   --frames START:END:STEP  which frames to use (default: all)
   --decode-threads N     threads decoding frames ahead of fusion (default 2);
                          0 decodes in turn with fusion (cleaner per-stage timings)
+  --preview              also write OUT/preview.png, the mesh rendered from above
   --quiet                no progress output
   -h, --help             this help
 
@@ -63,7 +65,7 @@ int reconstruct_command(int argc, char** argv) {
   const auto start = std::chrono::steady_clock::now();
   std::string output, voxel_size = "0.02", trunc = "4", depth_min = "0.1", depth_max = "4.0", max_weight = "128",
                       gc_every = "32", max_memory, frames, decode_threads = "2";
-  bool quiet = false, help = false;
+  bool quiet = false, help = false, preview = false;
   ArgParser args("semfuse reconstruct");
   args.option("--output", &output);
   args.option("--voxel-size", &voxel_size);
@@ -76,6 +78,7 @@ int reconstruct_command(int argc, char** argv) {
   args.option("--frames", &frames);
   args.option("--decode-threads", &decode_threads);
   args.flag("--quiet", &quiet);
+  args.flag("--preview", &preview);
   args.flag("--help", &help);
   args.parse(argc, argv, 2);
   if (help) {
@@ -145,6 +148,12 @@ int reconstruct_command(int argc, char** argv) {
   write_glb(out_dir / "mesh.glb", result.mesh, {{"parameters", parameters}});
   result.timings.add("write_glb",
                      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - glb_start).count());
+  if (preview) {
+    const auto preview_start = std::chrono::steady_clock::now();
+    write_mesh_preview(context, result.mesh, out_dir / "preview.png");
+    result.timings.add("preview", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() -
+                                                                            preview_start).count());
+  }
 
   nlohmann::json report;
   report["semfuse_version"] = kVersion;
