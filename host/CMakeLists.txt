@@ -5,7 +5,7 @@ list(FILTER host_sources EXCLUDE REGEX ".*/cli/main\\.cpp$")
 add_library(semfuse_host STATIC ${host_sources})
 target_include_directories(semfuse_host PUBLIC "${PROJECT_SOURCE_DIR}")
 target_link_libraries(semfuse_host PUBLIC semfuse_engine nlohmann_json::nlohmann_json
-                      ${OpenCV_LIBS} ZLIB::ZLIB)
+                      ${OpenCV_LIBS} ZLIB::ZLIB PkgConfig::MINIZIP)
 target_include_directories(semfuse_host SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 
 add_executable(semfuse cli/main.cpp)

@@ -11,7 +11,7 @@ packages=(
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers
   glslang-tools spirv-tools
   libeigen3-dev libopencv-dev libtinygltf-dev nlohmann-json3-dev
-  libgtest-dev zlib1g-dev
+  libgtest-dev zlib1g-dev libminizip-dev
 )
 if [[ "${1:-}" == "bench" ]]; then
   packages+=(python3-open3d python3-numpy)

@@ -2,48 +2,14 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
-#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <regex>
-#include <sstream>
+
+#include "host/scan/camera_files.h"
 
 namespace semfuse::host {
 namespace fs = std::filesystem;
-namespace {
-
-std::vector<double> read_numbers(const fs::path& file, size_t expected) {
-  std::ifstream in(file);
-  if (!in) throw ScanError(file.string() + ": cannot open");
-  std::vector<double> values;
-  std::string token;
-  while (in >> token) {
-    try {
-      size_t used = 0;
-      values.push_back(std::stod(token, &used));
-      if (used != token.size()) throw std::invalid_argument(token);
-    } catch (const std::exception&) {
-      // "inf"/"nan" parse through stod; anything else is not a number.
-      throw ScanError(file.string() + ": '" + token + "' is not a number");
-    }
-  }
-  if (values.size() != expected) {
-    throw ScanError(file.string() + ": expected " + std::to_string(expected) + " numbers, found " +
-                    std::to_string(values.size()));
-  }
-  return values;
-}
-
-engine::PinholeIntrinsics read_intrinsics(const fs::path& file) {
-  const std::vector<double> k = read_numbers(file, 9);
-  if (!(k[0] > 0 && k[4] > 0) || k[1] != 0 || k[3] != 0 || k[6] != 0 || k[7] != 0 || k[8] != 1) {
-    throw ScanError(file.string() + ": not a 3x3 pinhole matrix [fx 0 cx; 0 fy cy; 0 0 1]");
-  }
-  return {static_cast<float>(k[0]), static_cast<float>(k[4]), static_cast<float>(k[2]), static_cast<float>(k[5])};
-}
-
-}  // namespace
 
 bool FrameFolderSource::detect(const fs::path& dir) {
   std::error_code ec;
@@ -84,12 +50,25 @@ FrameFolderSource::FrameFolderSource(const fs::path& dir) : dir_(dir) {
   if (intrinsics.empty()) throw ScanError(dir.string() + ": no intrinsics.K.txt (3x3 pinhole matrix)");
   info_.layout = "frame folder";
   info_.frame_count = entries_.size();
-  info_.depth_intrinsics = read_intrinsics(intrinsics);
+  info_.depth_intrinsics = pinhole_from(read_intrinsic_matrix(intrinsics), intrinsics.string());
   info_.depth_unit = 0.001f;
+  // Poses are a few bytes each: read them all now, so the number of frames
+  // with lost tracking is known before fusion starts.
+  for (Entry& e : entries_) {
+    if (!fs::exists(e.pose)) throw ScanError(e.pose.string() + ": missing pose file");
+    e.camera_to_world = read_matrix4(e.pose);
+    if (!e.camera_to_world.allFinite()) ++info_.invalid_pose_count;
+  }
   const cv::Mat first = cv::imread(entries_.front().depth.string(), cv::IMREAD_UNCHANGED);
   if (first.empty()) throw ScanError(entries_.front().depth.string() + ": not a readable PNG image");
   info_.depth_width = static_cast<uint32_t>(first.cols);
   info_.depth_height = static_cast<uint32_t>(first.rows);
+  if (!entries_.front().color.empty()) {
+    const cv::Mat color = cv::imread(entries_.front().color.string(), cv::IMREAD_COLOR);
+    if (color.empty()) throw ScanError(entries_.front().color.string() + ": not a readable image");
+    info_.color_width = static_cast<uint32_t>(color.cols);
+    info_.color_height = static_cast<uint32_t>(color.rows);
+  }
 }
 
 Frame FrameFolderSource::read_frame(size_t i) const {
@@ -129,11 +108,7 @@ Frame FrameFolderSource::read_frame(size_t i) const {
     cv::cvtColor(color, rgba, cv::COLOR_BGR2RGBA);
   }
 
-  if (!fs::exists(e.pose)) throw ScanError(e.pose.string() + ": missing pose file");
-  const std::vector<double> m = read_numbers(e.pose, 16);
-  for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) f.camera_to_world(r, c) = m[r * 4 + c];
-  }
+  f.camera_to_world = e.camera_to_world;
   f.pose_valid = f.camera_to_world.allFinite();
   f.decode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return f;

@@ -3,6 +3,7 @@
 // tsdf-fusion samples use: frame-NNNNNN.depth.png (uint16 millimetres),
 // frame-NNNNNN.color.{png,jpg}, frame-NNNNNN.pose.txt (4x4 camera-to-world)
 // and one 3x3 intrinsics file (intrinsics.K.txt or camera-intrinsics.txt).
+// Poses are read at open (they are small); images when a frame is read.
 
 #include <filesystem>
 #include <vector>
@@ -24,6 +25,7 @@ class FrameFolderSource : public ScanSource {
   struct Entry {
     uint32_t number;
     std::filesystem::path depth, color, pose;
+    Eigen::Matrix4d camera_to_world;  // read at open
   };
   std::filesystem::path dir_;
   std::vector<Entry> entries_;

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -32,15 +33,34 @@ struct Frame {
   engine::PinholeIntrinsics intrinsics;  // of the depth image
   Eigen::Matrix4d camera_to_world = Eigen::Matrix4d::Identity();
   bool pose_valid = true;        // false where the pose holds inf or NaN
+  // 2-D annotations (ScanNet's label-filt / instance-filt images) at their
+  // own native resolution, label_width x label_height; empty when the scan
+  // (or this frame) has none.
+  std::vector<uint16_t> labels;     // label ids (ScanNet ids), 0 = unannotated
+  std::vector<uint16_t> instances;  // instance ids, 0 = none
+  uint32_t label_width = 0, label_height = 0;
   double decode_ms = 0.0;        // time spent reading and decoding
 };
 
 struct ScanInfo {
-  std::string layout;            // e.g. "frame folder"
+  // Which layout open_scan found: "sens file", "scannet scene" (a folder
+  // holding a .sens), "scannet export" or "frame folder".
+  std::string layout;
   size_t frame_count = 0;
   uint32_t depth_width = 0, depth_height = 0;
   engine::PinholeIntrinsics depth_intrinsics;
-  float depth_unit = 0.001f;
+  float depth_unit = 0.001f;     // metres per depth unit: 1 / depth_shift
+  float depth_shift = 1000.0f;   // depth units per metre, as the scan records it
+  // The color images' native size (before registration to depth); 0 when
+  // the scan has no color.
+  uint32_t color_width = 0, color_height = 0;
+  std::optional<engine::PinholeIntrinsics> color_intrinsics;  // where the layout records them
+  std::string color_compression, depth_compression;  // .sens only, e.g. "jpeg", "zlib"
+  std::string sensor_name;                           // .sens only
+  size_t invalid_pose_count = 0;  // frames whose pose holds inf or NaN (counted at open)
+  bool has_labels = false;        // label-filt images present
+  bool has_instances = false;     // instance-filt images present
+  size_t labelled_frame_count = 0;  // frames with a label or an instance image
 };
 
 class ScanSource {
