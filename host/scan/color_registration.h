@@ -1,0 +1,51 @@
+#pragma once
+// Colour registered to the depth image. An RGB-D rig's colour camera usually
+// has its own resolution, intrinsics and pose on the rig (ScanNet: 1296x968
+// colour beside 640x480 depth), while fusion wants one colour per depth
+// pixel. For every depth pixel with a measurement, the 3D point it sees is
+// mapped into the colour camera and the colour image is sampled there
+// (bilinear, clamped at the borders); a pixel without depth has no point, so
+// it takes the colour along the same viewing ray (intrinsics only).
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "engine/fusion/fusion_types.h"
+
+namespace semfuse::host {
+
+// One camera of the rig: pinhole intrinsics and the camera-to-rig transform
+// (ScanNet's "extrinsic"; identity for both cameras in ScanNet's own files).
+struct RigCamera {
+  uint32_t width = 0, height = 0;
+  engine::PinholeIntrinsics intrinsics;
+  Eigen::Matrix4d camera_to_rig = Eigen::Matrix4d::Identity();
+};
+
+class ColorRegistration {
+ public:
+  // Extrinsics must be invertible (host/scan/matrix_file.h checks them).
+  ColorRegistration(const RigCamera& depth, const RigCamera& color);
+
+  // True when colour pixels already are depth pixels (same size, intrinsics
+  // and rig pose): apply() then only repacks, bit for bit.
+  bool is_identity() const { return identity_; }
+
+  // rgb: the colour image, width*height*3 bytes R G B; depth: the depth
+  // image in units of `depth_unit` metres (0 = none). Returns RGBA8 words
+  // (R in the low byte) at depth resolution.
+  std::vector<uint32_t> apply(const uint8_t* rgb, const uint16_t* depth, float depth_unit) const;
+
+ private:
+  RigCamera depth_, color_;
+  bool identity_ = false;
+  Eigen::Matrix3d rotation_;     // depth camera to colour camera
+  Eigen::Vector3d translation_;
+  // The depth pixel's ray (x/z, y/z) per column and row, and where the same
+  // ray lands in the colour image when no depth gives a point.
+  std::vector<double> ray_x_, ray_y_;
+  std::vector<double> plain_u_, plain_v_;
+};
+
+}  // namespace semfuse::host
