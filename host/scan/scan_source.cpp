@@ -3,18 +3,66 @@
 #include <algorithm>
 
 #include "host/scan/frame_folder_source.h"
+#include "host/scan/scannet_export_source.h"
+#include "host/scan/sens_source.h"
 
 namespace semfuse::host {
 
-std::unique_ptr<ScanSource> open_scan(const std::filesystem::path& path) {
+namespace {
+
+// The .sens files directly inside `dir`, sorted.
+std::vector<std::filesystem::path> sens_files_in(const std::filesystem::path& dir) {
+  std::vector<std::filesystem::path> out;
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw ScanError(path.string() + ": no such file or folder");
-  if (std::filesystem::is_directory(path, ec) && FrameFolderSource::detect(path)) {
-    return std::make_unique<FrameFolderSource>(path);
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    if (e.path().extension() == ".sens" && e.is_regular_file(ec)) out.push_back(e.path());
   }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace
+
+std::unique_ptr<ScanSource> open_scan(const std::filesystem::path& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw ScanError(path.string() + ": no such file or folder");
+  if (!fs::is_directory(path, ec)) {
+    // Annotation images are looked for beside the file, under its name.
+    if (path.extension() == ".sens") {
+      return std::make_unique<SensSource>(path, "sens file", path.parent_path().empty() ? "." : path.parent_path(),
+                                          path.stem().string());
+    }
+    throw ScanError(path.string() + ": not a scan semfuse can read (a scan file must be a ScanNet .sens)");
+  }
+
+  // A ScanNet scene folder: <name>/<name>.sens, or exactly one *.sens.
+  fs::path dir = fs::absolute(path, ec).lexically_normal();
+  if (dir.filename().empty()) dir = dir.parent_path();
+  const fs::path named = path / (dir.filename().string() + ".sens");
+  if (fs::is_regular_file(named, ec)) {
+    return std::make_unique<SensSource>(named, "scannet scene", path, dir.filename().string());
+  }
+  const std::vector<fs::path> sens = sens_files_in(path);
+  if (sens.size() == 1) return std::make_unique<SensSource>(sens.front(), "scannet scene", path, sens.front().stem().string());
+  if (sens.size() > 1) {
+    throw ScanError(path.string() + ": holds " + std::to_string(sens.size()) + " .sens files (" +
+                    sens[0].filename().string() + ", " + sens[1].filename().string() + ", ...) and none named " +
+                    named.filename().string() + "; pass the one to read");
+  }
+
+  // An export: color/, depth/, pose/, intrinsic/ (+ label images).
+  const std::vector<std::string> folders = ScanNetExportSource::present_folders(path);
+  if (folders.size() == 4) return std::make_unique<ScanNetExportSource>(path);
+  if (FrameFolderSource::detect(path)) return std::make_unique<FrameFolderSource>(path);
+
+  std::string found;
+  for (const std::string& f : folders) found += (found.empty() ? "" : ", ") + f + "/";
   throw ScanError(path.string() +
-                  ": not a scan semfuse can read (expected a folder of frame-NNNNNN.depth.png, "
-                  "frame-NNNNNN.color.png|jpg, frame-NNNNNN.pose.txt and intrinsics.K.txt)");
+                  ": not a scan semfuse can read; looked for a ScanNet .sens file (" + named.filename().string() +
+                  " or a single *.sens), a ScanNet export (color/, depth/, pose/ and intrinsic/" +
+                  (found.empty() ? std::string() : "; found only " + found) +
+                  ") and a frame folder (frame-NNNNNN.depth.png, .color.png|jpg, .pose.txt, intrinsics.K.txt)");
 }
 
 FrameSelection FrameSelection::parse(const std::string& text) {

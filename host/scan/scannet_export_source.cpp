@@ -1,0 +1,150 @@
+#include "host/scan/scannet_export_source.h"
+
+#include <chrono>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <regex>
+
+#include "host/scan/camera_files.h"
+
+namespace semfuse::host {
+namespace fs = std::filesystem;
+namespace {
+
+// Numbered files N.<ext> in `dir`, by number.
+std::map<uint32_t, fs::path> numbered_files(const fs::path& dir, const std::regex& name) {
+  std::map<uint32_t, fs::path> out;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    std::smatch m;
+    const std::string file = e.path().filename().string();
+    if (std::regex_match(file, m, name)) out[static_cast<uint32_t>(std::stoul(m[1].str()))] = e.path();
+  }
+  return out;
+}
+
+std::string size_text(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
+
+}  // namespace
+
+std::vector<std::string> ScanNetExportSource::present_folders(const fs::path& dir) {
+  std::vector<std::string> out;
+  std::error_code ec;
+  for (const char* sub : {"color", "depth", "pose", "intrinsic"}) {
+    if (fs::is_directory(dir / sub, ec)) out.push_back(sub);
+  }
+  return out;
+}
+
+ScanNetExportSource::ScanNetExportSource(const fs::path& dir) : dir_(dir) {
+  const auto colors = numbered_files(dir / "color", std::regex(R"((\d+)\.(jpg|jpeg|png))"));
+  const auto depths = numbered_files(dir / "depth", std::regex(R"((\d+)\.png)"));
+  if (depths.empty() && colors.empty()) throw ScanError((dir / "depth").string() + ": no N.png depth images");
+
+  // Every frame number that has any of its files must have all three.
+  std::map<uint32_t, bool> numbers;
+  for (const auto& [n, p] : colors) numbers[n] = true;
+  for (const auto& [n, p] : depths) numbers[n] = true;
+  for (const auto& [n, unused] : numbers) {
+    Entry e;
+    e.number = n;
+    const std::string stem = std::to_string(n);
+    const auto c = colors.find(n);
+    const auto d = depths.find(n);
+    if (d == depths.end()) {
+      throw ScanError((dir / "depth" / (stem + ".png")).string() + ": missing depth image (frame " + stem +
+                      " has a colour image)");
+    }
+    if (c == colors.end()) {
+      throw ScanError((dir / "color" / (stem + ".jpg")).string() + ": missing colour image (frame " + stem +
+                      " has a depth image)");
+    }
+    e.depth = d->second;
+    e.color = c->second;
+    const fs::path pose = dir / "pose" / (stem + ".txt");
+    std::error_code ec;
+    if (!fs::exists(pose, ec)) throw ScanError(pose.string() + ": missing pose file (frame " + stem + ")");
+    e.camera_to_world = read_matrix4(pose);
+    if (!e.camera_to_world.allFinite()) ++info_.invalid_pose_count;
+    entries_.push_back(std::move(e));
+  }
+
+  const fs::path intrinsic = dir / "intrinsic";
+  RigCamera depth, color;
+  for (auto [camera, name] : {std::pair{&depth, "intrinsic_depth.txt"}, std::pair{&color, "intrinsic_color.txt"}}) {
+    camera->intrinsics = pinhole_from(read_intrinsic_matrix(intrinsic / name), (intrinsic / name).string());
+  }
+  for (auto [camera, name] : {std::pair{&depth, "extrinsic_depth.txt"}, std::pair{&color, "extrinsic_color.txt"}}) {
+    std::error_code ec;
+    if (!fs::exists(intrinsic / name, ec)) continue;
+    camera->camera_to_rig = read_matrix4(intrinsic / name);
+    check_rigid_transform(camera->camera_to_rig, (intrinsic / name).string());
+  }
+
+  // The sizes come from the first frame; every other frame must match.
+  const cv::Mat first_depth = cv::imread(entries_.front().depth.string(), cv::IMREAD_UNCHANGED);
+  if (first_depth.empty()) throw ScanError(entries_.front().depth.string() + ": not a readable PNG image");
+  const cv::Mat first_color = cv::imread(entries_.front().color.string(), cv::IMREAD_COLOR);
+  if (first_color.empty()) throw ScanError(entries_.front().color.string() + ": not a readable image");
+  depth.width = static_cast<uint32_t>(first_depth.cols);
+  depth.height = static_cast<uint32_t>(first_depth.rows);
+  color.width = static_cast<uint32_t>(first_color.cols);
+  color.height = static_cast<uint32_t>(first_color.rows);
+  registration_.emplace(depth, color);
+
+  info_.layout = "scannet export";
+  info_.frame_count = entries_.size();
+  info_.depth_width = depth.width;
+  info_.depth_height = depth.height;
+  info_.depth_intrinsics = depth.intrinsics;
+  // Exported depth PNGs hold millimetres (ScanNet's depth shift of 1000).
+  info_.depth_shift = 1000.0f;
+  info_.depth_unit = 0.001f;
+  info_.color_width = color.width;
+  info_.color_height = color.height;
+  info_.color_intrinsics = color.intrinsics;
+  fs::path named = fs::absolute(dir).lexically_normal();
+  if (named.filename().empty()) named = named.parent_path();
+  labels_ = FrameLabels(dir, named.filename().string());
+  labels_.describe(info_);
+}
+
+Frame ScanNetExportSource::read_frame(size_t i) const {
+  const auto start = std::chrono::steady_clock::now();
+  if (i >= entries_.size()) throw std::out_of_range("frame position out of range");
+  const Entry& e = entries_[i];
+  Frame f;
+  f.index = e.number;
+  f.width = info_.depth_width;
+  f.height = info_.depth_height;
+  f.depth_unit = info_.depth_unit;
+  f.intrinsics = info_.depth_intrinsics;
+
+  const cv::Mat depth = cv::imread(e.depth.string(), cv::IMREAD_UNCHANGED);
+  if (depth.empty()) throw ScanError(e.depth.string() + ": missing or not a readable PNG image");
+  if (depth.type() != CV_16UC1) throw ScanError(e.depth.string() + ": depth must be a 16-bit single-channel PNG");
+  if (uint32_t(depth.cols) != f.width || uint32_t(depth.rows) != f.height) {
+    throw ScanError(e.depth.string() + ": " + size_text(depth.cols, depth.rows) + " differs from the scan's " +
+                    size_text(int(f.width), int(f.height)));
+  }
+  f.depth.assign(depth.ptr<uint16_t>(), depth.ptr<uint16_t>() + size_t(f.width) * f.height);
+
+  const cv::Mat bgr = cv::imread(e.color.string(), cv::IMREAD_COLOR);
+  if (bgr.empty()) throw ScanError(e.color.string() + ": missing or not a readable image");
+  if (uint32_t(bgr.cols) != info_.color_width || uint32_t(bgr.rows) != info_.color_height) {
+    throw ScanError(e.color.string() + ": " + size_text(bgr.cols, bgr.rows) + " differs from the scan's " +
+                    size_text(int(info_.color_width), int(info_.color_height)));
+  }
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  f.rgba = registration_->apply(rgb.ptr<uint8_t>(), f.depth.data(), f.depth_unit);
+
+  f.camera_to_world = e.camera_to_world;
+  f.pose_valid = f.camera_to_world.allFinite();
+  labels_.read_into(f.index, f);
+  f.decode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return f;
+}
+
+}  // namespace semfuse::host

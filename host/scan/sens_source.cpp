@@ -1,0 +1,65 @@
+#include "host/scan/sens_source.h"
+
+#include <chrono>
+
+#include "host/scan/camera_files.h"
+
+namespace semfuse::host {
+
+SensSource::SensSource(const std::filesystem::path& file, std::string layout, const std::filesystem::path& labels_dir,
+                       const std::string& scene)
+    : reader_(file) {
+  const SensHeader& h = reader_.header();
+  const std::string name = file.string();
+  RigCamera depth, color;
+  depth.width = h.depth_width;
+  depth.height = h.depth_height;
+  depth.intrinsics = pinhole_from(h.depth_intrinsic.topLeftCorner<3, 3>().cast<double>(), name + ": depth intrinsic");
+  depth.camera_to_rig = h.depth_extrinsic.cast<double>();
+  check_rigid_transform(depth.camera_to_rig, name + ": depth extrinsic");
+  color.width = h.color_width;
+  color.height = h.color_height;
+  color.intrinsics = pinhole_from(h.color_intrinsic.topLeftCorner<3, 3>().cast<double>(), name + ": colour intrinsic");
+  color.camera_to_rig = h.color_extrinsic.cast<double>();
+  check_rigid_transform(color.camera_to_rig, name + ": colour extrinsic");
+  registration_.emplace(depth, color);
+
+  info_.layout = std::move(layout);
+  info_.frame_count = reader_.frame_count();
+  info_.depth_width = h.depth_width;
+  info_.depth_height = h.depth_height;
+  info_.depth_intrinsics = depth.intrinsics;
+  info_.depth_shift = h.depth_shift;
+  info_.depth_unit = 1.0f / h.depth_shift;
+  info_.color_width = h.color_width;
+  info_.color_height = h.color_height;
+  info_.color_intrinsics = color.intrinsics;
+  info_.color_compression = sens_compression_name(h.color_compression);
+  info_.depth_compression = sens_compression_name(h.depth_compression);
+  info_.sensor_name = h.sensor_name;
+  for (size_t i = 0; i < reader_.frame_count(); ++i) {
+    if (!reader_.frame(i).camera_to_world.allFinite()) ++info_.invalid_pose_count;
+  }
+  if (!labels_dir.empty()) labels_ = FrameLabels(labels_dir, scene);
+  labels_.describe(info_);
+}
+
+Frame SensSource::read_frame(size_t i) const {
+  const auto start = std::chrono::steady_clock::now();
+  SensImages images = reader_.read_frame(i);
+  Frame f;
+  f.index = static_cast<uint32_t>(i);
+  f.width = info_.depth_width;
+  f.height = info_.depth_height;
+  f.depth_unit = info_.depth_unit;
+  f.intrinsics = info_.depth_intrinsics;
+  f.rgba = registration_->apply(images.rgb.data(), images.depth.data(), f.depth_unit);
+  f.depth = std::move(images.depth);
+  f.camera_to_world = reader_.frame(i).camera_to_world.cast<double>();
+  f.pose_valid = f.camera_to_world.allFinite();
+  labels_.read_into(f.index, f);
+  f.decode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return f;
+}
+
+}  // namespace semfuse::host
