@@ -54,3 +54,15 @@ add_test(NAME cli.missing_scan_message COMMAND sh -c "$<TARGET_FILE:semfuse> rec
 set_tests_properties(cli.missing_scan_message PROPERTIES PASS_REGULAR_EXPRESSION "/nonexistent/scan: no such file" TIMEOUT 30)
 add_test(NAME cli.bad_option COMMAND sh -c "$<TARGET_FILE:semfuse> reconstruct x -o y --voxel-size 7 2>&1; true")
 set_tests_properties(cli.bad_option PROPERTIES PASS_REGULAR_EXPRESSION "voxel size .* outside" TIMEOUT 30)
+
+# semfuse info: help, and one error line (and a non-zero exit) for a missing scan.
+add_test(NAME cli.info_help COMMAND semfuse info --help)
+set_tests_properties(cli.info_help PROPERTIES PASS_REGULAR_EXPRESSION "usage: semfuse info SCAN" TIMEOUT 30)
+add_test(NAME cli.info_missing_scan COMMAND semfuse info /nonexistent/scan)
+set_tests_properties(cli.info_missing_scan PROPERTIES WILL_FAIL TRUE TIMEOUT 30)
+add_test(NAME cli.info_missing_scan_message
+         COMMAND sh -c "$<TARGET_FILE:semfuse> info /nonexistent/scan 2>&1 | awk 'END { print NR \": \" $0 }'")
+set_tests_properties(cli.info_missing_scan_message PROPERTIES
+                     PASS_REGULAR_EXPRESSION "^1: semfuse: /nonexistent/scan: no such file or folder" TIMEOUT 30)
+add_test(NAME cli.usage_lists_info COMMAND semfuse --help)
+set_tests_properties(cli.usage_lists_info PROPERTIES PASS_REGULAR_EXPRESSION "info SCAN" TIMEOUT 30)

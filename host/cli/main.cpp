@@ -15,6 +15,7 @@ namespace {
 constexpr const char* kUsage = R"(usage: semfuse COMMAND [options]
 
 commands:
+  info SCAN                 what a scan holds: layout, frames, sizes, intrinsics, labels
   reconstruct SCAN -o OUT   fuse a scan's RGB-D frames and write a mesh
 
 Run `semfuse COMMAND --help` for a command's options.
@@ -33,6 +34,7 @@ int main(int argc, char** argv) {
   }
   const std::string command = argv[1];
   try {
+    if (command == "info") return semfuse::host::info_command(argc, argv);
     if (command == "reconstruct") return semfuse::host::reconstruct_command(argc, argv);
     std::fprintf(stderr, "semfuse: unknown command '%s'\n%s", command.c_str(), kUsage);
     return 2;

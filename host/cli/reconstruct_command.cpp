@@ -26,8 +26,10 @@ Fuses the RGB-D frames of SCAN into a sparse TSDF volume on the GPU and
 extracts a coloured triangle mesh. Writes OUT/mesh.ply and OUT/report.json
 (parameters, device, frame counts, timings, mesh size, peak memory).
 
-SCAN is a folder of frame-NNNNNN.depth.png, frame-NNNNNN.color.png|jpg,
-frame-NNNNNN.pose.txt (camera-to-world) and intrinsics.K.txt.
+SCAN is a ScanNet .sens file, a ScanNet scene folder holding one, a folder
+exported by ScanNet's SensReader (color/, depth/, pose/, intrinsic/), or a
+folder of frame-NNNNNN.depth.png, .color.png|jpg, .pose.txt (camera-to-world)
+and intrinsics.K.txt. `semfuse info SCAN` shows what semfuse finds there.
 
 options:
   -o, --output DIR       output folder (created if needed)
