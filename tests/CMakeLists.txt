@@ -102,3 +102,15 @@ add_test(NAME ply.open3d
          COMMAND ${python_command} "${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_ply_open3d.py"
                  "${export_dir}/out/mesh.ply" "${export_dir}/out/report.json")
 set_tests_properties(ply.open3d PROPERTIES FIXTURES_REQUIRED export_mesh SKIP_RETURN_CODE 77 TIMEOUT 60)
+
+# semfuse info: help, and one error line (and a non-zero exit) for a missing scan.
+add_test(NAME cli.info_help COMMAND semfuse info --help)
+set_tests_properties(cli.info_help PROPERTIES PASS_REGULAR_EXPRESSION "usage: semfuse info SCAN" TIMEOUT 30)
+add_test(NAME cli.info_missing_scan COMMAND semfuse info /nonexistent/scan)
+set_tests_properties(cli.info_missing_scan PROPERTIES WILL_FAIL TRUE TIMEOUT 30)
+add_test(NAME cli.info_missing_scan_message
+         COMMAND sh -c "$<TARGET_FILE:semfuse> info /nonexistent/scan 2>&1 | awk 'END { print NR \": \" $0 }'")
+set_tests_properties(cli.info_missing_scan_message PROPERTIES
+                     PASS_REGULAR_EXPRESSION "^1: semfuse: /nonexistent/scan: no such file or folder" TIMEOUT 30)
+add_test(NAME cli.usage_lists_info COMMAND semfuse --help)
+set_tests_properties(cli.usage_lists_info PROPERTIES PASS_REGULAR_EXPRESSION "info SCAN" TIMEOUT 30)
