@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # make demo: reconstructs two scans and says where the meshes are.
 #   1. the real RGB-D frames in ../shared/data/tsdf-fusion-sample, when present
-#   2. a synthetic room rendered from exact geometry (always), then scored
-#      against its true surface
+#   2. a synthetic ScanNet-style scan (always): `semfuse synth` writes it with
+#      its ground truth, `semfuse reconstruct` fuses it and renders a preview,
+#      and the mesh is scored against the ground-truth mesh
 set -euo pipefail
 build=${1:-build}
 shared=${2:-../shared}
@@ -10,30 +11,30 @@ out=out/demo
 mkdir -p "$out"
 
 semfuse="$build/semfuse"
-make_scan="$build/semfuse-make-analytic-scan"
 
 sample="$shared/data/tsdf-fusion-sample"
 if [[ -d "$sample" ]]; then
   echo "== real frames: $sample"
-  "$semfuse" reconstruct "$sample" -o "$out/tsdf-fusion-sample"
+  "$semfuse" reconstruct "$sample" -o "$out/tsdf-fusion-sample" --preview
 else
   echo "== $sample not found: skipping the real-frame demo"
 fi
 
-echo "== synthetic room: 120 frames, 640x480, Kinect-like depth noise"
-"$make_scan" --out "$out/analytic-room-scan" --frames 120 --size 640x480 --noise 1 --seed 7 --force --quiet
-"$semfuse" reconstruct "$out/analytic-room-scan" -o "$out/analytic-room"
-"$build/semfuse-mesh-error" "$out/analytic-room-scan" "$out/analytic-room/mesh.ply"
+echo "== synthetic ScanNet-style scan: 200 frames, 640x480, sensor noise"
+"$semfuse" synth --out "$out" --name scene0000_00 --frames 200 --size 640x480 --seed 7 --force
+"$semfuse" info "$out/scene0000_00"
+"$semfuse" reconstruct "$out/scene0000_00" -o "$out/scene0000_00-mesh" --preview
+"$build/semfuse-mesh-error" "$out/scene0000_00" "$out/scene0000_00-mesh/mesh.ply"
 
 echo
-for d in "$out"/tsdf-fusion-sample "$out"/analytic-room; do
+for d in "$out"/tsdf-fusion-sample "$out"/scene0000_00-mesh; do
   [[ -f "$d/report.json" ]] || continue
   python3 - "$d" <<'PY'
 import json, sys
 d = sys.argv[1]
 r = json.load(open(f"{d}/report.json"))
 t = r["timings_ms"]
-print(f"{d}/mesh.ply: {r['mesh']['vertices']} vertices, {r['mesh']['triangles']} triangles; "
+print(f"{d}/mesh.glb (and .ply, preview.png): {r['mesh']['vertices']} vertices, {r['mesh']['triangles']} triangles; "
       f"{r['frames']['integrated']} frames on {r['device']}: integrate {t['integrate']['median']:.1f} ms/frame "
       f"(median), mesh {t['mesh']['total']:.0f} ms, end to end {t['end_to_end']['total'] / 1000:.1f} s")
 PY

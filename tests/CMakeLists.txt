@@ -114,3 +114,20 @@ set_tests_properties(cli.info_missing_scan_message PROPERTIES
                      PASS_REGULAR_EXPRESSION "^1: semfuse: /nonexistent/scan: no such file or folder" TIMEOUT 30)
 add_test(NAME cli.usage_lists_info COMMAND semfuse --help)
 set_tests_properties(cli.usage_lists_info PROPERTIES PASS_REGULAR_EXPRESSION "info SCAN" TIMEOUT 30)
+
+# semfuse synth: help, one clear error for bad options, and Ctrl-C leaving
+# nothing behind (SIGINT after the first frames; exit 130, no scene folder).
+add_test(NAME cli.synth_help COMMAND semfuse synth --help)
+set_tests_properties(cli.synth_help PROPERTIES PASS_REGULAR_EXPRESSION "usage: semfuse synth --out DIR" TIMEOUT 30)
+add_test(NAME cli.synth_bad_size COMMAND sh -c "$<TARGET_FILE:semfuse> synth --out x --size 64by48 2>&1; true")
+set_tests_properties(cli.synth_bad_size PROPERTIES PASS_REGULAR_EXPRESSION "--size expects WxH" TIMEOUT 30)
+add_test(NAME cli.synth_needs_out COMMAND semfuse synth --frames 3)
+set_tests_properties(cli.synth_needs_out PROPERTIES WILL_FAIL TRUE TIMEOUT 30)
+set(synth_interrupt_dir "${CMAKE_CURRENT_BINARY_DIR}/synth-interrupt")
+add_test(NAME cli.synth_interrupt
+         COMMAND sh -c "rm -rf '${synth_interrupt_dir}' && \
+$<TARGET_FILE:semfuse> synth --out '${synth_interrupt_dir}' --frames 2000 --size 160x120 --quiet & pid=$!; \
+sleep 3; kill -INT $pid; wait $pid; rc=$?; \
+echo exit=$rc; ls -A '${synth_interrupt_dir}' 2>/dev/null | wc -l | sed 's/^/left=/'")
+set_tests_properties(cli.synth_interrupt PROPERTIES PASS_REGULAR_EXPRESSION "exit=130[^0-9]*left=0" TIMEOUT 60
+                     ENVIRONMENT "${test_env}")

@@ -7,5 +7,6 @@ namespace semfuse::host {
 int reconstruct_command(int argc, char** argv);
 // semfuse info SCAN [--json]: layout, frames, sizes, intrinsics, invalid poses, labels.
 int info_command(int argc, char** argv);
+int synth_command(int argc, char** argv);
 
 }  // namespace semfuse::host

@@ -46,7 +46,9 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
       break;
     }
     result.timings.add("decode", frame->decode_ms);
-    result.timings.add("decode_wait", wait_ms);
+    // gpu_idle: how long fusion (and so the GPU) waited for this frame's
+    // decoding; near zero when the decode threads keep ahead.
+    result.timings.add("gpu_idle", wait_ms);
     if (!frame->pose_valid) {
       ++result.frames_skipped;
     } else {

@@ -81,7 +81,7 @@ std::vector<Matrix4d> handheld_path(const SynthRoom& room, int frames, uint64_t 
                  std::min(1.4 + height(t), size.z() - 0.4));
     // Look across the middle at the far side, panning over walls and furniture.
     const double look = angle + kPi + pan(t);
-    Vector3d target(centre.x() + 0.42 * size.x() * std::cos(look), centre.y() + 0.42 * size.y() * std::sin(look),
+    Vector3d target(centre.x() + 0.3 * size.x() * std::cos(look), centre.y() + 0.3 * size.y() * std::sin(look),
                     0.8 + tilt(t));
     // Keep clear of tall furniture by stepping towards the middle.
     for (int k = 0; k < 30 && inside_obstacle(room, eye, 0.4); ++k) {

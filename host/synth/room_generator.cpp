@@ -494,7 +494,7 @@ std::span<const RawCategory> raw_categories() {
 
 SynthRoom generate_room(uint64_t seed, const RoomOptions& options) {
   Random rng(seed);
-  Vector3f size(rng.uniform(6.5f, 8.0f), rng.uniform(5.5f, 6.5f), rng.uniform(2.6f, 3.0f));
+  Vector3f size(rng.uniform(5.5f, 7.0f), rng.uniform(4.5f, 5.5f), rng.uniform(2.6f, 3.0f));
   for (int attempt = 0; attempt < 20; ++attempt) {
     if (auto room = try_layout(size, rng.fork(attempt), options.max_edge)) return std::move(*room);
     if (attempt % 4 == 3) size += Vector3f(0.5f, 0.5f, 0.0f);  // crowded: a bigger room

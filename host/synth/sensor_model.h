@@ -17,7 +17,7 @@ namespace semfuse::host::synth {
 
 struct DepthSensorModel {
   bool enabled = true;             // false: exact depth, rounded to millimetres, in range
-  float min_range = 0.3f, max_range = 4.5f;  // metres
+  float min_range = 0.3f, max_range = 6.0f;  // metres
   float baseline_focal = 43.3f;    // metres x pixels (7.5 cm x 577 px) for quantisation
   float disparity_step = 0.125f;   // pixels
   float grazing_start = 75.0f;     // degrees from the surface normal where holes start ...

@@ -1,0 +1,222 @@
+#include "host/synth/synthetic_scan.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include <algorithm>
+#include <map>
+#include <set>
+#include <stdexcept>
+#include <system_error>
+
+#include "engine/render/mesh_renderer.h"
+#include "host/scan/scannet_annotations.h"
+#include "host/scan/scannet_label_map.h"
+#include "host/scan/sens_file.h"
+#include "host/synth/camera_path.h"
+#include "host/synth/room_generator.h"
+#include "host/synth/sensor_model.h"
+
+namespace semfuse::host::synth {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// ScanNet's depth camera at 640x480, scaled to the requested size; pixel
+// centres on integers, so the image centre is at (w - 1) / 2.
+engine::PinholeIntrinsics scannet_like_intrinsics(uint32_t width, uint32_t height) {
+  const float s = static_cast<float>(width) / 640.0f;
+  return {577.87f * s, 577.87f * s, 0.5f * (width - 1.0f), 0.5f * (height - 1.0f)};
+}
+
+Eigen::Matrix4f intrinsic_matrix(const engine::PinholeIntrinsics& k) {
+  Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
+  m(0, 0) = k.fx;
+  m(1, 1) = k.fy;
+  m(0, 2) = k.cx;
+  m(1, 2) = k.cy;
+  return m;
+}
+
+// The label map: every raw category the generator uses, ids 1, 2, ...
+ScanNetLabelMap synth_label_map(const SynthRoom& room) {
+  std::map<std::string, uint32_t> vertex_counts;
+  for (size_t v = 0; v < room.mesh.instances.size(); ++v) {
+    ++vertex_counts[room.objects[room.mesh.instances[v] - 1].raw_category];
+  }
+  std::vector<LabelMapEntry> entries;
+  uint32_t id = 1;
+  for (const RawCategory& c : raw_categories()) {
+    LabelMapEntry e;
+    e.id = id++;
+    e.raw_category = c.name;
+    e.category = c.name;
+    e.count = vertex_counts.count(c.name) ? vertex_counts[c.name] : 0;
+    e.nyu40id = c.nyu40_id;
+    entries.push_back(std::move(e));
+  }
+  return ScanNetLabelMap(std::move(entries));
+}
+
+void write_ground_truth(const fs::path& dir, const std::string& name, const SynthRoom& room,
+                        const ScanNetLabelMap& label_map) {
+  const ScanNetGroundTruthFiles files = scannet_ground_truth_paths(dir, name);
+  const engine::TriangleMesh& m = room.mesh.mesh;
+  ScanNetMesh mesh;
+  mesh.positions = m.positions;
+  mesh.indices = m.indices;
+  mesh.colors.reserve(m.vertex_count() * 4);
+  for (size_t v = 0; v < m.vertex_count(); ++v) {
+    mesh.colors.insert(mesh.colors.end(), {m.colors[3 * v], m.colors[3 * v + 1], m.colors[3 * v + 2], 255});
+  }
+  write_scannet_mesh_ply(files.mesh, mesh);
+  write_scannet_labels_ply(files.labels_mesh, mesh, room.mesh.labels);
+
+  ScanNetSegmentation segs = ScanNetSegmentation::for_scene(name);
+  segs.seg_indices = room.mesh.segments;
+  write_scannet_segs_json(files.segs, segs);
+
+  // One segment group per object, holding the segments of its vertices.
+  std::vector<std::set<uint32_t>> object_segments(room.objects.size());
+  for (size_t v = 0; v < room.mesh.segments.size(); ++v) {
+    object_segments[room.mesh.instances[v] - 1].insert(room.mesh.segments[v]);
+  }
+  ScanNetAggregation aggregation = ScanNetAggregation::for_scene(name);
+  for (const SynthObject& o : room.objects) {
+    ScanNetSegGroup g;
+    g.id = o.object_id;
+    g.object_id = o.object_id;
+    g.segments.assign(object_segments[o.object_id].begin(), object_segments[o.object_id].end());
+    g.label = o.raw_category;
+    aggregation.seg_groups.push_back(std::move(g));
+  }
+  write_scannet_aggregation_json(files.aggregation, aggregation);
+  write_scannet_label_map(files.label_map, label_map);
+}
+
+void write_png(const fs::path& path, const cv::Mat& image) {
+  if (!cv::imwrite(path.string(), image)) throw std::runtime_error(path.string() + ": cannot write the image");
+}
+
+}  // namespace
+
+SynthSummary write_synthetic_scan(engine::vk::Context& context, const SynthOptions& options) {
+  if (options.frames < 1) throw std::invalid_argument("synth: --frames must be at least 1");
+  if (options.width < 16 || options.height < 16 || options.width > 4096 || options.height > 4096) {
+    throw std::invalid_argument("synth: --size must be between 16x16 and 4096x4096");
+  }
+  if (options.name.empty() || options.name.find('/') != std::string::npos) {
+    throw std::invalid_argument("synth: --name must be a plain folder name");
+  }
+  const fs::path scene_dir = options.out_dir / options.name;
+  const fs::path partial = options.out_dir / (options.name + ".partial");
+  if (fs::exists(scene_dir) && !options.overwrite) {
+    throw std::runtime_error(scene_dir.string() + " already exists (use --force to replace it)");
+  }
+  fs::remove_all(partial);
+  fs::create_directories(partial / "label-filt");
+  fs::create_directories(partial / "instance-filt");
+  // Whatever happens below, a half-written scan never stays behind.
+  struct RemoveOnFailure {
+    fs::path path;
+    bool keep = false;
+    ~RemoveOnFailure() {
+      std::error_code ec;
+      if (!keep) fs::remove_all(path, ec);
+    }
+  } cleanup{partial};
+
+  RoomOptions room_options;
+  room_options.max_edge = options.max_edge;
+  const SynthRoom room = generate_room(options.seed, room_options);
+  const ScanNetLabelMap label_map = synth_label_map(room);
+  write_ground_truth(partial, options.name, room, label_map);
+
+  // ScanNet label id per object, for the label-filt images.
+  std::vector<uint16_t> object_label_id(room.objects.size() + 1, 0);
+  for (const LabelMapEntry& e : label_map.entries()) {
+    for (const SynthObject& o : room.objects) {
+      if (o.raw_category == e.raw_category) object_label_id[o.object_id + 1] = static_cast<uint16_t>(e.id);
+    }
+  }
+
+  const engine::PinholeIntrinsics k = scannet_like_intrinsics(options.width, options.height);
+  SensHeader header;
+  header.sensor_name = "semfuse synth";
+  header.color_intrinsic = intrinsic_matrix(k);
+  header.depth_intrinsic = intrinsic_matrix(k);
+  header.color_compression = SensColorCompression::jpeg;
+  header.depth_compression = SensDepthCompression::zlib;
+  header.color_width = header.depth_width = options.width;
+  header.color_height = header.depth_height = options.height;
+  header.depth_shift = 1000.0f;
+  SensWriter sens(partial / (options.name + ".sens"), header, options.jpeg_quality);
+
+  const auto& m = room.mesh;
+  engine::LabelledMeshView view_mesh;
+  view_mesh.positions = m.mesh.positions;
+  view_mesh.colors = m.mesh.colors;
+  view_mesh.labels = m.labels;
+  view_mesh.instances = m.instances;
+  view_mesh.indices = m.mesh.indices;
+  const engine::RenderMesh gpu_mesh(context, view_mesh);
+  engine::MeshRenderer renderer(context, options.width, options.height);
+
+  const std::vector<Eigen::Matrix4d> poses = handheld_path(room, options.frames, options.seed ^ 0x7261636B);
+  DepthSensorModel depth_model;
+  depth_model.enabled = options.sensor_noise;
+  depth_model.baseline_focal = 0.075f * k.fx;
+  engine::RenderedView view;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    if (options.interrupted && options.interrupted()) throw std::runtime_error("synth: interrupted");
+    engine::RenderCamera camera;
+    camera.width = options.width;
+    camera.height = options.height;
+    camera.intrinsics = k;
+    camera.camera_to_world = poses[i];
+    camera.near_m = 0.05f;
+    camera.far_m = 20.0f;
+    renderer.render(gpu_mesh, camera, view);
+
+    CleanView clean;
+    clean.width = view.width;
+    clean.height = view.height;
+    clean.depth = view.depth.data();
+    clean.albedo = view.rgba.data();
+    clean.instances = view.instance.data();
+    clean.intrinsics = k;
+    clean.camera_to_world = poses[i];
+    // One random stream per frame: frames do not depend on each other.
+    Random rng(options.seed * 0x9E3779B97F4A7C15ull + i * 0xBF58476D1CE4E5B9ull + 1);
+    const std::vector<uint16_t> depth = simulate_depth(clean, depth_model, rng);
+    const std::vector<uint8_t> rgb = simulate_color(clean, room, options.sensor_noise, rng);
+    sens.add_frame(rgb, depth, poses[i], i * 33333, i * 33333);
+
+    cv::Mat labels(static_cast<int>(view.height), static_cast<int>(view.width), CV_16UC1);
+    cv::Mat instances(static_cast<int>(view.height), static_cast<int>(view.width), CV_8UC1);
+    uint16_t* label_pixels = labels.ptr<uint16_t>();  // fresh Mats are continuous
+    uint8_t* instance_pixels = instances.ptr<uint8_t>();
+    for (size_t p = 0; p < view.pixel_count(); ++p) {
+      const uint16_t inst = view.instance[p];
+      label_pixels[p] = inst <= room.objects.size() ? object_label_id[inst] : 0;
+      instance_pixels[p] = static_cast<uint8_t>(std::min<uint16_t>(inst, 255));
+    }
+    write_png(partial / "label-filt" / (std::to_string(i) + ".png"), labels);
+    write_png(partial / "instance-filt" / (std::to_string(i) + ".png"), instances);
+    if (options.progress) options.progress(i + 1, poses.size());
+  }
+  sens.finish();
+
+  if (fs::exists(scene_dir)) fs::remove_all(scene_dir);
+  fs::rename(partial, scene_dir);
+  cleanup.keep = true;
+
+  SynthSummary summary;
+  summary.scene_dir = scene_dir;
+  summary.frames = poses.size();
+  summary.objects = room.objects.size();
+  summary.vertices = m.mesh.vertex_count();
+  summary.triangles = m.mesh.triangle_count();
+  return summary;
+}
+
+}  // namespace semfuse::host::synth
