@@ -15,6 +15,14 @@ struct TriangleMesh {
   std::vector<uint8_t> colors;   // 3 per vertex, RGB
   std::vector<uint32_t> indices; // 3 per triangle, counter-clockwise seen from free space
 
+  // Semantic meshes only (empty otherwise): the fused class confidences
+  // C(v) of each vertex, `class_count` per vertex in the run's class order
+  // (host::ClassSet), and the fused reliability weight W(v) per vertex
+  // (seed 002, eq. 1-4 and 6).
+  uint32_t class_count = 0;
+  std::vector<float> class_confidences;
+  std::vector<float> reliability;
+
   size_t vertex_count() const { return positions.size() / 3; }
   size_t triangle_count() const { return indices.size() / 3; }
 };

@@ -65,7 +65,7 @@ std::vector<Matrix4d> handheld_path(const SynthRoom& room, int frames, uint64_t 
   const double direction = rng.chance(0.5) ? 1.0 : -1.0;
   const double start = rng.uniform(0.0, 2.0 * kPi);
   // Frequencies are in cycles per scan.
-  const Wobble radius(rng, 0.12, 1.5 * loops), height(rng, 0.12, 2.0 * loops), pan(rng, 0.45, 3.0 * loops),
+  const Wobble radius(rng, 0.12, 1.5 * loops), height(rng, 0.12, 2.0 * loops), pan(rng, 1.1, 3.0 * loops),
       tilt(rng, 0.25, 2.5 * loops);
   // Hand shake at 1-3 Hz for a 30 Hz camera: a few millimetres and a fraction
   // of a degree.
@@ -79,10 +79,11 @@ std::vector<Matrix4d> handheld_path(const SynthRoom& room, int frames, uint64_t 
     const double r = 0.24 + radius(t);
     Vector3d eye(centre.x() + r * size.x() * std::cos(angle), centre.y() + r * size.y() * std::sin(angle),
                  std::min(1.4 + height(t), size.z() - 0.4));
-    // Look across the middle at the far side, panning over walls and furniture.
-    const double look = angle + kPi + pan(t);
-    Vector3d target(centre.x() + 0.3 * size.x() * std::cos(look), centre.y() + 0.3 * size.y() * std::sin(look),
-                    0.8 + tilt(t));
+    // Look out at the nearer walls and the furniture along them (1.5-3 m
+    // away, as someone scanning a room does), panning well to either side
+    // so the middle of the room is seen too.
+    const double look = angle + pan(t);
+    Vector3d target(eye.x() + 2.0 * std::cos(look), eye.y() + 2.0 * std::sin(look), 0.7 + tilt(t));
     // Keep clear of tall furniture by stepping towards the middle.
     for (int k = 0; k < 30 && inside_obstacle(room, eye, 0.4); ++k) {
       eye.x() = centre.x() + 0.9 * (eye.x() - centre.x());
