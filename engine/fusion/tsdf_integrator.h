@@ -52,6 +52,11 @@ class TsdfIntegrator {
   uint32_t collect_garbage();
 
   const TsdfParams& params() const { return params_; }
+  // The last integrated frame as the device holds it, for passes that run
+  // after integrate() on the same frame (semantic fusion): its constants
+  // (shaders/common/frame.glsl) and depth image.
+  const vk::Buffer& frame_constants() const { return frame_params_; }
+  const vk::Buffer& depth_image() const { return depth_.device(); }
   uint32_t frames_integrated() const { return frames_; }
 
  private:

@@ -73,7 +73,8 @@ struct SlotRecord {
   uint32_t live;
   uint32_t candidate_epoch;
   uint32_t surface_epoch;
-  uint32_t pad0, pad1;
+  uint32_t generation;  // unique per slot assignment (MapCounters::assignments); 0 = never assigned
+  uint32_t pad1;
 };
 static_assert(sizeof(SlotRecord) == 32);
 
@@ -92,7 +93,8 @@ struct MapCounters {
   uint32_t integrate_args[3];
   uint32_t collect_args[3];   // one workgroup per collection candidate
   uint32_t release_args[3];   // one invocation per collection candidate
+  uint32_t assignments;       // slot assignments ever made; persists (the last generation handed out)
 };
-static_assert(sizeof(MapCounters) == 88);
+static_assert(sizeof(MapCounters) == 92);
 
 }  // namespace semfuse::engine

@@ -20,6 +20,7 @@ layout(std430, set = 0, binding = MAP_COUNTERS_BINDING) coherent buffer MapCount
   uint integrate_args[3];
   uint collect_args[3];  // one workgroup per collection candidate
   uint release_args[3];  // one invocation per collection candidate
+  uint assignments;      // slot assignments ever made (the last generation handed out)
 } counters;
 
 // Per-slot record (engine/map/map_types.h: SlotRecord).
@@ -28,7 +29,8 @@ struct SlotRecord {
   uint live;
   uint candidate_epoch;  // the collection epoch that last listed this slot
   uint surface_epoch;    // the collection epoch that found surface in it
-  uint pad0, pad1;
+  uint generation;        // unique per slot assignment; 0 = never assigned
+  uint pad1;
 };
 
 #endif  // MAP_STATE_GLSL

@@ -31,5 +31,8 @@ void main() {
   uint e = pending[pc.first + i];
   uint slot = free_slots[uint(free_top) - 1u - i];
   hash_entries[e].slot = slot;
-  slots[slot] = SlotRecord(unpack_block_key(hash_entries[e].key), 1u, 0u, 0u, 0u, 0u);
+  // A fresh generation tells stages that keep their own per-block state
+  // (semantic fusion) that the slot holds a new block.
+  uint generation = atomicAdd(counters.assignments, 1u) + 1u;
+  slots[slot] = SlotRecord(unpack_block_key(hash_entries[e].key), 1u, 0u, 0u, generation, 0u);
 }

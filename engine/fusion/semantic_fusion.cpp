@@ -1,0 +1,206 @@
+#include "engine/fusion/semantic_fusion.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
+#include "engine/vk/context.h"
+
+namespace semfuse::engine {
+namespace {
+
+using vk::BindingDesc;
+using vk::BindingKind;
+
+const BindingDesc kStorage{BindingKind::Storage, 1};
+const BindingDesc kUniform{BindingKind::Uniform, 1};
+const BindingDesc kSemanticPages{BindingKind::Storage, kMaxSemanticPages};
+
+// Quad offsets in a block (shaders/common/semantic_pool.glsl).
+constexpr uint32_t kWeightFieldQuads = 128;
+constexpr uint32_t kWOther = 1, kWLayout = 129, kCount = 257, kClasses = 385;
+
+uint32_t class_pairs(uint32_t classes) { return (classes + 1) / 2; }
+uint32_t pixel_words(uint32_t classes) { return 1 + (classes + 3) / 4; }
+
+uint32_t unorm8(float v) { return static_cast<uint32_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
+uint32_t unorm16(float v) { return static_cast<uint32_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 65535.0f)); }
+
+struct CountPush {
+  uint32_t count;
+};
+
+}  // namespace
+
+void SemanticParams::validate() const {
+  if (class_count < 1 || class_count > kMaxSemanticClasses) {
+    throw std::invalid_argument("semantic fusion: class count " + std::to_string(class_count) + " outside 1 .. " +
+                                std::to_string(kMaxSemanticClasses));
+  }
+  for (const int32_t c : {layout_class_a, layout_class_b}) {
+    if (c < -1 || c >= static_cast<int32_t>(class_count)) {
+      throw std::invalid_argument("semantic fusion: layout class " + std::to_string(c) + " outside the class set");
+    }
+  }
+}
+
+std::vector<uint32_t> quantize_semantic_pixels(const SemanticFrame& frame, uint32_t class_count) {
+  if (frame.confidences == nullptr || frame.depth_weight == nullptr) {
+    throw std::invalid_argument("semantic frame without confidences or depth weights");
+  }
+  const size_t pixels = static_cast<size_t>(frame.width) * frame.height;
+  const uint32_t words = pixel_words(class_count);
+  std::vector<uint32_t> out(pixels * words, 0);
+  for (size_t p = 0; p < pixels; ++p) {
+    const float wd = frame.depth_weight[p];
+    const float wb = frame.boundary_weight ? frame.boundary_weight[p] : 1.0f;
+    uint32_t* record = &out[p * words];
+    record[0] = unorm16(wd) | (unorm16(wd * wb) << 16);
+    const float* c = frame.confidences + p * class_count;
+    for (uint32_t k = 0; k < class_count; ++k) record[1 + k / 4] |= unorm8(c[k]) << (8 * (k % 4));
+  }
+  return out;
+}
+
+SemanticPixel dequantize_semantic_pixel(const std::vector<uint32_t>& records, uint32_t class_count, size_t pixel) {
+  const uint32_t words = pixel_words(class_count);
+  const uint32_t* record = &records.at(pixel * words);
+  SemanticPixel out;
+  out.other_weight = static_cast<float>(record[0] & 0xFFFF) * (1.0f / 65535.0f);
+  out.layout_weight = static_cast<float>(record[0] >> 16) * (1.0f / 65535.0f);
+  out.confidences.resize(class_count);
+  for (uint32_t k = 0; k < class_count; ++k) {
+    out.confidences[k] = static_cast<float>((record[1 + k / 4] >> (8 * (k % 4))) & 0xFF) * (1.0f / 255.0f);
+  }
+  return out;
+}
+
+SemanticFusion::SemanticFusion(vk::Context& context, SparseVolume& volume, const SemanticParams& params)
+    : context_(context), volume_(volume), params_(params), recorder_(context) {
+  params_.validate();
+  block_bytes_ = (kClasses + kWeightFieldQuads * class_pairs(params_.class_count)) * 16;
+  const uint64_t page_bytes = std::min<uint64_t>({context.limits().max_storage_buffer_range,
+                                                  context.limits().max_memory_allocation_size, 1ull << 30});
+  blocks_per_page_ = static_cast<uint32_t>(page_bytes / block_bytes_);
+  if (blocks_per_page_ == 0) throw std::runtime_error("semantic fusion: one block's state exceeds a buffer binding");
+  ensure_capacity();
+}
+
+std::vector<vk::SpecializationConstant> SemanticFusion::pool_constants() const {
+  return {{3, params_.class_count}, {4, blocks_per_page_}, {5, page_count()}};
+}
+
+void SemanticFusion::ensure_capacity() {
+  const uint32_t needed = volume_.block_capacity();
+  if (needed <= capacity_) return;
+  // Like the voxel pool: fill the last page up to its full size, then start
+  // new pages. Fresh memory is zeroed, so its headers match no generation.
+  vk::CommandRecorder rec(context_, 0);
+  rec.begin();
+  while (capacity_ < needed) {
+    const uint32_t in_last = capacity_ % blocks_per_page_;
+    const bool last_is_partial = !pages_.empty() && in_last != 0;
+    if (!last_is_partial && pages_.size() == kMaxSemanticPages) {
+      throw std::runtime_error("semantic fusion: the block pool's " + std::to_string(needed) + " blocks need more than " +
+                               std::to_string(kMaxSemanticPages) + " pages of " + std::to_string(blocks_per_page_) +
+                               " blocks of semantic state (" + std::to_string(params_.class_count) +
+                               " classes); use a larger voxel size or fewer classes");
+    }
+    const uint32_t page_start = last_is_partial ? capacity_ - in_last : capacity_;
+    const uint32_t blocks = std::min(blocks_per_page_, needed - page_start);
+    vk::Buffer page(context_, uint64_t(blocks) * block_bytes_, vk::MemoryUse::Device,
+                    "semantic page " + std::to_string(page_start / blocks_per_page_));
+    rec.fill(page, 0);
+    if (last_is_partial) {
+      rec.barrier();
+      rec.copy(pages_.back(), 0, page, 0, uint64_t(in_last) * block_bytes_);
+      rec.barrier();
+      rec.submit_and_wait();  // the old page must outlive the copy
+      rec.begin();
+      pages_.back() = std::move(page);
+    } else {
+      pages_.push_back(std::move(page));
+    }
+    capacity_ = page_start + blocks;
+  }
+  rec.barrier();
+  rec.submit_and_wait();
+  for (uint32_t i = 0; i < kMaxSemanticPages; ++i) page_ranges_[i] = pages_[i < pages_.size() ? i : 0].whole();
+}
+
+void SemanticFusion::build_pipeline() {
+  if (pipeline_page_count_ == page_count()) return;
+  std::vector<vk::SpecializationConstant> constants = pool_constants();
+  constants.push_back({6, params_.layout_class_a < 0 ? 0xFFFFFFFFu : uint32_t(params_.layout_class_a)});
+  constants.push_back({7, params_.layout_class_b < 0 ? 0xFFFFFFFFu : uint32_t(params_.layout_class_b)});
+  integrate_ = vk::ComputePipeline(
+      context_, {"fusion/integrate_semantics",
+                 {kStorage, kStorage, kSemanticPages, kUniform, kStorage, kStorage, kStorage, kStorage},
+                 sizeof(CountPush), constants});
+  pipeline_page_count_ = page_count();
+}
+
+double SemanticFusion::integrate(const SemanticFrame& frame, const TsdfIntegrator& integrator,
+                                 uint32_t touched_blocks) {
+  ensure_capacity();
+  build_pipeline();
+  const std::vector<uint32_t> records = quantize_semantic_pixels(frame, params_.class_count);
+  const VkDeviceSize bytes = records.size() * sizeof(uint32_t);
+  if (!pixels_.device().valid() || pixels_.size() < bytes) {
+    pixels_ = vk::StagedBuffer(context_, bytes, "semantic pixels");
+  }
+  std::memcpy(pixels_.host_data(), records.data(), bytes);
+  if (touched_blocks == 0) return 0.0;
+
+  std::vector<vk::BufferRange> buffers = {volume_.hash_table().whole(), volume_.counters().whole()};
+  buffers.insert(buffers.end(), page_ranges_.begin(), page_ranges_.end());
+  buffers.insert(buffers.end(), {integrator.frame_constants().whole(), integrator.depth_image().whole(),
+                                 pixels_.device().whole(), volume_.touched_entries().whole(),
+                                 volume_.slot_records().whole()});
+  recorder_.begin();
+  recorder_.mark("semantic upload");
+  pixels_.record_upload(recorder_, bytes);
+  recorder_.mark("semantics");
+  recorder_.dispatch(integrate_, buffers, CountPush{touched_blocks}, vk::grid_for(context_, touched_blocks, 1));
+  recorder_.barrier();
+  recorder_.submit_and_wait();
+  double ms = 0.0;
+  for (const auto& s : recorder_.stage_times()) ms += s.milliseconds;
+  return ms;
+}
+
+std::vector<SemanticBlock> SemanticFusion::download_blocks() const {
+  const auto slots = volume_.download_block_slots();
+  std::vector<SlotRecord> records(volume_.block_capacity());
+  vk::download(context_, volume_.slot_records(), records.data(), records.size() * sizeof(SlotRecord), 0);
+  const uint32_t classes = params_.class_count;
+  std::vector<SemanticBlock> out;
+  std::vector<uint32_t> words(block_bytes_ / 4);
+  for (const auto& [coord, slot] : slots) {
+    vk::download(context_, pages_[slot / blocks_per_page_], words.data(), block_bytes_,
+                 uint64_t(slot % blocks_per_page_) * block_bytes_);
+    SemanticBlock b;
+    b.coord = coord;
+    b.confidences.assign(kBlockVoxels * classes, 0.0f);
+    b.other_weight.assign(kBlockVoxels, 0.0f);
+    b.layout_weight.assign(kBlockVoxels, 0.0f);
+    b.observations.assign(kBlockVoxels, 0.0f);
+    if (words[0] == records[slot].generation) {
+      for (uint32_t v = 0; v < kBlockVoxels; ++v) {
+        std::memcpy(&b.other_weight[v], &words[4 * kWOther + v], 4);
+        std::memcpy(&b.layout_weight[v], &words[4 * kWLayout + v], 4);
+        std::memcpy(&b.observations[v], &words[4 * kCount + v], 4);
+        for (uint32_t c = 0; c < classes; ++c) {
+          const uint32_t word = words[4 * (kClasses + kWeightFieldQuads * (c / 2)) + v];
+          b.confidences[v * classes + c] = static_cast<float>((word >> (16 * (c % 2))) & 0xFFFF) * (1.0f / 65535.0f);
+        }
+      }
+    }
+    out.push_back(std::move(b));
+  }
+  return out;
+}
+
+}  // namespace semfuse::engine

@@ -1,0 +1,110 @@
+#pragma once
+// Semantic fusion into a SparseVolume (seed 002, eq. 1-4): each voxel keeps
+// a confidence per class of the run's class set, fused as a running average
+// weighted by each pixel's reliability W_F = W^D(depth) * W^B, where W^B (the
+// depth-edge term) applies only to the layout classes (wall, floor). So a
+// voxel needs its C confidences and just two weights, W for the layout
+// classes and W for the others, plus its observation count (for the mean
+// reliability the CRF uses).
+//
+// State lives beside the voxel pool, in its own pages indexed by block
+// slot: 16-bit fixed-point confidences (steps of 1.5e-5) and three floats,
+// 12 + 4 * ceil(C / 2) bytes per voxel (52 for 20 classes) plus a 16-byte
+// header per block; bytes_per_voxel() gives the exact figure. Inputs arrive quantised: the
+// confidences to 8 bits, the two pixel weights to 16 bits
+// (quantize_semantic_pixels, which the CPU reference shares).
+//
+// Runs after TsdfIntegrator::integrate() on the same frame, in a submission
+// of its own, over the blocks that frame touched, reading the integrator's
+// frame constants and depth image.
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "engine/fusion/tsdf_integrator.h"
+#include "engine/map/sparse_volume.h"
+#include "engine/vk/commands.h"
+#include "engine/vk/pipeline.h"
+#include "engine/vk/staged_buffer.h"
+
+namespace semfuse::engine {
+
+constexpr uint32_t kMaxSemanticClasses = 64;
+constexpr uint32_t kMaxSemanticPages = 8;
+
+struct SemanticParams {
+  uint32_t class_count = 20;
+  // Positions of wall and floor in the class set, -1 where absent: their
+  // confidences take the boundary-weighted reliability.
+  int32_t layout_class_a = -1;
+  int32_t layout_class_b = -1;
+  void validate() const;
+};
+
+// One frame's semantic input at depth resolution, pixel-major.
+struct SemanticFrame {
+  uint32_t width = 0, height = 0;
+  const float* confidences = nullptr;     // width * height * class_count, each in [0, 1]
+  const float* depth_weight = nullptr;    // W^D per pixel, [0, 1]
+  const float* boundary_weight = nullptr; // W^B per pixel, [0, 1]; nullptr: 1 everywhere
+};
+
+// The quantised pixel records the GPU reads (shaders/fusion/integrate_semantics.comp).
+std::vector<uint32_t> quantize_semantic_pixels(const SemanticFrame& frame, uint32_t class_count);
+// What a record holds, as the GPU will read it: the dequantised confidences
+// of pixel p, W^D and W^D * W^B.
+struct SemanticPixel {
+  std::vector<float> confidences;
+  float other_weight = 0, layout_weight = 0;
+};
+SemanticPixel dequantize_semantic_pixel(const std::vector<uint32_t>& records, uint32_t class_count, size_t pixel);
+
+// A block's semantic state on the host (tests, exporters).
+struct SemanticBlock {
+  BlockCoord coord;
+  std::vector<float> confidences;   // kBlockVoxels * class_count, voxel-major
+  std::vector<float> other_weight;  // kBlockVoxels
+  std::vector<float> layout_weight;
+  std::vector<float> observations;
+};
+
+class SemanticFusion {
+ public:
+  SemanticFusion(vk::Context& context, SparseVolume& volume, const SemanticParams& params);
+
+  // Fuses the frame's semantics into the `touched_blocks` blocks the
+  // integrator's last frame listed (FrameIntegrationStats::touched_blocks).
+  // Returns the device time of the pass in milliseconds.
+  double integrate(const SemanticFrame& frame, const TsdfIntegrator& integrator, uint32_t touched_blocks);
+
+  const SemanticParams& params() const { return params_; }
+  uint32_t bytes_per_block() const { return block_bytes_; }
+  double bytes_per_voxel() const { return static_cast<double>(block_bytes_) / kBlockVoxels; }
+  uint32_t page_count() const { return static_cast<uint32_t>(pages_.size()); }
+  const std::array<vk::BufferRange, kMaxSemanticPages>& page_ranges() const { return page_ranges_; }
+  // Specialisation constants 3..5 of shaders/common/semantic_pool.glsl.
+  std::vector<vk::SpecializationConstant> pool_constants() const;
+
+  // Every live block's state (blocks whose state is stale read as zero).
+  std::vector<SemanticBlock> download_blocks() const;
+
+ private:
+  void ensure_capacity();
+  void build_pipeline();
+
+  vk::Context& context_;
+  SparseVolume& volume_;
+  SemanticParams params_;
+  uint32_t block_bytes_ = 0;
+  uint32_t blocks_per_page_ = 0;
+  uint32_t capacity_ = 0;  // blocks the pages hold
+  std::vector<vk::Buffer> pages_;
+  std::array<vk::BufferRange, kMaxSemanticPages> page_ranges_{};
+  uint32_t pipeline_page_count_ = 0;
+  vk::ComputePipeline integrate_;
+  vk::StagedBuffer pixels_;
+  vk::CommandRecorder recorder_;
+};
+
+}  // namespace semfuse::engine

@@ -1,0 +1,76 @@
+// Per-voxel semantic state (engine/fusion/semantic_fusion.h), in pages of
+// blocks indexed by the block's pool slot, like the voxel pool. A block:
+//   quad 0                 header: x = the slot generation the state belongs to
+//   quads 1 .. 128         W_other: summed reliability weight of the other classes (float)
+//   quads 129 .. 256       W_layout: the same for the layout classes, wall and floor (float)
+//   quads 257 .. 384       n: observations (float)
+//   quads 385 + 128 j ..   classes 2j (low half) and 2j+1 (high half) as 16-bit
+//                          fixed point confidences, j = 0 .. ceil(C / 2) - 1
+// each field in local voxel order (x fastest), quads of 4 voxels along x.
+// Only two weights are needed: the reliability W_F = W^D * W^B differs from
+// W^D only for the layout classes (seed 002, eq. 2-4).
+//
+// Before including, define SEMANTIC_PAGES_BINDING. Specialisation constants:
+// 3 = class count, 4 = blocks per page, 5 = page count.
+
+#ifndef SEMANTIC_POOL_GLSL
+#define SEMANTIC_POOL_GLSL
+
+const uint MAX_SEMANTIC_PAGES = 8u;
+layout(constant_id = 3) const uint CLASS_COUNT = 20u;
+layout(constant_id = 4) const uint SEMANTIC_BLOCKS_PER_PAGE = 1024u;
+layout(constant_id = 5) const uint SEMANTIC_PAGE_COUNT = 1u;
+const uint CLASS_PAIRS = (CLASS_COUNT + 1u) / 2u;
+const uint SEM_HEADER = 0u;
+const uint SEM_W_OTHER = 1u;
+const uint SEM_W_LAYOUT = 129u;
+const uint SEM_COUNT = 257u;
+const uint SEM_CLASSES = 385u;
+const uint SEMANTIC_BLOCK_QUADS = SEM_CLASSES + 128u * CLASS_PAIRS;
+
+#ifdef SEMANTIC_POOL_READONLY
+#define SEMANTIC_POOL_ACCESS readonly
+#else
+#define SEMANTIC_POOL_ACCESS
+#endif
+
+layout(std430, set = 0, binding = SEMANTIC_PAGES_BINDING) SEMANTIC_POOL_ACCESS buffer SemanticPages {
+  uvec4 quads[];
+} semantic_pages[MAX_SEMANTIC_PAGES];
+
+uint semantic_quad_index(uint slot, uint quad) {
+  return (slot % SEMANTIC_BLOCKS_PER_PAGE) * SEMANTIC_BLOCK_QUADS + quad;
+}
+
+// The page by a chain of constant indices cut at the page count (see
+// voxel_pool.glsl for why).
+#define SEMANTIC_PAGE_CHAIN(statement_for_page)                             \
+  uint page = slot / SEMANTIC_BLOCKS_PER_PAGE;                              \
+  if (SEMANTIC_PAGE_COUNT == 1u || page == 0u) { statement_for_page(0) }    \
+  else if (SEMANTIC_PAGE_COUNT > 1u && page == 1u) { statement_for_page(1) } \
+  else if (SEMANTIC_PAGE_COUNT > 2u && page == 2u) { statement_for_page(2) } \
+  else if (SEMANTIC_PAGE_COUNT > 3u && page == 3u) { statement_for_page(3) } \
+  else if (SEMANTIC_PAGE_COUNT > 4u && page == 4u) { statement_for_page(4) } \
+  else if (SEMANTIC_PAGE_COUNT > 5u && page == 5u) { statement_for_page(5) } \
+  else if (SEMANTIC_PAGE_COUNT > 6u && page == 6u) { statement_for_page(6) } \
+  else if (SEMANTIC_PAGE_COUNT > 7u) { statement_for_page(7) }
+
+uvec4 load_semantic_quad(uint slot, uint quad) {
+  uint i = semantic_quad_index(slot, quad);
+  uvec4 value = uvec4(0u);
+#define LOAD_SEM(k) value = semantic_pages[k].quads[i];
+  SEMANTIC_PAGE_CHAIN(LOAD_SEM)
+#undef LOAD_SEM
+  return value;
+}
+
+#ifndef SEMANTIC_POOL_READONLY
+void store_semantic_quad(uint slot, uint quad, uvec4 value) {
+  uint i = semantic_quad_index(slot, quad);
+#define STORE_SEM(k) semantic_pages[k].quads[i] = value;
+  SEMANTIC_PAGE_CHAIN(STORE_SEM)
+#undef STORE_SEM
+}
+#endif
+
+#endif  // SEMANTIC_POOL_GLSL

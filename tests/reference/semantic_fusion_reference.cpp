@@ -1,0 +1,77 @@
+#include "tests/reference/semantic_fusion_reference.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace semfuse::reference {
+namespace {
+
+using Vec3 = std::array<float, 3>;
+
+Vec3 transform_point(const float m[12], const Vec3& p) {
+  Vec3 out;
+  for (int r = 0; r < 3; ++r) out[r] = m[r * 4 + 0] * p[0] + m[r * 4 + 1] * p[1] + m[r * 4 + 2] * p[2] + m[r * 4 + 3];
+  return out;
+}
+
+}  // namespace
+
+SemanticFusionReference::SemanticFusionReference(const engine::TsdfParams& tsdf, const engine::SemanticParams& params)
+    : tsdf_(tsdf), params_(params) {}
+
+void SemanticFusionReference::integrate(const engine::FusionFrame& frame, const std::vector<uint32_t>& pixel_records,
+                                        const TsdfFusionReference& geometry) {
+  const engine::GpuFrameParams p = engine::make_frame_params(frame, tsdf_, 0, 0);
+  const uint32_t classes = params_.class_count;
+  const auto is_layout = [&](uint32_t c) {
+    return static_cast<int32_t>(c) == params_.layout_class_a || static_cast<int32_t>(c) == params_.layout_class_b;
+  };
+  // Follow the geometry's block set: what it freed is gone here too.
+  for (auto it = blocks_.begin(); it != blocks_.end();) {
+    it = geometry.volume().blocks.count(it->first) ? std::next(it) : blocks_.erase(it);
+  }
+  for (const BlockCoord& b : geometry.last_touched()) {
+    if (!geometry.volume().blocks.count(b)) continue;  // freed by this frame's collection
+    auto [it, inserted] = blocks_.try_emplace(b);
+    if (inserted) it->second.assign(kBlockVoxels, SemanticVoxel{std::vector<uint16_t>(classes, 0), 0, 0, 0});
+    SemanticBlockState& block = it->second;
+    for (int z = 0; z < kBlockSide; ++z) {
+      for (int y = 0; y < kBlockSide; ++y) {
+        for (int x = 0; x < kBlockSide; ++x) {
+          // The voxel's pixel, exactly as the TSDF reference projects it.
+          const int g[3] = {b.x * kBlockSide + x, b.y * kBlockSide + y, b.z * kBlockSide + z};
+          const Vec3 pw = {static_cast<float>(g[0]) * p.voxel_size, static_cast<float>(g[1]) * p.voxel_size,
+                           static_cast<float>(g[2]) * p.voxel_size};
+          const Vec3 c = transform_point(p.world_to_camera, pw);
+          if (c[2] <= 0.0f) continue;
+          const float inv_z = 1.0f / c[2];
+          const float ur = std::floor(p.fx * (c[0] * inv_z) + p.cx + 0.5f);
+          const float vr = std::floor(p.fy * (c[1] * inv_z) + p.cy + 0.5f);
+          if (ur < 0.0f || vr < 0.0f || ur >= static_cast<float>(p.width) || vr >= static_cast<float>(p.height)) continue;
+          const size_t pixel = static_cast<size_t>(vr) * p.width + static_cast<size_t>(ur);
+          const float d = static_cast<float>(frame.depth[pixel]) * p.depth_unit;
+          if (d < p.depth_min || d > p.depth_max) continue;
+          if (std::abs(d - c[2]) > p.truncation) continue;  // only the band around the surface
+
+          const engine::SemanticPixel in = engine::dequantize_semantic_pixel(pixel_records, classes, pixel);
+          SemanticVoxel& v = block[local_index(x, y, z)];
+          for (uint32_t m = 0; m < classes; ++m) {
+            const float w_old = is_layout(m) ? v.layout_weight : v.other_weight;
+            const float w = is_layout(m) ? in.layout_weight : in.other_weight;
+            const float denominator = w_old + w;
+            if (!(denominator > 0.0f)) continue;
+            const float old_c = static_cast<float>(v.confidences[m]) * (1.0f / 65535.0f);
+            const float blended = (w_old * old_c + w * in.confidences[m]) / std::max(denominator, 1e-30f);
+            v.confidences[m] = static_cast<uint16_t>(std::nearbyint(std::clamp(blended, 0.0f, 1.0f) * 65535.0f));
+          }
+          v.other_weight += in.other_weight;
+          v.layout_weight += in.layout_weight;
+          v.observations += 1.0f;
+        }
+      }
+    }
+  }
+}
+
+}  // namespace semfuse::reference

@@ -1,0 +1,223 @@
+// Semantic fusion on the GPU against its plain CPU twin (eq. 1-4 of seed
+// 002): after every frame, the same blocks with confidences within 1e-3 and
+// the same weights and observation counts.
+#include <gtest/gtest.h>
+
+#include <map>
+#include <random>
+#include <tuple>
+
+#include "engine/fusion/semantic_fusion.h"
+#include "engine/fusion/tsdf_integrator.h"
+#include "engine/map/sparse_volume.h"
+#include "tests/reference/analytic_scene.h"
+#include "tests/reference/rgbd_renderer.h"
+#include "tests/reference/semantic_fusion_reference.h"
+#include "tests/reference/tsdf_fusion_reference.h"
+#include "tests/support/gpu.h"
+
+namespace semfuse::test {
+namespace {
+
+using engine::SemanticParams;
+using engine::TsdfParams;
+
+struct Totals {
+  size_t compared_voxels = 0;
+  size_t observed_voxels = 0;
+  uint32_t freed_blocks = 0;
+};
+
+class SemanticFusion : public GpuTest {
+ protected:
+  Totals fuse_and_compare(const TsdfParams& tsdf, const SemanticParams& sem, int frames, double noise) {
+    const auto scene = reference::AnalyticScene::box_room();
+    const auto camera = reference::PinholeCamera::with_fov(160, 120, 60.0);
+    const auto poses = reference::handheld_trajectory(scene, frames, 11);
+    engine::SparseVolumeParams vp;
+    vp.voxel_size = tsdf.voxel_size;
+    engine::SparseVolume volume(ctx(), vp);
+    engine::TsdfIntegrator gpu_tsdf(ctx(), volume, tsdf);
+    engine::SemanticFusion gpu_sem(ctx(), volume, sem);
+    reference::TsdfFusionReference cpu_tsdf(tsdf);
+    reference::SemanticFusionReference cpu_sem(tsdf, sem);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+    reference::DepthNoise depth_noise;
+    if (noise > 0) depth_noise = reference::DepthNoise::kinect_like();
+    Totals totals;
+
+    for (int i = 0; i < frames; ++i) {
+      const reference::RgbdFrame r =
+          reference::render_rgbd(scene, camera, poses[i], depth_noise, reference::frame_seed(11, i), 1);
+      engine::FusionFrame f;
+      f.width = r.width;
+      f.height = r.height;
+      f.depth = r.depth_mm.data();
+      f.intrinsics = {float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy)};
+      f.camera_to_world = r.camera_to_world;
+      // Confidences peaked on a class tied to the object seen, with noise;
+      // random per-pixel reliabilities.
+      const size_t pixels = size_t(r.width) * r.height;
+      std::vector<float> conf(pixels * sem.class_count), wd(pixels), wb(pixels);
+      for (size_t p = 0; p < pixels; ++p) {
+        float sum = 0;
+        for (uint32_t c = 0; c < sem.class_count; ++c) sum += conf[p * sem.class_count + c] = 0.2f * unit(rng);
+        conf[p * sem.class_count + r.object_ids[p] % sem.class_count] += 1.0f;
+        sum += 1.0f;
+        for (uint32_t c = 0; c < sem.class_count; ++c) conf[p * sem.class_count + c] /= sum;
+        wd[p] = unit(rng) < 0.05f ? 0.0f : unit(rng);
+        wb[p] = unit(rng) < 0.8f ? 1.0f : unit(rng);
+      }
+      engine::SemanticFrame sf;
+      sf.width = r.width;
+      sf.height = r.height;
+      sf.confidences = conf.data();
+      sf.depth_weight = wd.data();
+      sf.boundary_weight = wb.data();
+
+      const auto stats = gpu_tsdf.integrate(f);
+      totals.freed_blocks += stats.freed_blocks;
+      gpu_sem.integrate(sf, gpu_tsdf, stats.touched_blocks);
+      cpu_tsdf.integrate(f);
+      cpu_sem.integrate(f, engine::quantize_semantic_pixels(sf, sem.class_count), cpu_tsdf);
+      compare(gpu_sem.download_blocks(), cpu_sem, sem.class_count, i, totals);
+      if (HasFailure()) break;
+    }
+    return totals;
+  }
+
+  void compare(const std::vector<engine::SemanticBlock>& gpu, const reference::SemanticFusionReference& cpu,
+               uint32_t classes, int frame, Totals& totals) {
+    ASSERT_EQ(gpu.size(), cpu.blocks().size()) << "block count after frame " << frame;
+    float worst_conf = 0, worst_weight = 0;
+    for (const auto& b : gpu) {
+      auto it = cpu.blocks().find({b.coord.x, b.coord.y, b.coord.z});
+      ASSERT_NE(it, cpu.blocks().end()) << "frame " << frame;
+      for (uint32_t v = 0; v < engine::kBlockVoxels; ++v) {
+        const reference::SemanticVoxel& c = it->second[v];
+        ASSERT_EQ(b.observations[v], c.observations) << "frame " << frame << " voxel " << v;
+        worst_weight = std::max({worst_weight, std::abs(b.other_weight[v] - c.other_weight),
+                                 std::abs(b.layout_weight[v] - c.layout_weight)});
+        for (uint32_t m = 0; m < classes; ++m) {
+          worst_conf = std::max(worst_conf, std::abs(b.confidences[v * classes + m] - c.confidences[m] / 65535.0f));
+        }
+        ++totals.compared_voxels;
+        if (c.observations > 0) ++totals.observed_voxels;
+      }
+    }
+    EXPECT_LE(worst_conf, 1e-3f) << "frame " << frame;
+    EXPECT_LE(worst_weight, 1e-4f) << "frame " << frame;
+  }
+};
+
+TEST_F(SemanticFusion, TwentyClassesMatchTheReference) {
+  TsdfParams tsdf;
+  tsdf.voxel_size = 0.04f;
+  tsdf.gc_every_frames = 0;
+  SemanticParams sem;
+  sem.class_count = 20;
+  sem.layout_class_a = 0;
+  sem.layout_class_b = 1;
+  const Totals t = fuse_and_compare(tsdf, sem, 5, 0.0);
+  EXPECT_GT(t.observed_voxels, 10000u);
+}
+
+TEST_F(SemanticFusion, OddAndLargeClassCountsAndCollection) {
+  TsdfParams tsdf;
+  tsdf.voxel_size = 0.05f;
+  tsdf.gc_every_frames = 2;  // freed slots are reused: their state must start over
+  SemanticParams three;
+  three.class_count = 3;
+  three.layout_class_a = 2;
+  const Totals a = fuse_and_compare(tsdf, three, 6, 1.0);
+  EXPECT_GT(a.freed_blocks, 0u);
+  SemanticParams many;
+  many.class_count = 64;
+  fuse_and_compare(tsdf, many, 3, 0.0);
+}
+
+// A slot freed and given to a new block must not carry the old block's
+// state: fuse a frame, erase every block, fuse the same frame again, and the
+// state is that of one fusion, not two.
+TEST_F(SemanticFusion, ReusedSlotsStartOver) {
+  TsdfParams tsdf;
+  tsdf.voxel_size = 0.05f;
+  tsdf.gc_every_frames = 0;
+  SemanticParams sem;
+  sem.class_count = 5;
+  const auto scene = reference::AnalyticScene::box_room();
+  const auto camera = reference::PinholeCamera::with_fov(160, 120, 60.0);
+  const auto pose = reference::handheld_trajectory(scene, 4, 3)[1];
+  const reference::RgbdFrame r = reference::render_rgbd(scene, camera, pose, {}, 1, 1);
+  engine::FusionFrame f;
+  f.width = r.width;
+  f.height = r.height;
+  f.depth = r.depth_mm.data();
+  f.intrinsics = {float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy)};
+  f.camera_to_world = r.camera_to_world;
+  const size_t pixels = size_t(r.width) * r.height;
+  std::vector<float> conf(pixels * 5, 0.0f), wd(pixels, 0.5f);
+  for (size_t p = 0; p < pixels; ++p) conf[p * 5 + r.object_ids[p] % 5] = 1.0f;
+  engine::SemanticFrame sf;
+  sf.width = r.width;
+  sf.height = r.height;
+  sf.confidences = conf.data();
+  sf.depth_weight = wd.data();
+
+  engine::SparseVolumeParams vp;
+  vp.voxel_size = tsdf.voxel_size;
+  engine::SparseVolume volume(ctx(), vp);
+  engine::TsdfIntegrator gpu_tsdf(ctx(), volume, tsdf);
+  engine::SemanticFusion gpu_sem(ctx(), volume, sem);
+  gpu_sem.integrate(sf, gpu_tsdf, gpu_tsdf.integrate(f).touched_blocks);
+  const auto once = gpu_sem.download_blocks();
+  ASSERT_FALSE(once.empty());
+
+  std::vector<engine::BlockCoord> coords;
+  for (const auto& b : once) coords.push_back(b.coord);
+  struct Key4 {
+    int32_t x, y, z, w;
+  };
+  std::vector<Key4> keys;
+  for (const auto& c : coords) keys.push_back({c.x, c.y, c.z, 0});
+  engine::vk::Buffer key_buffer(ctx(), keys.size() * sizeof(Key4), engine::vk::MemoryUse::Device, "keys");
+  engine::vk::upload(ctx(), key_buffer, keys.data(), keys.size() * sizeof(Key4));
+  engine::vk::CommandRecorder rec(ctx());
+  rec.begin();
+  volume.record_reset_pass_counters(rec);
+  rec.barrier();
+  volume.record_erase_keys(rec, key_buffer, static_cast<uint32_t>(keys.size()));
+  volume.record_counters_readback(rec);
+  rec.submit_and_wait();
+  volume.note_freed(volume.last_counters().freed_count);
+  ASSERT_TRUE(volume.download_block_slots().empty());
+
+  gpu_sem.integrate(sf, gpu_tsdf, gpu_tsdf.integrate(f).touched_blocks);
+  const auto again = gpu_sem.download_blocks();
+  ASSERT_EQ(again.size(), once.size());
+  std::map<std::tuple<int, int, int>, const engine::SemanticBlock*> by_coord;
+  for (const auto& b : once) by_coord[{b.coord.x, b.coord.y, b.coord.z}] = &b;
+  size_t observed = 0;
+  for (const auto& b : again) {
+    const engine::SemanticBlock& first = *by_coord.at({b.coord.x, b.coord.y, b.coord.z});
+    EXPECT_EQ(b.observations, first.observations);
+    EXPECT_EQ(b.confidences, first.confidences);
+    for (float n : b.observations) observed += n > 0;
+  }
+  EXPECT_GT(observed, 1000u);
+}
+
+TEST(SemanticParams, RejectsBadClassCounts) {
+  SemanticParams p;
+  p.class_count = 0;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  p.class_count = 65;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  p.class_count = 4;
+  p.layout_class_a = 4;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace semfuse::test
