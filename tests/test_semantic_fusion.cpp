@@ -10,6 +10,7 @@
 #include "engine/fusion/semantic_fusion.h"
 #include "engine/fusion/tsdf_integrator.h"
 #include "engine/map/sparse_volume.h"
+#include "engine/mesh/marching_cubes.h"
 #include "tests/reference/analytic_scene.h"
 #include "tests/reference/rgbd_renderer.h"
 #include "tests/reference/semantic_fusion_reference.h"
@@ -206,6 +207,101 @@ TEST_F(SemanticFusion, ReusedSlotsStartOver) {
     for (float n : b.observations) observed += n > 0;
   }
   EXPECT_GT(observed, 1000u);
+}
+
+// Marching cubes carries the confidences to the vertices: each vertex's
+// values are its edge's two voxels' interpolated like its position (checked
+// against the downloaded voxel state), and the geometry is that of the plain
+// extraction.
+TEST_F(SemanticFusion, MeshVerticesInterpolateTheirEdgesVoxels) {
+  TsdfParams tsdf;
+  tsdf.voxel_size = 0.05f;
+  tsdf.gc_every_frames = 0;
+  SemanticParams sem;
+  sem.class_count = 7;
+  const auto scene = reference::AnalyticScene::box_room();
+  const auto camera = reference::PinholeCamera::with_fov(160, 120, 60.0);
+  const auto poses = reference::handheld_trajectory(scene, 3, 4);
+  engine::SparseVolumeParams vp;
+  vp.voxel_size = tsdf.voxel_size;
+  engine::SparseVolume volume(ctx(), vp);
+  engine::TsdfIntegrator gpu_tsdf(ctx(), volume, tsdf);
+  engine::SemanticFusion gpu_sem(ctx(), volume, sem);
+  for (const auto& pose : poses) {
+    const reference::RgbdFrame r = reference::render_rgbd(scene, camera, pose, {}, 1, 1);
+    engine::FusionFrame f;
+    f.width = r.width;
+    f.height = r.height;
+    f.depth = r.depth_mm.data();
+    f.intrinsics = {float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy)};
+    f.camera_to_world = r.camera_to_world;
+    const size_t pixels = size_t(r.width) * r.height;
+    std::vector<float> conf(pixels * 7, 0.0f), wd(pixels);
+    for (size_t p = 0; p < pixels; ++p) {
+      conf[p * 7 + r.object_ids[p] % 7] = 0.8f;
+      conf[p * 7 + (r.object_ids[p] + 1) % 7] = 0.2f;
+      wd[p] = 0.25f + 0.5f * float(p % 3);
+    }
+    engine::SemanticFrame sf;
+    sf.width = r.width;
+    sf.height = r.height;
+    sf.confidences = conf.data();
+    sf.depth_weight = wd.data();
+    gpu_sem.integrate(sf, gpu_tsdf, gpu_tsdf.integrate(f).touched_blocks);
+  }
+  engine::MarchingCubes mc(ctx(), volume, 1 << 16);  // small chunks: several emit chunks
+  const engine::TriangleMesh plain = mc.extract();
+  engine::MeshExtractionStats stats;
+  const engine::TriangleMesh mesh = mc.extract(gpu_sem, &stats);
+  EXPECT_GT(stats.chunks, 1u);
+  ASSERT_GT(mesh.vertex_count(), 1000u);
+  EXPECT_EQ(mesh.positions, plain.positions);
+  EXPECT_EQ(mesh.indices, plain.indices);
+  ASSERT_EQ(mesh.class_count, 7u);
+  ASSERT_EQ(mesh.class_confidences.size(), mesh.vertex_count() * 7);
+  ASSERT_EQ(mesh.reliability.size(), mesh.vertex_count());
+
+  // Voxel state by global voxel coordinate.
+  std::map<std::tuple<int, int, int>, std::pair<const engine::SemanticBlock*, int>> voxels;
+  const auto blocks = gpu_sem.download_blocks();
+  for (const auto& b : blocks) {
+    for (int v = 0; v < 512; ++v) {
+      voxels[{b.coord.x * 8 + v % 8, b.coord.y * 8 + (v / 8) % 8, b.coord.z * 8 + v / 64}] = {&b, v};
+    }
+  }
+  size_t checked = 0, labelled = 0;
+  for (size_t i = 0; i < mesh.vertex_count(); i += 3) {
+    // The vertex lies on an edge along the one axis where it is not on the grid.
+    float g[3];
+    int axis = -1;
+    for (int k = 0; k < 3; ++k) {
+      g[k] = mesh.positions[3 * i + k] / tsdf.voxel_size;
+      if (std::abs(g[k] - std::round(g[k])) > 1e-3f) axis = k;
+    }
+    if (axis < 0) continue;  // on a voxel: t is 0 or 1, either end could be the edge's
+    int a[3] = {int(std::round(g[0])), int(std::round(g[1])), int(std::round(g[2]))};
+    a[axis] = int(std::floor(g[axis]));
+    int b[3] = {a[0], a[1], a[2]};
+    b[axis] += 1;
+    const float t = g[axis] - float(a[axis]);
+    const auto& va = voxels.at({a[0], a[1], a[2]});
+    const auto& vb = voxels.at({b[0], b[1], b[2]});
+    for (uint32_t c = 0; c < 7; ++c) {
+      const float expected = (1 - t) * va.first->confidences[va.second * 7 + c] + t * vb.first->confidences[vb.second * 7 + c];
+      ASSERT_NEAR(mesh.class_confidences[i * 7 + c], expected, 2e-3f) << "vertex " << i << " class " << c;
+    }
+    const auto mean = [](const std::pair<const engine::SemanticBlock*, int>& v) {
+      const float n = v.first->observations[v.second];
+      return n > 0 ? v.first->other_weight[v.second] / n : 0.0f;
+    };
+    ASSERT_NEAR(mesh.reliability[i], (1 - t) * mean(va) + t * mean(vb), 2e-3f);
+    ++checked;
+    float sum = 0;
+    for (uint32_t c = 0; c < 7; ++c) sum += mesh.class_confidences[i * 7 + c];
+    if (sum > 0.5f) ++labelled;
+  }
+  EXPECT_GT(checked, 300u);
+  EXPECT_GT(labelled, checked / 2) << "most surface vertices should carry observed semantics";
 }
 
 TEST(SemanticParams, RejectsBadClassCounts) {

@@ -42,7 +42,7 @@ struct Chunk {
 
 // The binding list of the row passes: voxel pages, then 14 single buffers.
 std::vector<vk::BindingDesc> row_pass_bindings() {
-  std::vector<vk::BindingDesc> b(15);
+  std::vector<vk::BindingDesc> b(16);
   b[0].count = kMaxVoxelPages;
   b[10].kind = vk::BindingKind::Uniform;
   return b;
@@ -69,10 +69,19 @@ void MarchingCubes::build_voxel_pipelines() {
   const std::vector<vk::SpecializationConstant> pool = volume_.voxel_pool_constants();
   occupancy_ = vk::ComputePipeline(context_, {"mesh/occupancy", row_pass_bindings(), sizeof(MeshPush), pool});
   emit_ = vk::ComputePipeline(context_, {"mesh/emit", row_pass_bindings(), sizeof(MeshPush), pool});
+  std::vector<vk::SpecializationConstant> with_edges = pool;
+  with_edges.push_back({9, 1});
+  emit_edges_ = vk::ComputePipeline(context_, {"mesh/emit", row_pass_bindings(), sizeof(MeshPush), with_edges});
   pipelines_page_count_ = volume_.page_count();
 }
 
-TriangleMesh MarchingCubes::extract(MeshExtractionStats* stats_out) {
+TriangleMesh MarchingCubes::extract(MeshExtractionStats* stats) { return extract_mesh(nullptr, stats); }
+
+TriangleMesh MarchingCubes::extract(const SemanticFusion& semantics, MeshExtractionStats* stats) {
+  return extract_mesh(&semantics, stats);
+}
+
+TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshExtractionStats* stats_out) {
   const auto start = std::chrono::steady_clock::now();
   build_voxel_pipelines();
   MeshExtractionStats stats;
@@ -119,16 +128,16 @@ TriangleMesh MarchingCubes::extract(MeshExtractionStats* stats_out) {
 
   // Binding list for a row pass; the outputs exist only for emit.
   auto bindings = [&](const vk::Buffer& positions, const vk::Buffer& normals, const vk::Buffer& colors,
-                      const vk::Buffer& indices) {
+                      const vk::Buffer& indices, const vk::Buffer& edges) {
     std::vector<vk::BufferRange> r(volume_.voxel_page_ranges().begin(), volume_.voxel_page_ranges().end());
     for (const vk::Buffer* b : std::initializer_list<const vk::Buffer*>{&mesh_blocks, &neighbors, &occupancy, &cubes, &vertex_masks, &counts, &prefix,
-                                &block_offsets, &totals, &mc_table_, &positions, &normals, &colors, &indices}) {
+                                &block_offsets, &totals, &mc_table_, &positions, &normals, &colors, &indices, &edges}) {
       r.push_back(b->whole());
     }
     return r;
   };
   const std::vector<vk::BufferRange> counting =
-      bindings(placeholder_, placeholder_, placeholder_, placeholder_);
+      bindings(placeholder_, placeholder_, placeholder_, placeholder_, placeholder_);
   const MeshPush all{0, n, 0, 0, volume_.voxel_size()};
   const vk::Grid per_block = vk::grid_for(context_, n, 1);
 
@@ -155,7 +164,10 @@ TriangleMesh MarchingCubes::extract(MeshExtractionStats* stats_out) {
   totals.invalidate();
   const uint32_t* c = totals.data<uint32_t>();
   std::vector<uint32_t> offsets(2 * size_t(n));
-  const uint64_t max_vertices = max_chunk_bytes_ / (3 * sizeof(float));
+  const uint32_t classes = semantics ? semantics->params().class_count : 0;
+  // Each output buffer of a chunk stays within the bound, the per-vertex
+  // confidences (classes floats a vertex) included.
+  const uint64_t max_vertices = max_chunk_bytes_ / (std::max<uint32_t>(3, classes) * sizeof(float));
   const uint64_t max_triangles = max_chunk_bytes_ / (3 * sizeof(uint32_t));
   std::vector<Chunk> chunks(1);
   uint64_t vertices = 0, triangles = 0;
@@ -182,6 +194,11 @@ TriangleMesh MarchingCubes::extract(MeshExtractionStats* stats_out) {
   mesh.normals.resize(vertices * 3);
   mesh.colors.resize(vertices * 3);
   mesh.indices.resize(triangles * 3);
+  if (semantics) {
+    mesh.class_count = classes;
+    mesh.class_confidences.resize(vertices * classes);
+    mesh.reliability.resize(vertices);
+  }
   if (vertices == 0) {
     stats.host_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (stats_out) *stats_out = stats;
@@ -198,14 +215,37 @@ TriangleMesh MarchingCubes::extract(MeshExtractionStats* stats_out) {
   vk::Buffer normals(context_, chunk_vertices * 3 * sizeof(float), vk::MemoryUse::Readback, "mesh normals");
   vk::Buffer colors(context_, chunk_vertices * sizeof(uint32_t), vk::MemoryUse::Readback, "mesh colors");
   vk::Buffer indices(context_, chunk_triangles * 3 * sizeof(uint32_t), vk::MemoryUse::Readback, "mesh indices");
-  const std::vector<vk::BufferRange> emitting = bindings(positions, normals, colors, indices);
+  vk::Buffer edges, confidences, reliability;
+  if (semantics) {
+    if (semantic_pipeline_pages_ != semantics->page_count()) {
+      std::vector<vk::BindingDesc> b(6);
+      b[0].count = kMaxSemanticPages;
+      semantic_vertices_ = vk::ComputePipeline(
+          context_, {"mesh/semantic_vertices", b, sizeof(uint32_t), semantics->pool_constants()});
+      semantic_pipeline_pages_ = semantics->page_count();
+    }
+    edges = vk::Buffer(context_, chunk_vertices * 4 * sizeof(uint32_t), vk::MemoryUse::Device, "mesh vertex edges");
+    confidences = vk::Buffer(context_, chunk_vertices * classes * sizeof(float), vk::MemoryUse::Readback,
+                             "mesh vertex confidences");
+    reliability = vk::Buffer(context_, chunk_vertices * sizeof(float), vk::MemoryUse::Readback, "mesh vertex reliability");
+  }
+  const std::vector<vk::BufferRange> emitting =
+      bindings(positions, normals, colors, indices, semantics ? edges : placeholder_);
 
   for (const Chunk& ch : chunks) {
     rec.begin();
     rec.mark("mesh emit");
     const MeshPush push{ch.first, ch.count, static_cast<uint32_t>(ch.vertex_base),
                         static_cast<uint32_t>(ch.triangle_base), volume_.voxel_size()};
-    rec.dispatch(emit_, emitting, push, vk::grid_for(context_, ch.count, 1));
+    rec.dispatch(semantics ? emit_edges_ : emit_, emitting, push, vk::grid_for(context_, ch.count, 1));
+    if (semantics && ch.vertices > 0) {
+      rec.barrier();
+      rec.mark("mesh semantics");
+      std::vector<vk::BufferRange> r(semantics->page_ranges().begin(), semantics->page_ranges().end());
+      r.insert(r.end(), {volume_.slot_records().whole(), edges.whole(), confidences.whole(), reliability.whole(),
+                         volume_.counters().whole()});
+      rec.dispatch(semantic_vertices_, r, static_cast<uint32_t>(ch.vertices), vk::grid_for(context_, ch.vertices, 64));
+    }
     rec.host_barrier();
     rec.submit_and_wait();
     vk::add_stage_times(stats.gpu_stages, rec.stage_times());
@@ -223,6 +263,13 @@ TriangleMesh MarchingCubes::extract(MeshExtractionStats* stats_out) {
       dst[2] = (rgba[v] >> 16) & 0xFF;
     }
     std::memcpy(&mesh.indices[ch.triangle_base * 3], indices.mapped(), ch.triangles * 3 * sizeof(uint32_t));
+    if (semantics) {
+      confidences.invalidate();
+      reliability.invalidate();
+      std::memcpy(&mesh.class_confidences[ch.vertex_base * classes], confidences.mapped(),
+                  ch.vertices * classes * sizeof(float));
+      std::memcpy(&mesh.reliability[ch.vertex_base], reliability.mapped(), ch.vertices * sizeof(float));
+    }
   }
   stats.host_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   if (stats_out) *stats_out = stats;

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "engine/fusion/semantic_fusion.h"
 #include "engine/map/sparse_volume.h"
 #include "engine/mesh/triangle_mesh.h"
 #include "engine/vk/commands.h"
@@ -38,8 +39,14 @@ class MarchingCubes {
   MarchingCubes(vk::Context& context, const SparseVolume& volume, uint64_t max_chunk_bytes = 64ull << 20);
 
   TriangleMesh extract(MeshExtractionStats* stats = nullptr);
+  // The same mesh with each vertex's class confidences and mean
+  // reliability interpolated from `semantics` (TriangleMesh::class_count,
+  // class_confidences, reliability), in the pass mesh/semantic_vertices.
+  TriangleMesh extract(const SemanticFusion& semantics, MeshExtractionStats* stats = nullptr);
 
  private:
+  TriangleMesh extract_mesh(const SemanticFusion* semantics, MeshExtractionStats* stats);
+
   vk::Context& context_;
   const SparseVolume& volume_;
   uint64_t max_chunk_bytes_;
@@ -52,6 +59,9 @@ class MarchingCubes {
   vk::ComputePipeline vertices_;
   vk::ComputePipeline prefix_;
   vk::ComputePipeline emit_;
+  vk::ComputePipeline emit_edges_;  // emit, also writing each vertex's edge
+  vk::ComputePipeline semantic_vertices_;
+  uint32_t semantic_pipeline_pages_ = 0;
   vk::Buffer mc_table_;
   vk::Buffer placeholder_;  // bound where a pass does not use a binding
 };

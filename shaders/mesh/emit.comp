@@ -14,6 +14,11 @@ layout(std430, set = 0, binding = 11) writeonly buffer Positions { float positio
 layout(std430, set = 0, binding = 12) writeonly buffer Normals { float normals[]; };
 layout(std430, set = 0, binding = 13) writeonly buffer Colors { uint colors[]; };
 layout(std430, set = 0, binding = 14) writeonly buffer Indices { uint indices[]; };
+// For semantic meshes, each vertex's edge: both voxels' slots and local
+// indices and the interpolation parameter, which mesh/semantic_vertices
+// reads to interpolate the class confidences (a variant, not a branch).
+layout(constant_id = 9) const bool WRITE_EDGES = false;
+layout(std430, set = 0, binding = 15) writeonly buffer VertexEdges { uvec4 vertex_edges[]; };
 
 ivec3 unit_axis(uint a) { return ivec3(a == 0u ? 1 : 0, a == 1u ? 1 : 0, a == 2u ? 1 : 0); }
 
@@ -93,6 +98,7 @@ void emit_vertex(uint b, ivec3 l, uint axis, uint index) {
   uint gr = lerp_channel((ca >> 8) & 0xFFu, (cb >> 8) & 0xFFu, t);
   uint bl = lerp_channel((ca >> 16) & 0xFFu, (cb >> 16) & 0xFFu, t);
   colors[out_index] = r | (gr << 8) | (bl << 16) | 0xFF000000u;
+  if (WRITE_EDGES) vertex_edges[out_index] = uvec4(slot_a, slot_b, ia | (ib << 16), floatBitsToUint(t));
 }
 
 // Global index of the vertex on edge e of the cube anchored at l in block b:
