@@ -25,8 +25,9 @@ constexpr uint32_t kWOther = 1, kWLayout = 129, kCount = 257, kClasses = 385;
 uint32_t class_pairs(uint32_t classes) { return (classes + 1) / 2; }
 uint32_t pixel_words(uint32_t classes) { return 1 + (classes + 3) / 4; }
 
-uint32_t unorm8(float v) { return static_cast<uint32_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
-uint32_t unorm16(float v) { return static_cast<uint32_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 65535.0f)); }
+// Round to nearest (values are non-negative after the clamp); NaN maps to 0.
+uint32_t unorm8(float v) { return static_cast<uint32_t>((v > 0.0f ? std::min(v, 1.0f) : 0.0f) * 255.0f + 0.5f); }
+uint32_t unorm16(float v) { return static_cast<uint32_t>((v > 0.0f ? std::min(v, 1.0f) : 0.0f) * 65535.0f + 0.5f); }
 
 struct CountPush {
   uint32_t count;

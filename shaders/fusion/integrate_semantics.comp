@@ -130,8 +130,12 @@ void main() {
     old_other_a = old_other_b = old_layout_a = old_layout_b = count_a = count_b = vec4(0.0);
   }
 
+  // Rows that see nothing keep their state (unless it is stale and must be
+  // reset): the loop condition, not an if, skips them, since lavapipe runs
+  // an if's body for all lanes but leaves a loop once no lane is in it.
+  bool row_works = stale || any(seen_a) || any(seen_b);
   // Four classes per input word: pairs 2k (bytes 0, 1) and 2k + 1 (bytes 2, 3).
-  for (uint k = 0u; k < (CLASS_COUNT + 3u) / 4u; ++k) {
+  for (uint k = 0u; row_works && k < (CLASS_COUNT + 3u) / 4u; ++k) {
     uvec4 in_a = uvec4(pixel_word(pa.x, 1u + k), pixel_word(pa.y, 1u + k), pixel_word(pa.z, 1u + k),
                        pixel_word(pa.w, 1u + k));
     uvec4 in_b = uvec4(pixel_word(pb.x, 1u + k), pixel_word(pb.y, 1u + k), pixel_word(pb.z, 1u + k),
