@@ -131,3 +131,17 @@ sleep 3; kill -INT $pid; wait $pid; rc=$?; \
 echo exit=$rc; ls -A '${synth_interrupt_dir}' 2>/dev/null | wc -l | sed 's/^/left=/'")
 set_tests_properties(cli.synth_interrupt PROPERTIES PASS_REGULAR_EXPRESSION "exit=130[^0-9]*left=0" TIMEOUT 60
                      ENVIRONMENT "${test_env}")
+
+# semfuse reconstruct: Ctrl-C mid-scan exits 130 and writes no output file.
+set(reconstruct_interrupt_dir "${CMAKE_CURRENT_BINARY_DIR}/reconstruct-interrupt")
+add_test(NAME cli.reconstruct_interrupt_scan
+         COMMAND semfuse-make-analytic-scan --out "${reconstruct_interrupt_dir}/scan" --frames 150 --size 320x240
+                 --noise 1 --force --quiet)
+set_tests_properties(cli.reconstruct_interrupt_scan PROPERTIES FIXTURES_SETUP interrupt_scan TIMEOUT 120)
+add_test(NAME cli.reconstruct_interrupt
+         COMMAND sh -c "rm -rf '${reconstruct_interrupt_dir}/out' && \
+$<TARGET_FILE:semfuse> reconstruct '${reconstruct_interrupt_dir}/scan' -o '${reconstruct_interrupt_dir}/out' \
+--decode-threads 0 --quiet & pid=$!; sleep 1.5; kill -INT $pid; wait $pid; rc=$?; \
+echo exit=$rc; ls -A '${reconstruct_interrupt_dir}/out' 2>/dev/null | wc -l | sed 's/^/left=/'")
+set_tests_properties(cli.reconstruct_interrupt PROPERTIES FIXTURES_REQUIRED interrupt_scan
+                     PASS_REGULAR_EXPRESSION "exit=130[^0-9]*left=0" TIMEOUT 120 ENVIRONMENT "${test_env}")
