@@ -28,6 +28,35 @@ void AtomicFile::commit() {
   committed_ = true;
 }
 
+std::filesystem::path AtomicFileSet::stage(const std::filesystem::path& path) {
+  if (committed_) throw std::logic_error(path.string() + ": staged after the set was committed");
+  paths_.push_back(path);
+  return path.string() + ".partial";
+}
+
+void AtomicFileSet::commit() {
+  // All present first, so a missing one leaves every target untouched.
+  for (const std::filesystem::path& p : paths_) {
+    if (!std::filesystem::is_regular_file(p.string() + ".partial")) {
+      throw std::runtime_error(p.string() + ": was not written");
+    }
+  }
+  for (const std::filesystem::path& p : paths_) {
+    std::error_code ec;
+    std::filesystem::rename(p.string() + ".partial", p, ec);
+    if (ec) throw std::runtime_error(p.string() + ": cannot move into place: " + ec.message());
+  }
+  committed_ = true;
+}
+
+AtomicFileSet::~AtomicFileSet() {
+  if (committed_) return;
+  for (const std::filesystem::path& p : paths_) {
+    std::error_code ec;
+    std::filesystem::remove(p.string() + ".partial", ec);
+  }
+}
+
 void write_file_atomically(const std::filesystem::path& path, const std::string& contents) {
   AtomicFile f(path);
   f.stream().write(contents.data(), static_cast<std::streamsize>(contents.size()));
