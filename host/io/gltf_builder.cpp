@@ -207,9 +207,13 @@ int GltfBuilder::add_vertex_color_material(const std::string& name) {
   return static_cast<int>(model_->gltf.materials.size() - 1);
 }
 
-int GltfBuilder::add_mesh_node(const std::string& name, const std::vector<Primitive>& primitives) {
+int GltfBuilder::add_mesh_node(const std::string& name, const std::vector<Primitive>& primitives,
+                               const nlohmann::json& extras) {
   tinygltf::Model& m = model_->gltf;
   if (primitives.empty()) throw std::invalid_argument("glTF mesh " + name + ": no primitives");
+  if (!extras.is_null() && !extras.is_object()) throw std::invalid_argument("glTF node " + name + ": extras must be a JSON object");
+  // Converted first: a refused value must leave the builder as it was.
+  const tinygltf::Value node_extras = extras.is_null() ? tinygltf::Value() : to_value(extras, "node " + name);
   tinygltf::Mesh mesh;
   mesh.name = name;
   for (const Primitive& p : primitives) {
@@ -240,6 +244,7 @@ int GltfBuilder::add_mesh_node(const std::string& name, const std::vector<Primit
   tinygltf::Node node;
   node.name = name;
   node.mesh = static_cast<int>(m.meshes.size() - 1);
+  node.extras = node_extras;
   m.nodes.push_back(node);
   const int index = static_cast<int>(m.nodes.size() - 1);
   m.scenes[0].nodes.push_back(index);

@@ -5,9 +5,12 @@
 // JSON extras on the asset. It owns the layout rules the Khronos validator
 // checks (4-byte alignment of every vertex attribute element, bounds on
 // POSITION, buffer-view targets), so exporters only say what goes in: the
-// mesh writer today, and later custom attributes (names starting with an
-// underscore, e.g. _LABEL, _CONFIDENCE) and one primitive or node per class.
-// tinygltf does the serialisation; it stays out of this header.
+// plain mesh writer (gltf_writer.h), and the labelled one
+// (gltf_labelled_writer.h) with custom attributes (names starting with an
+// underscore: _LABEL, _CONFIDENCE) and one node per class. Primitives may
+// share vertex accessors: the labelled writer stores the vertices once and
+// gives each class node its own triangles. tinygltf does the serialisation;
+// it stays out of this header.
 
 #include <cstdint>
 #include <filesystem>
@@ -57,8 +60,10 @@ class GltfBuilder {
   int add_vertex_color_material(const std::string& name);
 
   // A mesh of these primitives (triangles) and a node in the scene showing
-  // it. Returns the node index.
-  int add_mesh_node(const std::string& name, const std::vector<Primitive>& primitives);
+  // it, with optional application data on the node (a JSON object, same
+  // rules as set_asset_extras). Returns the node index.
+  int add_mesh_node(const std::string& name, const std::vector<Primitive>& primitives,
+                    const nlohmann::json& extras = nullptr);
 
   // Application data on the asset ("extras"); must be a JSON object. null,
   // empty arrays and empty objects inside it are refused: tinygltf would drop

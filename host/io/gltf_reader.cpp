@@ -9,6 +9,7 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <stdexcept>
 #include <vector>
 
@@ -42,7 +43,8 @@ class GlbReader {
 
   [[noreturn]] void fail(const std::string& what) const { throw std::runtime_error(path_.string() + ": " + what); }
 
-  engine::TriangleMesh gather() {
+  // The mesh, labels and nodes of the default scene into `out`.
+  void gather(GlbContents& out) {
     std::vector<int> roots;
     if (!m_.scenes.empty()) {
       const int s = m_.defaultScene >= 0 ? m_.defaultScene : 0;
@@ -62,10 +64,13 @@ class GlbReader {
     }
     visited_.assign(m_.nodes.size(), false);
     for (int r : roots) visit(r, Eigen::Matrix4d::Identity());
-    engine::TriangleMesh mesh = std::move(mesh_);
-    if (!all_normals_) mesh.normals.clear();
-    if (!all_colors_) mesh.colors.clear();
-    return mesh;
+    out.mesh = std::move(mesh_);
+    if (!all_normals_) out.mesh.normals.clear();
+    if (!all_colors_) out.mesh.colors.clear();
+    out.labels = std::move(labels_);
+    if (!all_labels_) out.labels.ids.clear();
+    if (!all_confidences_) out.labels.confidences.clear();
+    out.nodes = std::move(nodes_);
   }
 
  private:
@@ -80,9 +85,21 @@ class GlbReader {
     if (node.mesh >= 0) {
       if (static_cast<size_t>(node.mesh) >= m_.meshes.size()) fail("node " + std::to_string(index) + " shows mesh " + std::to_string(node.mesh) + ", which does not exist");
       const tinygltf::Mesh& mesh = m_.meshes[static_cast<size_t>(node.mesh)];
+      GlbNode shown;
+      shown.name = node.name;
+      if (!node.extras_json_string.empty()) {
+        try {
+          shown.extras = nlohmann::json::parse(node.extras_json_string);
+        } catch (const nlohmann::json::exception& e) {
+          fail("node " + std::to_string(index) + ": extras are not valid JSON: " + e.what());
+        }
+      }
+      shown.first_triangle = mesh_.triangle_count();
       for (size_t p = 0; p < mesh.primitives.size(); ++p) {
         add_primitive(mesh.primitives[p], "mesh " + std::to_string(node.mesh) + " primitive " + std::to_string(p), world);
       }
+      shown.triangle_count = mesh_.triangle_count() - shown.first_triangle;
+      nodes_.push_back(std::move(shown));
     }
     for (int child : node.children) visit(child, world);
   }
@@ -173,9 +190,27 @@ class GlbReader {
     if (pos.component_type != TINYGLTF_COMPONENT_TYPE_FLOAT || pos.components != 3) {
       fail(where + ": POSITION must be float VEC3");
     }
-    const size_t base = mesh_.vertex_count();
-    if (base + pos.count > std::numeric_limits<uint32_t>::max()) fail(where + ": more than 2^32 vertices in all");
+    // Vertices another primitive already brought in (same accessors, same
+    // transform) are not read again: its triangles index those.
+    size_t base = mesh_.vertex_count();
+    bool shared = false;
+    for (const LoadedVertices& l : loaded_) {
+      if (l.attributes == p.attributes && l.world == world) {
+        base = l.base;
+        shared = true;
+        break;
+      }
+    }
+    if (!shared) {
+      if (base + pos.count > std::numeric_limits<uint32_t>::max()) fail(where + ": more than 2^32 vertices in all");
+      loaded_.push_back({p.attributes, world, base});
+      add_vertices(p, where, world, pos, base);
+    }
+    add_triangles(p, where, world, pos, base);
+  }
 
+  void add_vertices(const tinygltf::Primitive& p, const std::string& where, const Eigen::Matrix4d& world,
+                    const Elements& pos, size_t base) {
     const bool identity = world == Eigen::Matrix4d::Identity();
     const Eigen::Matrix3d linear = world.topLeftCorner<3, 3>();
     const Eigen::Matrix3d normal_matrix = linear.inverse().transpose();
@@ -237,6 +272,42 @@ class GlbReader {
       }
     }
 
+    add_labels(p, where, pos, base);
+  }
+
+  // _LABEL and _CONFIDENCE, the labelled writer's custom attributes.
+  void add_labels(const tinygltf::Primitive& p, const std::string& where, const Elements& pos, size_t base) {
+    const auto label_it = p.attributes.find("_LABEL");
+    if (label_it == p.attributes.end()) {
+      all_labels_ = false;
+    } else {
+      const Elements l = elements(label_it->second, where + " _LABEL");
+      if (l.components != 1 || l.normalized ||
+          (l.component_type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && l.component_type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT)) {
+        fail(where + ": _LABEL must be a SCALAR of unsigned byte or unsigned short, not normalized");
+      }
+      if (l.count != pos.count) fail(where + ": _LABEL and POSITION differ in count");
+      labels_.ids.resize(base, 0);
+      for (size_t i = 0; i < l.count; ++i) {
+        const unsigned char* e = l.at(i);
+        labels_.ids.push_back(l.component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ? e[0] : load<uint16_t>(e));
+      }
+    }
+    const auto confidence_it = p.attributes.find("_CONFIDENCE");
+    if (confidence_it == p.attributes.end()) {
+      all_confidences_ = false;
+    } else {
+      const Elements c = elements(confidence_it->second, where + " _CONFIDENCE");
+      if (c.components != 1 || c.component_type != TINYGLTF_COMPONENT_TYPE_FLOAT) fail(where + ": _CONFIDENCE must be a float SCALAR");
+      if (c.count != pos.count) fail(where + ": _CONFIDENCE and POSITION differ in count");
+      labels_.confidences.resize(base, 0.0f);
+      for (size_t i = 0; i < c.count; ++i) labels_.confidences.push_back(load<float>(c.at(i)));
+    }
+  }
+
+  void add_triangles(const tinygltf::Primitive& p, const std::string& where, const Eigen::Matrix4d& world,
+                     const Elements& pos, size_t base) {
+    const Eigen::Matrix3d linear = world.topLeftCorner<3, 3>();
     const bool flip = linear.determinant() < 0.0;  // mirrored: keep triangles counter-clockwise
     auto add_triangle = [&](uint64_t a, uint64_t b, uint64_t c) {
       for (uint64_t v : {a, b, c}) {
@@ -268,8 +339,17 @@ class GlbReader {
   const fs::path& path_;
   const tinygltf::Model& m_;
   std::vector<bool> visited_;
+  // Vertices read so far, by the attributes and transform they came with.
+  struct LoadedVertices {
+    std::map<std::string, int> attributes;
+    Eigen::Matrix4d world;
+    size_t base;
+  };
+  std::vector<LoadedVertices> loaded_;
   engine::TriangleMesh mesh_;
-  bool all_normals_ = true, all_colors_ = true;
+  VertexLabels labels_;
+  std::vector<GlbNode> nodes_;
+  bool all_normals_ = true, all_colors_ = true, all_labels_ = true, all_confidences_ = true;
 };
 
 std::vector<unsigned char> read_bytes(const fs::path& path) {
@@ -332,7 +412,7 @@ GlbContents read_glb(const fs::path& path) {
       fail(std::string("asset.extras is not valid JSON: ") + e.what());
     }
   }
-  out.mesh = GlbReader(path, model).gather();
+  GlbReader(path, model).gather(out);
   return out;
 }
 

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "host/io/gltf_builder.h"
+#include "host/io/mesh_arrays.h"
 #include "host/version.h"
 
 namespace semfuse::host {
@@ -14,17 +15,10 @@ namespace {
 constexpr double kUnitTolerance = 1e-4;
 
 void check_mesh(const std::filesystem::path& path, const engine::TriangleMesh& mesh) {
-  auto fail = [&](const std::string& what) { throw std::runtime_error(path.string() + ": cannot write glTF: " + what); };
-  const size_t nv = mesh.vertex_count();
-  if (mesh.positions.size() % 3 != 0) fail("positions are not a whole number of xyz triples");
-  if (!mesh.normals.empty() && mesh.normals.size() != mesh.positions.size()) fail("normals and positions differ in count");
-  if (!mesh.colors.empty() && mesh.colors.size() != mesh.positions.size()) fail("colours and positions differ in count");
-  if (mesh.indices.size() % 3 != 0) fail("indices are not a whole number of triangles");
-  for (size_t i = 0; i < mesh.indices.size(); ++i) {
-    if (mesh.indices[i] >= nv) {
-      fail("triangle " + std::to_string(i / 3) + " refers to vertex " + std::to_string(mesh.indices[i]) + " of " +
-           std::to_string(nv));
-    }
+  try {
+    check_mesh_arrays(mesh);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(path.string() + ": cannot write glTF: " + e.what());
   }
 }
 
