@@ -83,7 +83,9 @@ else()
 endif()
 add_test(NAME gltf.validator
          COMMAND ${node_command} "${export_dir}/out/mesh.glb" "${export_dir}/samples/empty.glb"
-                 "${export_dir}/samples/repaired.glb" "${export_dir}/samples/classes.glb")
+                 "${export_dir}/samples/repaired.glb" "${export_dir}/samples/classes.glb"
+                 "${export_dir}/samples/labelled/mesh.glb" "${export_dir}/samples/labelled-rgb.glb"
+                 "${export_dir}/samples/labelled-empty.glb")
 set_tests_properties(gltf.validator PROPERTIES FIXTURES_REQUIRED "export_mesh;export_samples"
                      SKIP_RETURN_CODE 77 TIMEOUT 60)
 # The harness itself: a file with non-unit normals (written by GltfBuilder,
@@ -102,6 +104,14 @@ add_test(NAME ply.open3d
          COMMAND ${python_command} "${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_ply_open3d.py"
                  "${export_dir}/out/mesh.ply" "${export_dir}/out/report.json")
 set_tests_properties(ply.open3d PROPERTIES FIXTURES_REQUIRED export_mesh SKIP_RETURN_CODE 77 TIMEOUT 60)
+# --export-probs: numpy loads the labelled sample's mesh.probs.npy (float32
+# and float16) with the dtype and shape its JSON gives, the rows' argmax is
+# the label mesh.ply stores, and float16 rounds as numpy rounds. Skipped
+# (exit 77) without numpy.
+add_test(NAME probs.numpy
+         COMMAND ${python_command} "${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_probs_numpy.py"
+                 "${export_dir}/samples/labelled" "${export_dir}/samples/labelled-f16")
+set_tests_properties(probs.numpy PROPERTIES FIXTURES_REQUIRED export_samples SKIP_RETURN_CODE 77 TIMEOUT 60)
 
 # semfuse info: help, and one error line (and a non-zero exit) for a missing scan.
 add_test(NAME cli.info_help COMMAND semfuse info --help)

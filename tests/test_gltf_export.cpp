@@ -2,7 +2,9 @@
 // normals, colours, indices) with the extras; normals are repaired to unit
 // length; GltfBuilder takes custom attributes and several nodes; broken,
 // truncated and unsupported .glb files give one error naming the file; a
-// failed write leaves nothing at the target. The Khronos validator runs on
+// failed write leaves nothing at the target; primitives sharing vertex
+// accessors read back sharing vertices, and nodes come back with their
+// names, extras and triangle ranges. The Khronos validator runs on
 // real output in the gltf.validator ctest entry (tests/CMakeLists.txt).
 #include <gtest/gtest.h>
 
@@ -14,6 +16,7 @@
 #include <fstream>
 #include <limits>
 #include <random>
+#include <span>
 
 #include "host/io/gltf_builder.h"
 #include "host/io/gltf_reader.h"
@@ -274,6 +277,57 @@ std::string one_triangle_bin(uint32_t last_index = 2) {
   std::string bin(reinterpret_cast<const char*>(p), sizeof(p));
   bin.append(reinterpret_cast<const char*>(idx), sizeof(idx));
   return bin;
+}
+
+TEST_F(GltfExport, PrimitivesSharingAccessorsShareVertices) {
+  // Two nodes over one set of vertex accessors with their own triangles (the
+  // labelled writer's layout) read back as one set of vertices; a third
+  // node showing the same mesh moved elsewhere gets its own copy.
+  host::GltfBuilder gltf("semfuse test");
+  const engine::TriangleMesh m = random_mesh(8, 6, 3);
+  host::GltfBuilder::Primitive shared;
+  shared.attributes["POSITION"] = gltf.add_attribute("POSITION", std::span(m.positions), 3, true);
+  shared.attributes["NORMAL"] = gltf.add_attribute("NORMAL", std::span(m.normals), 3, false);
+  host::GltfBuilder::Primitive first = shared, second = shared;
+  first.indices = gltf.add_indices(std::span(m.indices).subspan(0, 6), m.vertex_count());
+  second.indices = gltf.add_indices(std::span(m.indices).subspan(6), m.vertex_count());
+  EXPECT_EQ(gltf.add_mesh_node("first", {first}, {{"class_id", 3}}), 0);
+  EXPECT_EQ(gltf.add_mesh_node("second", {second}), 1);
+  EXPECT_THROW(gltf.add_mesh_node("bad", {first}, json::array({1})), std::invalid_argument);
+  EXPECT_THROW(gltf.add_mesh_node("bad", {first}, {{"empty", json::object()}}), std::invalid_argument);
+  gltf.write(dir_ / "shared.glb");
+  const host::GlbContents back = host::read_glb(dir_ / "shared.glb");
+  expect_same_bits(back.mesh.positions, m.positions);
+  expect_same_bits(back.mesh.normals, m.normals);
+  EXPECT_EQ(back.mesh.indices, m.indices);
+  ASSERT_EQ(back.nodes.size(), 2u);  // the refused nodes left nothing behind
+  EXPECT_EQ(back.nodes[0].name, "first");
+  EXPECT_EQ(back.nodes[0].extras, json({{"class_id", 3}}));
+  EXPECT_EQ(back.nodes[0].first_triangle, 0u);
+  EXPECT_EQ(back.nodes[0].triangle_count, 2u);
+  EXPECT_TRUE(back.nodes[1].extras.is_null());
+  EXPECT_EQ(back.nodes[1].first_triangle, 2u);
+  EXPECT_EQ(back.nodes[1].triangle_count, 4u);
+  EXPECT_TRUE(back.labels.ids.empty());
+  EXPECT_TRUE(back.labels.confidences.empty());
+
+  // The same mesh under a translation is other vertices.
+  std::ifstream in(dir_ / "shared.glb", std::ios::binary);
+  const std::string glb((std::istreambuf_iterator<char>(in)), {});
+  uint32_t json_length = 0, bin_length = 0;
+  std::memcpy(&json_length, glb.data() + 12, 4);
+  std::memcpy(&bin_length, glb.data() + 20 + json_length, 4);
+  json doc = json::parse(glb.substr(20, json_length));
+  doc["nodes"].push_back({{"mesh", 0}, {"translation", {1, 0, 0}}});
+  doc["scenes"][0]["nodes"].push_back(2);
+  write_glb_bytes(dir_ / "moved.glb", doc.dump(), glb.substr(28 + json_length, bin_length));
+  const host::GlbContents moved = host::read_glb(dir_ / "moved.glb");
+  ASSERT_EQ(moved.mesh.vertex_count(), 16u);
+  EXPECT_EQ(moved.mesh.positions[24], m.positions[0] + 1.0f);
+  EXPECT_EQ(moved.mesh.indices.size(), m.indices.size() + 6);
+  EXPECT_EQ(moved.mesh.indices.back(), m.indices[5] + 8);
+  ASSERT_EQ(moved.nodes.size(), 3u);
+  EXPECT_EQ(moved.nodes[2].first_triangle, 6u);
 }
 
 TEST_F(GltfExport, ReadsHandMadeFilesWithTransforms) {

@@ -4,12 +4,21 @@
 // check (gltf.validator in tests/CMakeLists.txt):
 //   empty.glb     a mesh with no triangles: a scene without nodes
 //   repaired.glb  zero, NaN and non-unit normals, repaired on write
-//   classes.glb   two nodes (one per class, as labelled export will write),
+//   classes.glb   two nodes (one per class, built by hand with GltfBuilder),
 //                 custom _LABEL (unsigned short) and _CONFIDENCE (float)
 //                 attributes, one without normals
 //   non-unit-normals.glb  normals of length 2 straight through GltfBuilder
 //                 (no repair): the validator must report ACCESSOR_VECTOR3_NON_UNIT,
 //                 which shows the check can fail
+//   labelled/     write_labelled_outputs with --export-probs on a labelled
+//                 grid (four ScanNet-20 classes in bands, an unobserved
+//                 corner): mesh.ply, mesh.glb (one node per class), and
+//                 mesh.probs.npy + mesh.probs.json, float32
+//   labelled-f16/ the same with float16 probabilities
+//   labelled-rgb.glb    the labelled grid coloured by camera colour
+//   labelled-empty.glb  a labelled mesh without triangles: the class table alone
+// The labelled samples are also what the probs.numpy check loads.
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -18,7 +27,9 @@
 #include <vector>
 
 #include "host/io/gltf_builder.h"
+#include "host/io/gltf_labelled_writer.h"
 #include "host/io/gltf_writer.h"
+#include "host/io/labelled_outputs.h"
 #include "host/version.h"
 
 namespace fs = std::filesystem;
@@ -41,6 +52,28 @@ engine::TriangleMesh grid(int w, int h, float x0) {
       const uint32_t a = static_cast<uint32_t>(y * (w + 1) + x), b = a + 1, c = a + static_cast<uint32_t>(w) + 1, d = c + 1;
       m.indices.insert(m.indices.end(), {a, b, d, a, d, c});
     }
+  }
+  return m;
+}
+
+// The grid with fused confidences over the ScanNet-20 classes: vertices in
+// four bands along x peak at wall, floor, chair and table; the corner near
+// the origin was never observed (all zero). The values are no round binary
+// fractions, so float16 rounds most of them (probs.numpy compares that
+// rounding with numpy's).
+engine::TriangleMesh labelled_grid(const host::ClassSet& classes) {
+  engine::TriangleMesh m = grid(8, 5, 0.0f);
+  m.class_count = static_cast<uint32_t>(classes.size());
+  const size_t peaks[4] = {0, 1, 4, 6};  // wall, floor, chair, table in scannet20 order
+  for (size_t v = 0; v < m.vertex_count(); ++v) {
+    const size_t x = v % 9, y = v / 9;
+    std::vector<float> c(classes.size(), 0.0f);
+    if (x + y > 1) {
+      for (size_t k = 0; k < c.size(); ++k) c[k] = static_cast<float>((v * 37 + k * 11) % 101) / 1010.0f;
+      c[peaks[std::min<size_t>(x / 2, 3)]] = static_cast<float>(500 + (v * 13) % 101) / 1010.0f;
+    }
+    m.class_confidences.insert(m.class_confidences.end(), c.begin(), c.end());
+    m.reliability.push_back(1.0f);
   }
   return m;
 }
@@ -96,6 +129,18 @@ int main(int argc, char** argv) {
     p.indices = broken.add_indices(m.indices, m.vertex_count());
     broken.add_mesh_node("mesh", {p});
     broken.write(dir / "non-unit-normals.glb");
+
+    const host::ClassSet classes = host::ClassSet::scannet20();
+    const engine::TriangleMesh labelled = labelled_grid(classes);
+    host::LabelledOutputOptions options;
+    options.export_probs = true;
+    host::write_labelled_outputs(dir / "labelled", labelled, classes, options, extras);
+    options.probs_type = host::NpyFloat::float16;
+    host::write_labelled_outputs(dir / "labelled-f16", labelled, classes, options, extras);
+    host::write_labelled_glb(dir / "labelled-rgb.glb", labelled, classes, host::ColorMode::rgb, extras);
+    engine::TriangleMesh no_triangles = labelled;
+    no_triangles.indices.clear();
+    host::write_labelled_glb(dir / "labelled-empty.glb", no_triangles, classes, host::ColorMode::classes, extras);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "semfuse_gltf_samples: %s\n", e.what());
     return 1;
