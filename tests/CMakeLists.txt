@@ -131,3 +131,45 @@ sleep 3; kill -INT $pid; wait $pid; rc=$?; \
 echo exit=$rc; ls -A '${synth_interrupt_dir}' 2>/dev/null | wc -l | sed 's/^/left=/'")
 set_tests_properties(cli.synth_interrupt PROPERTIES PASS_REGULAR_EXPRESSION "exit=130[^0-9]*left=0" TIMEOUT 60
                      ENVIRONMENT "${test_env}")
+
+# semfuse eval: help, one clear error (and a non-zero exit) for a missing
+# prediction, a PLY without labels and a scan without ground truth, and a
+# synthetic scan's ground-truth labels scored against themselves (mIoU 1).
+add_test(NAME cli.eval_help COMMAND semfuse eval --help)
+set_tests_properties(cli.eval_help PROPERTIES PASS_REGULAR_EXPRESSION "usage: semfuse eval OUT --gt SCAN" TIMEOUT 30)
+add_test(NAME cli.usage_lists_eval COMMAND semfuse --help)
+set_tests_properties(cli.usage_lists_eval PROPERTIES PASS_REGULAR_EXPRESSION "eval OUT --gt SCAN" TIMEOUT 30)
+add_test(NAME cli.eval_needs_gt COMMAND semfuse eval /nonexistent/out)
+set_tests_properties(cli.eval_needs_gt PROPERTIES WILL_FAIL TRUE TIMEOUT 30)
+add_test(NAME cli.eval_missing_prediction COMMAND semfuse eval /nonexistent/out --gt /nonexistent/scan)
+set_tests_properties(cli.eval_missing_prediction PROPERTIES WILL_FAIL TRUE TIMEOUT 30)
+add_test(NAME cli.eval_missing_prediction_message
+         COMMAND sh -c "$<TARGET_FILE:semfuse> eval /nonexistent/out --gt /nonexistent/scan 2>&1 | awk 'END { print NR \": \" $0 }'")
+set_tests_properties(cli.eval_missing_prediction_message PROPERTIES
+                     PASS_REGULAR_EXPRESSION "^1: semfuse: /nonexistent/out/mesh.ply: no such file" TIMEOUT 30)
+set(eval_dir "${CMAKE_CURRENT_BINARY_DIR}/eval-check")
+add_test(NAME eval.make_scan
+         COMMAND semfuse synth --out "${eval_dir}" --frames 1 --size 160x120 --seed 3 --force --quiet)
+set_tests_properties(eval.make_scan PROPERTIES FIXTURES_SETUP eval_scan TIMEOUT 60 ENVIRONMENT "${test_env}")
+set(eval_scene "${eval_dir}/scene0000_00")
+add_test(NAME cli.eval_ground_truth_scores_one
+         COMMAND semfuse eval "${eval_dir}/out" --gt "${eval_scene}"
+                 --pred "${eval_scene}/scene0000_00_vh_clean_2.labels.ply")
+set_tests_properties(cli.eval_ground_truth_scores_one PROPERTIES FIXTURES_REQUIRED eval_scan TIMEOUT 60
+                     PASS_REGULAR_EXPRESSION "ScanNet benchmark: mIoU 1.000 over 20 classes")
+add_test(NAME cli.eval_no_label
+         COMMAND sh -c "$<TARGET_FILE:semfuse> eval '${eval_dir}/out' --gt '${eval_scene}' --pred '${eval_scene}/scene0000_00_vh_clean_2.ply' 2>&1; echo exit=$?")
+set_tests_properties(cli.eval_no_label PROPERTIES FIXTURES_REQUIRED eval_scan TIMEOUT 60
+                     PASS_REGULAR_EXPRESSION "vh_clean_2.ply: no vertex property 'label'[^\n]*\nexit=1")
+add_test(NAME cli.eval_no_ground_truth
+         COMMAND sh -c "mkdir -p '${eval_dir}/empty' && $<TARGET_FILE:semfuse> eval '${eval_dir}/out' --gt '${eval_dir}/empty' --pred '${eval_scene}/scene0000_00_vh_clean_2.labels.ply' 2>&1; echo exit=$?")
+set_tests_properties(cli.eval_no_ground_truth PROPERTIES FIXTURES_REQUIRED eval_scan TIMEOUT 60
+                     PASS_REGULAR_EXPRESSION "empty: no ground-truth mesh[^\n]*\nexit=1")
+add_test(NAME cli.eval_bad_distance COMMAND sh -c "$<TARGET_FILE:semfuse> eval x --gt y --max-distance -1 2>&1; echo exit=$?")
+set_tests_properties(cli.eval_bad_distance PROPERTIES PASS_REGULAR_EXPRESSION "--max-distance must be in \\(0, 10\\][^\n]*\nexit=2" TIMEOUT 30)
+# The benchmark file and IoUs against ScanNet's evaluate_semantic_label.py,
+# transcribed to numpy (skipped without numpy for /usr/bin/python3).
+add_test(NAME eval.scannet_script
+         COMMAND ${python_command} "${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_eval_scannet.py"
+                 $<TARGET_FILE:semfuse> "${eval_scene}" "${eval_dir}/script-check")
+set_tests_properties(eval.scannet_script PROPERTIES FIXTURES_REQUIRED eval_scan SKIP_RETURN_CODE 77 TIMEOUT 60)
