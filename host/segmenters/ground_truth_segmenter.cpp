@@ -1,0 +1,20 @@
+#include "host/segmenters/ground_truth_segmenter.h"
+
+#include "host/segmenters/file_segmenters.h"
+
+namespace semfuse::host {
+
+GroundTruthSegmenter::GroundTruthSegmenter(const ScanNetLabelMap& map, const ClassSet& classes)
+    : classes_(static_cast<uint32_t>(classes.size())), table_(LabelClassTable::from_scannet_ids(map, classes)) {}
+
+std::string label_image_name(const Frame& frame) {
+  return "label-filt/" + std::to_string(frame.index) + ".png (frame " + std::to_string(frame.index) + ")";
+}
+
+ClassConfidences GroundTruthSegmenter::segment(const Frame& frame, size_t) {
+  if (frame.labels.empty()) return ClassConfidences{0, 0, classes_, {}};
+  return one_hot(table_.classes_of(frame.labels, label_image_name(frame)), frame.label_width, frame.label_height,
+                 classes_);
+}
+
+}  // namespace semfuse::host
