@@ -3,7 +3,9 @@
 // segmenter scores itself: per-class IoU, mIoU and pixel accuracy over the
 // run's classes, plus the error rate by depth band and the time per frame.
 // docs/segmenters.md quotes its output.
+#include <algorithm>
 #include <chrono>
+#include <numeric>
 #include <cstdio>
 #include <exception>
 #include <iterator>
@@ -123,10 +125,14 @@ int main(int argc, char** argv) {
     for (const ClassScore& c : s.classes) {
       if (c.iou) std::printf("  %-16s IoU %5.1f%%\n", c.name.c_str(), 100 * *c.iou);
     }
-    std::printf("mIoU %.1f%%, pixel accuracy %.1f%%\nerror rate by depth:", 100 * s.mean_iou, 100 * s.pixel_accuracy());
+    std::printf("mIoU %.1f%%, pixel accuracy %.1f%%\nerror rate by depth (pixels with depth):", 100 * s.mean_iou,
+                100 * s.pixel_accuracy());
     const char* names[kBands] = {"<0.5", "0.5-1", "1-2", "2-3", "3-4", "4-5", ">5"};
     for (int b = 0; b < kBands; ++b) {
-      if (band_pixels[b]) std::printf(" %s m %.0f%%", names[b], 100.0 * band_wrong[b] / band_pixels[b]);
+      if (band_pixels[b]) {
+        std::printf(" %s m %.0f%% (%.1f%% of pixels)", names[b], 100.0 * band_wrong[b] / band_pixels[b],
+                    100.0 * band_pixels[b] / std::max<uint64_t>(1, std::accumulate(band_pixels.begin(), band_pixels.end(), uint64_t{0})));
+      }
     }
     std::printf("\n");
     return 0;
