@@ -68,6 +68,9 @@ class SemanticFusion : public GpuTest {
         sum += 1.0f;
         for (uint32_t c = 0; c < sem.class_count; ++c) conf[p * sem.class_count + c] /= sum;
         wd[p] = unit(rng) < 0.05f ? 0.0f : unit(rng);
+        if (unit(rng) < 0.1f) {  // no information: must change nothing
+          for (uint32_t c = 0; c < sem.class_count; ++c) conf[p * sem.class_count + c] = 0.0f;
+        }
         wb[p] = unit(rng) < 0.8f ? 1.0f : unit(rng);
       }
       engine::SemanticFrame sf;

@@ -29,6 +29,9 @@ uint32_t pixel_words(uint32_t classes) { return 1 + (classes + 3) / 4; }
 uint32_t unorm8(float v) { return static_cast<uint32_t>((v > 0.0f ? std::min(v, 1.0f) : 0.0f) * 255.0f + 0.5f); }
 uint32_t unorm16(float v) { return static_cast<uint32_t>((v > 0.0f ? std::min(v, 1.0f) : 0.0f) * 65535.0f + 0.5f); }
 
+// W^D * W^B <= W^D, so a record never holds W^D = 0 with W^D * W^B = 1.
+constexpr uint32_t kNoInformation = 0xFFFF0000u;
+
 struct CountPush {
   uint32_t count;
 };
@@ -58,9 +61,16 @@ std::vector<uint32_t> quantize_semantic_pixels(const SemanticFrame& frame, uint3
     const float wd = frame.depth_weight[p];
     const float wb = frame.boundary_weight ? frame.boundary_weight[p] : 1.0f;
     uint32_t* record = &out[p * words];
-    record[0] = unorm16(wd) | (unorm16(wd * wb) << 16);
     const float* c = frame.confidences + p * class_count;
-    for (uint32_t k = 0; k < class_count; ++k) record[1 + k / 4] |= unorm8(c[k]) << (8 * (k % 4));
+    bool informative = false;
+    for (uint32_t k = 0; k < class_count; ++k) {
+      const uint32_t q = unorm8(c[k]);
+      informative = informative || q > 0;
+      record[1 + k / 4] |= q << (8 * (k % 4));
+    }
+    // A pixel without information (all confidences zero: unannotated, or
+    // of a class outside the set) must not pull voxels towards zero.
+    record[0] = informative ? unorm16(wd) | (unorm16(wd * wb) << 16) : kNoInformation;
   }
   return out;
 }
@@ -69,6 +79,7 @@ SemanticPixel dequantize_semantic_pixel(const std::vector<uint32_t>& records, ui
   const uint32_t words = pixel_words(class_count);
   const uint32_t* record = &records.at(pixel * words);
   SemanticPixel out;
+  out.informative = record[0] != kNoInformation;
   out.other_weight = static_cast<float>(record[0] & 0xFFFF) * (1.0f / 65535.0f);
   out.layout_weight = static_cast<float>(record[0] >> 16) * (1.0f / 65535.0f);
   out.confidences.resize(class_count);

@@ -55,6 +55,7 @@ std::vector<uint32_t> quantize_semantic_pixels(const SemanticFrame& frame, uint3
 // What a record holds, as the GPU will read it: the dequantised confidences
 // of pixel p, W^D and W^D * W^B.
 struct SemanticPixel {
+  bool informative = true;  // false: all confidences zero; the pixel changes nothing
   std::vector<float> confidences;
   float other_weight = 0, layout_weight = 0;
 };

@@ -16,7 +16,10 @@
 #include "host/io/atomic_file.h"
 #include "host/io/gltf_writer.h"
 #include "host/io/ply_writer.h"
+#include "host/io/labelled_outputs.h"
+#include "host/io/vertex_labels.h"
 #include "host/pipeline/mesh_preview.h"
+#include "host/segmenters/segmenter_factory.h"
 #include "host/pipeline/reconstruction.h"
 #include "host/version.h"
 
@@ -49,6 +52,17 @@ options:
   --decode-threads N     threads decoding frames ahead of fusion (default 2);
                          0 decodes in turn with fusion (cleaner per-stage timings)
   --preview              also write OUT/preview.png, the mesh rendered from above
+
+semantic fusion (seed 002): per-voxel class confidences from a 2D source,
+a labelled mesh (PLY `label` property, glTF _LABEL/_CONFIDENCE and one node
+per class):
+  --semantics SPEC       the per-frame class confidences; SPEC is one of
+%SPECS%
+  --classes SET          scannet20 (default), nyu40, or a file of `id name r g b` lines
+  --weights MODE         adaptive (default: W^D(depth) * W^B at depth edges) or naive (1)
+  --depth-weight C0,..,C4  the W^D polynomial in metres (default: shaped like the paper's Fig. 4)
+  --color MODE           classes (default: the class palette) or rgb (camera colour)
+  --export-probs         also write OUT/mesh.probs.npy (vertices x classes) and mesh.probs.json
   --quiet                no progress output
   -h, --help             this help
 
@@ -67,7 +81,8 @@ int reconstruct_command(int argc, char** argv) {
   const auto start = std::chrono::steady_clock::now();
   std::string output, voxel_size = "0.02", trunc = "4", depth_min = "0.1", depth_max = "4.0", max_weight = "128",
                       gc_every = "32", max_memory, frames, decode_threads = "2";
-  bool quiet = false, help = false, preview = false;
+  std::string semantics, classes = "scannet20", weights = "adaptive", depth_weight, color = "classes";
+  bool quiet = false, help = false, preview = false, export_probs = false;
   ArgParser args("semfuse reconstruct");
   args.option("--output", &output);
   args.option("--voxel-size", &voxel_size);
@@ -81,10 +96,18 @@ int reconstruct_command(int argc, char** argv) {
   args.option("--decode-threads", &decode_threads);
   args.flag("--quiet", &quiet);
   args.flag("--preview", &preview);
+  args.option("--semantics", &semantics);
+  args.option("--classes", &classes);
+  args.option("--weights", &weights);
+  args.option("--depth-weight", &depth_weight);
+  args.option("--color", &color);
+  args.flag("--export-probs", &export_probs);
   args.flag("--help", &help);
   args.parse(argc, argv, 2);
   if (help) {
-    std::fputs(kUsage, stdout);
+    std::string usage = kUsage;
+    usage.replace(usage.find("%SPECS%"), 7, kSemanticsSpecHelp);
+    std::fputs(usage.c_str(), stdout);
     return 0;
   }
   if (args.positionals().size() != 1) throw UsageError("semfuse reconstruct: expected one SCAN (see --help)");
@@ -108,8 +131,34 @@ int reconstruct_command(int argc, char** argv) {
     throw UsageError(std::string("semfuse reconstruct: ") + e.what());
   }
 
+  ColorMode color_mode = ColorMode::classes;
+  try {
+    color_mode = parse_color_mode(color);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("semfuse reconstruct: ") + e.what());
+  }
+  if (semantics.empty() && export_probs) throw UsageError("semfuse reconstruct: --export-probs needs --semantics");
+
   const std::atomic<bool>& stop = install_interrupt_handler();
   const std::unique_ptr<ScanSource> scan = open_scan(scan_path);
+  if (!semantics.empty()) {
+    auto sem = std::make_shared<SemanticOptions>();
+    sem->classes = ClassSet::parse(classes);
+    try {
+      check_labelled_classes(sem->classes);
+      if (weights == "naive") {
+        sem->naive_weights = true;
+      } else if (weights != "adaptive") {
+        throw std::invalid_argument("--weights must be adaptive or naive, not '" + weights + "'");
+      }
+      if (!depth_weight.empty()) sem->depth_weight = DepthAccuracyCurve::parse(depth_weight);
+      const std::optional<ScanNetLabelMap> label_map = find_scannet_label_map(scan_path);
+      sem->segmenter = make_segmenter(semantics, scan->info(), sem->classes, label_map ? &*label_map : nullptr);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("semfuse reconstruct: ") + e.what());
+    }
+    options.semantics = sem;
+  }
   engine::vk::ContextOptions context_options;
   context_options.log_device = !quiet;
   engine::vk::Context context(context_options);
@@ -125,17 +174,6 @@ int reconstruct_command(int argc, char** argv) {
     return 130;
   }
 
-  const auto write_start = std::chrono::steady_clock::now();
-  write_ply(out_dir / "mesh.ply", result.mesh);
-  const double write_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - write_start).count();
-  result.timings.add("write", write_ms);
-  const auto written = std::chrono::steady_clock::now();
-  // setup: device, volume and pipelines; end_to_end: first frame read to mesh
-  // written, the span the benchmark compares.
-  result.timings.add("setup", std::chrono::duration<double, std::milli>(result.first_frame_read - start).count());
-  result.timings.add("end_to_end",
-                     std::chrono::duration<double, std::milli>(written - result.first_frame_read).count());
-
   const nlohmann::json parameters = {{"voxel_size", options.tsdf.voxel_size},
                                      {"trunc_voxels", options.tsdf.truncation_voxels},
                                      {"truncation_m", options.tsdf.truncation()},
@@ -144,12 +182,49 @@ int reconstruct_command(int argc, char** argv) {
                                      {"max_weight", options.tsdf.max_weight},
                                      {"gc_every_frames", options.tsdf.gc_every_frames},
                                      {"frames", frames.empty() ? "all" : frames}};
-  // The glTF copy is timed on its own, after end_to_end: that span stays
-  // comparable with the benchmark's Open3D runs, which write one PLY.
-  const auto glb_start = std::chrono::steady_clock::now();
-  write_glb(out_dir / "mesh.glb", result.mesh, {{"parameters", parameters}});
-  result.timings.add("write_glb",
-                     std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - glb_start).count());
+  nlohmann::json semantic_report;
+  const auto write_start = std::chrono::steady_clock::now();
+  if (options.semantics) {
+    const SemanticOptions& sem = *options.semantics;
+    semantic_report = {{"source", sem.segmenter->describe()},
+                       {"classes", sem.classes.name()},
+                       {"class_count", sem.classes.size()},
+                       {"weights", sem.naive_weights ? "naive" : "adaptive"},
+                       {"depth_weight", sem.depth_weight.to_string()},
+                       {"bytes_per_voxel", result.semantic_bytes_per_voxel},
+                       {"color", color_mode_name(color_mode)}};
+    if (result.segmenter_stats) {
+      semantic_report["source_2d"] = {{"frames", result.segmenter_stats->frames},
+                                      {"mean_iou", result.segmenter_stats->mean_iou},
+                                      {"pixel_accuracy", result.segmenter_stats->pixel_accuracy()}};
+    }
+    LabelledOutputOptions out;
+    out.colors = color_mode;
+    out.export_probs = export_probs;
+    write_labelled_outputs(out_dir, result.mesh, sem.classes, out,
+                           {{"parameters", parameters}, {"semantics", semantic_report}});
+    result.timings.add("write", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() -
+                                                                          write_start).count());
+  } else {
+    write_ply(out_dir / "mesh.ply", result.mesh);
+    result.timings.add("write", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() -
+                                                                          write_start).count());
+  }
+  const auto written = std::chrono::steady_clock::now();
+  // setup: device, volume and pipelines; end_to_end: first frame read to mesh
+  // written, the span the benchmark compares.
+  result.timings.add("setup", std::chrono::duration<double, std::milli>(result.first_frame_read - start).count());
+  result.timings.add("end_to_end",
+                     std::chrono::duration<double, std::milli>(written - result.first_frame_read).count());
+
+  if (!options.semantics) {
+    // The glTF copy is timed on its own, after end_to_end: that span stays
+    // comparable with the benchmark's Open3D runs, which write one PLY.
+    const auto glb_start = std::chrono::steady_clock::now();
+    write_glb(out_dir / "mesh.glb", result.mesh, {{"parameters", parameters}});
+    result.timings.add("write_glb",
+                       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - glb_start).count());
+  }
   if (preview) {
     const auto preview_start = std::chrono::steady_clock::now();
     write_mesh_preview(context, result.mesh, out_dir / "preview.png");
@@ -164,6 +239,7 @@ int reconstruct_command(int argc, char** argv) {
   report["device"] = context.device_name();
   report["device_type"] = engine::vk::device_type_name(context.device_summary().type);
   report["parameters"] = parameters;
+  if (options.semantics) report["semantics"] = semantic_report;
   report["frames"] = {{"total", result.frames_total},
                       {"integrated", result.frames_integrated},
                       {"skipped", result.frames_skipped}};

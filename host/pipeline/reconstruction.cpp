@@ -1,11 +1,15 @@
 #include "host/pipeline/reconstruction.h"
 
 #include <chrono>
+#include <memory>
+#include <stdexcept>
 
 #include "engine/map/sparse_volume.h"
 #include "engine/mesh/marching_cubes.h"
 #include "engine/vk/context.h"
+#include "engine/fusion/semantic_fusion.h"
 #include "host/scan/frame_prefetcher.h"
+#include "host/segmenters/segmenter_prefetcher.h"
 
 namespace semfuse::host {
 namespace {
@@ -36,19 +40,48 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
   // lavapipe, tens of milliseconds), which belongs to setup, not meshing.
   engine::MarchingCubes mesher(context_, volume);
 
+  SemanticOptions* sem = options_.semantics.get();
+  std::unique_ptr<engine::SemanticFusion> semantic_fusion;
+  if (sem) {
+    if (!sem->segmenter) throw std::invalid_argument("semantic reconstruction without a segmenter");
+    engine::SemanticParams sp;
+    sp.class_count = static_cast<uint32_t>(sem->classes.size());
+    // Wall and floor take the boundary weight W^B (NYU40 ids 1 and 2).
+    if (const auto wall = sem->classes.index_of(1)) sp.layout_class_a = static_cast<int32_t>(*wall);
+    if (const auto floor = sem->classes.index_of(2)) sp.layout_class_b = static_cast<int32_t>(*floor);
+    semantic_fusion = std::make_unique<engine::SemanticFusion>(context_, volume, sp);
+    result.semantic_bytes_per_voxel = semantic_fusion->bytes_per_voxel();
+  }
+
   result.first_frame_read = std::chrono::steady_clock::now();
   FramePrefetcher prefetcher(source, positions, options_.decode_threads, options_.prefetch_depth);
+  std::unique_ptr<SegmenterPrefetcher> segmented;
+  if (sem) segmented = std::make_unique<SegmenterPrefetcher>(*sem->segmenter, prefetcher, positions, sem->lookahead);
   size_t done = 0;
-  double wait_ms = 0;
-  while (auto frame = prefetcher.next(&wait_ms)) {
+  while (true) {
+    double wait_ms = 0;
+    std::optional<Frame> frame;
+    ClassConfidences confidences;
+    double segment_ms = 0;
+    if (segmented) {
+      std::optional<SegmentedFrame> s = segmented->next(&wait_ms);
+      if (!s) break;
+      frame = std::move(s->frame);
+      confidences = std::move(s->confidences);
+      segment_ms = s->segment_ms;
+    } else {
+      frame = prefetcher.next(&wait_ms);
+      if (!frame) break;
+    }
     if (stop.load()) {
       result.interrupted = true;
       break;
     }
     result.timings.add("decode", frame->decode_ms);
     // gpu_idle: how long fusion (and so the GPU) waited for this frame's
-    // decoding; near zero when the decode threads keep ahead.
+    // decoding (and segmentation); near zero when the workers keep ahead.
     result.timings.add("gpu_idle", wait_ms);
+    if (sem) result.timings.add("segment", segment_ms);
     if (!frame->pose_valid) {
       ++result.frames_skipped;
     } else {
@@ -64,6 +97,21 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
       result.timings.add("integrate", stats.host_ms);
       result.out_of_range_blocks += stats.out_of_range_blocks;
       for (const auto& s : stats.gpu_stages) result.timings.add("gpu_" + s.stage, s.milliseconds);
+      if (sem) {
+        const auto semantic_start = std::chrono::steady_clock::now();
+        const ClassConfidences at_depth = confidences_at_depth(std::move(confidences), f.width, f.height);
+        const ReliabilityWeights weights = compute_reliability(frame->depth.data(), f.width, f.height, f.depth_unit,
+                                                               sem->depth_weight, sem->boundary, sem->naive_weights);
+        engine::SemanticFrame sf;
+        sf.width = f.width;
+        sf.height = f.height;
+        sf.confidences = at_depth.values.data();
+        sf.depth_weight = weights.depth_weight.data();
+        sf.boundary_weight = weights.boundary_weight.data();
+        const double gpu_ms = semantic_fusion->integrate(sf, fusion, stats.touched_blocks);
+        result.timings.add("gpu_semantics", gpu_ms);
+        result.timings.add("semantics", since_ms(semantic_start));
+      }
       ++result.frames_integrated;
     }
     ++done;
@@ -73,7 +121,8 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
 
   const auto mesh_start = std::chrono::steady_clock::now();
   engine::MeshExtractionStats mesh_stats;
-  result.mesh = mesher.extract(&mesh_stats);
+  result.mesh = semantic_fusion ? mesher.extract(*semantic_fusion, &mesh_stats) : mesher.extract(&mesh_stats);
+  if (sem) result.segmenter_stats = sem->segmenter->stats();
   result.timings.add("mesh", since_ms(mesh_start));
   for (const auto& s : mesh_stats.gpu_stages) result.timings.add("gpu_" + s.stage, s.milliseconds);
   result.live_blocks = volume.live_blocks();

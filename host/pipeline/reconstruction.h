@@ -6,12 +6,17 @@
 #include <atomic>
 #include <chrono>
 #include <functional>
+#include <memory>
+#include <optional>
 #include <string>
 
 #include "engine/fusion/tsdf_integrator.h"
 #include "engine/mesh/triangle_mesh.h"
 #include "host/pipeline/timings.h"
 #include "host/scan/scan_source.h"
+#include "host/segmenters/segmenter.h"
+#include "host/semantics/class_set.h"
+#include "host/semantics/reliability.h"
 
 namespace semfuse::engine::vk {
 class Context;
@@ -19,8 +24,20 @@ class Context;
 
 namespace semfuse::host {
 
+// Semantic fusion: where the per-frame class confidences come from and how
+// they are weighted (seed 002, section 5.1).
+struct SemanticOptions {
+  ClassSet classes = ClassSet::scannet20();
+  std::unique_ptr<Segmenter> segmenter;  // host/segmenters (make_segmenter)
+  bool naive_weights = false;            // W_F = 1 (ablation)
+  DepthAccuracyCurve depth_weight = DepthAccuracyCurve::paper_like();
+  BoundaryWeightParams boundary;
+  size_t lookahead = 1;                  // frames segmented ahead of fusion
+};
+
 struct ReconstructOptions {
   engine::TsdfParams tsdf;
+  std::shared_ptr<SemanticOptions> semantics;  // null: geometry only
   uint64_t max_memory_bytes = 0;  // 0: the engine's default budget
   FrameSelection frames;
   unsigned decode_threads = 2;
@@ -36,6 +53,8 @@ struct ReconstructResult {
   uint32_t live_blocks = 0;
   uint64_t out_of_range_blocks = 0;  // blocks beyond the volume's coordinate range, left out
   uint64_t volume_bytes = 0;
+  double semantic_bytes_per_voxel = 0.0;  // with semantics
+  std::optional<SegmentationStats> segmenter_stats;  // the 2D source's own scores, where it keeps them
   Timings timings;               // per-frame series and one-off stages
   // When the first frame's decoding began: end-to-end times start here, after
   // the volume and the pipelines are set up.

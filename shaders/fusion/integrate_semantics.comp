@@ -35,6 +35,8 @@ layout(constant_id = 6) const uint LAYOUT_CLASS_A = 0xFFFFFFFFu;
 layout(constant_id = 7) const uint LAYOUT_CLASS_B = 0xFFFFFFFFu;
 const uint PIXEL_WORDS = 1u + (CLASS_COUNT + 3u) / 4u;
 const uint NO_PIXEL = 0xFFFFFFFFu;
+// Word 0 of a pixel without information (engine/fusion/semantic_fusion.cpp).
+const uint NO_INFORMATION = 0xFFFF0000u;
 const float INV_255 = 1.0 / 255.0;
 const float INV_65535 = 1.0 / 65535.0;
 
@@ -112,10 +114,11 @@ void main() {
                    voxel_pixel(g + ivec3(3, 0, 0)));
   uvec4 pb = uvec4(voxel_pixel(g + ivec3(4, 0, 0)), voxel_pixel(g + ivec3(5, 0, 0)), voxel_pixel(g + ivec3(6, 0, 0)),
                    voxel_pixel(g + ivec3(7, 0, 0)));
-  bvec4 seen_a = notEqual(pa, uvec4(NO_PIXEL)), seen_b = notEqual(pb, uvec4(NO_PIXEL));
-
   uvec4 wa = uvec4(pixel_word(pa.x, 0u), pixel_word(pa.y, 0u), pixel_word(pa.z, 0u), pixel_word(pa.w, 0u));
   uvec4 wb = uvec4(pixel_word(pb.x, 0u), pixel_word(pb.y, 0u), pixel_word(pb.z, 0u), pixel_word(pb.w, 0u));
+  // Seen: valid depth within the band, and a pixel that says something.
+  bvec4 seen_a = bvec4(uvec4(notEqual(pa, uvec4(NO_PIXEL))) & uvec4(notEqual(wa, uvec4(NO_INFORMATION))));
+  bvec4 seen_b = bvec4(uvec4(notEqual(pb, uvec4(NO_PIXEL))) & uvec4(notEqual(wb, uvec4(NO_INFORMATION))));
   vec4 w_other_a = unorm16_low(wa), w_other_b = unorm16_low(wb);
   vec4 w_layout_a = unorm16_high(wa), w_layout_b = unorm16_high(wb);
 

@@ -55,6 +55,7 @@ void SemanticFusionReference::integrate(const engine::FusionFrame& frame, const 
           if (std::abs(d - c[2]) > p.truncation) continue;  // only the band around the surface
 
           const engine::SemanticPixel in = engine::dequantize_semantic_pixel(pixel_records, classes, pixel);
+          if (!in.informative) continue;
           SemanticVoxel& v = block[local_index(x, y, z)];
           for (uint32_t m = 0; m < classes; ++m) {
             const float w_old = is_layout(m) ? v.layout_weight : v.other_weight;
