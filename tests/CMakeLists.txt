@@ -197,3 +197,27 @@ add_test(NAME eval.scannet_script
          COMMAND ${python_command} "${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_eval_scannet.py"
                  $<TARGET_FILE:semfuse> "${eval_scene}" "${eval_dir}/script-check")
 set_tests_properties(eval.scannet_script PROPERTIES FIXTURES_REQUIRED eval_scan SKIP_RETURN_CODE 77 TIMEOUT 60)
+
+# Semantic reconstruction end to end through the CLI: a tiny synthetic scan,
+# fused with its own 2D ground truth (`--semantics labels`, the upper bound),
+# then scored by `semfuse eval`: on the voxels both cover (seed 002's
+# protocol, independent of how much of the room 40 frames see) the fused
+# labels must reproduce the ground truth they were built from, mIoU >= 0.8.
+set(semantic_e2e_dir "${CMAKE_CURRENT_BINARY_DIR}/semantic-e2e")
+add_test(NAME semantic.synth
+         COMMAND semfuse synth --out "${semantic_e2e_dir}" --name scene0000_00 --frames 40 --size 320x240 --seed 3
+                 --force --quiet)
+set_tests_properties(semantic.synth PROPERTIES FIXTURES_SETUP semantic_scan TIMEOUT 120 ENVIRONMENT "${test_env}")
+add_test(NAME semantic.reconstruct_labels
+         COMMAND semfuse reconstruct "${semantic_e2e_dir}/scene0000_00" -o "${semantic_e2e_dir}/out"
+                 --semantics labels --voxel-size 0.03 --export-probs --quiet)
+set_tests_properties(semantic.reconstruct_labels PROPERTIES FIXTURES_REQUIRED semantic_scan
+                     FIXTURES_SETUP semantic_mesh TIMEOUT 120 ENVIRONMENT "${test_env}")
+add_test(NAME semantic.eval_labels
+         COMMAND semfuse eval "${semantic_e2e_dir}/out" --gt "${semantic_e2e_dir}/scene0000_00")
+set_tests_properties(semantic.eval_labels PROPERTIES FIXTURES_REQUIRED semantic_mesh TIMEOUT 120
+                     PASS_REGULAR_EXPRESSION "seed 002 voxels [^\n]* mIoU (0\\.[89]|1\\.0)")
+add_test(NAME semantic.reconstruct_bad_spec
+         COMMAND sh -c "$<TARGET_FILE:semfuse> reconstruct '${semantic_e2e_dir}/scene0000_00' -o '${semantic_e2e_dir}/bad' --semantics nonsense 2>&1; true")
+set_tests_properties(semantic.reconstruct_bad_spec PROPERTIES FIXTURES_REQUIRED semantic_scan TIMEOUT 60
+                     PASS_REGULAR_EXPRESSION "semfuse reconstruct: .*nonsense")
