@@ -589,13 +589,22 @@ TEST(ScanNetBadInput, DisagreeingScanFolders) {
     expect_scan_error([&] { load_scannet_ground_truth(dir, scene); }, dir / (scene + "_vh_clean_2.0.010000.segs.json"),
                       "7 segIndices, but the mesh has 6 vertices");
   }
-  {  // one segment claimed by two objects
-    const fs::path dir = write_scan_folder("two-groups", false);
-    ScanNetAggregation a = small_aggregation();
+  {  // one segment claimed by two objects: the later one gets it, as in ScanNet's scripts
+    const ScanNetAggregation base = small_aggregation();
+    ScanNetAggregation a = base;
     a.seg_groups[1].segments.push_back(7);
-    write_scannet_aggregation_json(dir / (scene + ".aggregation.json"), a);
-    expect_scan_error([&] { load_scannet_ground_truth(dir, scene); }, dir / (scene + ".aggregation.json"),
-                      "segGroups[1] (objectId 3, \"office chair\"): segment 7 is also in segGroups[0]");
+    const ScanNetSegmentation segs = small_segs();
+    const VertexAnnotations plain = compose_vertex_annotations(base, segs, nullptr);
+    const VertexAnnotations shared = compose_vertex_annotations(a, segs, nullptr);
+    EXPECT_EQ(plain.shared_segments, 0u);
+    EXPECT_EQ(shared.shared_segments, 1u);
+    for (size_t v = 0; v < segs.seg_indices.size(); ++v) {
+      if (segs.seg_indices[v] == 7) {
+        EXPECT_EQ(shared.instances[v], a.seg_groups[1].object_id + 1) << "vertex " << v;
+      } else {
+        EXPECT_EQ(shared.instances[v], plain.instances[v]) << "vertex " << v;
+      }
+    }
   }
   {  // a label the map lacks, even when labels.ply supplies the labels
     const fs::path dir = write_scan_folder("unknown-label", true);

@@ -370,6 +370,7 @@ VertexAnnotations compose_vertex_annotations(const ScanNetAggregation& aggregati
   const std::unordered_set<uint32_t> known_segments(segmentation.seg_indices.begin(), segmentation.seg_indices.end());
   std::unordered_map<uint32_t, size_t> group_of_segment;
   std::vector<uint16_t> group_nyu40(aggregation.seg_groups.size(), 0);
+  size_t shared = 0;
   for (size_t gi = 0; gi < aggregation.seg_groups.size(); ++gi) {
     const ScanNetSegGroup& g = aggregation.seg_groups[gi];
     const std::string where = sources.aggregation + ": segGroups[" + std::to_string(gi) + "] (objectId " +
@@ -388,13 +389,14 @@ VertexAnnotations compose_vertex_annotations(const ScanNetAggregation& aggregati
       }
       const auto [it, inserted] = group_of_segment.emplace(s, gi);
       if (!inserted && it->second != gi) {
-        throw ScanError(where + ": segment " + std::to_string(s) + " is also in segGroups[" +
-                        std::to_string(it->second) + "]");
+        it->second = gi;  // the later group wins, as in ScanNet's scripts
+        ++shared;
       }
     }
   }
 
   VertexAnnotations out;
+  out.shared_segments = shared;
   const size_t nv = segmentation.seg_indices.size();
   out.instances.assign(nv, 0);
   if (label_map) out.nyu40_labels.assign(nv, 0);

@@ -105,6 +105,10 @@ struct AnnotationSources {
 struct VertexAnnotations {
   std::vector<uint16_t> nyu40_labels;  // per vertex; empty when no label map was given
   std::vector<uint16_t> instances;     // per vertex, objectId + 1, 0 = none
+  // Segments listed by more than one group (some of ScanNet's own scenes
+  // have them): the last group listing a segment gets it, as ScanNet's
+  // export_train_mesh_for_evaluation.py assigns objects in turn.
+  size_t shared_segments = 0;
 };
 
 // Per-vertex labels and instances from an aggregation over a segmentation.
