@@ -45,10 +45,24 @@ using host::ClassScore;
 using host::LabelledPoints;
 using host::SemanticConfusion;
 
+// Folders the tests wrote, removed after the last test unless one failed
+// (then they are left to look at).
+class ScratchFolders : public testing::Environment {
+ public:
+  void TearDown() override {
+    if (!testing::UnitTest::GetInstance()->Passed()) return;
+    std::error_code ec;
+    for (const fs::path& d : dirs) fs::remove_all(d, ec);
+  }
+  std::vector<fs::path> dirs;
+};
+ScratchFolders* const scratch = static_cast<ScratchFolders*>(testing::AddGlobalTestEnvironment(new ScratchFolders));
+
 fs::path fresh_dir(const std::string& name) {
   fs::path dir = fs::temp_directory_path() / ("semfuse-test-eval-" + name + "-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
+  scratch->dirs.push_back(dir);
   return dir;
 }
 
