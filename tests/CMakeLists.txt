@@ -221,3 +221,20 @@ add_test(NAME semantic.reconstruct_bad_spec
          COMMAND sh -c "$<TARGET_FILE:semfuse> reconstruct '${semantic_e2e_dir}/scene0000_00' -o '${semantic_e2e_dir}/bad' --semantics nonsense 2>&1; true")
 set_tests_properties(semantic.reconstruct_bad_spec PROPERTIES FIXTURES_REQUIRED semantic_scan TIMEOUT 60
                      PASS_REGULAR_EXPRESSION "semfuse reconstruct: .*nonsense")
+# render-labels: the ground-truth mesh rendered into the scan's cameras
+# reproduces the scan's own 2D labels; the fused mesh renders and scores
+# next to its 2D input.
+add_test(NAME semantic.render_labels_ground_truth
+         COMMAND sh -c "mkdir -p '${semantic_e2e_dir}/gt' && \
+cp '${semantic_e2e_dir}/scene0000_00/scene0000_00_vh_clean_2.labels.ply' '${semantic_e2e_dir}/gt/mesh.ply' && \
+$<TARGET_FILE:semfuse> render-labels '${semantic_e2e_dir}/gt' '${semantic_e2e_dir}/scene0000_00' \
+-o '${semantic_e2e_dir}/gt-render' --every 5 --quiet")
+set_tests_properties(semantic.render_labels_ground_truth PROPERTIES FIXTURES_REQUIRED semantic_scan TIMEOUT 120
+                     ENVIRONMENT "${test_env}" PASS_REGULAR_EXPRESSION "projected from 3D +(0\\.99[0-9]|1\\.000)")
+add_test(NAME semantic.render_labels_fused
+         COMMAND semfuse render-labels "${semantic_e2e_dir}/out" "${semantic_e2e_dir}/scene0000_00"
+                 -o "${semantic_e2e_dir}/render" --every 5 --semantics simulated --quiet)
+set_tests_properties(semantic.render_labels_fused PROPERTIES FIXTURES_REQUIRED semantic_mesh TIMEOUT 120
+                     ENVIRONMENT "${test_env}" PASS_REGULAR_EXPRESSION "projected from 3D .*raw 2D input")
+add_test(NAME cli.render_labels_help COMMAND semfuse render-labels --help)
+set_tests_properties(cli.render_labels_help PROPERTIES PASS_REGULAR_EXPRESSION "usage: semfuse render-labels" TIMEOUT 30)

@@ -8,6 +8,7 @@ int reconstruct_command(int argc, char** argv);
 // semfuse info SCAN [--json]: layout, frames, sizes, intrinsics, invalid poses, labels.
 int info_command(int argc, char** argv);
 int synth_command(int argc, char** argv);
+int render_labels_command(int argc, char** argv);
 // semfuse eval OUT --gt SCAN: ScanNet-protocol and voxelised semantic scores of OUT/mesh.ply.
 int eval_command(int argc, char** argv);
 

@@ -186,8 +186,9 @@ int reconstruct_command(int argc, char** argv) {
   const auto write_start = std::chrono::steady_clock::now();
   if (options.semantics) {
     const SemanticOptions& sem = *options.semantics;
-    semantic_report = {{"source", sem.segmenter->describe()},
-                       {"classes", sem.classes.name()},
+    semantic_report = {{"spec", semantics},
+                       {"source", sem.segmenter->describe()},
+                       {"classes", classes},
                        {"class_count", sem.classes.size()},
                        {"weights", sem.naive_weights ? "naive" : "adaptive"},
                        {"depth_weight", sem.depth_weight.to_string()},
