@@ -238,3 +238,13 @@ set_tests_properties(semantic.render_labels_fused PROPERTIES FIXTURES_REQUIRED s
                      ENVIRONMENT "${test_env}" PASS_REGULAR_EXPRESSION "projected from 3D .*raw 2D input")
 add_test(NAME cli.render_labels_help COMMAND semfuse render-labels --help)
 set_tests_properties(cli.render_labels_help PROPERTIES PASS_REGULAR_EXPRESSION "usage: semfuse render-labels" TIMEOUT 30)
+# fit-depth-weight: with the 2D ground truth as the source every depth bin
+# is right, so the fitted curve is the constant 1.
+add_test(NAME semantic.fit_depth_weight_labels
+         COMMAND semfuse fit-depth-weight "${semantic_e2e_dir}/scene0000_00" --semantics labels --every 4
+                 --json "${semantic_e2e_dir}/depth-weight.json" --quiet)
+set_tests_properties(semantic.fit_depth_weight_labels PROPERTIES FIXTURES_REQUIRED semantic_scan TIMEOUT 120
+                     PASS_REGULAR_EXPRESSION "W\\^D coefficients \\(c0..c4, metres\\): (1|0\\.99999[0-9]*|1\\.0000[0-9]*),")
+add_test(NAME cli.fit_depth_weight_needs_semantics COMMAND sh -c "$<TARGET_FILE:semfuse> fit-depth-weight x 2>&1; true")
+set_tests_properties(cli.fit_depth_weight_needs_semantics PROPERTIES PASS_REGULAR_EXPRESSION "--semantics SPEC is required"
+                     TIMEOUT 30)

@@ -9,6 +9,7 @@ int reconstruct_command(int argc, char** argv);
 int info_command(int argc, char** argv);
 int synth_command(int argc, char** argv);
 int render_labels_command(int argc, char** argv);
+int fit_depth_weight_command(int argc, char** argv);
 // semfuse eval OUT --gt SCAN: ScanNet-protocol and voxelised semantic scores of OUT/mesh.ply.
 int eval_command(int argc, char** argv);
 

@@ -19,6 +19,7 @@ commands:
   reconstruct SCAN -o OUT   fuse a scan's RGB-D frames and write a mesh
   synth --out DIR           write a synthetic ScanNet-style scan with exact ground truth
   render-labels OUT SCAN -o DIR  render a labelled mesh into the scan's cameras, score the 2D labels
+  fit-depth-weight SCAN --semantics SPEC  fit the depth-accuracy weight W^D from 2D ground truth
   eval OUT --gt SCAN        score OUT/mesh.ply's labels against SCAN's ground truth (ScanNet protocol)
 
 Run `semfuse COMMAND --help` for a command's options.
@@ -41,6 +42,7 @@ int main(int argc, char** argv) {
     if (command == "reconstruct") return semfuse::host::reconstruct_command(argc, argv);
     if (command == "synth") return semfuse::host::synth_command(argc, argv);
     if (command == "render-labels") return semfuse::host::render_labels_command(argc, argv);
+    if (command == "fit-depth-weight") return semfuse::host::fit_depth_weight_command(argc, argv);
     if (command == "eval") return semfuse::host::eval_command(argc, argv);
     std::fprintf(stderr, "semfuse: unknown command '%s'\n%s", command.c_str(), kUsage);
     return 2;
