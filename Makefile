@@ -1,5 +1,6 @@
 # semfuse: `make demo` reconstructs a scan, `make test` runs the test suite,
-# `make bench` measures semfuse against Open3D (results in out/bench/).
+# `make bench` measures semfuse against Open3D (results in out/bench/),
+# `make bench-accuracy` seed 002's Table 1 on synthetic scans.
 # Every target first installs missing Debian packages (scripts/install-deps.sh).
 
 BUILD ?= build
@@ -7,7 +8,7 @@ JOBS ?= $(shell nproc)
 SHARED ?= $(abspath ../shared)
 PYTHON ?= /usr/bin/python3
 
-.PHONY: all deps build test demo bench clean
+.PHONY: all deps build test demo bench bench-accuracy clean
 
 all: build
 
@@ -30,6 +31,11 @@ bench: build
 	@scripts/install-deps.sh bench
 	$(PYTHON) tools/bench/bench_fusion.py --semfuse $(BUILD)/semfuse --shared $(SHARED) \
 	  --make-synthetic --frames 300 --repeat 3 --out out/bench
+
+# Seed 002's Table 1 on synthetic ScanNet-style scans (results in out/bench-accuracy/).
+bench-accuracy: build
+	$(PYTHON) tools/bench/bench_accuracy.py --semfuse $(BUILD)/semfuse --out out/bench-accuracy \
+	  --scans 3 --frames 1000 --size 640x480
 
 clean:
 	rm -rf $(BUILD) out
