@@ -105,8 +105,13 @@ int reconstruct_command(int argc, char** argv) {
   args.flag("--help", &help);
   args.parse(argc, argv, 2);
   if (help) {
+    // One accepted value per line, indented under the option.
+    std::string specs = std::string("                           ") + kSemanticsSpecHelp;
+    for (size_t at = specs.find("), "); at != std::string::npos; at = specs.find("), ", at)) {
+      specs.replace(at, 3, ")\n                           ");
+    }
     std::string usage = kUsage;
-    usage.replace(usage.find("%SPECS%"), 7, kSemanticsSpecHelp);
+    usage.replace(usage.find("%SPECS%"), 7, specs);
     std::fputs(usage.c_str(), stdout);
     return 0;
   }
