@@ -23,6 +23,17 @@ namespace {
 using engine::SemanticParams;
 using engine::TsdfParams;
 
+// A rendered frame as the fusion takes it (the frame keeps the pixels).
+engine::FusionFrame fusion_frame(const reference::RgbdFrame& r, const reference::PinholeCamera& camera) {
+  engine::FusionFrame f;
+  f.width = r.width;
+  f.height = r.height;
+  f.depth = r.depth_mm.data();
+  f.intrinsics = {float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy)};
+  f.camera_to_world = r.camera_to_world;
+  return f;
+}
+
 struct Totals {
   size_t compared_voxels = 0;
   size_t observed_voxels = 0;
@@ -51,12 +62,7 @@ class SemanticFusion : public GpuTest {
     for (int i = 0; i < frames; ++i) {
       const reference::RgbdFrame r =
           reference::render_rgbd(scene, camera, poses[i], depth_noise, reference::frame_seed(11, i), 1);
-      engine::FusionFrame f;
-      f.width = r.width;
-      f.height = r.height;
-      f.depth = r.depth_mm.data();
-      f.intrinsics = {float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy)};
-      f.camera_to_world = r.camera_to_world;
+      const engine::FusionFrame f = fusion_frame(r, camera);
       // Confidences peaked on a class tied to the object seen, with noise;
       // random per-pixel reliabilities.
       const size_t pixels = size_t(r.width) * r.height;
@@ -154,12 +160,7 @@ TEST_F(SemanticFusion, ReusedSlotsStartOver) {
   const auto camera = reference::PinholeCamera::with_fov(160, 120, 60.0);
   const auto pose = reference::handheld_trajectory(scene, 4, 3)[1];
   const reference::RgbdFrame r = reference::render_rgbd(scene, camera, pose, {}, 1, 1);
-  engine::FusionFrame f;
-  f.width = r.width;
-  f.height = r.height;
-  f.depth = r.depth_mm.data();
-  f.intrinsics = {float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy)};
-  f.camera_to_world = r.camera_to_world;
+  const engine::FusionFrame f = fusion_frame(r, camera);
   const size_t pixels = size_t(r.width) * r.height;
   std::vector<float> conf(pixels * 5, 0.0f), wd(pixels, 0.5f);
   for (size_t p = 0; p < pixels; ++p) conf[p * 5 + r.object_ids[p] % 5] = 1.0f;
@@ -232,12 +233,7 @@ TEST_F(SemanticFusion, MeshVerticesInterpolateTheirEdgesVoxels) {
   engine::SemanticFusion gpu_sem(ctx(), volume, sem);
   for (const auto& pose : poses) {
     const reference::RgbdFrame r = reference::render_rgbd(scene, camera, pose, {}, 1, 1);
-    engine::FusionFrame f;
-    f.width = r.width;
-    f.height = r.height;
-    f.depth = r.depth_mm.data();
-    f.intrinsics = {float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy)};
-    f.camera_to_world = r.camera_to_world;
+    const engine::FusionFrame f = fusion_frame(r, camera);
     const size_t pixels = size_t(r.width) * r.height;
     std::vector<float> conf(pixels * 7, 0.0f), wd(pixels);
     for (size_t p = 0; p < pixels; ++p) {

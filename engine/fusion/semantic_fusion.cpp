@@ -50,17 +50,19 @@ void SemanticParams::validate() const {
   }
 }
 
-std::vector<uint32_t> quantize_semantic_pixels(const SemanticFrame& frame, uint32_t class_count) {
+size_t semantic_pixel_words(uint32_t class_count) { return pixel_words(class_count); }
+
+void quantize_semantic_pixels(const SemanticFrame& frame, uint32_t class_count, uint32_t* out) {
   if (frame.confidences == nullptr || frame.depth_weight == nullptr) {
     throw std::invalid_argument("semantic frame without confidences or depth weights");
   }
   const size_t pixels = static_cast<size_t>(frame.width) * frame.height;
   const uint32_t words = pixel_words(class_count);
-  std::vector<uint32_t> out(pixels * words, 0);
   for (size_t p = 0; p < pixels; ++p) {
     const float wd = frame.depth_weight[p];
     const float wb = frame.boundary_weight ? frame.boundary_weight[p] : 1.0f;
-    uint32_t* record = &out[p * words];
+    uint32_t* record = out + p * words;
+    std::fill(record + 1, record + words, 0u);
     const float* c = frame.confidences + p * class_count;
     bool informative = false;
     for (uint32_t k = 0; k < class_count; ++k) {
@@ -72,6 +74,11 @@ std::vector<uint32_t> quantize_semantic_pixels(const SemanticFrame& frame, uint3
     // of a class outside the set) must not pull voxels towards zero.
     record[0] = informative ? unorm16(wd) | (unorm16(wd * wb) << 16) : kNoInformation;
   }
+}
+
+std::vector<uint32_t> quantize_semantic_pixels(const SemanticFrame& frame, uint32_t class_count) {
+  std::vector<uint32_t> out(static_cast<size_t>(frame.width) * frame.height * pixel_words(class_count));
+  quantize_semantic_pixels(frame, class_count, out.data());
   return out;
 }
 
@@ -158,12 +165,14 @@ double SemanticFusion::integrate(const SemanticFrame& frame, const TsdfIntegrato
                                  uint32_t touched_blocks) {
   ensure_capacity();
   build_pipeline();
-  const std::vector<uint32_t> records = quantize_semantic_pixels(frame, params_.class_count);
-  const VkDeviceSize bytes = records.size() * sizeof(uint32_t);
+  // Quantised straight into the staging memory: the records are tens of
+  // megabytes a frame at 640x480.
+  const VkDeviceSize bytes =
+      static_cast<VkDeviceSize>(frame.width) * frame.height * pixel_words(params_.class_count) * sizeof(uint32_t);
   if (!pixels_.device().valid() || pixels_.size() < bytes) {
     pixels_ = vk::StagedBuffer(context_, bytes, "semantic pixels");
   }
-  std::memcpy(pixels_.host_data(), records.data(), bytes);
+  quantize_semantic_pixels(frame, params_.class_count, static_cast<uint32_t*>(pixels_.host_data()));
   if (touched_blocks == 0) return 0.0;
 
   std::vector<vk::BufferRange> buffers = {volume_.hash_table().whole(), volume_.counters().whole()};

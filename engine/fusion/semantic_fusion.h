@@ -52,6 +52,9 @@ struct SemanticFrame {
 
 // The quantised pixel records the GPU reads (shaders/fusion/integrate_semantics.comp).
 std::vector<uint32_t> quantize_semantic_pixels(const SemanticFrame& frame, uint32_t class_count);
+// The same into `out`, width * height * semantic_pixel_words(class_count) words.
+void quantize_semantic_pixels(const SemanticFrame& frame, uint32_t class_count, uint32_t* out);
+size_t semantic_pixel_words(uint32_t class_count);
 // What a record holds, as the GPU will read it: the dequantised confidences
 // of pixel p, W^D and W^D * W^B.
 struct SemanticPixel {

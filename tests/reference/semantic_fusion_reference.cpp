@@ -5,17 +5,6 @@
 #include <cmath>
 
 namespace semfuse::reference {
-namespace {
-
-using Vec3 = std::array<float, 3>;
-
-Vec3 transform_point(const float m[12], const Vec3& p) {
-  Vec3 out;
-  for (int r = 0; r < 3; ++r) out[r] = m[r * 4 + 0] * p[0] + m[r * 4 + 1] * p[1] + m[r * 4 + 2] * p[2] + m[r * 4 + 3];
-  return out;
-}
-
-}  // namespace
 
 SemanticFusionReference::SemanticFusionReference(const engine::TsdfParams& tsdf, const engine::SemanticParams& params)
     : tsdf_(tsdf), params_(params) {}
@@ -40,19 +29,11 @@ void SemanticFusionReference::integrate(const engine::FusionFrame& frame, const 
       for (int y = 0; y < kBlockSide; ++y) {
         for (int x = 0; x < kBlockSide; ++x) {
           // The voxel's pixel, exactly as the TSDF reference projects it.
-          const int g[3] = {b.x * kBlockSide + x, b.y * kBlockSide + y, b.z * kBlockSide + z};
-          const Vec3 pw = {static_cast<float>(g[0]) * p.voxel_size, static_cast<float>(g[1]) * p.voxel_size,
-                           static_cast<float>(g[2]) * p.voxel_size};
-          const Vec3 c = transform_point(p.world_to_camera, pw);
-          if (c[2] <= 0.0f) continue;
-          const float inv_z = 1.0f / c[2];
-          const float ur = std::floor(p.fx * (c[0] * inv_z) + p.cx + 0.5f);
-          const float vr = std::floor(p.fy * (c[1] * inv_z) + p.cy + 0.5f);
-          if (ur < 0.0f || vr < 0.0f || ur >= static_cast<float>(p.width) || vr >= static_cast<float>(p.height)) continue;
-          const size_t pixel = static_cast<size_t>(vr) * p.width + static_cast<size_t>(ur);
-          const float d = static_cast<float>(frame.depth[pixel]) * p.depth_unit;
-          if (d < p.depth_min || d > p.depth_max) continue;
-          if (std::abs(d - c[2]) > p.truncation) continue;  // only the band around the surface
+          const std::optional<VoxelInView> seen =
+              view_voxel(p, frame, b.x * kBlockSide + x, b.y * kBlockSide + y, b.z * kBlockSide + z);
+          if (!seen) continue;
+          if (std::abs(seen->depth - seen->camera_z) > p.truncation) continue;  // only the band around the surface
+          const size_t pixel = seen->pixel;
 
           const engine::SemanticPixel in = engine::dequantize_semantic_pixel(pixel_records, classes, pixel);
           if (!in.informative) continue;

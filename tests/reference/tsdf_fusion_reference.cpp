@@ -23,6 +23,27 @@ float depth_at(const engine::FusionFrame& frame, float depth_unit, uint32_t u, u
 
 }  // namespace
 
+std::optional<VoxelInView> view_voxel(const engine::GpuFrameParams& p, const engine::FusionFrame& frame, int gx,
+                                      int gy, int gz) {
+  const Vec3 pw = {static_cast<float>(gx) * p.voxel_size, static_cast<float>(gy) * p.voxel_size,
+                   static_cast<float>(gz) * p.voxel_size};
+  const Vec3 c = transform_point(p.world_to_camera, pw);
+  if (c[2] <= 0.0f) return std::nullopt;
+  const float inv_z = 1.0f / c[2];
+  const float u = p.fx * (c[0] * inv_z) + p.cx;
+  const float v = p.fy * (c[1] * inv_z) + p.cy;
+  const float ur = std::floor(u + 0.5f);
+  const float vr = std::floor(v + 0.5f);
+  if (ur < 0.0f || vr < 0.0f || ur >= static_cast<float>(p.width) || vr >= static_cast<float>(p.height)) {
+    return std::nullopt;
+  }
+  const uint32_t ui = static_cast<uint32_t>(ur);
+  const uint32_t vi = static_cast<uint32_t>(vr);
+  const float d = depth_at(frame, p.depth_unit, ui, vi);
+  if (d < p.depth_min || d > p.depth_max) return std::nullopt;
+  return VoxelInView{static_cast<size_t>(vi) * p.width + ui, d, c[2]};
+}
+
 TsdfFusionReference::TsdfFusionReference(const engine::TsdfParams& params) : params_(params) {
   volume_.voxel_size = params.voxel_size;
 }
@@ -75,24 +96,10 @@ void TsdfFusionReference::integrate_block(const engine::GpuFrameParams& p, const
   for (int z = 0; z < kBlockSide; ++z) {
     for (int y = 0; y < kBlockSide; ++y) {
       for (int x = 0; x < kBlockSide; ++x) {
-        const int g[3] = {b.x * kBlockSide + x, b.y * kBlockSide + y, b.z * kBlockSide + z};
-        const Vec3 pw = {static_cast<float>(g[0]) * p.voxel_size, static_cast<float>(g[1]) * p.voxel_size,
-                         static_cast<float>(g[2]) * p.voxel_size};
-        const Vec3 c = transform_point(p.world_to_camera, pw);
-        if (c[2] <= 0.0f) continue;
-        const float inv_z = 1.0f / c[2];
-        const float u = p.fx * (c[0] * inv_z) + p.cx;
-        const float v = p.fy * (c[1] * inv_z) + p.cy;
-        const float ur = std::floor(u + 0.5f);
-        const float vr = std::floor(v + 0.5f);
-        if (ur < 0.0f || vr < 0.0f || ur >= static_cast<float>(p.width) || vr >= static_cast<float>(p.height)) {
-          continue;
-        }
-        const uint32_t ui = static_cast<uint32_t>(ur);
-        const uint32_t vi = static_cast<uint32_t>(vr);
-        const float d = depth_at(frame, p.depth_unit, ui, vi);
-        if (d < p.depth_min || d > p.depth_max) continue;
-        const float sdf = d - c[2];
+        const std::optional<VoxelInView> seen =
+            view_voxel(p, frame, b.x * kBlockSide + x, b.y * kBlockSide + y, b.z * kBlockSide + z);
+        if (!seen) continue;
+        const float sdf = seen->depth - seen->camera_z;
         if (sdf < -p.truncation) continue;
         const float tsdf = std::min(1.0f, sdf * p.inv_truncation);
 
@@ -101,7 +108,7 @@ void TsdfFusionReference::integrate_block(const engine::GpuFrameParams& p, const
         const float inv_nw = 1.0f / (w + 1.0f);
         vox.tsdf = (vox.tsdf * w + tsdf) * inv_nw;
         if (frame.rgba) {
-          const uint32_t rgba = frame.rgba[static_cast<size_t>(vi) * p.width + ui];
+          const uint32_t rgba = frame.rgba[seen->pixel];
           for (int k = 0; k < 3; ++k) {
             const float channel = static_cast<float>((rgba >> (8 * k)) & 0xFF);
             const float blended = (static_cast<float>(vox.color[k]) * w + channel) * inv_nw;

@@ -7,12 +7,25 @@
 // bit for bit.
 
 #include <cstddef>
+#include <optional>
 #include <set>
 
 #include "engine/fusion/fusion_types.h"
 #include "tests/reference/sparse_volume.h"
 
 namespace semfuse::reference {
+
+// Where voxel (gx, gy, gz) (global voxel coordinates) lands in a frame: the
+// nearest pixel, its measured depth and the voxel's camera z; nothing when
+// it is behind the camera, outside the image, or the pixel's depth is out of
+// range. The integration passes' projection, shared by the CPU twins.
+struct VoxelInView {
+  size_t pixel = 0;  // v * width + u
+  float depth = 0;   // metres
+  float camera_z = 0;
+};
+std::optional<VoxelInView> view_voxel(const engine::GpuFrameParams& p, const engine::FusionFrame& frame, int gx,
+                                      int gy, int gz);
 
 class TsdfFusionReference {
  public:
