@@ -1,6 +1,7 @@
 #include "engine/fusion/semantic_fusion.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -20,7 +21,7 @@ const BindingDesc kSemanticPages{BindingKind::Storage, kMaxSemanticPages};
 
 // Quad offsets in a block (shaders/common/semantic_pool.glsl).
 constexpr uint32_t kWeightFieldQuads = 128;
-constexpr uint32_t kWOther = 1, kWLayout = 129, kCount = 257, kClasses = 385;
+constexpr uint32_t kWOther = 16, kWLayout = 144, kCount = 272, kClasses = 400;
 
 uint32_t class_pairs(uint32_t classes) { return (classes + 1) / 2; }
 uint32_t pixel_words(uint32_t classes) { return 1 + (classes + 3) / 4; }
@@ -32,8 +33,9 @@ uint32_t unorm16(float v) { return static_cast<uint32_t>((v > 0.0f ? std::min(v,
 // W^D * W^B <= W^D, so a record never holds W^D = 0 with W^D * W^B = 1.
 constexpr uint32_t kNoInformation = 0xFFFF0000u;
 
-struct CountPush {
+struct SemanticPush {
   uint32_t count;
+  float band;  // metres
 };
 
 }  // namespace
@@ -42,6 +44,10 @@ void SemanticParams::validate() const {
   if (class_count < 1 || class_count > kMaxSemanticClasses) {
     throw std::invalid_argument("semantic fusion: class count " + std::to_string(class_count) + " outside 1 .. " +
                                 std::to_string(kMaxSemanticClasses));
+  }
+  if (!(band_voxels > 0.0f) || band_voxels > 16.0f) {
+    throw std::invalid_argument("semantic fusion: band of " + std::to_string(band_voxels) +
+                                " voxels outside (0, 16]");
   }
   for (const int32_t c : {layout_class_a, layout_class_b}) {
     if (c < -1 || c >= static_cast<int32_t>(class_count)) {
@@ -56,23 +62,28 @@ void quantize_semantic_pixels(const SemanticFrame& frame, uint32_t class_count, 
   if (frame.confidences == nullptr || frame.depth_weight == nullptr) {
     throw std::invalid_argument("semantic frame without confidences or depth weights");
   }
+  // Class k is byte k % 4 of word 1 + k / 4, i.e. byte 4 + k of the record
+  // in memory on a little-endian host; writing bytes lets the compiler
+  // vectorise the loop.
+  static_assert(std::endian::native == std::endian::little, "pixel records assume a little-endian host");
   const size_t pixels = static_cast<size_t>(frame.width) * frame.height;
   const uint32_t words = pixel_words(class_count);
   for (size_t p = 0; p < pixels; ++p) {
-    const float wd = frame.depth_weight[p];
-    const float wb = frame.boundary_weight ? frame.boundary_weight[p] : 1.0f;
     uint32_t* record = out + p * words;
-    std::fill(record + 1, record + words, 0u);
+    record[words - 1] = 0;  // the padding bytes of the last word
+    uint8_t* bytes = reinterpret_cast<uint8_t*>(record + 1);
     const float* c = frame.confidences + p * class_count;
-    bool informative = false;
+    uint32_t any = 0;
     for (uint32_t k = 0; k < class_count; ++k) {
       const uint32_t q = unorm8(c[k]);
-      informative = informative || q > 0;
-      record[1 + k / 4] |= q << (8 * (k % 4));
+      bytes[k] = static_cast<uint8_t>(q);
+      any |= q;
     }
     // A pixel without information (all confidences zero: unannotated, or
     // of a class outside the set) must not pull voxels towards zero.
-    record[0] = informative ? unorm16(wd) | (unorm16(wd * wb) << 16) : kNoInformation;
+    const float wd = frame.depth_weight[p];
+    const float wb = frame.boundary_weight ? frame.boundary_weight[p] : 1.0f;
+    record[0] = any ? unorm16(wd) | (unorm16(wd * wb) << 16) : kNoInformation;
   }
 }
 
@@ -157,24 +168,39 @@ void SemanticFusion::build_pipeline() {
   integrate_ = vk::ComputePipeline(
       context_, {"fusion/integrate_semantics",
                  {kStorage, kStorage, kSemanticPages, kUniform, kStorage, kStorage, kStorage, kStorage},
-                 sizeof(CountPush), constants});
+                 sizeof(SemanticPush), constants});
   pipeline_page_count_ = page_count();
+}
+
+uint32_t* SemanticFusion::pixel_memory(VkDeviceSize bytes) {
+  ensure_capacity();
+  build_pipeline();
+  if (!pixels_.device().valid() || pixels_.size() < bytes) {
+    pixels_ = vk::StagedBuffer(context_, bytes, "semantic pixels");
+  }
+  return static_cast<uint32_t*>(pixels_.host_data());
 }
 
 double SemanticFusion::integrate(const SemanticFrame& frame, const TsdfIntegrator& integrator,
                                  uint32_t touched_blocks) {
-  ensure_capacity();
-  build_pipeline();
-  // Quantised straight into the staging memory: the records are tens of
-  // megabytes a frame at 640x480.
+  // Quantised straight into the staging memory: the records are megabytes
+  // a frame at 640x480.
   const VkDeviceSize bytes =
       static_cast<VkDeviceSize>(frame.width) * frame.height * pixel_words(params_.class_count) * sizeof(uint32_t);
-  if (!pixels_.device().valid() || pixels_.size() < bytes) {
-    pixels_ = vk::StagedBuffer(context_, bytes, "semantic pixels");
-  }
-  quantize_semantic_pixels(frame, params_.class_count, static_cast<uint32_t*>(pixels_.host_data()));
-  if (touched_blocks == 0) return 0.0;
+  quantize_semantic_pixels(frame, params_.class_count, pixel_memory(bytes));
+  return run_pass(bytes, integrator, touched_blocks);
+}
 
+double SemanticFusion::integrate_packed(const uint32_t* records, uint32_t width, uint32_t height,
+                                        const TsdfIntegrator& integrator, uint32_t touched_blocks) {
+  const VkDeviceSize bytes =
+      static_cast<VkDeviceSize>(width) * height * pixel_words(params_.class_count) * sizeof(uint32_t);
+  std::memcpy(pixel_memory(bytes), records, bytes);
+  return run_pass(bytes, integrator, touched_blocks);
+}
+
+double SemanticFusion::run_pass(VkDeviceSize bytes, const TsdfIntegrator& integrator, uint32_t touched_blocks) {
+  if (touched_blocks == 0) return 0.0;
   std::vector<vk::BufferRange> buffers = {volume_.hash_table().whole(), volume_.counters().whole()};
   buffers.insert(buffers.end(), page_ranges_.begin(), page_ranges_.end());
   buffers.insert(buffers.end(), {integrator.frame_constants().whole(), integrator.depth_image().whole(),
@@ -184,7 +210,9 @@ double SemanticFusion::integrate(const SemanticFrame& frame, const TsdfIntegrato
   recorder_.mark("semantic upload");
   pixels_.record_upload(recorder_, bytes);
   recorder_.mark("semantics");
-  recorder_.dispatch(integrate_, buffers, CountPush{touched_blocks}, vk::grid_for(context_, touched_blocks, 1));
+  const TsdfParams& tsdf = integrator.params();
+  const float band = std::min(params_.band_voxels * tsdf.voxel_size, tsdf.truncation());
+  recorder_.dispatch(integrate_, buffers, SemanticPush{touched_blocks, band}, vk::grid_for(context_, touched_blocks, 1));
   recorder_.barrier();
   recorder_.submit_and_wait();
   double ms = 0.0;
@@ -208,15 +236,14 @@ std::vector<SemanticBlock> SemanticFusion::download_blocks() const {
     b.other_weight.assign(kBlockVoxels, 0.0f);
     b.layout_weight.assign(kBlockVoxels, 0.0f);
     b.observations.assign(kBlockVoxels, 0.0f);
-    if (words[0] == records[slot].generation) {
-      for (uint32_t v = 0; v < kBlockVoxels; ++v) {
-        std::memcpy(&b.other_weight[v], &words[4 * kWOther + v], 4);
-        std::memcpy(&b.layout_weight[v], &words[4 * kWLayout + v], 4);
-        std::memcpy(&b.observations[v], &words[4 * kCount + v], 4);
-        for (uint32_t c = 0; c < classes; ++c) {
-          const uint32_t word = words[4 * (kClasses + kWeightFieldQuads * (c / 2)) + v];
-          b.confidences[v * classes + c] = static_cast<float>((word >> (16 * (c % 2))) & 0xFFFF) * (1.0f / 65535.0f);
-        }
+    for (uint32_t v = 0; v < kBlockVoxels; ++v) {
+      if (words[v / kBlockSide] != records[slot].generation) continue;  // the row's state is stale
+      std::memcpy(&b.other_weight[v], &words[4 * kWOther + v], 4);
+      std::memcpy(&b.layout_weight[v], &words[4 * kWLayout + v], 4);
+      std::memcpy(&b.observations[v], &words[4 * kCount + v], 4);
+      for (uint32_t c = 0; c < classes; ++c) {
+        const uint32_t word = words[4 * (kClasses + kWeightFieldQuads * (c / 2)) + v];
+        b.confidences[v * classes + c] = static_cast<float>((word >> (16 * (c % 2))) & 0xFFFF) * (1.0f / 65535.0f);
       }
     }
     out.push_back(std::move(b));

@@ -9,8 +9,9 @@
 //
 // State lives beside the voxel pool, in its own pages indexed by block
 // slot: 16-bit fixed-point confidences (steps of 1.5e-5) and three floats,
-// 12 + 4 * ceil(C / 2) bytes per voxel (52 for 20 classes) plus a 16-byte
-// header per block; bytes_per_voxel() gives the exact figure. Inputs arrive quantised: the
+// 12 + 4 * ceil(C / 2) bytes per voxel (52 for 20 classes) plus the slot
+// generation of each 8-voxel row (half a byte a voxel); bytes_per_voxel()
+// gives the exact figure. Inputs arrive quantised: the
 // confidences to 8 bits, the two pixel weights to 16 bits
 // (quantize_semantic_pixels, which the CPU reference shares).
 //
@@ -39,6 +40,11 @@ struct SemanticParams {
   // confidences take the boundary-weighted reliability.
   int32_t layout_class_a = -1;
   int32_t layout_class_b = -1;
+  // Half-width of the band around each pixel's surface whose voxels take
+  // the pixel's confidences, in voxels (cut at the truncation band): the
+  // voxels "corresponding to" the pixel in seed 002's words, which are the
+  // ones marching cubes reads labels from.
+  float band_voxels = 2.0f;
   void validate() const;
 };
 
@@ -81,6 +87,11 @@ class SemanticFusion {
   // integrator's last frame listed (FrameIntegrationStats::touched_blocks).
   // Returns the device time of the pass in milliseconds.
   double integrate(const SemanticFrame& frame, const TsdfIntegrator& integrator, uint32_t touched_blocks);
+  // The same for pixel records packed beforehand by quantize_semantic_pixels
+  // (width * height * semantic_pixel_words(class count) words), so the
+  // packing can run on another thread, ahead of the fusion.
+  double integrate_packed(const uint32_t* records, uint32_t width, uint32_t height, const TsdfIntegrator& integrator,
+                          uint32_t touched_blocks);
 
   const SemanticParams& params() const { return params_; }
   uint32_t bytes_per_block() const { return block_bytes_; }
@@ -96,6 +107,10 @@ class SemanticFusion {
  private:
   void ensure_capacity();
   void build_pipeline();
+  // The staging memory for `bytes` of pixel records.
+  uint32_t* pixel_memory(VkDeviceSize bytes);
+  // Uploads the records and runs the pass; the device time in milliseconds.
+  double run_pass(VkDeviceSize bytes, const TsdfIntegrator& integrator, uint32_t touched_blocks);
 
   vk::Context& context_;
   SparseVolume& volume_;

@@ -9,6 +9,7 @@
 #include "engine/vk/context.h"
 #include "engine/fusion/semantic_fusion.h"
 #include "host/scan/frame_prefetcher.h"
+#include "host/pipeline/semantic_input.h"
 #include "host/segmenters/segmenter_prefetcher.h"
 
 namespace semfuse::host {
@@ -56,19 +57,27 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
   result.first_frame_read = std::chrono::steady_clock::now();
   FramePrefetcher prefetcher(source, positions, options_.decode_threads, options_.prefetch_depth);
   std::unique_ptr<SegmenterPrefetcher> segmented;
-  if (sem) segmented = std::make_unique<SegmenterPrefetcher>(*sem->segmenter, prefetcher, positions, sem->lookahead);
+  if (sem) {
+    const uint32_t classes = static_cast<uint32_t>(sem->classes.size());
+    segmented = std::make_unique<SegmenterPrefetcher>(
+        *sem->segmenter, prefetcher, positions, sem->lookahead,
+        [sem, classes](SegmentedFrame& s) {
+          if (s.frame.pose_valid) s.packed = pack_semantic_input(s.frame, std::move(s.confidences), *sem, classes);
+        });
+  }
   size_t done = 0;
   while (true) {
     double wait_ms = 0;
     std::optional<Frame> frame;
-    ClassConfidences confidences;
-    double segment_ms = 0;
+    std::vector<uint32_t> semantic_records;
+    double segment_ms = 0, pack_ms = 0;
     if (segmented) {
       std::optional<SegmentedFrame> s = segmented->next(&wait_ms);
       if (!s) break;
       frame = std::move(s->frame);
-      confidences = std::move(s->confidences);
+      semantic_records = std::move(s->packed);
       segment_ms = s->segment_ms;
+      pack_ms = s->finish_ms;
     } else {
       frame = prefetcher.next(&wait_ms);
       if (!frame) break;
@@ -81,7 +90,10 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
     // gpu_idle: how long fusion (and so the GPU) waited for this frame's
     // decoding (and segmentation); near zero when the workers keep ahead.
     result.timings.add("gpu_idle", wait_ms);
-    if (sem) result.timings.add("segment", segment_ms);
+    if (sem) {
+      result.timings.add("segment", segment_ms);
+      result.timings.add("semantic_pack", pack_ms);
+    }
     if (!frame->pose_valid) {
       ++result.frames_skipped;
     } else {
@@ -99,16 +111,8 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
       for (const auto& s : stats.gpu_stages) result.timings.add("gpu_" + s.stage, s.milliseconds);
       if (sem) {
         const auto semantic_start = std::chrono::steady_clock::now();
-        const ClassConfidences at_depth = confidences_at_depth(std::move(confidences), f.width, f.height);
-        const ReliabilityWeights weights = compute_reliability(frame->depth.data(), f.width, f.height, f.depth_unit,
-                                                               sem->depth_weight, sem->boundary, sem->naive_weights);
-        engine::SemanticFrame sf;
-        sf.width = f.width;
-        sf.height = f.height;
-        sf.confidences = at_depth.values.data();
-        sf.depth_weight = weights.depth_weight.data();
-        sf.boundary_weight = weights.boundary_weight.data();
-        const double gpu_ms = semantic_fusion->integrate(sf, fusion, stats.touched_blocks);
+        const double gpu_ms = semantic_fusion->integrate_packed(semantic_records.data(), f.width, f.height, fusion,
+                                                                stats.touched_blocks);
         result.timings.add("gpu_semantics", gpu_ms);
         result.timings.add("semantics", since_ms(semantic_start));
       }

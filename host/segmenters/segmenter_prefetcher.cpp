@@ -12,13 +12,14 @@ double ms_since(std::chrono::steady_clock::time_point start) {
 
 }  // namespace
 
-SegmenterPrefetcher::SegmenterPrefetcher(Segmenter& segmenter, FrameSupplier supplier, size_t depth)
-    : segmenter_(segmenter), supplier_(std::move(supplier)), depth_(depth) {
+SegmenterPrefetcher::SegmenterPrefetcher(Segmenter& segmenter, FrameSupplier supplier, size_t depth,
+                                         Finisher finisher)
+    : segmenter_(segmenter), supplier_(std::move(supplier)), depth_(depth), finisher_(std::move(finisher)) {
   if (depth_ > 0) worker_ = std::thread([this] { work(); });
 }
 
 SegmenterPrefetcher::SegmenterPrefetcher(Segmenter& segmenter, FramePrefetcher& frames, std::vector<size_t> positions,
-                                         size_t depth)
+                                         size_t depth, Finisher finisher)
     : SegmenterPrefetcher(
           segmenter,
           [&frames, positions = std::move(positions), k = size_t{0}]() mutable -> std::optional<PositionedFrame> {
@@ -29,7 +30,7 @@ SegmenterPrefetcher::SegmenterPrefetcher(Segmenter& segmenter, FramePrefetcher& 
             ++k;
             return PositionedFrame{std::move(*f), position};
           },
-          depth) {}
+          depth, std::move(finisher)) {}
 
 SegmenterPrefetcher::~SegmenterPrefetcher() {
   {
@@ -54,9 +55,13 @@ SegmenterPrefetcher::Item SegmenterPrefetcher::produce() {
   try {
     const auto start = std::chrono::steady_clock::now();
     ClassConfidences confidences = segmenter_.segment(in->frame, in->position);
-    const double segment_ms = ms_since(start);
-    return Item{SegmentedFrame{std::move(in->frame), in->position, std::move(confidences), segment_ms, frame_wait_ms},
-                nullptr};
+    SegmentedFrame out{std::move(in->frame), in->position, std::move(confidences), ms_since(start), frame_wait_ms};
+    if (finisher_) {
+      const auto finish_start = std::chrono::steady_clock::now();
+      finisher_(out);
+      out.finish_ms = ms_since(finish_start);
+    }
+    return Item{std::move(out), nullptr};
   } catch (const std::exception& e) {
     return Item{std::nullopt, std::make_exception_ptr(ScanError(
                                   segmenter_.describe() + ", frame " + std::to_string(in->frame.index) +

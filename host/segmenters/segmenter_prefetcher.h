@@ -8,7 +8,10 @@
 // a segmenter's error as a ScanError naming the segmenter and the frame, the
 // supplier's (the scan's own, naming their file and frame) unchanged. With
 // depth 0 there is no thread: next() segments in the caller (for timing, or
-// for debugging a source).
+// for debugging a source). An optional finisher runs on the worker right
+// after each segmentation: work on the result that should stay off the
+// fusion thread too (the reconstruction turns the confidences into the
+// fusion's packed per-pixel input there).
 
 #include <condition_variable>
 #include <cstddef>
@@ -18,6 +21,7 @@
 #include <mutex>
 #include <optional>
 #include <thread>
+#include <vector>
 
 #include "host/scan/frame_prefetcher.h"
 #include "host/segmenters/segmenter.h"
@@ -36,6 +40,11 @@ struct SegmentedFrame {
   ClassConfidences confidences;  // at the source's resolution (confidences_at_depth maps them)
   double segment_ms = 0.0;       // time Segmenter::segment took
   double frame_wait_ms = 0.0;    // time the worker waited for the supplier
+  double finish_ms = 0.0;        // time the finisher took (0 without one)
+  // What a finisher made of the confidences for the next stage, when it
+  // makes something (the reconstruction: the semantic fusion's packed
+  // pixel records, engine::quantize_semantic_pixels).
+  std::vector<uint32_t> packed;
 };
 
 struct SegmenterTimings {
@@ -49,11 +58,14 @@ class SegmenterPrefetcher {
   // Returns the next frame in scan order, or nothing at the end. Called on
   // the worker thread only (the caller's thread with depth 0).
   using FrameSupplier = std::function<std::optional<PositionedFrame>()>;
+  // Runs on the worker after segment(), on the frame it produced; an
+  // exception is that frame's error.
+  using Finisher = std::function<void(SegmentedFrame&)>;
 
-  SegmenterPrefetcher(Segmenter& segmenter, FrameSupplier supplier, size_t depth = 1);
+  SegmenterPrefetcher(Segmenter& segmenter, FrameSupplier supplier, size_t depth = 1, Finisher finisher = {});
   // Frames from `frames`, whose frames are those at `positions`, in order.
   SegmenterPrefetcher(Segmenter& segmenter, FramePrefetcher& frames, std::vector<size_t> positions,
-                      size_t depth = 1);
+                      size_t depth = 1, Finisher finisher = {});
   ~SegmenterPrefetcher();
   SegmenterPrefetcher(const SegmenterPrefetcher&) = delete;
   SegmenterPrefetcher& operator=(const SegmenterPrefetcher&) = delete;
@@ -77,6 +89,7 @@ class SegmenterPrefetcher {
   Segmenter& segmenter_;
   FrameSupplier supplier_;
   size_t depth_;
+  Finisher finisher_;
   mutable std::mutex mutex_;
   std::condition_variable ready_, room_;
   std::deque<Item> queue_;

@@ -1,10 +1,11 @@
 // Per-voxel semantic state (engine/fusion/semantic_fusion.h), in pages of
 // blocks indexed by the block's pool slot, like the voxel pool. A block:
-//   quad 0                 header: x = the slot generation the state belongs to
-//   quads 1 .. 128         W_other: summed reliability weight of the other classes (float)
-//   quads 129 .. 256       W_layout: the same for the layout classes, wall and floor (float)
-//   quads 257 .. 384       n: observations (float)
-//   quads 385 + 128 j ..   classes 2j (low half) and 2j+1 (high half) as 16-bit
+//   quads 0 .. 15          header: word r = the slot generation the state of
+//                          x-row r (y = r % 8, z = r / 8) belongs to
+//   quads 16 .. 143        W_other: summed reliability weight of the other classes (float)
+//   quads 144 .. 271       W_layout: the same for the layout classes, wall and floor (float)
+//   quads 272 .. 399       n: observations (float)
+//   quads 400 + 128 j ..   classes 2j (low half) and 2j+1 (high half) as 16-bit
 //                          fixed point confidences, j = 0 .. ceil(C / 2) - 1
 // each field in local voxel order (x fastest), quads of 4 voxels along x.
 // Only two weights are needed: the reliability W_F = W^D * W^B differs from
@@ -22,10 +23,10 @@ layout(constant_id = 4) const uint SEMANTIC_BLOCKS_PER_PAGE = 1024u;
 layout(constant_id = 5) const uint SEMANTIC_PAGE_COUNT = 1u;
 const uint CLASS_PAIRS = (CLASS_COUNT + 1u) / 2u;
 const uint SEM_HEADER = 0u;
-const uint SEM_W_OTHER = 1u;
-const uint SEM_W_LAYOUT = 129u;
-const uint SEM_COUNT = 257u;
-const uint SEM_CLASSES = 385u;
+const uint SEM_W_OTHER = 16u;
+const uint SEM_W_LAYOUT = 144u;
+const uint SEM_COUNT = 272u;
+const uint SEM_CLASSES = 400u;
 const uint SEMANTIC_BLOCK_QUADS = SEM_CLASSES + 128u * CLASS_PAIRS;
 
 #ifdef SEMANTIC_POOL_READONLY
@@ -64,7 +65,28 @@ uvec4 load_semantic_quad(uint slot, uint quad) {
   return value;
 }
 
+// Word `voxel` of the field that starts at `field_quad` (quads of 4 voxels
+// along x; for the header, word r is row r's): a single-word access, not a
+// quad's.
+uint load_voxel_word(uint slot, uint field_quad, uint voxel) {
+  uint i = semantic_quad_index(slot, field_quad + (voxel >> 2));
+  uint c = voxel & 3u;
+  uint value = 0u;
+#define LOAD_SEM_WORD(k) value = semantic_pages[k].quads[i][c];
+  SEMANTIC_PAGE_CHAIN(LOAD_SEM_WORD)
+#undef LOAD_SEM_WORD
+  return value;
+}
+
 #ifndef SEMANTIC_POOL_READONLY
+void store_voxel_word(uint slot, uint field_quad, uint voxel, uint value) {
+  uint i = semantic_quad_index(slot, field_quad + (voxel >> 2));
+  uint c = voxel & 3u;
+#define STORE_SEM_WORD(k) semantic_pages[k].quads[i][c] = value;
+  SEMANTIC_PAGE_CHAIN(STORE_SEM_WORD)
+#undef STORE_SEM_WORD
+}
+
 void store_semantic_quad(uint slot, uint quad, uvec4 value) {
   uint i = semantic_quad_index(slot, quad);
 #define STORE_SEM(k) semantic_pages[k].quads[i] = value;

@@ -22,21 +22,13 @@ layout(push_constant) uniform Push { uint vertex_count; } pc;
 
 const float INV_65535 = 1.0 / 65535.0;
 
-uint load_semantic_word(uint slot, uint quad, uint component) {
-  uint i = semantic_quad_index(slot, quad);
-  uint value = 0u;
-#define LOAD_WORD(k) value = semantic_pages[k].quads[i][component];
-  SEMANTIC_PAGE_CHAIN(LOAD_WORD)
-#undef LOAD_WORD
-  return value;
-}
-
-bool is_current(uint slot) { return load_semantic_word(slot, SEM_HEADER, 0u) == slots[slot].generation; }
+// Whether the state of `voxel`'s row belongs to the block now in `slot`.
+bool is_current(uint slot, uint voxel) { return load_voxel_word(slot, SEM_HEADER, voxel >> 3) == slots[slot].generation; }
 
 float mean_reliability(uint slot, uint voxel, bool current) {
   if (!current) return 0.0;
-  float w = uintBitsToFloat(load_semantic_word(slot, SEM_W_OTHER + (voxel >> 2), voxel & 3u));
-  float n = uintBitsToFloat(load_semantic_word(slot, SEM_COUNT + (voxel >> 2), voxel & 3u));
+  float w = uintBitsToFloat(load_voxel_word(slot, SEM_W_OTHER, voxel));
+  float n = uintBitsToFloat(load_voxel_word(slot, SEM_COUNT, voxel));
   return n > 0.0 ? w / n : 0.0;
 }
 
@@ -47,13 +39,13 @@ void main() {
   uint slot_a = e.x, slot_b = e.y;
   uint ia = e.z & 0xFFFFu, ib = e.z >> 16;
   float t = uintBitsToFloat(e.w);
-  bool current_a = is_current(slot_a), current_b = is_current(slot_b);
+  bool current_a = is_current(slot_a, ia), current_b = is_current(slot_b, ib);
   precise float r = (1.0 - t) * mean_reliability(slot_a, ia, current_a) + t * mean_reliability(slot_b, ib, current_b);
   reliability[v] = r;
   for (uint pair = 0u; pair < CLASS_PAIRS; ++pair) {
     uint quad = SEM_CLASSES + 128u * pair;
-    uint wa = current_a ? load_semantic_word(slot_a, quad + (ia >> 2), ia & 3u) : 0u;
-    uint wb = current_b ? load_semantic_word(slot_b, quad + (ib >> 2), ib & 3u) : 0u;
+    uint wa = current_a ? load_voxel_word(slot_a, quad, ia) : 0u;
+    uint wb = current_b ? load_voxel_word(slot_b, quad, ib) : 0u;
     for (uint h = 0u; h < 2u; ++h) {
       uint c = 2u * pair + h;
       if (c >= CLASS_COUNT) break;

@@ -13,6 +13,7 @@ void SemanticFusionReference::integrate(const engine::FusionFrame& frame, const 
                                         const TsdfFusionReference& geometry) {
   const engine::GpuFrameParams p = engine::make_frame_params(frame, tsdf_, 0, 0);
   const uint32_t classes = params_.class_count;
+  const float band = std::min(params_.band_voxels * tsdf_.voxel_size, tsdf_.truncation());
   const auto is_layout = [&](uint32_t c) {
     return static_cast<int32_t>(c) == params_.layout_class_a || static_cast<int32_t>(c) == params_.layout_class_b;
   };
@@ -32,7 +33,7 @@ void SemanticFusionReference::integrate(const engine::FusionFrame& frame, const 
           const std::optional<VoxelInView> seen =
               view_voxel(p, frame, b.x * kBlockSide + x, b.y * kBlockSide + y, b.z * kBlockSide + z);
           if (!seen) continue;
-          if (std::abs(seen->depth - seen->camera_z) > p.truncation) continue;  // only the band around the surface
+          if (std::abs(seen->depth - seen->camera_z) > band) continue;  // only the voxels at the pixel's surface
           const size_t pixel = seen->pixel;
 
           const engine::SemanticPixel in = engine::dequantize_semantic_pixel(pixel_records, classes, pixel);

@@ -1,7 +1,7 @@
 #pragma once
 // Plain CPU semantic fusion (seed 002, eq. 1-4), the twin of
 // engine/fusion/semantic_fusion: for every voxel of every block the frame
-// touched that sees valid depth within the truncation band, per class m
+// touched that sees valid depth within the semantic band, per class m
 //   C_m <- (W_m C_m + w_m c_m) / (W_m + w_m),   W_m <- W_m + w_m,
 // where w_m = W^D for ordinary classes and W^D * W^B for the layout classes,
 // so W_m takes only two values per voxel. It reads the same quantised pixel

@@ -1,0 +1,173 @@
+// semfuse-fusion-cost: what semantic fusion adds to the geometric fusion of
+// a scan, per frame, with everything else out of the way. All selected
+// frames are decoded and segmented first; then each frame is fused (TSDF,
+// then semantics from records packed beforehand, as the reconstruction's
+// worker packs them) and both calls are timed in wall time and in process
+// CPU time. On a CPU device (lavapipe) the CPU time is the device's work
+// and barely moves when other programs load the machine, so it is the
+// figure to compare on a shared machine; wall time is what a quiet
+// machine would see. Prints medians and the ratio (geometry + semantics) /
+// geometry, the cost target of docs/benchmarks.md.
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "engine/fusion/semantic_fusion.h"
+#include "engine/fusion/tsdf_integrator.h"
+#include "engine/map/sparse_volume.h"
+#include "engine/vk/context.h"
+#include "host/pipeline/reconstruction.h"
+#include "host/pipeline/semantic_input.h"
+#include "host/scan/scan_source.h"
+#include "host/segmenters/segmenter_factory.h"
+
+using namespace semfuse;
+using namespace semfuse::host;
+
+namespace {
+
+double process_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
+
+double wall_ms() {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+struct Sample {
+  double wall = 0, cpu = 0;
+};
+
+template <typename F>
+Sample measure(F&& f) {
+  const double w = wall_ms(), c = process_cpu_ms();
+  f();
+  return {wall_ms() - w, process_cpu_ms() - c};
+}
+
+int usage(int code) {
+  std::fprintf(code ? stderr : stdout,
+               "usage: semfuse-fusion-cost SCAN [--semantics SPEC] [--classes SET] [--weights adaptive|naive]\n"
+               "                           [--frames START:END:STEP] [--band VOXELS]\n"
+               "Times the TSDF integration and the semantic integration of each frame of SCAN\n"
+               "(wall and process CPU time), everything decoded and segmented beforehand.\n"
+               "Defaults: --semantics simulated:1, --classes scannet20, --frames 0:100:1,\n"
+               "--band 2 (the semantic band's half-width in voxels).\n");
+  return code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) return usage(2);
+  float band = engine::SemanticParams{}.band_voxels;
+  std::string scan_path, spec = "simulated:1", classes = "scannet20", weights = "adaptive", frames = "0:100:1";
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
+      return argv[++i];
+    };
+    try {
+      if (a == "--help" || a == "-h") return usage(0);
+      if (a == "--semantics") spec = value();
+      else if (a == "--classes") classes = value();
+      else if (a == "--weights") weights = value();
+      else if (a == "--frames") frames = value();
+      else if (a == "--band") band = std::stof(value());
+      else if (!a.empty() && a[0] == '-') throw std::invalid_argument("unknown option " + a);
+      else scan_path = a;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "semfuse-fusion-cost: %s\n", e.what());
+      return usage(2);
+    }
+  }
+  if (scan_path.empty()) return usage(2);
+  try {
+    const std::unique_ptr<ScanSource> scan = open_scan(scan_path);
+    SemanticOptions sem;
+    sem.classes = ClassSet::parse(classes);
+    if (weights != "adaptive" && weights != "naive") throw std::invalid_argument("--weights: adaptive or naive");
+    sem.naive_weights = weights == "naive";
+    const std::optional<ScanNetLabelMap> label_map = find_scannet_label_map(scan_path);
+    sem.segmenter = make_segmenter(spec, scan->info(), sem.classes, label_map ? &*label_map : nullptr);
+    const uint32_t class_count = static_cast<uint32_t>(sem.classes.size());
+
+    std::vector<Frame> loaded;
+    std::vector<std::vector<uint32_t>> packed;
+    for (const size_t i : FrameSelection::parse(frames).positions(scan->info().frame_count)) {
+      Frame f = scan->read_frame(i);
+      if (!f.pose_valid) continue;
+      packed.push_back(pack_semantic_input(f, sem.segmenter->segment(f, i), sem, class_count));
+      loaded.push_back(std::move(f));
+    }
+    if (loaded.empty()) throw std::runtime_error(scan_path + ": no frame with a valid pose in " + frames);
+
+    engine::vk::ContextOptions context_options;
+    context_options.log_device = false;
+    engine::vk::Context context(context_options);
+    engine::SparseVolume volume(context, engine::SparseVolumeParams{});
+    engine::TsdfParams tsdf;
+    engine::TsdfIntegrator fusion(context, volume, tsdf);
+    engine::SemanticParams sp;
+    sp.class_count = class_count;
+    sp.band_voxels = band;
+    if (const auto wall = sem.classes.index_of(1)) sp.layout_class_a = static_cast<int32_t>(*wall);
+    if (const auto floor = sem.classes.index_of(2)) sp.layout_class_b = static_cast<int32_t>(*floor);
+    engine::SemanticFusion semantic(context, volume, sp);
+
+    std::vector<double> geo_wall, geo_cpu, geo_gpu, sem_wall, sem_cpu, sem_gpu;
+    for (size_t k = 0; k < loaded.size(); ++k) {
+      const Frame& frame = loaded[k];
+      engine::FusionFrame f;
+      f.width = frame.width;
+      f.height = frame.height;
+      f.depth = frame.depth.data();
+      f.depth_unit = frame.depth_unit;
+      f.rgba = frame.rgba.empty() ? nullptr : frame.rgba.data();
+      f.intrinsics = frame.intrinsics;
+      f.camera_to_world = frame.camera_to_world;
+      engine::FrameIntegrationStats stats;
+      const Sample g = measure([&] { stats = fusion.integrate(f); });
+      double semantic_gpu = 0;
+      const Sample s = measure([&] {
+        semantic_gpu =
+            semantic.integrate_packed(packed[k].data(), frame.width, frame.height, fusion, stats.touched_blocks);
+      });
+      double gpu = 0;
+      for (const auto& stage : stats.gpu_stages) gpu += stage.milliseconds;
+      geo_gpu.push_back(gpu);
+      sem_gpu.push_back(semantic_gpu);
+      geo_wall.push_back(g.wall);
+      geo_cpu.push_back(g.cpu);
+      sem_wall.push_back(s.wall);
+      sem_cpu.push_back(s.cpu);
+    }
+    const double gw = median(geo_wall), gc = median(geo_cpu), sw = median(sem_wall), sc = median(sem_cpu);
+    std::printf("scan %s, %zu frames %ux%u, %u classes, %s weights, device %s\n", scan_path.c_str(), loaded.size(),
+                loaded[0].width, loaded[0].height, class_count, weights.c_str(), context.device_name().c_str());
+    std::printf("per frame (median)      wall ms    cpu ms  device ms\n");
+    std::printf("  geometry             %8.2f  %8.2f  %8.2f\n", gw, gc, median(geo_gpu));
+    std::printf("  semantics            %8.2f  %8.2f  %8.2f\n", sw, sc, median(sem_gpu));
+    std::printf("ratio (geometry + semantics) / geometry: wall %.2f, cpu %.2f\n", (gw + sw) / gw, (gc + sc) / gc);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "semfuse-fusion-cost: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
