@@ -86,9 +86,9 @@ class SemanticFusion : public GpuTest {
       sf.depth_weight = wd.data();
       sf.boundary_weight = wb.data();
 
-      const auto stats = gpu_tsdf.integrate(f);
+      gpu_sem.stage(sf);
+      const auto stats = gpu_tsdf.integrate(f, gpu_sem);
       totals.freed_blocks += stats.freed_blocks;
-      gpu_sem.integrate(sf, gpu_tsdf, stats.touched_blocks);
       cpu_tsdf.integrate(f);
       cpu_sem.integrate(f, engine::quantize_semantic_pixels(sf, sem.class_count), cpu_tsdf);
       compare(gpu_sem.download_blocks(), cpu_sem, sem.class_count, i, totals);
@@ -175,7 +175,8 @@ TEST_F(SemanticFusion, ReusedSlotsStartOver) {
   engine::SparseVolume volume(ctx(), vp);
   engine::TsdfIntegrator gpu_tsdf(ctx(), volume, tsdf);
   engine::SemanticFusion gpu_sem(ctx(), volume, sem);
-  gpu_sem.integrate(sf, gpu_tsdf, gpu_tsdf.integrate(f).touched_blocks);
+  gpu_sem.stage(sf);
+  gpu_tsdf.integrate(f, gpu_sem);
   const auto once = gpu_sem.download_blocks();
   ASSERT_FALSE(once.empty());
 
@@ -198,7 +199,8 @@ TEST_F(SemanticFusion, ReusedSlotsStartOver) {
   volume.note_freed(volume.last_counters().freed_count);
   ASSERT_TRUE(volume.download_block_slots().empty());
 
-  gpu_sem.integrate(sf, gpu_tsdf, gpu_tsdf.integrate(f).touched_blocks);
+  gpu_sem.stage(sf);
+  gpu_tsdf.integrate(f, gpu_sem);
   const auto again = gpu_sem.download_blocks();
   ASSERT_EQ(again.size(), once.size());
   std::map<std::tuple<int, int, int>, const engine::SemanticBlock*> by_coord;
@@ -246,7 +248,8 @@ TEST_F(SemanticFusion, MeshVerticesInterpolateTheirEdgesVoxels) {
     sf.height = r.height;
     sf.confidences = conf.data();
     sf.depth_weight = wd.data();
-    gpu_sem.integrate(sf, gpu_tsdf, gpu_tsdf.integrate(f).touched_blocks);
+    gpu_sem.stage(sf);
+  gpu_tsdf.integrate(f, gpu_sem);
   }
   engine::MarchingCubes mc(ctx(), volume, 1 << 16);  // small chunks: several emit chunks
   const engine::TriangleMesh plain = mc.extract();

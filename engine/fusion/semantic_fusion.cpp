@@ -7,17 +7,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "engine/vk/commands.h"
 #include "engine/vk/context.h"
 
 namespace semfuse::engine {
 namespace {
-
-using vk::BindingDesc;
-using vk::BindingKind;
-
-const BindingDesc kStorage{BindingKind::Storage, 1};
-const BindingDesc kUniform{BindingKind::Uniform, 1};
-const BindingDesc kSemanticPages{BindingKind::Storage, kMaxSemanticPages};
 
 // Quad offsets in a block (shaders/common/semantic_pool.glsl).
 constexpr uint32_t kWeightFieldQuads = 128;
@@ -32,11 +26,6 @@ uint32_t unorm16(float v) { return static_cast<uint32_t>((v > 0.0f ? std::min(v,
 
 // W^D * W^B <= W^D, so a record never holds W^D = 0 with W^D * W^B = 1.
 constexpr uint32_t kNoInformation = 0xFFFF0000u;
-
-struct SemanticPush {
-  uint32_t count;
-  float band;  // metres
-};
 
 }  // namespace
 
@@ -108,7 +97,7 @@ SemanticPixel dequantize_semantic_pixel(const std::vector<uint32_t>& records, ui
 }
 
 SemanticFusion::SemanticFusion(vk::Context& context, SparseVolume& volume, const SemanticParams& params)
-    : context_(context), volume_(volume), params_(params), recorder_(context) {
+    : context_(context), volume_(volume), params_(params) {
   params_.validate();
   block_bytes_ = (kClasses + kWeightFieldQuads * class_pairs(params_.class_count)) * 16;
   const uint64_t page_bytes = std::min<uint64_t>({context.limits().max_storage_buffer_range,
@@ -160,64 +149,39 @@ void SemanticFusion::ensure_capacity() {
   for (uint32_t i = 0; i < kMaxSemanticPages; ++i) page_ranges_[i] = pages_[i < pages_.size() ? i : 0].whole();
 }
 
-void SemanticFusion::build_pipeline() {
-  if (pipeline_page_count_ == page_count()) return;
-  std::vector<vk::SpecializationConstant> constants = pool_constants();
-  constants.push_back({6, params_.layout_class_a < 0 ? 0xFFFFFFFFu : uint32_t(params_.layout_class_a)});
-  constants.push_back({7, params_.layout_class_b < 0 ? 0xFFFFFFFFu : uint32_t(params_.layout_class_b)});
-  integrate_ = vk::ComputePipeline(
-      context_, {"fusion/integrate_semantics",
-                 {kStorage, kStorage, kSemanticPages, kUniform, kStorage, kStorage, kStorage, kStorage},
-                 sizeof(SemanticPush), constants});
-  pipeline_page_count_ = page_count();
-}
 
 uint32_t* SemanticFusion::pixel_memory(VkDeviceSize bytes) {
-  ensure_capacity();
-  build_pipeline();
   if (!pixels_.device().valid() || pixels_.size() < bytes) {
     pixels_ = vk::StagedBuffer(context_, bytes, "semantic pixels");
   }
   return static_cast<uint32_t*>(pixels_.host_data());
 }
 
-double SemanticFusion::integrate(const SemanticFrame& frame, const TsdfIntegrator& integrator,
-                                 uint32_t touched_blocks) {
-  // Quantised straight into the staging memory: the records are megabytes
-  // a frame at 640x480.
+void SemanticFusion::stage(const SemanticFrame& frame) {
   const VkDeviceSize bytes =
       static_cast<VkDeviceSize>(frame.width) * frame.height * pixel_words(params_.class_count) * sizeof(uint32_t);
   quantize_semantic_pixels(frame, params_.class_count, pixel_memory(bytes));
-  return run_pass(bytes, integrator, touched_blocks);
+  staged_width_ = frame.width;
+  staged_height_ = frame.height;
 }
 
-double SemanticFusion::integrate_packed(const uint32_t* records, uint32_t width, uint32_t height,
-                                        const TsdfIntegrator& integrator, uint32_t touched_blocks) {
+void SemanticFusion::stage_packed(const uint32_t* records, uint32_t width, uint32_t height) {
   const VkDeviceSize bytes =
       static_cast<VkDeviceSize>(width) * height * pixel_words(params_.class_count) * sizeof(uint32_t);
   std::memcpy(pixel_memory(bytes), records, bytes);
-  return run_pass(bytes, integrator, touched_blocks);
+  staged_width_ = width;
+  staged_height_ = height;
 }
 
-double SemanticFusion::run_pass(VkDeviceSize bytes, const TsdfIntegrator& integrator, uint32_t touched_blocks) {
-  if (touched_blocks == 0) return 0.0;
-  std::vector<vk::BufferRange> buffers = {volume_.hash_table().whole(), volume_.counters().whole()};
-  buffers.insert(buffers.end(), page_ranges_.begin(), page_ranges_.end());
-  buffers.insert(buffers.end(), {integrator.frame_constants().whole(), integrator.depth_image().whole(),
-                                 pixels_.device().whole(), volume_.touched_entries().whole(),
-                                 volume_.slot_records().whole()});
-  recorder_.begin();
-  recorder_.mark("semantic upload");
-  pixels_.record_upload(recorder_, bytes);
-  recorder_.mark("semantics");
-  const TsdfParams& tsdf = integrator.params();
-  const float band = std::min(params_.band_voxels * tsdf.voxel_size, tsdf.truncation());
-  recorder_.dispatch(integrate_, buffers, SemanticPush{touched_blocks, band}, vk::grid_for(context_, touched_blocks, 1));
-  recorder_.barrier();
-  recorder_.submit_and_wait();
-  double ms = 0.0;
-  for (const auto& s : recorder_.stage_times()) ms += s.milliseconds;
-  return ms;
+std::vector<vk::SpecializationConstant> SemanticFusion::integration_constants() const {
+  std::vector<vk::SpecializationConstant> constants = pool_constants();
+  constants.push_back({6, params_.layout_class_a < 0 ? 0xFFFFFFFFu : uint32_t(params_.layout_class_a)});
+  constants.push_back({7, params_.layout_class_b < 0 ? 0xFFFFFFFFu : uint32_t(params_.layout_class_b)});
+  return constants;
+}
+
+float SemanticFusion::band_metres(const TsdfParams& tsdf) const {
+  return std::min(params_.band_voxels * tsdf.voxel_size, tsdf.truncation());
 }
 
 std::vector<SemanticBlock> SemanticFusion::download_blocks() const {

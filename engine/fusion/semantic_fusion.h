@@ -15,17 +15,17 @@
 // confidences to 8 bits, the two pixel weights to 16 bits
 // (quantize_semantic_pixels, which the CPU reference shares).
 //
-// Runs after TsdfIntegrator::integrate() on the same frame, in a submission
-// of its own, over the blocks that frame touched, reading the integrator's
-// frame constants and depth image.
+// The update itself runs inside the TSDF integration pass
+// (TsdfIntegrator::integrate(frame, semantics), shaders/common/
+// semantic_update.glsl), from the same projection of each voxel: stage()
+// the frame's semantics first, then integrate the frame.
 
 #include <array>
 #include <cstdint>
 #include <vector>
 
-#include "engine/fusion/tsdf_integrator.h"
+#include "engine/fusion/fusion_types.h"
 #include "engine/map/sparse_volume.h"
-#include "engine/vk/commands.h"
 #include "engine/vk/pipeline.h"
 #include "engine/vk/staged_buffer.h"
 
@@ -56,7 +56,7 @@ struct SemanticFrame {
   const float* boundary_weight = nullptr; // W^B per pixel, [0, 1]; nullptr: 1 everywhere
 };
 
-// The quantised pixel records the GPU reads (shaders/fusion/integrate_semantics.comp).
+// The quantised pixel records the GPU reads (shaders/common/semantic_update.glsl).
 std::vector<uint32_t> quantize_semantic_pixels(const SemanticFrame& frame, uint32_t class_count);
 // The same into `out`, width * height * semantic_pixel_words(class_count) words.
 void quantize_semantic_pixels(const SemanticFrame& frame, uint32_t class_count, uint32_t* out);
@@ -83,17 +83,18 @@ class SemanticFusion {
  public:
   SemanticFusion(vk::Context& context, SparseVolume& volume, const SemanticParams& params);
 
-  // Fuses the frame's semantics into the `touched_blocks` blocks the
-  // integrator's last frame listed (FrameIntegrationStats::touched_blocks).
-  // Returns the device time of the pass in milliseconds.
-  double integrate(const SemanticFrame& frame, const TsdfIntegrator& integrator, uint32_t touched_blocks);
+  // Makes `frame` the semantics the next TsdfIntegrator::integrate(frame,
+  // *this) fuses (quantised straight into the staging memory).
+  void stage(const SemanticFrame& frame);
   // The same for pixel records packed beforehand by quantize_semantic_pixels
   // (width * height * semantic_pixel_words(class count) words), so the
   // packing can run on another thread, ahead of the fusion.
-  double integrate_packed(const uint32_t* records, uint32_t width, uint32_t height, const TsdfIntegrator& integrator,
-                          uint32_t touched_blocks);
+  void stage_packed(const uint32_t* records, uint32_t width, uint32_t height);
+  uint32_t staged_width() const { return staged_width_; }
+  uint32_t staged_height() const { return staged_height_; }
 
   const SemanticParams& params() const { return params_; }
+  SparseVolume& volume() const { return volume_; }
   uint32_t bytes_per_block() const { return block_bytes_; }
   double bytes_per_voxel() const { return static_cast<double>(block_bytes_) / kBlockVoxels; }
   uint32_t page_count() const { return static_cast<uint32_t>(pages_.size()); }
@@ -101,16 +102,20 @@ class SemanticFusion {
   // Specialisation constants 3..5 of shaders/common/semantic_pool.glsl.
   std::vector<vk::SpecializationConstant> pool_constants() const;
 
+  // For the integration pass (TsdfIntegrator): grows the pages to the block
+  // pool's capacity; the constants of shaders/common/semantic_update.glsl
+  // (3..7); the staged pixel records; the band's half-width in metres.
+  void ensure_capacity();
+  std::vector<vk::SpecializationConstant> integration_constants() const;
+  vk::BufferRange staged_pixels() const { return pixels_.device().whole(); }
+  float band_metres(const TsdfParams& tsdf) const;
+
   // Every live block's state (blocks whose state is stale read as zero).
   std::vector<SemanticBlock> download_blocks() const;
 
  private:
-  void ensure_capacity();
-  void build_pipeline();
   // The staging memory for `bytes` of pixel records.
   uint32_t* pixel_memory(VkDeviceSize bytes);
-  // Uploads the records and runs the pass; the device time in milliseconds.
-  double run_pass(VkDeviceSize bytes, const TsdfIntegrator& integrator, uint32_t touched_blocks);
 
   vk::Context& context_;
   SparseVolume& volume_;
@@ -120,10 +125,8 @@ class SemanticFusion {
   uint32_t capacity_ = 0;  // blocks the pages hold
   std::vector<vk::Buffer> pages_;
   std::array<vk::BufferRange, kMaxSemanticPages> page_ranges_{};
-  uint32_t pipeline_page_count_ = 0;
-  vk::ComputePipeline integrate_;
   vk::StagedBuffer pixels_;
-  vk::CommandRecorder recorder_;
+  uint32_t staged_width_ = 0, staged_height_ = 0;
 };
 
 }  // namespace semfuse::engine

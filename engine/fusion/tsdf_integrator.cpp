@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "engine/fusion/semantic_fusion.h"
 #include "engine/vk/context.h"
 
 namespace semfuse::engine {
@@ -21,6 +22,7 @@ struct WorkPush {
   uint32_t first;
   uint32_t count;
   uint32_t from_counters;
+  float semantic_band;  // metres; read only by the semantic variant
 };
 struct EpochPush {
   uint32_t epoch;
@@ -67,6 +69,24 @@ TsdfIntegrator::TsdfIntegrator(vk::Context& context, SparseVolume& volume, const
 }
 
 void TsdfIntegrator::build_voxel_pipelines() {
+  if (semantics_) {
+    semantics_->ensure_capacity();
+    if (semantic_pipelines_pages_ != semantics_->page_count() ||
+        semantic_pipelines_voxel_pages_ != volume_.page_count()) {
+      for (uint32_t color = 0; color < 2; ++color) {
+        std::vector<vk::SpecializationConstant> constants = volume_.voxel_pool_constants();
+        constants.push_back({1, color});
+        for (const vk::SpecializationConstant& c : semantics_->integration_constants()) constants.push_back(c);
+        integrate_semantic_[color] = vk::ComputePipeline(
+            context_, {"fusion/integrate_tsdf_semantics",
+                       {kStorage, kVoxelPages, kUniform, kStorage, kStorage, kStorage, kStorage, kStorage, kStorage,
+                        BindingDesc{BindingKind::Storage, kMaxSemanticPages}, kStorage},
+                       sizeof(WorkPush), constants});
+      }
+      semantic_pipelines_pages_ = semantics_->page_count();
+      semantic_pipelines_voxel_pages_ = volume_.page_count();
+    }
+  }
   if (pipelines_page_count_ == volume_.page_count()) return;
   const std::vector<vk::SpecializationConstant> pool = volume_.voxel_pool_constants();
   for (uint32_t color = 0; color < 2; ++color) {
@@ -128,13 +148,17 @@ void TsdfIntegrator::record_allocation(vk::CommandRecorder& rec, const GpuFrameP
 void TsdfIntegrator::record_integration(vk::CommandRecorder& rec, const vk::Buffer& work, uint32_t first,
                                         uint32_t count, bool from_counters) {
   rec.mark("integrate");
-  const WorkPush push{first, count, from_counters ? 1u : 0u};
-  const std::vector<vk::BufferRange> buffers =
+  const WorkPush push{first, count, from_counters ? 1u : 0u, semantics_ ? semantics_->band_metres(params_) : 0.0f};
+  std::vector<vk::BufferRange> buffers =
       with_pages({volume_.hash_table().whole()}, volume_.voxel_page_ranges(),
                  {frame_params_.whole(), depth_.device().whole(), color_.device().whole(), work.whole(),
                   volume_.counters().whole(), volume_.slot_records().whole(),
                   volume_.collection_candidates().whole()});
-  const vk::ComputePipeline& pipeline = integrate_[has_color_ ? 1 : 0];
+  if (semantics_) {
+    buffers.insert(buffers.end(), semantics_->page_ranges().begin(), semantics_->page_ranges().end());
+    buffers.push_back(semantics_->staged_pixels());
+  }
+  const vk::ComputePipeline& pipeline = (semantics_ ? integrate_semantic_ : integrate_)[has_color_ ? 1 : 0];
   if (from_counters) {
     rec.dispatch_indirect(pipeline, buffers, push, volume_.counters(), offsetof(MapCounters, integrate_args));
   } else {
@@ -169,11 +193,29 @@ void TsdfIntegrator::record_collection(vk::CommandRecorder& rec) {
   ++gc_epoch_;
 }
 
-FrameIntegrationStats TsdfIntegrator::integrate(const FusionFrame& frame) {
+FrameIntegrationStats TsdfIntegrator::integrate(const FusionFrame& frame) { return run(frame, nullptr); }
+
+FrameIntegrationStats TsdfIntegrator::integrate(const FusionFrame& frame, SemanticFusion& semantics) {
+  if (&semantics.volume() != &volume_) throw std::invalid_argument("semantic fusion of another volume");
+  if (semantics.staged_width() != frame.width || semantics.staged_height() != frame.height) {
+    throw std::invalid_argument("semantic fusion: the staged semantics are " + std::to_string(semantics.staged_width()) +
+                                "x" + std::to_string(semantics.staged_height()) + ", the frame is " +
+                                std::to_string(frame.width) + "x" + std::to_string(frame.height));
+  }
+  return run(frame, &semantics);
+}
+
+FrameIntegrationStats TsdfIntegrator::run(const FusionFrame& frame, SemanticFusion* semantics) {
   const auto start = std::chrono::steady_clock::now();
   if (!frame.camera_to_world.allFinite()) {
     throw std::invalid_argument("fusion frame has a pose with inf or NaN entries");
   }
+  // The semantic state is attached for this frame only.
+  struct Attach {
+    SemanticFusion*& slot;
+    ~Attach() { slot = nullptr; }
+  } attach{semantics_};
+  semantics_ = semantics;
   FrameIntegrationStats stats;
   prepare_images(frame);
   // Make room ahead so repairs stay rare: a frame rarely touches or creates

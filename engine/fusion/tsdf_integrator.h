@@ -41,26 +41,30 @@ struct FrameIntegrationStats {
   std::vector<vk::StageTime> gpu_stages; // device time per stage
 };
 
+class SemanticFusion;
+
 class TsdfIntegrator {
  public:
   TsdfIntegrator(vk::Context& context, SparseVolume& volume, const TsdfParams& params);
 
   FrameIntegrationStats integrate(const FusionFrame& frame);
+  // The same, fusing the class confidences `semantics` holds for this frame
+  // (SemanticFusion::stage) in the same pass, from the same projection: a
+  // voxel's TSDF and semantic updates read the same pixel.
+  FrameIntegrationStats integrate(const FusionFrame& frame, SemanticFusion& semantics);
 
   // Frees the blocks changed since the last collection that hold no surface
   // now; returns how many.
   uint32_t collect_garbage();
 
   const TsdfParams& params() const { return params_; }
-  // The last integrated frame as the device holds it, for passes that run
-  // after integrate() on the same frame (semantic fusion): its constants
-  // (shaders/common/frame.glsl) and depth image.
-  const vk::Buffer& frame_constants() const { return frame_params_; }
-  const vk::Buffer& depth_image() const { return depth_.device(); }
   uint32_t frames_integrated() const { return frames_; }
 
  private:
-  // (Re)builds the pipelines specialised on the voxel pool's page count.
+  FrameIntegrationStats run(const FusionFrame& frame, SemanticFusion* semantics);
+  // (Re)builds the pipelines specialised on the voxel pool's page count
+  // (and, fusing semantics, on the semantic pool's), after growing the
+  // semantic pool to the block pool's capacity.
   void build_voxel_pipelines();
   void prepare_images(const FusionFrame& frame);
   uint64_t allocation_invocations() const;
@@ -77,6 +81,11 @@ class TsdfIntegrator {
   uint32_t pipelines_page_count_ = 0;
   vk::ComputePipeline allocate_;
   vk::ComputePipeline integrate_[2];  // without, with colour
+  // With semantic fusion in the pass: without, with colour.
+  vk::ComputePipeline integrate_semantic_[2];
+  uint32_t semantic_pipelines_pages_ = 0;  // semantic pages they were built for (0: none)
+  uint32_t semantic_pipelines_voxel_pages_ = 0;
+  SemanticFusion* semantics_ = nullptr;   // during run() only
   vk::ComputePipeline plan_collection_;
   vk::ComputePipeline find_surface_;
   vk::ComputePipeline free_empty_;

@@ -61,6 +61,8 @@ per class):
   --classes SET          scannet20 (default), nyu40, or a file of `id name r g b` lines
   --weights MODE         adaptive (default: W^D(depth) * W^B at depth edges) or naive (1)
   --depth-weight C0,..,C4  the W^D polynomial in metres (default: shaped like the paper's Fig. 4)
+  --semantic-band N      voxels within N voxels of a pixel's surface take its confidences
+                         (default 2; at most the truncation band)
   --color MODE           classes (default: the class palette) or rgb (camera colour)
   --export-probs         also write OUT/mesh.probs.npy (vertices x classes) and mesh.probs.json
   --quiet                no progress output
@@ -81,7 +83,8 @@ int reconstruct_command(int argc, char** argv) {
   const auto start = std::chrono::steady_clock::now();
   std::string output, voxel_size = "0.02", trunc = "4", depth_min = "0.1", depth_max = "4.0", max_weight = "128",
                       gc_every = "32", max_memory, frames, decode_threads = "2";
-  std::string semantics, classes = "scannet20", weights = "adaptive", depth_weight, color = "classes";
+  std::string semantics, classes = "scannet20", weights = "adaptive", depth_weight, color = "classes",
+              semantic_band = "2";
   bool quiet = false, help = false, preview = false, export_probs = false;
   ArgParser args("semfuse reconstruct");
   args.option("--output", &output);
@@ -100,6 +103,7 @@ int reconstruct_command(int argc, char** argv) {
   args.option("--classes", &classes);
   args.option("--weights", &weights);
   args.option("--depth-weight", &depth_weight);
+  args.option("--semantic-band", &semantic_band);
   args.option("--color", &color);
   args.flag("--export-probs", &export_probs);
   args.flag("--help", &help);
@@ -157,6 +161,10 @@ int reconstruct_command(int argc, char** argv) {
         throw std::invalid_argument("--weights must be adaptive or naive, not '" + weights + "'");
       }
       if (!depth_weight.empty()) sem->depth_weight = DepthAccuracyCurve::parse(depth_weight);
+      sem->band_voxels = static_cast<float>(parse_number("--semantic-band", semantic_band));
+      if (!(sem->band_voxels > 0.0f) || sem->band_voxels > 16.0f) {
+        throw std::invalid_argument("--semantic-band must be in (0, 16] voxels, not " + semantic_band);
+      }
       const std::optional<ScanNetLabelMap> label_map = find_scannet_label_map(scan_path);
       sem->segmenter = make_segmenter(semantics, scan->info(), sem->classes, label_map ? &*label_map : nullptr);
     } catch (const std::invalid_argument& e) {
@@ -197,6 +205,7 @@ int reconstruct_command(int argc, char** argv) {
                        {"class_count", sem.classes.size()},
                        {"weights", sem.naive_weights ? "naive" : "adaptive"},
                        {"depth_weight", sem.depth_weight.to_string()},
+                       {"band_voxels", sem.band_voxels},
                        {"bytes_per_voxel", result.semantic_bytes_per_voxel},
                        {"color", color_mode_name(color_mode)}};
     if (result.segmenter_stats) {

@@ -50,6 +50,7 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
     // Wall and floor take the boundary weight W^B (NYU40 ids 1 and 2).
     if (const auto wall = sem->classes.index_of(1)) sp.layout_class_a = static_cast<int32_t>(*wall);
     if (const auto floor = sem->classes.index_of(2)) sp.layout_class_b = static_cast<int32_t>(*floor);
+    sp.band_voxels = sem->band_voxels;
     semantic_fusion = std::make_unique<engine::SemanticFusion>(context_, volume, sp);
     result.semantic_bytes_per_voxel = semantic_fusion->bytes_per_voxel();
   }
@@ -105,17 +106,17 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
       f.rgba = frame->rgba.empty() ? nullptr : frame->rgba.data();
       f.intrinsics = frame->intrinsics;
       f.camera_to_world = frame->camera_to_world;
-      const engine::FrameIntegrationStats stats = fusion.integrate(f);
+      if (sem) {
+        // The pass fuses semantics with the geometry (so "integrate" holds
+        // both); "semantics" is staging the frame's packed records.
+        const auto stage_start = std::chrono::steady_clock::now();
+        semantic_fusion->stage_packed(semantic_records.data(), f.width, f.height);
+        result.timings.add("semantics", since_ms(stage_start));
+      }
+      const engine::FrameIntegrationStats stats = sem ? fusion.integrate(f, *semantic_fusion) : fusion.integrate(f);
       result.timings.add("integrate", stats.host_ms);
       result.out_of_range_blocks += stats.out_of_range_blocks;
       for (const auto& s : stats.gpu_stages) result.timings.add("gpu_" + s.stage, s.milliseconds);
-      if (sem) {
-        const auto semantic_start = std::chrono::steady_clock::now();
-        const double gpu_ms = semantic_fusion->integrate_packed(semantic_records.data(), f.width, f.height, fusion,
-                                                                stats.touched_blocks);
-        result.timings.add("gpu_semantics", gpu_ms);
-        result.timings.add("semantics", since_ms(semantic_start));
-      }
       ++result.frames_integrated;
     }
     ++done;

@@ -68,7 +68,7 @@ uvec4 load_semantic_quad(uint slot, uint quad) {
 // Word `voxel` of the field that starts at `field_quad` (quads of 4 voxels
 // along x; for the header, word r is row r's): a single-word access, not a
 // quad's.
-uint load_voxel_word(uint slot, uint field_quad, uint voxel) {
+uint load_semantic_word(uint slot, uint field_quad, uint voxel) {
   uint i = semantic_quad_index(slot, field_quad + (voxel >> 2));
   uint c = voxel & 3u;
   uint value = 0u;
@@ -79,7 +79,7 @@ uint load_voxel_word(uint slot, uint field_quad, uint voxel) {
 }
 
 #ifndef SEMANTIC_POOL_READONLY
-void store_voxel_word(uint slot, uint field_quad, uint voxel, uint value) {
+void store_semantic_word(uint slot, uint field_quad, uint voxel, uint value) {
   uint i = semantic_quad_index(slot, field_quad + (voxel >> 2));
   uint c = voxel & 3u;
 #define STORE_SEM_WORD(k) semantic_pages[k].quads[i][c] = value;

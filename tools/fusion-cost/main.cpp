@@ -1,9 +1,9 @@
 // semfuse-fusion-cost: what semantic fusion adds to the geometric fusion of
 // a scan, per frame, with everything else out of the way. All selected
-// frames are decoded and segmented first; then each frame is fused (TSDF,
-// then semantics from records packed beforehand, as the reconstruction's
-// worker packs them) and both calls are timed in wall time and in process
-// CPU time. On a CPU device (lavapipe) the CPU time is the device's work
+// frames are decoded, segmented and packed first (as the reconstruction's
+// worker packs them); then each frame is fused into a geometry-only volume
+// and into a volume with semantics, and both are timed in wall time, in
+// process CPU time and in device time. On a CPU device (lavapipe) the CPU time is the device's work
 // and barely moves when other programs load the machine, so it is the
 // figure to compare on a shared machine; wall time is what a quiet
 // machine would see. Prints medians and the ratio (geometry + semantics) /
@@ -121,17 +121,27 @@ int main(int argc, char** argv) {
     engine::vk::ContextOptions context_options;
     context_options.log_device = false;
     engine::vk::Context context(context_options);
-    engine::SparseVolume volume(context, engine::SparseVolumeParams{});
+    // Two volumes fed the same frames: one geometry only, one with semantics
+    // fused in the same pass. Frames alternate between them, so load on the
+    // machine falls on both alike.
     engine::TsdfParams tsdf;
-    engine::TsdfIntegrator fusion(context, volume, tsdf);
+    engine::SparseVolume geometry_volume(context, engine::SparseVolumeParams{});
+    engine::TsdfIntegrator geometry(context, geometry_volume, tsdf);
+    engine::SparseVolume semantic_volume(context, engine::SparseVolumeParams{});
+    engine::TsdfIntegrator semantic_geometry(context, semantic_volume, tsdf);
     engine::SemanticParams sp;
     sp.class_count = class_count;
     sp.band_voxels = band;
     if (const auto wall = sem.classes.index_of(1)) sp.layout_class_a = static_cast<int32_t>(*wall);
     if (const auto floor = sem.classes.index_of(2)) sp.layout_class_b = static_cast<int32_t>(*floor);
-    engine::SemanticFusion semantic(context, volume, sp);
+    engine::SemanticFusion semantic(context, semantic_volume, sp);
 
     std::vector<double> geo_wall, geo_cpu, geo_gpu, sem_wall, sem_cpu, sem_gpu;
+    auto device_ms = [](const engine::FrameIntegrationStats& stats) {
+      double ms = 0;
+      for (const auto& stage : stats.gpu_stages) ms += stage.milliseconds;
+      return ms;
+    };
     for (size_t k = 0; k < loaded.size(); ++k) {
       const Frame& frame = loaded[k];
       engine::FusionFrame f;
@@ -142,29 +152,28 @@ int main(int argc, char** argv) {
       f.rgba = frame.rgba.empty() ? nullptr : frame.rgba.data();
       f.intrinsics = frame.intrinsics;
       f.camera_to_world = frame.camera_to_world;
-      engine::FrameIntegrationStats stats;
-      const Sample g = measure([&] { stats = fusion.integrate(f); });
-      double semantic_gpu = 0;
+      engine::FrameIntegrationStats g_stats, s_stats;
+      const Sample g = measure([&] { g_stats = geometry.integrate(f); });
       const Sample s = measure([&] {
-        semantic_gpu =
-            semantic.integrate_packed(packed[k].data(), frame.width, frame.height, fusion, stats.touched_blocks);
+        semantic.stage_packed(packed[k].data(), frame.width, frame.height);
+        s_stats = semantic_geometry.integrate(f, semantic);
       });
-      double gpu = 0;
-      for (const auto& stage : stats.gpu_stages) gpu += stage.milliseconds;
-      geo_gpu.push_back(gpu);
-      sem_gpu.push_back(semantic_gpu);
       geo_wall.push_back(g.wall);
       geo_cpu.push_back(g.cpu);
+      geo_gpu.push_back(device_ms(g_stats));
       sem_wall.push_back(s.wall);
       sem_cpu.push_back(s.cpu);
+      sem_gpu.push_back(device_ms(s_stats));
     }
     const double gw = median(geo_wall), gc = median(geo_cpu), sw = median(sem_wall), sc = median(sem_cpu);
-    std::printf("scan %s, %zu frames %ux%u, %u classes, %s weights, device %s\n", scan_path.c_str(), loaded.size(),
-                loaded[0].width, loaded[0].height, class_count, weights.c_str(), context.device_name().c_str());
-    std::printf("per frame (median)      wall ms    cpu ms  device ms\n");
-    std::printf("  geometry             %8.2f  %8.2f  %8.2f\n", gw, gc, median(geo_gpu));
-    std::printf("  semantics            %8.2f  %8.2f  %8.2f\n", sw, sc, median(sem_gpu));
-    std::printf("ratio (geometry + semantics) / geometry: wall %.2f, cpu %.2f\n", (gw + sw) / gw, (gc + sc) / gc);
+    std::printf("scan %s, %zu frames %ux%u, %u classes, %s weights, band %.2g voxels, device %s\n", scan_path.c_str(),
+                loaded.size(), loaded[0].width, loaded[0].height, class_count, weights.c_str(), band,
+                context.device_name().c_str());
+    std::printf("per frame (median)          wall ms    cpu ms  device ms\n");
+    std::printf("  geometry only            %8.2f  %8.2f  %8.2f\n", gw, gc, median(geo_gpu));
+    std::printf("  geometry + semantics     %8.2f  %8.2f  %8.2f\n", sw, sc, median(sem_gpu));
+    std::printf("ratio (geometry + semantics) / geometry: wall %.2f, cpu %.2f, device %.2f\n", sw / gw, sc / gc,
+                median(sem_gpu) / median(geo_gpu));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "semfuse-fusion-cost: %s\n", e.what());
     return 1;
