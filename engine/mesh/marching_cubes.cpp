@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 #include <tuple>
+#include <unordered_map>
 
 #include "engine/mesh/mc_table.h"
 #include "engine/vk/context.h"
@@ -13,21 +14,14 @@
 namespace semfuse::engine {
 namespace {
 
-constexpr uint32_t kNoBlock = 0xFFFFFFFFu;
 constexpr uint32_t kRowsPerBlock = 64;
+constexpr uint32_t kNeighbors = 27;
 
-struct MeshBlock {
-  int32_t x, y, z;
-  uint32_t slot;
-};
-struct LinkPush {
-  uint32_t block_count;
-  uint32_t table_capacity;
-};
-// The push constants every row pass shares (shaders/common/mesh_volume.glsl).
+// The push constants every pass shares (shaders/common/mesh_volume.glsl).
 struct MeshPush {
   uint32_t first_block;
   uint32_t block_count;
+  uint32_t empty_block;
   uint32_t vertex_base;
   uint32_t triangle_base;
   float voxel_size;
@@ -40,39 +34,96 @@ struct Chunk {
   uint64_t vertices = 0, triangles = 0;
 };
 
-// The binding list of the row passes: voxel pages, then 14 single buffers.
-std::vector<vk::BindingDesc> row_pass_bindings() {
-  std::vector<vk::BindingDesc> b(16);
+// The binding list of the mesh passes: voxel pages, then 14 single buffers.
+std::vector<vk::BindingDesc> mesh_bindings() {
+  std::vector<vk::BindingDesc> b(15);
   b[0].count = kMaxVoxelPages;
-  b[10].kind = vk::BindingKind::Uniform;
+  b[9].kind = vk::BindingKind::Uniform;
   return b;
+}
+
+// Each block's neighbours at offsets -1 .. 1 (itself included) as list
+// indices, `n` (the empty stand-in, which is its own neighbour) where
+// absent. `coords` holds x, y, z of the n blocks. On the host: a dense grid
+// over the blocks' bounding box where that is small, which is far cheaper
+// than 27 hash-table probes per block on the device; a hash map otherwise.
+std::vector<uint32_t> link_neighbors(const std::vector<BlockCoord>& coords) {
+  const uint32_t n = static_cast<uint32_t>(coords.size());
+  std::vector<uint32_t> out((size_t(n) + 1) * kNeighbors, n);
+  int64_t lo[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, hi[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
+  for (const BlockCoord& c : coords) {
+    const int64_t v[3] = {c.x, c.y, c.z};
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], v[k] - 1);
+      hi[k] = std::max(hi[k], v[k] + 1);
+    }
+  }
+  const int64_t ex = hi[0] - lo[0] + 1, ey = hi[1] - lo[1] + 1, ez = hi[2] - lo[2] + 1;
+  if (ex * ey * ez <= 64 * int64_t(n) + 4096) {
+    std::vector<uint32_t> grid(size_t(ex * ey * ez), n);
+    auto cell = [&](int64_t x, int64_t y, int64_t z) { return size_t(((z - lo[2]) * ey + (y - lo[1])) * ex + (x - lo[0])); };
+    for (uint32_t i = 0; i < n; ++i) grid[cell(coords[i].x, coords[i].y, coords[i].z)] = i;
+    for (uint32_t i = 0; i < n; ++i) {
+      uint32_t* dst = &out[size_t(i) * kNeighbors];
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) *dst++ = grid[cell(coords[i].x + dx, coords[i].y + dy, coords[i].z + dz)];
+    }
+    return out;
+  }
+  auto key = [](int64_t x, int64_t y, int64_t z) {
+    return (uint64_t(z + (1 << 21)) << 44) | (uint64_t(y + (1 << 21)) << 22) | uint64_t(x + (1 << 21));
+  };
+  std::unordered_map<uint64_t, uint32_t> index;
+  index.reserve(n);
+  for (uint32_t i = 0; i < n; ++i) index.emplace(key(coords[i].x, coords[i].y, coords[i].z), i);
+  for (uint32_t i = 0; i < n; ++i) {
+    uint32_t* dst = &out[size_t(i) * kNeighbors];
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const auto it = index.find(key(coords[i].x + dx, coords[i].y + dy, coords[i].z + dz));
+          *dst++ = it == index.end() ? n : it->second;
+        }
+  }
+  return out;
 }
 
 }  // namespace
 
 MarchingCubes::MarchingCubes(vk::Context& context, const SparseVolume& volume, uint64_t max_chunk_bytes)
     : context_(context), volume_(volume), max_chunk_bytes_(max_chunk_bytes) {
-  link_ = vk::ComputePipeline(context, {"mesh/link_neighbors", vk::storage_bindings(4), sizeof(LinkPush), {}});
-  cubes_ = vk::ComputePipeline(context, {"mesh/cubes", row_pass_bindings(), sizeof(MeshPush), {}});
-  vertices_ = vk::ComputePipeline(context, {"mesh/vertices", row_pass_bindings(), sizeof(MeshPush), {}});
-  prefix_ = vk::ComputePipeline(context, {"mesh/prefix", row_pass_bindings(), sizeof(MeshPush), {}});
+  cubes_ = vk::ComputePipeline(context, {"mesh/cubes", mesh_bindings(), sizeof(MeshPush), {}});
+  vertices_ = vk::ComputePipeline(context, {"mesh/vertices", mesh_bindings(), sizeof(MeshPush), {}});
+  emit_ = vk::ComputePipeline(context, {"mesh/emit", mesh_bindings(), sizeof(MeshPush), {}});
   build_voxel_pipelines();
   const std::vector<int32_t> table = mc_table_for_gpu();
   static_assert(kMcGpuRowWidth == 16, "the mesh shaders index the case table in rows of 16");
   mc_table_ = vk::Buffer(context, table.size() * sizeof(int32_t), vk::MemoryUse::Device, "marching cubes table");
   vk::upload(context, mc_table_, table.data(), table.size() * sizeof(int32_t));
-  placeholder_ = vk::Buffer(context, 256, vk::MemoryUse::Device, "unused binding");
 }
 
 void MarchingCubes::build_voxel_pipelines() {
   if (pipelines_page_count_ == volume_.page_count()) return;
   const std::vector<vk::SpecializationConstant> pool = volume_.voxel_pool_constants();
-  occupancy_ = vk::ComputePipeline(context_, {"mesh/occupancy", row_pass_bindings(), sizeof(MeshPush), pool});
-  emit_ = vk::ComputePipeline(context_, {"mesh/emit", row_pass_bindings(), sizeof(MeshPush), pool});
+  occupancy_ = vk::ComputePipeline(context_, {"mesh/occupancy", mesh_bindings(), sizeof(MeshPush), pool});
+  emit_vertices_ = vk::ComputePipeline(context_, {"mesh/emit_vertices", mesh_bindings(), sizeof(MeshPush), pool});
   std::vector<vk::SpecializationConstant> with_edges = pool;
   with_edges.push_back({9, 1});
-  emit_edges_ = vk::ComputePipeline(context_, {"mesh/emit", row_pass_bindings(), sizeof(MeshPush), with_edges});
+  emit_vertices_edges_ =
+      vk::ComputePipeline(context_, {"mesh/emit_vertices", mesh_bindings(), sizeof(MeshPush), with_edges});
   pipelines_page_count_ = volume_.page_count();
+}
+
+vk::Buffer& MarchingCubes::scratch(vk::Buffer& buffer, uint64_t bytes, vk::MemoryUse use, const char* name) {
+  bytes = std::max<uint64_t>(bytes, 256);
+  if (buffer.valid() && buffer.size() >= bytes) return buffer;
+  // Headroom so a volume that grows a little does not reallocate every
+  // call, within one binding.
+  const uint64_t limit = context_.limits().max_storage_buffer_range;
+  const uint64_t size = std::max(bytes, std::min(limit, bytes + bytes / 4));
+  buffer = vk::Buffer(context_, size, use, name);
+  return buffer;
 }
 
 TriangleMesh MarchingCubes::extract(MeshExtractionStats* stats) { return extract_mesh(nullptr, stats); }
@@ -98,82 +149,92 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
     if (stats_out) *stats_out = stats;
     return mesh;
   }
-  const uint64_t row_bytes = uint64_t(n) * kRowsPerBlock * sizeof(uint32_t);
-  if (row_bytes > context_.limits().max_storage_buffer_range ||
-      uint64_t(n) * 27 * sizeof(uint32_t) > context_.limits().max_storage_buffer_range) {
-    throw std::runtime_error("meshing " + std::to_string(n) + " blocks exceeds one storage binding");
+  // n blocks and the empty stand-in; the samples (2 KiB a block) are the
+  // largest per-block array and must fit one binding.
+  const uint64_t m = uint64_t(n) + 1;
+  const uint64_t range = context_.limits().max_storage_buffer_range;
+  if (m * 512 * sizeof(float) > range) {
+    throw std::runtime_error("meshing " + std::to_string(n) + " blocks needs " +
+                             std::to_string(m * 512 * sizeof(float) >> 20) + " MiB of TSDF samples in one binding; " +
+                             "this device allows " + std::to_string(range >> 20) + " MiB (use a larger voxel size)");
   }
 
-  std::vector<MeshBlock> list(n);
-  std::vector<uint32_t> mesh_index_of_slot(volume_.block_capacity(), kNoBlock);
+  std::vector<BlockCoord> coords(n);
+  std::vector<uint32_t> list(4 * m, 0);
   for (uint32_t i = 0; i < n; ++i) {
-    list[i] = {blocks[i].first.x, blocks[i].first.y, blocks[i].first.z, blocks[i].second};
-    mesh_index_of_slot[blocks[i].second] = i;
+    coords[i] = blocks[i].first;
+    list[4 * i] = static_cast<uint32_t>(blocks[i].first.x);
+    list[4 * i + 1] = static_cast<uint32_t>(blocks[i].first.y);
+    list[4 * i + 2] = static_cast<uint32_t>(blocks[i].first.z);
+    list[4 * i + 3] = blocks[i].second;
   }
-  auto device_buffer = [&](uint64_t bytes, const char* name) {
-    return vk::Buffer(context_, bytes, vk::MemoryUse::Device, name);
+  const std::vector<uint32_t> links = link_neighbors(coords);
+  // Host-written inputs live in upload memory the shaders read directly.
+  auto host_input = [&](vk::Buffer& buffer, const void* data, uint64_t bytes, const char* name) {
+    scratch(buffer, bytes, vk::MemoryUse::Upload, name);
+    std::memcpy(buffer.mapped(), data, bytes);
+    buffer.flush();
   };
-  vk::Buffer mesh_blocks = device_buffer(n * sizeof(MeshBlock), "mesh blocks");
-  vk::upload(context_, mesh_blocks, list.data(), n * sizeof(MeshBlock));
-  vk::Buffer slot_to_mesh = device_buffer(mesh_index_of_slot.size() * sizeof(uint32_t), "mesh index of slot");
-  vk::upload(context_, slot_to_mesh, mesh_index_of_slot.data(), mesh_index_of_slot.size() * sizeof(uint32_t));
-  vk::Buffer neighbors = device_buffer(uint64_t(n) * 27 * sizeof(uint32_t), "block neighbours");
-  vk::Buffer occupancy = device_buffer(row_bytes, "row occupancy");
-  vk::Buffer cubes = device_buffer(row_bytes, "row cubes");
-  vk::Buffer vertex_masks = device_buffer(row_bytes, "row vertices");
-  vk::Buffer counts = device_buffer(row_bytes, "row counts");
-  vk::Buffer prefix = device_buffer(row_bytes, "row prefix");
-  vk::Buffer totals(context_, n * sizeof(uint32_t) * 2, vk::MemoryUse::Readback, "block mesh totals");
-  vk::Buffer block_offsets = device_buffer(n * sizeof(uint32_t) * 2, "block offsets");
+  host_input(mesh_blocks_, list.data(), list.size() * sizeof(uint32_t), "mesh blocks");
+  host_input(neighbors_, links.data(), links.size() * sizeof(uint32_t), "block neighbours");
+  scratch(occupancy_rows_, m * kRowsPerBlock * sizeof(uint32_t), vk::MemoryUse::Device, "row occupancy");
+  scratch(samples_, m * 512 * sizeof(float), vk::MemoryUse::Device, "tsdf samples");
+  scratch(cubes_rows_, m * kRowsPerBlock * 4 * sizeof(uint32_t), vk::MemoryUse::Device, "row cubes");
+  scratch(vertex_rows_, m * kRowsPerBlock * 2 * sizeof(uint32_t), vk::MemoryUse::Device, "row vertices");
+  scratch(block_offsets_, m * 2 * sizeof(uint32_t), vk::MemoryUse::Upload, "block offsets");
+  scratch(block_totals_, m * 2 * sizeof(uint32_t), vk::MemoryUse::Readback, "block mesh totals");
 
-  // Binding list for a row pass; the outputs exist only for emit.
-  auto bindings = [&](const vk::Buffer& positions, const vk::Buffer& normals, const vk::Buffer& colors,
-                      const vk::Buffer& indices, const vk::Buffer& edges) {
+  const uint32_t classes = semantics ? semantics->params().class_count : 0;
+  // Outputs of a chunk: 16 bytes a vertex in each of two buffers (and the
+  // per-vertex confidences, classes floats a vertex), 16 a triangle.
+  const uint64_t max_vertices = max_chunk_bytes_ / std::max<uint64_t>(16, classes * sizeof(float));
+  const uint64_t max_triangles = max_chunk_bytes_ / 16;
+
+  // Binding list of every pass; the chunk outputs exist only for emit.
+  auto bindings = [&]() {
     std::vector<vk::BufferRange> r(volume_.voxel_page_ranges().begin(), volume_.voxel_page_ranges().end());
-    for (const vk::Buffer* b : std::initializer_list<const vk::Buffer*>{&mesh_blocks, &neighbors, &occupancy, &cubes, &vertex_masks, &counts, &prefix,
-                                &block_offsets, &totals, &mc_table_, &positions, &normals, &colors, &indices, &edges}) {
+    for (const vk::Buffer* b : {&mesh_blocks_, &neighbors_, &occupancy_rows_, &samples_, &cubes_rows_, &vertex_rows_,
+                                &block_offsets_, &block_totals_, &mc_table_, &vertex_list_, &vertices_out_,
+                                &normals_out_, &triangles_out_, &vertex_edges_}) {
       r.push_back(b->whole());
     }
     return r;
   };
-  const std::vector<vk::BufferRange> counting =
-      bindings(placeholder_, placeholder_, placeholder_, placeholder_, placeholder_);
-  const MeshPush all{0, n, 0, 0, volume_.voxel_size()};
-  const vk::Grid per_block = vk::grid_for(context_, n, 1);
+  // Outputs get a placeholder size before the counts are known.
+  scratch(vertex_list_, 256, vk::MemoryUse::Device, "mesh vertex list");
+  scratch(vertices_out_, 256, vk::MemoryUse::Readback, "mesh vertices");
+  scratch(normals_out_, 256, vk::MemoryUse::Readback, "mesh normals");
+  scratch(triangles_out_, 256, vk::MemoryUse::Readback, "mesh triangles");
+  scratch(vertex_edges_, 256, vk::MemoryUse::Device, "mesh vertex edges");
+  const MeshPush all{0, static_cast<uint32_t>(m), n, 0, 0, volume_.voxel_size()};
 
   vk::CommandRecorder rec(context_);
-  rec.begin();
-  rec.mark("mesh link");
-  rec.dispatch(link_, {volume_.hash_table().whole(), mesh_blocks.whole(), slot_to_mesh.whole(), neighbors.whole()},
-               LinkPush{n, volume_.hash_capacity()}, vk::grid_for(context_, uint64_t(n) * 27, 64));
-  rec.barrier();
-  rec.mark("mesh classify");
-  rec.dispatch(occupancy_, counting, all, per_block);
-  rec.barrier();
-  rec.dispatch(cubes_, counting, all, per_block);
-  rec.barrier();
-  rec.mark("mesh count");
-  rec.dispatch(vertices_, counting, all, per_block);
-  rec.barrier();
-  rec.dispatch(prefix_, counting, all, vk::grid_for(context_, n, 64));
-  rec.host_barrier();
-  rec.submit_and_wait();
-  vk::add_stage_times(stats.gpu_stages, rec.stage_times());
+  {
+    const std::vector<vk::BufferRange> counting = bindings();
+    rec.begin();
+    rec.mark("mesh classify");
+    rec.dispatch(occupancy_, counting, all, vk::grid_for(context_, m, 1));
+    rec.barrier();
+    rec.dispatch(cubes_, counting, all, vk::grid_for(context_, m, 8));
+    rec.barrier();
+    rec.mark("mesh count");
+    rec.dispatch(vertices_, counting, all, vk::grid_for(context_, m, 8));
+    rec.host_barrier();
+    rec.submit_and_wait();
+    vk::add_stage_times(stats.gpu_stages, rec.stage_times());
+  }
 
   // Exclusive scan over blocks, and chunks whose output fits the bound.
-  totals.invalidate();
-  const uint32_t* c = totals.data<uint32_t>();
-  std::vector<uint32_t> offsets(2 * size_t(n));
-  const uint32_t classes = semantics ? semantics->params().class_count : 0;
-  // Each output buffer of a chunk stays within the bound, the per-vertex
-  // confidences (classes floats a vertex) included.
-  const uint64_t max_vertices = max_chunk_bytes_ / (std::max<uint32_t>(3, classes) * sizeof(float));
-  const uint64_t max_triangles = max_chunk_bytes_ / (3 * sizeof(uint32_t));
+  block_totals_.invalidate();
+  const uint32_t* c = block_totals_.data<uint32_t>();
+  uint32_t* offsets = block_offsets_.data<uint32_t>();
   std::vector<Chunk> chunks(1);
   uint64_t vertices = 0, triangles = 0;
   for (uint32_t i = 0; i < n; ++i) {
     const uint32_t nv = c[2 * i], nt = c[2 * i + 1];
-    if (vertices + nv > 0xFFFFFFFFull) throw std::runtime_error("the mesh has more than 2^32 vertices");
+    if (vertices + nv > 0xFFFFFFFFull || triangles + nt > 0xFFFFFFFFull) {
+      throw std::runtime_error("the mesh has more than 2^32 vertices or triangles");
+    }
     offsets[2 * i] = static_cast<uint32_t>(vertices);
     offsets[2 * i + 1] = static_cast<uint32_t>(triangles);
     Chunk* chunk = &chunks.back();
@@ -187,6 +248,8 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
     vertices += nv;
     triangles += nt;
   }
+  offsets[2 * n] = offsets[2 * n + 1] = 0;
+  block_offsets_.flush();
   stats.vertices = vertices;
   stats.triangles = triangles;
   stats.chunks = static_cast<uint32_t>(chunks.size());
@@ -205,17 +268,15 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
     return mesh;
   }
 
-  vk::upload(context_, block_offsets, offsets.data(), offsets.size() * sizeof(uint32_t));
   uint64_t chunk_vertices = 1, chunk_triangles = 1;
   for (const Chunk& ch : chunks) {
     chunk_vertices = std::max(chunk_vertices, ch.vertices);
     chunk_triangles = std::max(chunk_triangles, ch.triangles);
   }
-  vk::Buffer positions(context_, chunk_vertices * 3 * sizeof(float), vk::MemoryUse::Readback, "mesh positions");
-  vk::Buffer normals(context_, chunk_vertices * 3 * sizeof(float), vk::MemoryUse::Readback, "mesh normals");
-  vk::Buffer colors(context_, chunk_vertices * sizeof(uint32_t), vk::MemoryUse::Readback, "mesh colors");
-  vk::Buffer indices(context_, chunk_triangles * 3 * sizeof(uint32_t), vk::MemoryUse::Readback, "mesh indices");
-  vk::Buffer edges, confidences, reliability;
+  scratch(vertex_list_, chunk_vertices * sizeof(uint32_t), vk::MemoryUse::Device, "mesh vertex list");
+  scratch(vertices_out_, chunk_vertices * 4 * sizeof(uint32_t), vk::MemoryUse::Readback, "mesh vertices");
+  scratch(normals_out_, chunk_vertices * 4 * sizeof(float), vk::MemoryUse::Readback, "mesh normals");
+  scratch(triangles_out_, chunk_triangles * 4 * sizeof(uint32_t), vk::MemoryUse::Readback, "mesh triangles");
   if (semantics) {
     if (semantic_pipeline_pages_ != semantics->page_count()) {
       std::vector<vk::BindingDesc> b(6);
@@ -224,51 +285,63 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
           context_, {"mesh/semantic_vertices", b, sizeof(uint32_t), semantics->pool_constants()});
       semantic_pipeline_pages_ = semantics->page_count();
     }
-    edges = vk::Buffer(context_, chunk_vertices * 4 * sizeof(uint32_t), vk::MemoryUse::Device, "mesh vertex edges");
-    confidences = vk::Buffer(context_, chunk_vertices * classes * sizeof(float), vk::MemoryUse::Readback,
-                             "mesh vertex confidences");
-    reliability = vk::Buffer(context_, chunk_vertices * sizeof(float), vk::MemoryUse::Readback, "mesh vertex reliability");
+    scratch(vertex_edges_, chunk_vertices * 4 * sizeof(uint32_t), vk::MemoryUse::Device, "mesh vertex edges");
+    scratch(confidences_out_, chunk_vertices * classes * sizeof(float), vk::MemoryUse::Readback,
+            "mesh vertex confidences");
+    scratch(reliability_out_, chunk_vertices * sizeof(float), vk::MemoryUse::Readback, "mesh vertex reliability");
   }
-  const std::vector<vk::BufferRange> emitting =
-      bindings(positions, normals, colors, indices, semantics ? edges : placeholder_);
+  const std::vector<vk::BufferRange> emitting = bindings();
 
   for (const Chunk& ch : chunks) {
     rec.begin();
     rec.mark("mesh emit");
-    const MeshPush push{ch.first, ch.count, static_cast<uint32_t>(ch.vertex_base),
-                        static_cast<uint32_t>(ch.triangle_base), volume_.voxel_size()};
-    rec.dispatch(semantics ? emit_edges_ : emit_, emitting, push, vk::grid_for(context_, ch.count, 1));
+    const uint32_t vertex_base = static_cast<uint32_t>(ch.vertex_base);
+    const uint32_t triangle_base = static_cast<uint32_t>(ch.triangle_base);
+    rec.dispatch(emit_, emitting, MeshPush{ch.first, ch.count, n, vertex_base, triangle_base, volume_.voxel_size()},
+                 vk::grid_for(context_, ch.count, 1));
+    if (ch.vertices > 0) {
+      rec.barrier();
+      rec.dispatch(semantics ? emit_vertices_edges_ : emit_vertices_, emitting,
+                   MeshPush{0, static_cast<uint32_t>(ch.vertices), n, vertex_base, triangle_base, volume_.voxel_size()},
+                   vk::grid_for(context_, ch.vertices, 64));
+    }
     if (semantics && ch.vertices > 0) {
       rec.barrier();
       rec.mark("mesh semantics");
       std::vector<vk::BufferRange> r(semantics->page_ranges().begin(), semantics->page_ranges().end());
-      r.insert(r.end(), {volume_.slot_records().whole(), edges.whole(), confidences.whole(), reliability.whole(),
-                         volume_.counters().whole()});
+      r.insert(r.end(), {volume_.slot_records().whole(), vertex_edges_.whole(), confidences_out_.whole(),
+                         reliability_out_.whole(), volume_.counters().whole()});
       rec.dispatch(semantic_vertices_, r, static_cast<uint32_t>(ch.vertices), vk::grid_for(context_, ch.vertices, 64));
     }
     rec.host_barrier();
     rec.submit_and_wait();
     vk::add_stage_times(stats.gpu_stages, rec.stage_times());
-    positions.invalidate();
-    normals.invalidate();
-    colors.invalidate();
-    indices.invalidate();
-    std::memcpy(&mesh.positions[ch.vertex_base * 3], positions.mapped(), ch.vertices * 3 * sizeof(float));
-    std::memcpy(&mesh.normals[ch.vertex_base * 3], normals.mapped(), ch.vertices * 3 * sizeof(float));
-    const uint32_t* rgba = colors.data<uint32_t>();
+    vertices_out_.invalidate();
+    normals_out_.invalidate();
+    triangles_out_.invalidate();
+    // The device writes 16-byte records (one store each); unpack them.
+    const uint32_t* vo = vertices_out_.data<uint32_t>();
+    const float* no = normals_out_.data<float>();
+    float* pos = &mesh.positions[ch.vertex_base * 3];
+    float* nrm = &mesh.normals[ch.vertex_base * 3];
+    uint8_t* rgb = &mesh.colors[ch.vertex_base * 3];
     for (uint64_t v = 0; v < ch.vertices; ++v) {
-      uint8_t* dst = &mesh.colors[(ch.vertex_base + v) * 3];
-      dst[0] = rgba[v] & 0xFF;
-      dst[1] = (rgba[v] >> 8) & 0xFF;
-      dst[2] = (rgba[v] >> 16) & 0xFF;
+      std::memcpy(pos + 3 * v, vo + 4 * v, 3 * sizeof(float));
+      std::memcpy(nrm + 3 * v, no + 4 * v, 3 * sizeof(float));
+      const uint32_t color = vo[4 * v + 3];
+      rgb[3 * v] = color & 0xFF;
+      rgb[3 * v + 1] = (color >> 8) & 0xFF;
+      rgb[3 * v + 2] = (color >> 16) & 0xFF;
     }
-    std::memcpy(&mesh.indices[ch.triangle_base * 3], indices.mapped(), ch.triangles * 3 * sizeof(uint32_t));
+    const uint32_t* to = triangles_out_.data<uint32_t>();
+    uint32_t* idx = &mesh.indices[ch.triangle_base * 3];
+    for (uint64_t t = 0; t < ch.triangles; ++t) std::memcpy(idx + 3 * t, to + 4 * t, 3 * sizeof(uint32_t));
     if (semantics) {
-      confidences.invalidate();
-      reliability.invalidate();
-      std::memcpy(&mesh.class_confidences[ch.vertex_base * classes], confidences.mapped(),
+      confidences_out_.invalidate();
+      reliability_out_.invalidate();
+      std::memcpy(&mesh.class_confidences[ch.vertex_base * classes], confidences_out_.mapped(),
                   ch.vertices * classes * sizeof(float));
-      std::memcpy(&mesh.reliability[ch.vertex_base], reliability.mapped(), ch.vertices * sizeof(float));
+      std::memcpy(&mesh.reliability[ch.vertex_base], reliability_out_.mapped(), ch.vertices * sizeof(float));
     }
   }
   stats.host_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();

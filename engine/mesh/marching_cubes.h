@@ -5,13 +5,16 @@
 // seams. Blocks are meshed in (z, y, x) order and voxels in local order, so
 // the same volume always gives the same vertex and triangle order.
 //
-// Passes (shaders/mesh), one invocation per x-row of 8 voxels, speaking in
-// 8-bit row masks: link_neighbors (each block's 26 neighbours through the
-// hash table), occupancy (observed and inside voxels), cubes (complete cubes,
-// crossing edges), vertices (edges that carry a vertex; counts per row),
-// prefix (per-block sums of the rows), then the host's scan over blocks,
-// then emit, in chunks of blocks whose output fits a bounded buffer, each read
-// back before the next.
+// Passes (shaders/mesh): the host lists the blocks in mesh order and links
+// each to its 26 neighbours; then occupancy (per row: observed and inside
+// voxels, and the TSDF samples), cubes (per row: complete cubes, crossing
+// edges, configurations, triangle counts) and vertices (per row: edges that
+// carry a vertex; per block: prefix sums and totals) in one submission; the
+// host scans over blocks and splits the output into chunks that fit a bounded
+// buffer; then per chunk emit (per row: list the vertices, write the
+// triangles) and emit_vertices (per vertex: position, normal, colour), read
+// back before the next chunk. Scratch buffers are kept between calls and
+// grow when a volume needs more.
 
 #include <cstdint>
 #include <vector>
@@ -51,19 +54,26 @@ class MarchingCubes {
   const SparseVolume& volume_;
   uint64_t max_chunk_bytes_;
   void build_voxel_pipelines();
+  // `buffer` with at least `bytes`, reallocated (with headroom) when smaller.
+  vk::Buffer& scratch(vk::Buffer& buffer, uint64_t bytes, vk::MemoryUse use, const char* name);
 
   uint32_t pipelines_page_count_ = 0;
-  vk::ComputePipeline link_;
   vk::ComputePipeline occupancy_;
   vk::ComputePipeline cubes_;
   vk::ComputePipeline vertices_;
-  vk::ComputePipeline prefix_;
   vk::ComputePipeline emit_;
-  vk::ComputePipeline emit_edges_;  // emit, also writing each vertex's edge
+  vk::ComputePipeline emit_vertices_;
+  vk::ComputePipeline emit_vertices_edges_;  // emit_vertices, also writing each vertex's edge
   vk::ComputePipeline semantic_vertices_;
   uint32_t semantic_pipeline_pages_ = 0;
   vk::Buffer mc_table_;
-  vk::Buffer placeholder_;  // bound where a pass does not use a binding
+
+  // Per-block scratch (shaders/common/mesh_volume.glsl), kept between calls.
+  vk::Buffer mesh_blocks_, neighbors_, occupancy_rows_, samples_, cubes_rows_, vertex_rows_;
+  vk::Buffer block_offsets_, block_totals_;
+  // Per-chunk outputs.
+  vk::Buffer vertex_list_, vertices_out_, normals_out_, triangles_out_;
+  vk::Buffer vertex_edges_, confidences_out_, reliability_out_;
 };
 
 }  // namespace semfuse::engine

@@ -1,7 +1,10 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "common/core.glsl"
-// Marching cubes, step 1: each row's observed and inside masks.
+// Marching cubes, step 1: each row's observed and inside masks, and the
+// row's TSDF samples (UNOBSERVED where the weight is 0), which the vertex
+// pass reads instead of the pool's two fields through the slot. The empty
+// stand-in block (pc.empty_block) comes out unobserved.
 #include "common/mesh_volume.glsl"
 
 layout(local_size_x = 64) in;
@@ -12,13 +15,21 @@ void main() {
   uint item = flat_workgroup_index();
   if (item >= pc.block_count) return;
   uint b = pc.first_block + item;
-  uint slot = mesh_blocks[b].slot;
+  bool real = b != pc.empty_block;
+  uint slot = real ? mesh_blocks[b].w : 0u;
   uint r = gl_LocalInvocationID.x;
   vec4 t0 = uintBitsToFloat(load_voxel_quad(slot, FIELD_TSDF, 2u * r));
   vec4 t1 = uintBitsToFloat(load_voxel_quad(slot, FIELD_TSDF, 2u * r + 1u));
   vec4 w0 = uintBitsToFloat(load_voxel_quad(slot, FIELD_WEIGHT, 2u * r));
   vec4 w1 = uintBitsToFloat(load_voxel_quad(slot, FIELD_WEIGHT, 2u * r + 1u));
-  uint observed = bits_of(greaterThan(w0, vec4(0.0))) | (bits_of(greaterThan(w1, vec4(0.0))) << 4);
+  bvec4 o0 = greaterThan(w0, vec4(0.0)), o1 = greaterThan(w1, vec4(0.0));
+  if (!real) {
+    o0 = bvec4(false);
+    o1 = bvec4(false);
+  }
+  uint observed = bits_of(o0) | (bits_of(o1) << 4);
   uint inside = bits_of(lessThan(t0, vec4(0.0))) | (bits_of(lessThan(t1, vec4(0.0))) << 4);
-  occupancy[b * 64u + r] = observed | (inside << 8);
+  occupancy[b * 64u + r] = observed | ((inside & observed) << 8);
+  samples[b * 128u + 2u * r] = mix(vec4(UNOBSERVED), t0, o0);
+  samples[b * 128u + 2u * r + 1u] = mix(vec4(UNOBSERVED), t1, o1);
 }

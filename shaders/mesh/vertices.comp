@@ -3,46 +3,51 @@
 #include "common/core.glsl"
 // Marching cubes, step 3: per row, which crossing edges carry a vertex (a
 // vertex no triangle uses is never made: the edge must lie on a complete
-// cube), and the row's vertex and triangle counts.
+// cube), the row's vertex count, and the vertices and triangles of the rows
+// before it; per block, the totals the host scans over blocks. One
+// invocation walks one block's 64 rows in order, so the prefix sums stay in
+// registers and the 6 neighbours on the - side are looked up once.
 #include "common/mesh_volume.glsl"
 
-layout(local_size_x = 64) in;
+layout(local_size_x = 8) in;
 
-uint complete_at(uint b, int dx, int y, int z) { return ROW_WORD(cubes, b, dx, y, z) & 0xFFu; }
-
-// Cubes anchored at x or at x - 1 (bit 7 of the -x block's row) complete.
-uint complete_here_or_left(uint b, int y, int z) {
-  uint c = complete_at(b, 0, y, z);
-  return (c | (c << 1) | (complete_at(b, -1, y, z) >> 7)) & 0xFFu;
-}
+uint complete_in(uint block, uint row) { return cubes[block * 64u + row].x & 0xFFu; }
 
 void main() {
-  uint item = flat_workgroup_index();
+  uint item = flat_invocation_index();
   if (item >= pc.block_count) return;
   uint b = pc.first_block + item;
-  uint r = gl_LocalInvocationID.x;
-  int y = int(r & 7u), z = int(r >> 3);
-  uint own = cubes[b * 64u + r];
-  // Cubes sharing an x-edge: anchored at (x, y - dy, z - dz).
-  uint near_x = complete_at(b, 0, y, z) | complete_at(b, 0, y - 1, z) | complete_at(b, 0, y, z - 1) |
-                complete_at(b, 0, y - 1, z - 1);
-  // Sharing a y-edge: (x - dx, y, z - dz); a z-edge: (x - dx, y - dy, z).
-  uint near_y = complete_here_or_left(b, y, z) | complete_here_or_left(b, y, z - 1);
-  uint near_z = complete_here_or_left(b, y, z) | complete_here_or_left(b, y - 1, z);
-  uint vx = (own >> 8) & 0xFFu & near_x;
-  uint vy = (own >> 16) & 0xFFu & near_y;
-  uint vz = (own >> 24) & 0xFFu & near_z;
-  vertex_masks[b * 64u + r] = vx | (vy << 8) | (vz << 16);
-
-  uint triangles = 0u;
-  uint complete = own & 0xFFu;
-  if (complete != 0u) {
-    uint i00, i10, i01, i11;
-    cube_rows(b, y, z, i00, i10, i01, i11);
-    for (uint x = 0u; x < 8u; ++x) {
-      if ((complete & (1u << x)) != 0u) triangles += uint(mc_entry(cube_config(x, i00, i10, i01, i11), 0u));
-    }
+  uint mx = neighbor_of(b, ivec3(-1, 0, 0)), my = neighbor_of(b, ivec3(0, -1, 0));
+  uint mz = neighbor_of(b, ivec3(0, 0, -1)), mxy = neighbor_of(b, ivec3(-1, -1, 0));
+  uint mxz = neighbor_of(b, ivec3(-1, 0, -1)), myz = neighbor_of(b, ivec3(0, -1, -1));
+  uint vertices = 0u, triangles = 0u;
+  for (uint r = 0u; r < 64u; ++r) {
+    uint y = r & 7u, z = r >> 3;
+    bool low_y = y == 0u, low_z = z == 0u;
+    uint row_y = ((y - 1u) & 7u) + 8u * z, row_z = y + 8u * ((z - 1u) & 7u);
+    uint row_yz = ((y - 1u) & 7u) + 8u * ((z - 1u) & 7u);
+    uvec4 own = cubes[b * 64u + r];
+    // Complete cubes anchored at rows (y - dy, z - dz), here and in the -x
+    // block (whose bit 7 is the cube left of x = 0).
+    uint c00 = own.x & 0xFFu;
+    uint c10 = complete_in(low_y ? my : b, row_y);
+    uint c01 = complete_in(low_z ? mz : b, row_z);
+    uint c11 = complete_in(low_y ? (low_z ? myz : my) : (low_z ? mz : b), row_yz);
+    uint l00 = complete_in(mx, r) >> 7;
+    uint l10 = complete_in(low_y ? mxy : mx, row_y) >> 7;
+    uint l01 = complete_in(low_z ? mxz : mx, row_z) >> 7;
+    // Cubes sharing an x-edge: anchored at (x, y - dy, z - dz); a y-edge:
+    // (x - dx, y, z - dz); a z-edge: (x - dx, y - dy, z).
+    uint near_x = c00 | c10 | c01 | c11;
+    uint near_y = (c00 | (c00 << 1) | l00 | c01 | (c01 << 1) | l01) & 0xFFu;
+    uint near_z = (c00 | (c00 << 1) | l00 | c10 | (c10 << 1) | l10) & 0xFFu;
+    uint vx = (own.x >> 8) & 0xFFu & near_x;
+    uint vy = (own.x >> 16) & 0xFFu & near_y;
+    uint vz = (own.x >> 24) & 0xFFu & near_z;
+    uint count = bitCount(vx) + bitCount(vy) + bitCount(vz);
+    vertex_rows[b * 64u + r] = uvec2(vx | (vy << 8) | (vz << 16) | (count << 24), vertices | (triangles << 16));
+    vertices += count;
+    triangles += own.w & 0xFFu;
   }
-  uint vertices = bitCount(vx) + bitCount(vy) + bitCount(vz);
-  row_counts[b * 16u + (r >> 2)][r & 3u] = vertices | (triangles << 8);
+  block_totals[b] = uvec2(vertices, triangles);
 }
