@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <memory>
 #include <stdexcept>
 #include <string>
-#include <tuple>
 #include <unordered_map>
 
 #include "engine/mesh/mc_table.h"
@@ -30,13 +30,14 @@ struct MeshPush {
 // One emit chunk: blocks [first, first + count) and where their output starts.
 struct Chunk {
   uint32_t first = 0, count = 0;
+  uint32_t emit_first = 0, emit_count = 0;  // its blocks with output, in the emit list
   uint64_t vertex_base = 0, triangle_base = 0;
   uint64_t vertices = 0, triangles = 0;
 };
 
-// The binding list of the mesh passes: voxel pages, then 14 single buffers.
+// The binding list of the mesh passes: voxel pages, then 15 single buffers.
 std::vector<vk::BindingDesc> mesh_bindings() {
-  std::vector<vk::BindingDesc> b(15);
+  std::vector<vk::BindingDesc> b(16);
   b[0].count = kMaxVoxelPages;
   b[9].kind = vk::BindingKind::Uniform;
   return b;
@@ -101,6 +102,39 @@ MarchingCubes::MarchingCubes(vk::Context& context, const SparseVolume& volume, u
   static_assert(kMcGpuRowWidth == 16, "the mesh shaders index the case table in rows of 16");
   mc_table_ = vk::Buffer(context, table.size() * sizeof(int32_t), vk::MemoryUse::Device, "marching cubes table");
   vk::upload(context, mc_table_, table.data(), table.size() * sizeof(int32_t));
+  recorder_ = std::make_unique<vk::CommandRecorder>(context);
+  warm_up();
+}
+
+void MarchingCubes::warm_up() {
+  // lavapipe finishes building a pipeline at its first dispatch (about
+  // 0.5 ms each here), so every pass runs once now, over nothing, and
+  // extract() pays only for its work.
+  for (vk::Buffer* b : {&mesh_blocks_, &neighbors_, &block_offsets_, &emit_blocks_}) scratch(*b, 256, vk::MemoryUse::Upload, "mesh input");
+  for (vk::Buffer* b : {&occupancy_rows_, &samples_, &cubes_rows_, &vertex_rows_, &vertex_list_, &vertex_edges_}) {
+    scratch(*b, 256, vk::MemoryUse::Device, "mesh scratch");
+  }
+  for (vk::Buffer* b : {&block_totals_, &vertices_out_, &normals_out_, &triangles_out_}) {
+    scratch(*b, 256, vk::MemoryUse::Readback, "mesh output");
+  }
+  const std::vector<vk::BufferRange> r = bindings();
+  const MeshPush nothing{0, 0, 0, 0, 0, volume_.voxel_size()};
+  vk::CommandRecorder& rec = *recorder_;
+  rec.begin();
+  for (const vk::ComputePipeline* p : {&occupancy_, &cubes_, &vertices_, &emit_, &emit_vertices_, &emit_vertices_edges_}) {
+    rec.dispatch(*p, r, nothing, vk::Grid{});
+  }
+  rec.submit_and_wait();
+}
+
+std::vector<vk::BufferRange> MarchingCubes::bindings() const {
+  std::vector<vk::BufferRange> r(volume_.voxel_page_ranges().begin(), volume_.voxel_page_ranges().end());
+  for (const vk::Buffer* b : {&mesh_blocks_, &neighbors_, &occupancy_rows_, &samples_, &cubes_rows_, &vertex_rows_,
+                              &block_offsets_, &block_totals_, &mc_table_, &vertex_list_, &vertices_out_,
+                              &normals_out_, &triangles_out_, &vertex_edges_, &emit_blocks_}) {
+    r.push_back(b->whole());
+  }
+  return r;
 }
 
 void MarchingCubes::build_voxel_pipelines() {
@@ -138,11 +172,21 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
   MeshExtractionStats stats;
   TriangleMesh mesh;
 
-  // The blocks in mesh order.
-  std::vector<std::pair<BlockCoord, uint32_t>> blocks = volume_.download_block_slots();
-  std::sort(blocks.begin(), blocks.end(), [](const auto& a, const auto& b) {
-    return std::tie(a.first.z, a.first.y, a.first.x) < std::tie(b.first.z, b.first.y, b.first.x);
-  });
+  // The blocks in mesh order, (z, y, x), which is the order of their packed
+  // keys; read straight from the table where the host can see it.
+  std::vector<std::pair<uint64_t, uint32_t>> blocks;
+  const vk::Buffer& table = volume_.hash_table();
+  if (table.mapped()) {
+    table.invalidate();
+    const HashEntry* entries = table.data<HashEntry>();
+    blocks.reserve(volume_.live_blocks());
+    for (uint32_t i = 0; i < volume_.hash_capacity(); ++i) {
+      if ((entries[i].key >> 63) == 0 && entries[i].slot != kSlotUnassigned) blocks.emplace_back(entries[i].key, entries[i].slot);
+    }
+  } else {
+    for (const auto& [coord, slot] : volume_.download_block_slots()) blocks.emplace_back(pack_block_key(coord), slot);
+  }
+  std::sort(blocks.begin(), blocks.end());
   const uint32_t n = static_cast<uint32_t>(blocks.size());
   stats.blocks = n;
   if (n == 0) {
@@ -162,10 +206,10 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
   std::vector<BlockCoord> coords(n);
   std::vector<uint32_t> list(4 * m, 0);
   for (uint32_t i = 0; i < n; ++i) {
-    coords[i] = blocks[i].first;
-    list[4 * i] = static_cast<uint32_t>(blocks[i].first.x);
-    list[4 * i + 1] = static_cast<uint32_t>(blocks[i].first.y);
-    list[4 * i + 2] = static_cast<uint32_t>(blocks[i].first.z);
+    coords[i] = unpack_block_key(blocks[i].first);
+    list[4 * i] = static_cast<uint32_t>(coords[i].x);
+    list[4 * i + 1] = static_cast<uint32_t>(coords[i].y);
+    list[4 * i + 2] = static_cast<uint32_t>(coords[i].z);
     list[4 * i + 3] = blocks[i].second;
   }
   const std::vector<uint32_t> links = link_neighbors(coords);
@@ -190,30 +234,14 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
   const uint64_t max_vertices = max_chunk_bytes_ / std::max<uint64_t>(16, classes * sizeof(float));
   const uint64_t max_triangles = max_chunk_bytes_ / 16;
 
-  // Binding list of every pass; the chunk outputs exist only for emit.
-  auto bindings = [&]() {
-    std::vector<vk::BufferRange> r(volume_.voxel_page_ranges().begin(), volume_.voxel_page_ranges().end());
-    for (const vk::Buffer* b : {&mesh_blocks_, &neighbors_, &occupancy_rows_, &samples_, &cubes_rows_, &vertex_rows_,
-                                &block_offsets_, &block_totals_, &mc_table_, &vertex_list_, &vertices_out_,
-                                &normals_out_, &triangles_out_, &vertex_edges_}) {
-      r.push_back(b->whole());
-    }
-    return r;
-  };
-  // Outputs get a placeholder size before the counts are known.
-  scratch(vertex_list_, 256, vk::MemoryUse::Device, "mesh vertex list");
-  scratch(vertices_out_, 256, vk::MemoryUse::Readback, "mesh vertices");
-  scratch(normals_out_, 256, vk::MemoryUse::Readback, "mesh normals");
-  scratch(triangles_out_, 256, vk::MemoryUse::Readback, "mesh triangles");
-  scratch(vertex_edges_, 256, vk::MemoryUse::Device, "mesh vertex edges");
   const MeshPush all{0, static_cast<uint32_t>(m), n, 0, 0, volume_.voxel_size()};
 
-  vk::CommandRecorder rec(context_);
+  vk::CommandRecorder& rec = *recorder_;
   {
     const std::vector<vk::BufferRange> counting = bindings();
     rec.begin();
     rec.mark("mesh classify");
-    rec.dispatch(occupancy_, counting, all, vk::grid_for(context_, m, 1));
+    rec.dispatch(occupancy_, counting, all, vk::grid_for(context_, m, 4));
     rec.barrier();
     rec.dispatch(cubes_, counting, all, vk::grid_for(context_, m, 8));
     rec.barrier();
@@ -228,6 +256,9 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
   block_totals_.invalidate();
   const uint32_t* c = block_totals_.data<uint32_t>();
   uint32_t* offsets = block_offsets_.data<uint32_t>();
+  // Only blocks with vertices or triangles run emit.
+  std::vector<uint32_t> emit_list;
+  emit_list.reserve(n);
   std::vector<Chunk> chunks(1);
   uint64_t vertices = 0, triangles = 0;
   for (uint32_t i = 0; i < n; ++i) {
@@ -239,8 +270,12 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
     offsets[2 * i + 1] = static_cast<uint32_t>(triangles);
     Chunk* chunk = &chunks.back();
     if (chunk->count > 0 && (chunk->vertices + nv > max_vertices || chunk->triangles + nt > max_triangles)) {
-      chunks.push_back({i, 0, vertices, triangles, 0, 0});
+      chunks.push_back({i, 0, static_cast<uint32_t>(emit_list.size()), 0, vertices, triangles, 0, 0});
       chunk = &chunks.back();
+    }
+    if (nv + nt > 0) {
+      emit_list.push_back(i);
+      chunk->emit_count++;
     }
     chunk->count++;
     chunk->vertices += nv;
@@ -290,6 +325,7 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
             "mesh vertex confidences");
     scratch(reliability_out_, chunk_vertices * sizeof(float), vk::MemoryUse::Readback, "mesh vertex reliability");
   }
+  host_input(emit_blocks_, emit_list.data(), emit_list.size() * sizeof(uint32_t), "emit blocks");
   const std::vector<vk::BufferRange> emitting = bindings();
 
   for (const Chunk& ch : chunks) {
@@ -297,10 +333,12 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
     rec.mark("mesh emit");
     const uint32_t vertex_base = static_cast<uint32_t>(ch.vertex_base);
     const uint32_t triangle_base = static_cast<uint32_t>(ch.triangle_base);
-    rec.dispatch(emit_, emitting, MeshPush{ch.first, ch.count, n, vertex_base, triangle_base, volume_.voxel_size()},
-                 vk::grid_for(context_, ch.count, 1));
+    rec.dispatch(emit_, emitting,
+                 MeshPush{ch.emit_first, ch.emit_count, n, vertex_base, triangle_base, volume_.voxel_size()},
+                 vk::grid_for(context_, ch.emit_count, 4));
     if (ch.vertices > 0) {
       rec.barrier();
+      rec.mark("mesh vertices");
       rec.dispatch(semantics ? emit_vertices_edges_ : emit_vertices_, emitting,
                    MeshPush{0, static_cast<uint32_t>(ch.vertices), n, vertex_base, triangle_base, volume_.voxel_size()},
                    vk::grid_for(context_, ch.vertices, 64));

@@ -17,6 +17,7 @@
 // grow when a volume needs more.
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "engine/fusion/semantic_fusion.h"
@@ -54,6 +55,10 @@ class MarchingCubes {
   const SparseVolume& volume_;
   uint64_t max_chunk_bytes_;
   void build_voxel_pipelines();
+  // Runs every pass once over nothing (see the definition).
+  void warm_up();
+  // The buffers every pass binds, in binding order.
+  std::vector<vk::BufferRange> bindings() const;
   // `buffer` with at least `bytes`, reallocated (with headroom) when smaller.
   vk::Buffer& scratch(vk::Buffer& buffer, uint64_t bytes, vk::MemoryUse use, const char* name);
 
@@ -67,10 +72,11 @@ class MarchingCubes {
   vk::ComputePipeline semantic_vertices_;
   uint32_t semantic_pipeline_pages_ = 0;
   vk::Buffer mc_table_;
+  std::unique_ptr<vk::CommandRecorder> recorder_;
 
   // Per-block scratch (shaders/common/mesh_volume.glsl), kept between calls.
   vk::Buffer mesh_blocks_, neighbors_, occupancy_rows_, samples_, cubes_rows_, vertex_rows_;
-  vk::Buffer block_offsets_, block_totals_;
+  vk::Buffer block_offsets_, block_totals_, emit_blocks_;
   // Per-chunk outputs.
   vk::Buffer vertex_list_, vertices_out_, normals_out_, triangles_out_;
   vk::Buffer vertex_edges_, confidences_out_, reliability_out_;

@@ -9,11 +9,15 @@
 // dispatch covers a chunk of blocks; outputs are relative to its base.
 #include "common/mesh_volume.glsl"
 
-layout(local_size_x = 64) in;
+// Four blocks a workgroup: lavapipe pays per workgroup too.
+layout(local_size_x = 256) in;
 layout(std430, set = 0, binding = 10) writeonly buffer VertexList { uint vertex_list[]; };
 // Per triangle: its three vertex indices and a pad, one store (the host
 // drops the pad).
 layout(std430, set = 0, binding = 13) writeonly buffer Triangles { uvec4 triangles_out[]; };
+// The blocks that have vertices or triangles, in mesh order (the host
+// knows them from the counts); pc.first_block and block_count index it.
+layout(std430, set = 0, binding = 15) readonly buffer EmitBlocks { uint emit_blocks[]; };
 
 // Global index of the vertex on edge e of the cube anchored at (x, y, z) in
 // block b: edge e runs along axis e / 4 from the voxel at the cube origin
@@ -37,10 +41,10 @@ uint edge_vertex(uint b, uvec3 l, uint e) {
 }
 
 void main() {
-  uint item = flat_workgroup_index();
+  uint item = flat_workgroup_index() * 4u + gl_LocalInvocationID.x / 64u;
   if (item >= pc.block_count) return;
-  uint b = pc.first_block + item;
-  uint r = gl_LocalInvocationID.x;
+  uint b = emit_blocks[pc.first_block + item];
+  uint r = gl_LocalInvocationID.x % 64u;
   uint y = r & 7u, z = r >> 3;
   uvec2 row = vertex_rows[b * 64u + r];
   uvec4 cube = cubes[b * 64u + r];

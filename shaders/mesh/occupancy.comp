@@ -7,17 +7,18 @@
 // stand-in block (pc.empty_block) comes out unobserved.
 #include "common/mesh_volume.glsl"
 
-layout(local_size_x = 64) in;
+// Four blocks a workgroup: lavapipe pays per workgroup too.
+layout(local_size_x = 256) in;
 
 uint bits_of(bvec4 v) { return uint(v.x) | (uint(v.y) << 1) | (uint(v.z) << 2) | (uint(v.w) << 3); }
 
 void main() {
-  uint item = flat_workgroup_index();
+  uint item = flat_workgroup_index() * 4u + gl_LocalInvocationID.x / 64u;
   if (item >= pc.block_count) return;
   uint b = pc.first_block + item;
   bool real = b != pc.empty_block;
   uint slot = real ? mesh_blocks[b].w : 0u;
-  uint r = gl_LocalInvocationID.x;
+  uint r = gl_LocalInvocationID.x % 64u;
   vec4 t0 = uintBitsToFloat(load_voxel_quad(slot, FIELD_TSDF, 2u * r));
   vec4 t1 = uintBitsToFloat(load_voxel_quad(slot, FIELD_TSDF, 2u * r + 1u));
   vec4 w0 = uintBitsToFloat(load_voxel_quad(slot, FIELD_WEIGHT, 2u * r));
