@@ -208,6 +208,42 @@ TEST_F(MarchingCubesTest, ChunkedOutputEqualsSingleChunk) {
   expect_same_mesh(chunked, whole);
 }
 
+TEST_F(MarchingCubesTest, MatchesReferenceOnFarApartBlocks) {
+  // Two spheres a thousand blocks apart: the host links blocks through a
+  // hash map, not a grid over their bounding box.
+  auto volume = analytic_volume(0.02f, sphere(0.0, 0.0, 0.0, 0.1), -2, 2);
+  const auto far = analytic_volume(0.02f, sphere(160.05, 160.03, 160.07, 0.1), 998, 1003);
+  ASSERT_FALSE(far.blocks.empty());
+  for (const auto& [coord, block] : far.blocks) volume.blocks[coord] = block;
+  const auto expected = reference::marching_cubes(volume);
+  ASSERT_GT(expected.triangle_count(), 500u);
+  expect_same_mesh(gpu_mesh(volume), expected);
+}
+
+TEST_F(MarchingCubesTest, ReusedMesherFollowsAGrowingVolume) {
+  // The mesher keeps its buffers between extractions: they must grow with
+  // the volume, and pipelines follow the pool's new pages.
+  engine::SparseVolumeParams params;
+  params.voxel_size = 0.02f;
+  params.initial_blocks = 64;
+  params.blocks_per_page = 64;
+  engine::SparseVolume gpu_volume(ctx(), params);
+  auto volume = analytic_volume(0.02f, sphere(0.0, 0.0, 0.0, 0.09), -2, 2);
+  gpu_volume.write_blocks(reference::to_engine_blocks(volume));
+  engine::MarchingCubes mc(ctx(), gpu_volume);
+  const uint32_t pages_before = gpu_volume.page_count();
+  expect_same_mesh(mc.extract(), reference::marching_cubes(volume));
+
+  const auto larger = analytic_volume(0.02f, sphere(0.01, -0.02, 0.03, 0.29), -3, 3);
+  for (const auto& [coord, block] : larger.blocks) volume.blocks[coord] = block;
+  gpu_volume.write_blocks(reference::to_engine_blocks(larger));
+  EXPECT_GT(gpu_volume.page_count(), pages_before);
+  const auto expected = reference::marching_cubes(volume);
+  const auto grown = mc.extract();
+  expect_same_mesh(grown, expected);
+  expect_same_mesh(mc.extract(), grown);
+}
+
 TEST_F(MarchingCubesTest, EmptyVolumeGivesEmptyMesh) {
   reference::SparseVolume volume;
   const auto mesh = gpu_mesh(volume);
