@@ -140,6 +140,7 @@ TEST_F(SemanticFusion, OddAndLargeClassCountsAndCollection) {
   SemanticParams three;
   three.class_count = 3;
   three.layout_class_a = 2;
+  three.band_voxels = 1.5f;  // narrower than the truncation band
   const Totals a = fuse_and_compare(tsdf, three, 6, 1.0);
   EXPECT_GT(a.freed_blocks, 0u);
   SemanticParams many;

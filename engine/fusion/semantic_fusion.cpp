@@ -34,9 +34,9 @@ void SemanticParams::validate() const {
     throw std::invalid_argument("semantic fusion: class count " + std::to_string(class_count) + " outside 1 .. " +
                                 std::to_string(kMaxSemanticClasses));
   }
-  if (!(band_voxels > 0.0f) || band_voxels > 16.0f) {
+  if (!(band_voxels >= 0.0f) || band_voxels > 16.0f) {
     throw std::invalid_argument("semantic fusion: band of " + std::to_string(band_voxels) +
-                                " voxels outside (0, 16]");
+                                " voxels outside [0, 16]");
   }
   for (const int32_t c : {layout_class_a, layout_class_b}) {
     if (c < -1 || c >= static_cast<int32_t>(class_count)) {
@@ -181,7 +181,8 @@ std::vector<vk::SpecializationConstant> SemanticFusion::integration_constants() 
 }
 
 float SemanticFusion::band_metres(const TsdfParams& tsdf) const {
-  return std::min(params_.band_voxels * tsdf.voxel_size, tsdf.truncation());
+  return params_.band_voxels > 0.0f ? std::min(params_.band_voxels * tsdf.voxel_size, tsdf.truncation())
+                                    : tsdf.truncation();
 }
 
 std::vector<SemanticBlock> SemanticFusion::download_blocks() const {

@@ -41,10 +41,12 @@ struct SemanticParams {
   int32_t layout_class_a = -1;
   int32_t layout_class_b = -1;
   // Half-width of the band around each pixel's surface whose voxels take
-  // the pixel's confidences, in voxels (cut at the truncation band): the
-  // voxels "corresponding to" the pixel in seed 002's words, which are the
-  // ones marching cubes reads labels from.
-  float band_voxels = 2.0f;
+  // the pixel's confidences, in voxels, cut at the truncation band; 0: the
+  // truncation band itself, as the TSDF update (seed 002: the semantic
+  // update "follows a similar way to the original TSDF update"). A narrower
+  // band is cheaper and keeps labels to the voxels at the surface, but
+  // scores lower (docs/benchmarks.md).
+  float band_voxels = 0.0f;
   void validate() const;
 };
 

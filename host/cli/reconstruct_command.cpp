@@ -61,8 +61,9 @@ per class):
   --classes SET          scannet20 (default), nyu40, or a file of `id name r g b` lines
   --weights MODE         adaptive (default: W^D(depth) * W^B at depth edges) or naive (1)
   --depth-weight C0,..,C4  the W^D polynomial in metres (default: shaped like the paper's Fig. 4)
-  --semantic-band N      voxels within N voxels of a pixel's surface take its confidences
-                         (default 2; at most the truncation band)
+  --semantic-band N      voxels within N voxels of a pixel's surface take its confidences,
+                         at most the truncation band (default 0: the truncation band;
+                         narrower is cheaper but scores lower)
   --color MODE           classes (default: the class palette) or rgb (camera colour)
   --export-probs         also write OUT/mesh.probs.npy (vertices x classes) and mesh.probs.json
   --quiet                no progress output
@@ -84,7 +85,7 @@ int reconstruct_command(int argc, char** argv) {
   std::string output, voxel_size = "0.02", trunc = "4", depth_min = "0.1", depth_max = "4.0", max_weight = "128",
                       gc_every = "32", max_memory, frames, decode_threads = "2";
   std::string semantics, classes = "scannet20", weights = "adaptive", depth_weight, color = "classes",
-              semantic_band = "2";
+              semantic_band = "0";
   bool quiet = false, help = false, preview = false, export_probs = false;
   ArgParser args("semfuse reconstruct");
   args.option("--output", &output);
@@ -162,8 +163,8 @@ int reconstruct_command(int argc, char** argv) {
       }
       if (!depth_weight.empty()) sem->depth_weight = DepthAccuracyCurve::parse(depth_weight);
       sem->band_voxels = static_cast<float>(parse_number("--semantic-band", semantic_band));
-      if (!(sem->band_voxels > 0.0f) || sem->band_voxels > 16.0f) {
-        throw std::invalid_argument("--semantic-band must be in (0, 16] voxels, not " + semantic_band);
+      if (!(sem->band_voxels >= 0.0f) || sem->band_voxels > 16.0f) {
+        throw std::invalid_argument("--semantic-band must be in [0, 16] voxels, not " + semantic_band);
       }
       const std::optional<ScanNetLabelMap> label_map = find_scannet_label_map(scan_path);
       sem->segmenter = make_segmenter(semantics, scan->info(), sem->classes, label_map ? &*label_map : nullptr);

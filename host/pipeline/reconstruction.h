@@ -32,7 +32,7 @@ struct SemanticOptions {
   bool naive_weights = false;            // W_F = 1 (ablation)
   DepthAccuracyCurve depth_weight = DepthAccuracyCurve::paper_like();
   BoundaryWeightParams boundary;
-  float band_voxels = 2.0f;              // engine::SemanticParams::band_voxels
+  float band_voxels = 0.0f;              // engine::SemanticParams::band_voxels (0: the truncation band)
   size_t lookahead = 1;                  // frames segmented ahead of fusion
 };
 

@@ -80,79 +80,64 @@ uvec4 blend_pair(uvec4 state, uvec4 input_bytes, BlendFactors f0, BlendFactors f
 vec4 unorm16_low(uvec4 w) { return vec4(w & 0xFFFFu) * INV_65535; }
 vec4 unorm16_high(uvec4 w) { return vec4(w >> 16) * INV_65535; }
 
+// Four voxels of a row, the quad `q` of each field, seeing pixels `p`
+// (NO_PIXEL: outside the band). A stale quad starts from zero.
+void update_semantic_quad(uint slot, uint q, uvec4 p, bool stale) {
+  uvec4 w_word = uvec4(pixel_word(p.x, 0u), pixel_word(p.y, 0u), pixel_word(p.z, 0u), pixel_word(p.w, 0u));
+  // Seen: valid depth within the band, and a pixel that says something.
+  bvec4 seen = bvec4(uvec4(notEqual(p, uvec4(NO_PIXEL))) & uvec4(notEqual(w_word, uvec4(NO_INFORMATION))));
+  vec4 w_other = unorm16_low(w_word), w_layout = unorm16_high(w_word);
+  vec4 old_other = uintBitsToFloat(load_semantic_quad(slot, SEM_W_OTHER + q));
+  vec4 old_layout = uintBitsToFloat(load_semantic_quad(slot, SEM_W_LAYOUT + q));
+  vec4 count = uintBitsToFloat(load_semantic_quad(slot, SEM_COUNT + q));
+  if (stale) old_other = old_layout = count = vec4(0.0);
+  BlendFactors other_f = blend_factors(old_other, w_other, seen, stale);
+  BlendFactors layout_f = blend_factors(old_layout, w_layout, seen, stale);
+  // Four classes per input word: pairs 2k (bytes 0, 1) and 2k + 1 (bytes 2, 3).
+  for (uint k = 0u; k < (CLASS_COUNT + 3u) / 4u; ++k) {
+    uvec4 in_words = uvec4(pixel_word(p.x, 1u + k), pixel_word(p.y, 1u + k), pixel_word(p.z, 1u + k),
+                           pixel_word(p.w, 1u + k));
+    for (uint half_word = 0u; half_word < 2u; ++half_word) {
+      uint pair = 2u * k + half_word;
+      if (pair >= CLASS_PAIRS) break;
+      uint c0 = 2u * pair, c1 = c0 + 1u;
+      uint field = SEM_CLASSES + 128u * pair + q;
+      uvec4 state = load_semantic_quad(slot, field);
+      state = blend_pair(state, in_words >> (16u * half_word), is_layout(c0) ? layout_f : other_f,
+                         is_layout(c1) ? layout_f : other_f);
+      store_semantic_quad(slot, field, state);
+    }
+  }
+  precise vec4 new_other = old_other + w_other;
+  precise vec4 new_layout = old_layout + w_layout;
+  store_semantic_quad(slot, SEM_W_OTHER + q, floatBitsToUint(mix(old_other, new_other, seen)));
+  store_semantic_quad(slot, SEM_W_LAYOUT + q, floatBitsToUint(mix(old_layout, new_layout, seen)));
+  store_semantic_quad(slot, SEM_COUNT + q, floatBitsToUint(count + vec4(seen)));
+}
+
 // Row `row` of the block in `slot` (generation `generation`), whose voxels
 // x = 0..3 see pixels pa and x = 4..7 pixels pb (NO_PIXEL: outside the band).
+// Work is skipped with loops that run once or never, not with ifs: lavapipe
+// runs an if's body for all lanes, but leaves a loop once no lane is in it.
+// So a quad of 4 voxels outside the band costs nothing when its neighbours'
+// quads are outside too (a wall across the rows, a floor under them).
 void update_semantic_row(uint slot, uint generation, uint row, uvec4 pa, uvec4 pb) {
   bool stale = load_semantic_word(slot, SEM_HEADER, row) != generation;
-  // Rows that see nothing keep their state (unless it is stale and must be
-  // reset) and skip the rest: a loop that runs once or never, not an if,
-  // since lavapipe runs an if's body for all lanes but leaves a loop once
-  // no lane is in it.
-  bool row_sees = any(notEqual(pa, uvec4(NO_PIXEL))) || any(notEqual(pb, uvec4(NO_PIXEL)));
+  bool sees_a = any(notEqual(pa, uvec4(NO_PIXEL))), sees_b = any(notEqual(pb, uvec4(NO_PIXEL)));
+  uint q = 2u * row;
   // A stale row that sees nothing (a new block's rows beyond the band, the
   // common case) only needs its state zeroed.
-  for (bool pending = stale && !row_sees; pending; pending = false) {
-    uint q = 2u * row;
+  for (bool pending = stale && !sees_a && !sees_b; pending; pending = false) {
     for (uint f = 0u; f < 3u + CLASS_PAIRS; ++f) {
       uint field = f < 3u ? SEM_W_OTHER + 128u * f : SEM_CLASSES + 128u * (f - 3u);
       store_semantic_quad(slot, field + q, uvec4(0u));
       store_semantic_quad(slot, field + q + 1u, uvec4(0u));
     }
-    store_semantic_word(slot, SEM_HEADER, row, generation);
   }
-  for (bool pending = row_sees; pending; pending = false) {
-    uvec4 wa = uvec4(pixel_word(pa.x, 0u), pixel_word(pa.y, 0u), pixel_word(pa.z, 0u), pixel_word(pa.w, 0u));
-    uvec4 wb = uvec4(pixel_word(pb.x, 0u), pixel_word(pb.y, 0u), pixel_word(pb.z, 0u), pixel_word(pb.w, 0u));
-    // Seen: valid depth within the band, and a pixel that says something.
-    bvec4 seen_a = bvec4(uvec4(notEqual(pa, uvec4(NO_PIXEL))) & uvec4(notEqual(wa, uvec4(NO_INFORMATION))));
-    bvec4 seen_b = bvec4(uvec4(notEqual(pb, uvec4(NO_PIXEL))) & uvec4(notEqual(wb, uvec4(NO_INFORMATION))));
-    vec4 w_other_a = unorm16_low(wa), w_other_b = unorm16_low(wb);
-    vec4 w_layout_a = unorm16_high(wa), w_layout_b = unorm16_high(wb);
-
-    uint q = 2u * row;
-    vec4 old_other_a = uintBitsToFloat(load_semantic_quad(slot, SEM_W_OTHER + q));
-    vec4 old_other_b = uintBitsToFloat(load_semantic_quad(slot, SEM_W_OTHER + q + 1u));
-    vec4 old_layout_a = uintBitsToFloat(load_semantic_quad(slot, SEM_W_LAYOUT + q));
-    vec4 old_layout_b = uintBitsToFloat(load_semantic_quad(slot, SEM_W_LAYOUT + q + 1u));
-    vec4 count_a = uintBitsToFloat(load_semantic_quad(slot, SEM_COUNT + q));
-    vec4 count_b = uintBitsToFloat(load_semantic_quad(slot, SEM_COUNT + q + 1u));
-    if (stale) {
-      old_other_a = old_other_b = old_layout_a = old_layout_b = count_a = count_b = vec4(0.0);
-    }
-    BlendFactors other_a = blend_factors(old_other_a, w_other_a, seen_a, stale);
-    BlendFactors other_b = blend_factors(old_other_b, w_other_b, seen_b, stale);
-    BlendFactors layout_a = blend_factors(old_layout_a, w_layout_a, seen_a, stale);
-    BlendFactors layout_b = blend_factors(old_layout_b, w_layout_b, seen_b, stale);
-
-    // Four classes per input word: pairs 2k (bytes 0, 1) and 2k + 1 (bytes 2, 3).
-    for (uint k = 0u; k < (CLASS_COUNT + 3u) / 4u; ++k) {
-      uvec4 in_a = uvec4(pixel_word(pa.x, 1u + k), pixel_word(pa.y, 1u + k), pixel_word(pa.z, 1u + k),
-                         pixel_word(pa.w, 1u + k));
-      uvec4 in_b = uvec4(pixel_word(pb.x, 1u + k), pixel_word(pb.y, 1u + k), pixel_word(pb.z, 1u + k),
-                         pixel_word(pb.w, 1u + k));
-      for (uint half_word = 0u; half_word < 2u; ++half_word) {
-        uint pair = 2u * k + half_word;
-        if (pair >= CLASS_PAIRS) break;
-        uint c0 = 2u * pair, c1 = c0 + 1u;
-        uint field = SEM_CLASSES + 128u * pair + q;
-        uvec4 sa = load_semantic_quad(slot, field);
-        uvec4 sb = load_semantic_quad(slot, field + 1u);
-        uvec4 bytes_a = in_a >> (16u * half_word), bytes_b = in_b >> (16u * half_word);
-        sa = blend_pair(sa, bytes_a, is_layout(c0) ? layout_a : other_a, is_layout(c1) ? layout_a : other_a);
-        sb = blend_pair(sb, bytes_b, is_layout(c0) ? layout_b : other_b, is_layout(c1) ? layout_b : other_b);
-        store_semantic_quad(slot, field, sa);
-        store_semantic_quad(slot, field + 1u, sb);
-      }
-    }
-
-    precise vec4 new_other_a = old_other_a + w_other_a, new_other_b = old_other_b + w_other_b;
-    precise vec4 new_layout_a = old_layout_a + w_layout_a, new_layout_b = old_layout_b + w_layout_b;
-    store_semantic_quad(slot, SEM_W_OTHER + q, floatBitsToUint(mix(old_other_a, new_other_a, seen_a)));
-    store_semantic_quad(slot, SEM_W_OTHER + q + 1u, floatBitsToUint(mix(old_other_b, new_other_b, seen_b)));
-    store_semantic_quad(slot, SEM_W_LAYOUT + q, floatBitsToUint(mix(old_layout_a, new_layout_a, seen_a)));
-    store_semantic_quad(slot, SEM_W_LAYOUT + q + 1u, floatBitsToUint(mix(old_layout_b, new_layout_b, seen_b)));
-    store_semantic_quad(slot, SEM_COUNT + q, floatBitsToUint(count_a + vec4(seen_a)));
-    store_semantic_quad(slot, SEM_COUNT + q + 1u, floatBitsToUint(count_b + vec4(seen_b)));
+  // A stale row that sees something is updated whole (its other quad zeroed).
+  for (bool pending = sees_a || (stale && sees_b); pending; pending = false) update_semantic_quad(slot, q, pa, stale);
+  for (bool pending = sees_b || (stale && sees_a); pending; pending = false) update_semantic_quad(slot, q + 1u, pb, stale);
+  for (bool pending = stale || sees_a || sees_b; pending; pending = false) {
     store_semantic_word(slot, SEM_HEADER, row, generation);
   }
 }

@@ -13,7 +13,8 @@ void SemanticFusionReference::integrate(const engine::FusionFrame& frame, const 
                                         const TsdfFusionReference& geometry) {
   const engine::GpuFrameParams p = engine::make_frame_params(frame, tsdf_, 0, 0);
   const uint32_t classes = params_.class_count;
-  const float band = std::min(params_.band_voxels * tsdf_.voxel_size, tsdf_.truncation());
+  const float band = params_.band_voxels > 0.0f ? std::min(params_.band_voxels * tsdf_.voxel_size, tsdf_.truncation())
+                                                : tsdf_.truncation();
   const auto is_layout = [&](uint32_t c) {
     return static_cast<int32_t>(c) == params_.layout_class_a || static_cast<int32_t>(c) == params_.layout_class_b;
   };

@@ -67,7 +67,7 @@ int usage(int code) {
                "Times the TSDF integration and the semantic integration of each frame of SCAN\n"
                "(wall and process CPU time), everything decoded and segmented beforehand.\n"
                "Defaults: --semantics simulated:1, --classes scannet20, --frames 0:100:1,\n"
-               "--band 2 (the semantic band's half-width in voxels).\n");
+               "--band 0 (the semantic band's half-width in voxels; 0: the truncation band).\n");
   return code;
 }
 
@@ -136,7 +136,7 @@ int main(int argc, char** argv) {
     if (const auto floor = sem.classes.index_of(2)) sp.layout_class_b = static_cast<int32_t>(*floor);
     engine::SemanticFusion semantic(context, semantic_volume, sp);
 
-    std::vector<double> geo_wall, geo_cpu, geo_gpu, sem_wall, sem_cpu, sem_gpu;
+    std::vector<double> geo_wall, geo_cpu, geo_gpu, sem_wall, sem_cpu, sem_gpu, stage_wall;
     auto device_ms = [](const engine::FrameIntegrationStats& stats) {
       double ms = 0;
       for (const auto& stage : stats.gpu_stages) ms += stage.milliseconds;
@@ -154,10 +154,12 @@ int main(int argc, char** argv) {
       f.camera_to_world = frame.camera_to_world;
       engine::FrameIntegrationStats g_stats, s_stats;
       const Sample g = measure([&] { g_stats = geometry.integrate(f); });
+      Sample staging;
       const Sample s = measure([&] {
-        semantic.stage_packed(packed[k].data(), frame.width, frame.height);
+        staging = measure([&] { semantic.stage_packed(packed[k].data(), frame.width, frame.height); });
         s_stats = semantic_geometry.integrate(f, semantic);
       });
+      stage_wall.push_back(staging.wall);
       geo_wall.push_back(g.wall);
       geo_cpu.push_back(g.cpu);
       geo_gpu.push_back(device_ms(g_stats));
@@ -172,6 +174,7 @@ int main(int argc, char** argv) {
     std::printf("per frame (median)          wall ms    cpu ms  device ms\n");
     std::printf("  geometry only            %8.2f  %8.2f  %8.2f\n", gw, gc, median(geo_gpu));
     std::printf("  geometry + semantics     %8.2f  %8.2f  %8.2f\n", sw, sc, median(sem_gpu));
+    std::printf("  of which staging the records %.2f ms (wall)\n", median(stage_wall));
     std::printf("ratio (geometry + semantics) / geometry: wall %.2f, cpu %.2f, device %.2f\n", sw / gw, sc / gc,
                 median(sem_gpu) / median(geo_gpu));
   } catch (const std::exception& e) {
