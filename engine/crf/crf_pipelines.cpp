@@ -1,0 +1,18 @@
+#include "engine/crf/crf_pipelines.h"
+
+namespace semfuse::engine {
+
+const vk::ComputePipeline& CrfPipelines::get(const std::string& shader, uint32_t bindings, bool uniform_first,
+                                             uint32_t push_bytes,
+                                             const std::vector<vk::SpecializationConstant>& constants) {
+  std::string key = shader;
+  for (const auto& c : constants) key += ":" + std::to_string(c.id) + "=" + std::to_string(c.value);
+  auto it = cache_.find(key);
+  if (it != cache_.end()) return *it->second;
+  std::vector<vk::BindingDesc> b = vk::storage_bindings(bindings);
+  if (uniform_first) b[0].kind = vk::BindingKind::Uniform;
+  auto pipeline = std::make_unique<vk::ComputePipeline>(context_, vk::ComputePipelineDesc{shader, b, push_bytes, constants});
+  return *cache_.emplace(key, std::move(pipeline)).first->second;
+}
+
+}  // namespace semfuse::engine

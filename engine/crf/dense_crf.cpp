@@ -1,0 +1,187 @@
+#include "engine/crf/dense_crf.h"
+
+#include <algorithm>
+#include <chrono>
+#include <memory>
+#include <stdexcept>
+
+#include "engine/crf/gpu_lattice.h"
+#include "engine/vk/context.h"
+
+namespace semfuse::engine {
+namespace {
+
+constexpr uint32_t kNone = 0xFFFFFFFFu;
+// Unary of a padding channel: exp(-U) is 0, so it never takes mass.
+constexpr float kPaddingUnary = 1e30f;
+
+double ms_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+}
+
+// N x C host values as ceil(C / 4) vec4 arrays.
+std::vector<vk::Buffer> upload_groups(vk::Context& context, const std::vector<float>& values, uint32_t n, uint32_t C,
+                                      float padding, const char* name) {
+  std::vector<vk::Buffer> out;
+  std::vector<float> packed(size_t(n) * 4);
+  for (uint32_t g = 0; g < (C + 3) / 4; ++g) {
+    for (uint32_t p = 0; p < n; ++p) {
+      for (uint32_t c = 0; c < 4; ++c) {
+        const uint32_t k = 4 * g + c;
+        packed[4 * size_t(p) + c] = k < C ? values[size_t(p) * C + k] : padding;
+      }
+    }
+    out.emplace_back(context, packed.size() * 4, vk::MemoryUse::Device, name);
+    vk::upload(context, out.back(), packed.data(), packed.size() * 4);
+  }
+  return out;
+}
+
+ChannelGroups view(const std::vector<vk::Buffer>& b) {
+  ChannelGroups g;
+  for (const auto& x : b) g.buffers.push_back(&x);
+  return g;
+}
+
+}  // namespace
+
+DenseCrf::DenseCrf(vk::Context& context) : context_(context), pipelines_(context) {}
+
+std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
+  const auto start = std::chrono::steady_clock::now();
+  CrfStats stats;
+  const uint32_t n = model.vertex_count, C = model.class_count, G = (C + 3) / 4;
+  stats.vertices = n;
+  stats.classes = C;
+  stats.iterations = model.iterations;
+  stats.floor = model.floor;
+  if (n == 0) {
+    if (stats_out) *stats_out = stats;
+    return {};
+  }
+  if (uint64_t(n) * 16 > context_.limits().max_storage_buffer_range) {
+    throw std::invalid_argument("the CRF takes at most " +
+                                std::to_string(context_.limits().max_storage_buffer_range / 16) +
+                                " vertices on this device");
+  }
+
+  // The lattices, one per kernel with a weight.
+  struct Kernel {
+    std::unique_ptr<GpuLattice> lattice;
+    float weight;
+  };
+  std::vector<Kernel> kernels;
+  const auto build_start = std::chrono::steady_clock::now();
+  if (model.w_a > 0) {
+    kernels.push_back({std::make_unique<GpuLattice>(context_, pipelines_, model.appearance, 6), model.w_a});
+    stats.appearance_lattice_points = kernels.back().lattice->lattice_points();
+  }
+  if (model.w_n > 0) {
+    kernels.push_back({std::make_unique<GpuLattice>(context_, pipelines_, model.smoothness, 6), model.w_n});
+    stats.smoothness_lattice_points = kernels.back().lattice->lattice_points();
+  }
+  if (model.w_s > 0) {
+    const uint32_t groups = C + 1;
+    LatticeTargets targets;
+    for (const auto& t : model.semantic_targets) targets.count = std::max<uint32_t>(targets.count, uint32_t(t.size()));
+    targets.count = std::max(targets.count, 1u);
+    targets.table.assign(size_t(groups) * 4, kNone);
+    for (uint32_t a = 0; a < groups; ++a) {
+      for (size_t t = 0; t < model.semantic_targets[a].size(); ++t) targets.table[a * 4 + t] = model.semantic_targets[a][t];
+    }
+    targets.point_weights.assign(size_t(n) * 4, 0.0f);
+    for (uint32_t p = 0; p < n; ++p) {
+      const uint32_t a = model.group[p];
+      for (size_t t = 0; t < model.semantic_targets[a].size(); ++t) {
+        targets.point_weights[4 * size_t(p) + t] = model.semantic_table[size_t(a) * groups + model.semantic_targets[a][t]];
+      }
+    }
+    kernels.push_back({std::make_unique<GpuLattice>(context_, pipelines_, model.spatial, 3, model.group, groups, &targets),
+                       model.w_s});
+    stats.semantic_lattice_points = kernels.back().lattice->lattice_points();
+  }
+  uint32_t max_lattice = 1;
+  for (const auto& k : kernels) {
+    max_lattice = std::max(max_lattice, k.lattice->lattice_points());
+    stats.lattice_rebuilds += k.lattice->build_stats().rebuilds;
+    vk::add_stage_times(stats.gpu_stages, k.lattice->build_stats().gpu_stages);
+  }
+  stats.build_ms = ms_since(build_start);
+
+  const auto inference_start = std::chrono::steady_clock::now();
+  const std::vector<vk::Buffer> unary = upload_groups(context_, model.unary, n, C, kPaddingUnary, "crf unary");
+  const std::vector<vk::Buffer> marginals = upload_groups(context_, unary_marginals(model), n, C, 0.0f, "crf marginals");
+  std::vector<vk::Buffer> messages;
+  for (uint32_t g = 0; g < G; ++g) messages.emplace_back(context_, uint64_t(n) * 16, vk::MemoryUse::Device, "crf messages");
+  vk::Buffer softmax(context_, uint64_t(n) * 8, vk::MemoryUse::Device, "crf softmax state");
+  const std::vector<vk::Buffer> scratch = make_lattice_scratch(context_, max_lattice);
+  const ChannelGroups q = view(marginals), m = view(messages);
+
+  auto groups_of = [](const std::vector<vk::Buffer>& b, uint32_t first, uint32_t count) {
+    std::vector<vk::BufferRange> r;
+    for (uint32_t i = 0; i < 4; ++i) r.push_back(b[first + std::min(i, count - 1)].whole());
+    return r;
+  };
+  const vk::Grid per_point = vk::grid_for(context_, n, 64);
+  vk::CommandRecorder rec(context_, 2 * model.iterations + 4);
+  rec.begin();
+  for (uint32_t it = 0; it < model.iterations; ++it) {
+    rec.mark("crf filter");
+    if (kernels.empty()) {
+      for (const auto& b : messages) rec.fill(b, 0u);
+      rec.barrier();
+    }
+    for (size_t k = 0; k < kernels.size(); ++k) {
+      for (uint32_t g = 0; g < G; g += 4) {
+        kernels[k].lattice->record_filter(rec, q, m, g, std::min(4u, G - g), kernels[k].weight, k > 0, scratch);
+        rec.barrier();
+      }
+    }
+    rec.mark("crf update");
+    for (uint32_t g = 0; g < G; g += 4) {
+      const uint32_t count = std::min(4u, G - g);
+      std::vector<vk::BufferRange> b = groups_of(unary, g, count);
+      for (const auto& r : groups_of(messages, g, count)) b.push_back(r);
+      b.push_back(softmax.whole());
+      rec.dispatch(pipelines_.get("crf/mean_field_logits", 9, false, sizeof(uint32_t), {{1, count}, {2, g == 0 ? 1u : 0u}}),
+                   b, n, per_point);
+      rec.barrier();
+    }
+    for (uint32_t g = 0; g < G; g += 4) {
+      const uint32_t count = std::min(4u, G - g);
+      std::vector<vk::BufferRange> b = groups_of(messages, g, count);
+      for (const auto& r : groups_of(marginals, g, count)) b.push_back(r);
+      b.push_back(softmax.whole());
+      rec.dispatch(pipelines_.get("crf/mean_field_normalize", 9, false, sizeof(uint32_t), {{1, count}}), b, n, per_point);
+    }
+    rec.barrier();
+  }
+  rec.host_barrier();
+  rec.submit_and_wait();
+  vk::add_stage_times(stats.gpu_stages, rec.stage_times());
+
+  std::vector<float> result(size_t(n) * C), packed(size_t(n) * 4);
+  for (uint32_t g = 0; g < G; ++g) {
+    vk::download(context_, marginals[g], packed.data(), packed.size() * 4);
+    for (uint32_t p = 0; p < n; ++p) {
+      for (uint32_t c = 0; c < 4 && 4 * g + c < C; ++c) result[size_t(p) * C + 4 * g + c] = packed[4 * size_t(p) + c];
+    }
+  }
+  stats.inference_ms = ms_since(inference_start);
+  stats.total_ms = ms_since(start);
+  if (stats_out) *stats_out = stats;
+  return result;
+}
+
+CrfStats DenseCrf::refine(TriangleMesh& mesh, const CrfParams& params) {
+  const auto start = std::chrono::steady_clock::now();
+  const CrfModel model = build_crf_model(mesh, params);
+  const double model_ms = ms_since(start);
+  CrfStats stats;
+  mesh.class_confidences = infer(model, &stats);
+  stats.model_ms = model_ms;
+  stats.total_ms = ms_since(start);
+  return stats;
+}
+
+}  // namespace semfuse::engine

@@ -1,0 +1,62 @@
+#pragma once
+// Mean-field inference of the fully connected CRF over mesh vertices on the
+// GPU (seed 002, eq. 5-11; Kraehenbuehl and Koltun 2011). Per iteration,
+// for every kernel (appearance and smoothness on 6-D lattices, the factored
+// semantic kernel on one 3-D lattice grouped by argmax class), filter the
+// marginals Q with the lattice into the messages M (Potts compatibility:
+// a kernel's message for label l is w_k sum_{j != i} k(i, j) Q_j(l)), then
+// Q <- softmax(-U + M). Everything stays on the device between the first
+// upload and the last download: one submission runs every iteration.
+//
+// Memory: per vertex 3 x 16 bytes x ceil(C / 4) (unary, marginals,
+// messages) plus each lattice's per-point tables; per lattice point 8 x 16
+// bytes of scratch (channel chunks of 16 classes) and its lists and
+// neighbours; every array one binding within maxStorageBufferRange.
+
+#include <cstdint>
+#include <vector>
+
+#include "engine/crf/crf_model.h"
+#include "engine/crf/crf_pipelines.h"
+#include "engine/mesh/triangle_mesh.h"
+#include "engine/vk/commands.h"
+
+namespace semfuse::engine {
+
+struct CrfStats {
+  uint32_t vertices = 0;
+  uint32_t classes = 0;
+  uint32_t iterations = 0;
+  uint32_t appearance_lattice_points = 0;
+  uint32_t smoothness_lattice_points = 0;
+  uint32_t semantic_lattice_points = 0;
+  uint32_t lattice_rebuilds = 0;
+  double model_ms = 0.0;      // unary, floor prior, features (host)
+  double build_ms = 0.0;      // the three lattices
+  double inference_ms = 0.0;  // upload, every iteration, download
+  double total_ms = 0.0;
+  std::vector<vk::StageTime> gpu_stages;
+  FloorPriorResult floor;
+  uint64_t lattice_points() const {
+    return uint64_t(appearance_lattice_points) + smoothness_lattice_points + semantic_lattice_points;
+  }
+};
+
+class DenseCrf {
+ public:
+  explicit DenseCrf(vk::Context& context);
+
+  // The marginals after model.iterations iterations, N x C.
+  std::vector<float> infer(const CrfModel& model, CrfStats* stats = nullptr);
+
+  // The CRF on a semantic mesh: its class_confidences become the marginals
+  // (the labels their argmax). Throws std::invalid_argument for a mesh
+  // without class confidences or bad parameters.
+  CrfStats refine(TriangleMesh& mesh, const CrfParams& params);
+
+ private:
+  vk::Context& context_;
+  CrfPipelines pipelines_;
+};
+
+}  // namespace semfuse::engine

@@ -1,0 +1,348 @@
+#include "engine/crf/gpu_lattice.h"
+
+#include <algorithm>
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "engine/crf/lattice_constants.h"
+#include "engine/vk/context.h"
+
+namespace semfuse::engine {
+namespace {
+
+constexpr uint32_t kNone = 0xFFFFFFFFu;
+// A lattice point's splat list is one loop in one invocation: far below
+// lavapipe's 65,535-iteration cut.
+constexpr uint32_t kMaxListLength = 32768;
+constexpr uint32_t kMaxHashCapacity = 1u << 24;
+
+// shaders/crf/lattice.glsl: LatticeParams (std140).
+struct LatticeParamsGpu {
+  uint32_t info[4];
+  float scale[8];
+  int32_t key_min[8];
+  uint32_t key_shift[8];
+  uint32_t key_bits[8];
+};
+
+double ms_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+}
+
+vk::Buffer device_buffer(vk::Context& context, uint64_t bytes, const char* name) {
+  return vk::Buffer(context, std::max<uint64_t>(bytes, 16), vk::MemoryUse::Device, name);
+}
+
+// Key fields from the features' bounding box: elevated coordinate j is
+// sum_{k >= j} s_k f_k - j s_{j-1} f_{j-1}; a key coordinate lies within
+// 3 (d + 1) of it (nearest remainder-0 point, rank fix-up, simplex offset).
+void key_layout(std::span<const float> features, uint32_t d, uint32_t group_count, LatticeParamsGpu& p) {
+  const size_t n = features.size() / d;
+  std::vector<double> lo(d, std::numeric_limits<double>::max()), hi(d, -std::numeric_limits<double>::max());
+  for (size_t i = 0; i < n; ++i) {
+    for (uint32_t k = 0; k < d; ++k) {
+      const double f = features[i * d + k];
+      if (!std::isfinite(f)) throw std::invalid_argument("a CRF feature is not finite (vertex " + std::to_string(i) + ")");
+      lo[k] = std::min(lo[k], f);
+      hi[k] = std::max(hi[k], f);
+    }
+  }
+  std::vector<double> s(d);
+  for (uint32_t k = 0; k < d; ++k) s[k] = p.scale[k] = lattice_scale(d, k);
+  uint32_t shift = 0;
+  for (uint32_t j = 0; j < d; ++j) {
+    double emin = 0, emax = 0;
+    auto add = [&](double c, uint32_t k) {
+      emin += std::min(c * lo[k], c * hi[k]);
+      emax += std::max(c * lo[k], c * hi[k]);
+    };
+    for (uint32_t k = j; k < d; ++k) add(s[k], k);
+    if (j > 0) add(-double(j) * s[j - 1], j - 1);
+    const double margin = 3.0 * (d + 1);
+    const double kmin = std::floor(emin - margin), kmax = std::ceil(emax + margin);
+    if (kmin < -1e9 || kmax > 1e9) throw std::invalid_argument("CRF features out of range");
+    const uint64_t range = uint64_t(kmax - kmin) + 1;
+    const uint32_t bits = std::max<uint32_t>(1, uint32_t(std::bit_width(range)));
+    p.key_min[j] = int32_t(kmin);
+    p.key_shift[j] = shift;
+    p.key_bits[j] = bits;
+    shift += bits;
+  }
+  const uint32_t group_bits = group_count > 1 ? uint32_t(std::bit_width(group_count - 1)) : 0;
+  if (shift + group_bits > 63) {
+    throw std::invalid_argument("the CRF's " + std::to_string(d) + "-D features span too wide a range for 64-bit lattice keys (" +
+                                std::to_string(shift + group_bits) +
+                                " bits needed): the scene is too large for these kernel widths");
+  }
+  p.info[3] = shift;
+}
+
+}  // namespace
+
+std::vector<vk::Buffer> make_lattice_scratch(vk::Context& context, uint32_t lattice_points) {
+  std::vector<vk::Buffer> b;
+  for (int i = 0; i < 8; ++i) b.push_back(device_buffer(context, uint64_t(lattice_points) * 16, "lattice values"));
+  return b;
+}
+
+GpuLattice::GpuLattice(vk::Context& context, CrfPipelines& pipelines, std::span<const float> features, uint32_t dims,
+                       std::span<const uint32_t> groups, uint32_t group_count, const LatticeTargets* targets)
+    : context_(context), pipelines_(pipelines), dims_(dims) {
+  const auto start = std::chrono::steady_clock::now();
+  if (dims < kMinLatticeDims || dims > kMaxLatticeDims) {
+    throw std::invalid_argument("the permutohedral lattice takes 3 .. 7 feature dimensions, not " + std::to_string(dims));
+  }
+  if (features.size() % dims != 0) throw std::invalid_argument("lattice features are not N x d");
+  const uint64_t n = features.size() / dims;
+  const uint64_t max_points = context.limits().max_storage_buffer_range / 16;
+  if (n == 0) throw std::invalid_argument("a lattice needs at least one point");
+  if (n > max_points || n * (dims + 1) * 8 > context.limits().max_storage_buffer_range) {
+    throw std::invalid_argument("the CRF lattice takes at most " +
+                                std::to_string(context.limits().max_storage_buffer_range / (8 * (dims + 1))) +
+                                " points in " + std::to_string(dims) + "-D on this device (got " + std::to_string(n) + ")");
+  }
+  points_ = uint32_t(n);
+  if (!groups.empty() && groups.size() != n) throw std::invalid_argument("lattice groups: one per point");
+  if (group_count < 1 || group_count > 256) throw std::invalid_argument("lattice groups: 1 .. 256");
+  for (uint32_t g : groups) {
+    if (g >= group_count) throw std::invalid_argument("lattice group id beyond the group count");
+  }
+  if (targets) {
+    if (groups.empty() || dims + 1 > 4 || targets->count < 1 || targets->count > 4 ||
+        targets->table.size() != size_t(group_count) * 4 || targets->point_weights.size() != n * 4) {
+      throw std::invalid_argument("lattice targets need groups, d <= 3, 1 .. 4 targets and sizes that match");
+    }
+    targets_ = targets->count;
+  }
+  placeholder_ = device_buffer(context, 256, "unused binding");
+  uint64_t capacity = std::bit_ceil(std::max<uint64_t>(1024, n * (dims + 1)));
+  capacity = std::min<uint64_t>(capacity, kMaxHashCapacity);
+  while (!build(features, groups, group_count, targets, uint32_t(capacity))) {
+    if (capacity >= kMaxHashCapacity) {
+      throw std::runtime_error("the CRF lattice needs more than " + std::to_string(kMaxHashCapacity / 2) +
+                               " lattice points (" + std::to_string(n) + " points in " + std::to_string(dims) + "-D)");
+    }
+    capacity *= 2;
+    ++stats_.rebuilds;
+  }
+  stats_.host_ms = ms_since(start);
+}
+
+bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t> groups, uint32_t group_count,
+                       const LatticeTargets* targets, uint32_t capacity) {
+  const uint32_t d = dims_, n = points_;
+  const uint32_t max_lattice = capacity / 2;
+  LatticeParamsGpu params{};
+  params.info[0] = n;
+  params.info[1] = capacity;
+  params.info[2] = max_lattice;
+  key_layout(features, d, groups.empty() ? 1 : group_count, params);
+  stats_.hash_capacity = capacity;
+
+  vk::Buffer uniform = device_buffer(context_, sizeof(params), "lattice params");
+  vk::upload(context_, uniform, &params, sizeof(params));
+  vk::Buffer feature_buffer = device_buffer(context_, features.size_bytes(), "lattice features");
+  vk::upload(context_, feature_buffer, features.data(), features.size_bytes());
+  vk::Buffer group_buffer = device_buffer(context_, uint64_t(n) * 4, "lattice groups");
+  if (!groups.empty()) vk::upload(context_, group_buffer, groups.data(), groups.size_bytes());
+  vk::Buffer hash_keys = device_buffer(context_, uint64_t(capacity) * 8, "lattice hash keys");
+  vk::Buffer hash_values = device_buffer(context_, uint64_t(capacity) * 4, "lattice hash values");
+  vk::Buffer lattice_keys = device_buffer(context_, uint64_t(max_lattice) * 8, "lattice keys");
+  vk::Buffer counts = device_buffer(context_, uint64_t(max_lattice) * 4, "lattice list sizes");
+  vk::Buffer counters(context_, 16, vk::MemoryUse::Readback, "lattice counters");
+  for (int k = 0; k < 2; ++k) {
+    slice_index_[k] = device_buffer(context_, uint64_t(n) * 16, "lattice slice index");
+    slice_weight_[k] = device_buffer(context_, uint64_t(n) * 16, "lattice slice weight");
+  }
+  self_weight_ = device_buffer(context_, uint64_t(n) * 4, "lattice self weight");
+
+  const std::vector<vk::SpecializationConstant> dim_constant{{0, d}};
+  const vk::Grid per_point = vk::grid_for(context_, n, 64);
+  vk::CommandRecorder rec(context_);
+  rec.begin();
+  rec.mark("crf lattice build");
+  rec.fill(hash_keys, 0xFFFFFFFFu);
+  rec.fill(counts, 0u);
+  rec.fill(counters, 0u);
+  rec.barrier();
+  const float gain = lattice_gain(d);
+  rec.dispatch(pipelines_.get("crf/lattice_embed", 12, true, sizeof(float), {{0, d}, {1, groups.empty() ? 0u : 1u}}),
+               {uniform.whole(), hash_keys.whole(), hash_values.whole(), feature_buffer.whole(), group_buffer.whole(),
+                slice_index_[0].whole(), slice_index_[1].whole(), slice_weight_[0].whole(), slice_weight_[1].whole(),
+                self_weight_.whole(), lattice_keys.whole(), counters.whole()},
+               gain, per_point);
+  rec.barrier();
+  rec.dispatch(pipelines_.get("crf/lattice_resolve", 6, true, 0, dim_constant),
+               {uniform.whole(), hash_keys.whole(), hash_values.whole(), slice_index_[0].whole(),
+                slice_index_[1].whole(), counts.whole()},
+               nullptr, 0, per_point);
+  rec.host_barrier();
+  rec.submit_and_wait();
+  vk::add_stage_times(stats_.gpu_stages, rec.stage_times());
+  counters.invalidate();
+  const uint32_t numbered = counters.data<uint32_t>()[0], failed = counters.data<uint32_t>()[1];
+  if (failed > 0 || numbered > max_lattice) return false;
+  const uint32_t L = numbered;
+  stats_.lattice_points = L;
+
+  // The lists' offsets: an exclusive scan of the counts on the host.
+  std::vector<uint32_t> sizes(L), offsets(size_t(L) + 1);
+  vk::download(context_, counts, sizes.data(), uint64_t(L) * 4);
+  uint64_t total = 0;
+  stats_.longest_list = 0;
+  for (uint32_t l = 0; l < L; ++l) {
+    offsets[l] = uint32_t(total);
+    total += sizes[l];
+    stats_.longest_list = std::max(stats_.longest_list, sizes[l]);
+  }
+  offsets[L] = uint32_t(total);
+  if (stats_.longest_list > kMaxListLength) {
+    throw std::invalid_argument("the CRF lattice has " + std::to_string(stats_.longest_list) +
+                                " points on one lattice point (at most " + std::to_string(kMaxListLength) +
+                                "): are many vertices at one place?");
+  }
+  offsets_ = device_buffer(context_, offsets.size() * 4, "lattice list offsets");
+  vk::upload(context_, offsets_, offsets.data(), offsets.size() * 4);
+  splat_list_ = device_buffer(context_, total * 8, "lattice splat lists");
+  neighbors_.clear();
+  for (uint32_t j = 0; j <= d; ++j) neighbors_.push_back(device_buffer(context_, uint64_t(L) * 8, "lattice neighbours"));
+
+  rec.begin();
+  rec.mark("crf lattice build");
+  rec.fill(counts, 0u);
+  rec.barrier();
+  rec.dispatch(pipelines_.get("crf/lattice_fill", 8, true, 0, dim_constant),
+               {uniform.whole(), slice_index_[0].whole(), slice_index_[1].whole(), slice_weight_[0].whole(),
+                slice_weight_[1].whole(), offsets_.whole(), counts.whole(), splat_list_.whole()},
+               nullptr, 0, per_point);
+  struct NeighborPush {
+    uint32_t lattice_points, direction;
+  };
+  for (uint32_t j = 0; j <= d; ++j) {
+    rec.dispatch(pipelines_.get("crf/lattice_neighbors", 5, true, sizeof(NeighborPush), dim_constant),
+                 {uniform.whole(), hash_keys.whole(), hash_values.whole(), lattice_keys.whole(), neighbors_[j].whole()},
+                 NeighborPush{L, j}, vk::grid_for(context_, std::max(L, 1u), 64));
+  }
+  if (targets) {
+    vk::Buffer table = device_buffer(context_, targets->table.size() * 4, "lattice target table");
+    vk::upload(context_, table, targets->table.data(), targets->table.size() * 4);
+    target_weight_ = device_buffer(context_, uint64_t(n) * 16, "lattice target weights");
+    vk::upload(context_, target_weight_, targets->point_weights.data(), targets->point_weights.size() * 4);
+    for (uint32_t t = 1; t < targets_; ++t) {
+      target_index_[t - 1] = device_buffer(context_, uint64_t(n) * 16, "lattice target index");
+      rec.dispatch(pipelines_.get("crf/lattice_targets", 8, true, sizeof(uint32_t), dim_constant),
+                   {uniform.whole(), hash_keys.whole(), hash_values.whole(), lattice_keys.whole(),
+                    group_buffer.whole(), table.whole(), slice_index_[0].whole(), target_index_[t - 1].whole()},
+                   t, per_point);
+    }
+    rec.host_barrier();
+    rec.submit_and_wait();  // before `table` goes out of scope
+  } else {
+    rec.host_barrier();
+    rec.submit_and_wait();
+  }
+  vk::add_stage_times(stats_.gpu_stages, rec.stage_times());
+  return true;
+}
+
+void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& values, const ChannelGroups& messages,
+                               uint32_t first, uint32_t count, float kernel_weight, bool accumulate,
+                               const std::vector<vk::Buffer>& scratch) const {
+  if (count < 1 || count > 4 || first + count > values.buffers.size() || first + count > messages.buffers.size()) {
+    throw std::invalid_argument("record_filter: bad channel groups");
+  }
+  if (scratch.size() < 8 || scratch[0].size() < uint64_t(stats_.lattice_points) * 16) {
+    throw std::invalid_argument("record_filter: lattice scratch too small");
+  }
+  const uint32_t L = stats_.lattice_points;
+  auto group_ranges = [&](const ChannelGroups& g) {
+    std::vector<vk::BufferRange> r;
+    for (uint32_t i = 0; i < 4; ++i) r.push_back(g.buffers[first + std::min(i, count - 1)]->whole());
+    return r;
+  };
+  auto scratch_ranges = [&](uint32_t base) {
+    std::vector<vk::BufferRange> r;
+    for (uint32_t i = 0; i < 4; ++i) r.push_back(scratch[base + std::min(i, count - 1)].whole());
+    return r;
+  };
+  const std::vector<vk::SpecializationConstant> groups{{1, count}};
+  const vk::Grid per_lattice = vk::grid_for(context_, std::max(L, 1u), 64);
+
+  // Splat into scratch[0..3].
+  std::vector<vk::BufferRange> b{offsets_.whole(), splat_list_.whole()};
+  for (const auto& r : group_ranges(values)) b.push_back(r);
+  for (const auto& r : scratch_ranges(0)) b.push_back(r);
+  rec.dispatch(pipelines_.get("crf/lattice_splat", 10, false, sizeof(uint32_t), groups), b, L, per_lattice);
+  rec.barrier();
+  // Blur, ping-pong between scratch[0..3] and scratch[4..7].
+  uint32_t from = 0;
+  for (uint32_t j = 0; j <= dims_; ++j) {
+    std::vector<vk::BufferRange> bb{neighbors_[j].whole()};
+    for (const auto& r : scratch_ranges(from)) bb.push_back(r);
+    for (const auto& r : scratch_ranges(4 - from)) bb.push_back(r);
+    rec.dispatch(pipelines_.get("crf/lattice_blur", 9, false, sizeof(uint32_t), groups), bb, L, per_lattice);
+    rec.barrier();
+    from = 4 - from;
+  }
+  // Slice.
+  struct SlicePush {
+    uint32_t points;
+    float kernel_weight, gain;
+  };
+  const vk::Buffer& unused = placeholder_;
+  std::vector<vk::BufferRange> s{slice_index_[0].whole(), slice_index_[1].whole(), slice_weight_[0].whole(),
+                                 slice_weight_[1].whole()};
+  for (uint32_t t = 0; t < 3; ++t) s.push_back(target_index_[t].valid() ? target_index_[t].whole() : unused.whole());
+  s.push_back(target_weight_.valid() ? target_weight_.whole() : unused.whole());
+  s.push_back(self_weight_.whole());
+  for (const auto& r : scratch_ranges(from)) s.push_back(r);
+  for (const auto& r : group_ranges(values)) s.push_back(r);
+  for (const auto& r : group_ranges(messages)) s.push_back(r);
+  rec.dispatch(pipelines_.get("crf/lattice_slice", 21, false, sizeof(SlicePush),
+                              {{0, dims_}, {1, count}, {2, targets_}, {3, accumulate ? 1u : 0u}}),
+               s, SlicePush{points_, kernel_weight, lattice_gain(dims_)}, vk::grid_for(context_, points_, 64));
+}
+
+std::vector<float> GpuLattice::filter(std::span<const float> values, uint32_t channels) {
+  if (channels == 0 || values.size() != size_t(points_) * channels) throw std::invalid_argument("filter: values are not N x channels");
+  const uint32_t G = (channels + 3) / 4;
+  std::vector<vk::Buffer> in, out;
+  ChannelGroups vin, vout;
+  std::vector<float> packed(size_t(points_) * 4);
+  for (uint32_t g = 0; g < G; ++g) {
+    std::fill(packed.begin(), packed.end(), 0.0f);
+    for (uint32_t p = 0; p < points_; ++p) {
+      for (uint32_t c = 0; c < 4 && 4 * g + c < channels; ++c) packed[4 * p + c] = values[size_t(p) * channels + 4 * g + c];
+    }
+    in.push_back(device_buffer(context_, packed.size() * 4, "filter input"));
+    vk::upload(context_, in.back(), packed.data(), packed.size() * 4);
+    out.push_back(device_buffer(context_, packed.size() * 4, "filter output"));
+  }
+  for (uint32_t g = 0; g < G; ++g) {
+    vin.buffers.push_back(&in[g]);
+    vout.buffers.push_back(&out[g]);
+  }
+  const std::vector<vk::Buffer> scratch = make_lattice_scratch(context_, stats_.lattice_points);
+  vk::CommandRecorder rec(context_);
+  rec.begin();
+  for (uint32_t g = 0; g < G; g += 4) {
+    record_filter(rec, vin, vout, g, std::min(4u, G - g), 1.0f, false, scratch);
+    rec.barrier();
+  }
+  rec.host_barrier();
+  rec.submit_and_wait();
+  std::vector<float> result(values.size());
+  for (uint32_t g = 0; g < G; ++g) {
+    vk::download(context_, out[g], packed.data(), packed.size() * 4);
+    for (uint32_t p = 0; p < points_; ++p) {
+      for (uint32_t c = 0; c < 4 && 4 * g + c < channels; ++c) result[size_t(p) * channels + 4 * g + c] = packed[4 * p + c];
+    }
+  }
+  return result;
+}
+
+}  // namespace semfuse::engine

@@ -1,0 +1,102 @@
+#pragma once
+// A permutohedral lattice built on the GPU (Adams, Baek and Davis 2010) and
+// the Gaussian filter it gives: for points with d-dimensional features in
+// kernel units (3 <= d <= 7), sum_{j != i} k(i, j) v_j with
+// k = exp(-|f_i - f_j|^2 / 2), in time linear in the points.
+//
+// Build (once per kernel, shaders/crf/lattice_*.comp): every point's
+// enclosing simplex goes into a GPU hash of 64-bit lattice keys (the
+// engine's lock-free scheme), the d + 1 vertices numbered as they are
+// created; each lattice point gets a splat list (count, host scan, fill),
+// and its 2 (d + 1) blur neighbours. Grouped lattices (the semantic kernel)
+// put a group id in the key: groups never mix in the blur, and a point can
+// slice other groups' filters at its own position (up to four targets).
+//
+// Filter (per channel chunk of up to 4 vec4 groups, recorded into a
+// caller's command buffer): splat (a gather over the lists in fixed point,
+// so the result does not depend on the order atomics filled them), d + 1
+// blur passes, slice into the caller's message buffers.
+//
+// Per-point values are vec4 channel groups, one buffer per group (N x 16
+// bytes each); lattice values likewise (L x 16 bytes). Each buffer is one
+// binding, so N and L stay below maxStorageBufferRange / 16 (8.4 million on
+// lavapipe's 128 MiB), the hash below 2^24 entries; a scene whose features
+// need more than 63 key bits is refused with a message.
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "engine/crf/crf_pipelines.h"
+#include "engine/vk/buffer.h"
+#include "engine/vk/commands.h"
+
+namespace semfuse::engine {
+
+// Slicing into other groups: per group, up to four target groups (the own
+// group first) and per point the four weights T(own, target).
+struct LatticeTargets {
+  uint32_t count = 0;                 // targets per group, 1 .. 4
+  std::vector<uint32_t> table;        // group_count x 4, 0xFFFFFFFF = none
+  std::vector<float> point_weights;   // N x 4
+};
+
+struct LatticeBuildStats {
+  uint32_t lattice_points = 0;
+  uint32_t hash_capacity = 0;
+  uint32_t rebuilds = 0;              // builds repeated with a larger hash
+  uint32_t longest_list = 0;
+  double host_ms = 0.0;
+  std::vector<vk::StageTime> gpu_stages;
+};
+
+// The vec4 buffers a filter reads from or writes to: `buffers[g]` holds
+// channel group g of every point (or lattice point).
+struct ChannelGroups {
+  std::vector<const vk::Buffer*> buffers;
+};
+
+class GpuLattice {
+ public:
+  // `features`: N x dims; `groups`: N entries below group_count (or empty);
+  // `targets`: with groups, whom each group's points slice.
+  GpuLattice(vk::Context& context, CrfPipelines& pipelines, std::span<const float> features, uint32_t dims,
+             std::span<const uint32_t> groups = {}, uint32_t group_count = 1, const LatticeTargets* targets = nullptr);
+
+  uint32_t dims() const { return dims_; }
+  uint32_t points() const { return points_; }
+  uint32_t lattice_points() const { return stats_.lattice_points; }
+  const LatticeBuildStats& build_stats() const { return stats_; }
+
+  // Records messages[g] (+)= w * (filter of values[g] without the self
+  // term) for groups [first, first + count), count <= 4. `scratch` holds
+  // 8 lattice-value buffers of at least lattice_points() x 16 bytes.
+  void record_filter(vk::CommandRecorder& rec, const ChannelGroups& values, const ChannelGroups& messages,
+                     uint32_t first, uint32_t count, float kernel_weight, bool accumulate,
+                     const std::vector<vk::Buffer>& scratch) const;
+
+  // Test and tool helper: the filter of `values` (N x channels, host) without
+  // the self term, through the GPU.
+  std::vector<float> filter(std::span<const float> values, uint32_t channels);
+
+ private:
+  bool build(std::span<const float> features, std::span<const uint32_t> groups, uint32_t group_count,
+             const LatticeTargets* targets, uint32_t capacity);
+
+  vk::Context& context_;
+  CrfPipelines& pipelines_;
+  uint32_t dims_ = 0;
+  uint32_t points_ = 0;
+  uint32_t targets_ = 0;  // 0: an ordinary kernel
+  LatticeBuildStats stats_;
+  vk::Buffer slice_index_[2], slice_weight_[2], self_weight_;
+  vk::Buffer target_index_[3], target_weight_;
+  vk::Buffer offsets_, splat_list_;
+  std::vector<vk::Buffer> neighbors_;  // one per direction
+  vk::Buffer placeholder_;
+};
+
+// Lattice-value scratch for record_filter: 8 buffers of `lattice_points` vec4s.
+std::vector<vk::Buffer> make_lattice_scratch(vk::Context& context, uint32_t lattice_points);
+
+}  // namespace semfuse::engine

@@ -1,0 +1,42 @@
+#version 460
+#extension GL_GOOGLE_include_directive : require
+#include "common/core.glsl"
+// Lattice build, step 4, one invocation per lattice point and one dispatch
+// per direction j = 0 .. d: the lattice indices of the point's two
+// neighbours along j (x -/+ ((d + 1) e_j - 1)), LATTICE_NONE where absent.
+// The blur reads them every iteration; the hash is not probed again.
+
+#define LATTICE_PARAMS_BINDING 0
+#define LATTICE_KEYS_BINDING 1
+#define LATTICE_VALUES_BINDING 2
+#include "crf/lattice.glsl"
+
+layout(local_size_x = 64) in;
+
+layout(std430, binding = 3) readonly buffer LatticeKeys { uint64_t lattice_keys[]; };
+layout(std430, binding = 4) writeonly buffer Neighbors { uvec2 neighbors[]; };
+
+layout(push_constant) uniform Push {
+  uint lattice_points;
+  uint direction;
+} pc;
+
+uint neighbor(uint64_t key, int step) {
+  uint64_t n = with_group(0ul, key_group(key));
+  bool fits = true;
+  const int d = int(DIMS);
+  for (int i = 0; i < d; ++i) {
+    int c = key_coord(key, uint(i)) + (uint(i) == pc.direction ? -d * step : step);
+    fits = fits && coord_fits(c, uint(i));
+    n |= fits ? coord_field(c, uint(i)) : 0ul;
+  }
+  uint e = fits ? lattice_find(n) : LATTICE_NONE;
+  return e == LATTICE_NONE ? LATTICE_NONE : hash_values[e];
+}
+
+void main() {
+  uint l = flat_invocation_index();
+  if (l >= pc.lattice_points) return;
+  uint64_t key = lattice_keys[l];
+  neighbors[l] = uvec2(neighbor(key, -1), neighbor(key, 1));
+}

@@ -1,0 +1,40 @@
+#version 460
+#extension GL_GOOGLE_include_directive : require
+#include "common/core.glsl"
+// Mean field, step 1 of the update, one invocation per point: the logits
+// -U + M of up to four channel groups (written over the messages) and the
+// running softmax state (largest logit, sum of exp(logit - largest)) carried
+// across the dispatches that cover all groups.
+#include "crf/groups.glsl"
+
+layout(constant_id = 2) const bool FIRST = true;
+layout(local_size_x = 64) in;
+
+DECLARE_GROUPS(Unary, u, 0, readonly)
+DECLARE_GROUPS(Messages, m, 4, )
+layout(std430, binding = 8) buffer Softmax { vec2 state[]; };
+
+layout(push_constant) uniform Push { uint points; } pc;
+
+vec2 st;
+
+void add(vec4 x) {
+  float hi = max(max(x.x, x.y), max(x.z, x.w));
+  float top = max(st.x, hi);
+  vec4 e = exp(x - top);
+  st.y = st.y * exp(st.x - top) + (e.x + e.y) + (e.z + e.w);
+  st.x = top;
+}
+
+void main() {
+  uint p = flat_invocation_index();
+  if (p >= pc.points) return;
+  st = FIRST ? vec2(-3.0e38, 0.0) : state[p];
+  vec4 x0 = m0[p] - u0[p];
+  m0[p] = x0;
+  add(x0);
+  if (GROUPS > 1u) { vec4 x = m1[p] - u1[p]; m1[p] = x; add(x); }
+  if (GROUPS > 2u) { vec4 x = m2[p] - u2[p]; m2[p] = x; add(x); }
+  if (GROUPS > 3u) { vec4 x = m3[p] - u3[p]; m3[p] = x; add(x); }
+  state[p] = st;
+}

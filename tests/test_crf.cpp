@@ -1,0 +1,324 @@
+// The fully connected CRF (engine/crf) against its CPU twins
+// (tests/reference/crf_reference.h): the GPU permutohedral lattice against
+// the exact Gaussian filter on random 3-D and 6-D points and against the
+// CPU lattice; GPU mean field against the brute-force O(N^2) mean field on
+// a 3,600-vertex labelled patch; the floor prior on a floor with a table top
+// above it; determinism; bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include "engine/crf/crf_model.h"
+#include "engine/crf/dense_crf.h"
+#include "engine/crf/floor_prior.h"
+#include "engine/crf/gpu_lattice.h"
+#include "tests/reference/crf_reference.h"
+#include "tests/support/gpu.h"
+
+namespace semfuse::test {
+namespace {
+
+using engine::CrfParams;
+using engine::TriangleMesh;
+
+// Points along a wavy 2-D sheet in kernel units (a mesh surface is what the
+// CRF filters), the extra coordinates smooth functions plus noise, so every
+// point has neighbours in all d dimensions.
+std::vector<float> sheet_points(uint32_t dims, size_t n, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<float> f(n * dims);
+  for (size_t i = 0; i < n; ++i) {
+    const float x = 12.0f * u(rng), y = 12.0f * u(rng);
+    float* p = &f[i * dims];
+    p[0] = x;
+    p[1] = y;
+    p[2] = 0.8f * std::sin(0.5f * x) + 0.3f * u(rng);
+    for (uint32_t k = 3; k < dims; ++k) p[k] = 1.5f * std::sin(0.2f * k * x + 0.3f * y) + 0.4f * u(rng);
+  }
+  return f;
+}
+
+// Random points filling a 3-D box.
+std::vector<float> volume_points(size_t n, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.0f, 7.0f);
+  std::vector<float> f(n * 3);
+  for (float& x : f) x = u(rng);
+  return f;
+}
+
+struct FilterError {
+  double mean_relative = 0, max_relative = 0;
+};
+
+// Relative error of `got` against `want` over points whose exact weight sum
+// (channel 0 holds ones) is at least `min_mass` (away from the cloud's rim).
+FilterError compare(const std::vector<float>& got, const std::vector<float>& want, uint32_t channels, double min_mass) {
+  FilterError e;
+  size_t count = 0;
+  for (size_t i = 0; i < want.size() / channels; ++i) {
+    if (want[i * channels] < min_mass) continue;
+    for (uint32_t c = 0; c < channels; ++c) {
+      const double r = std::abs(double(got[i * channels + c]) - want[i * channels + c]) / want[i * channels];
+      e.mean_relative += r;
+      e.max_relative = std::max(e.max_relative, r);
+      ++count;
+    }
+  }
+  if (count) e.mean_relative /= double(count);
+  return e;
+}
+
+std::vector<float> random_values(size_t n, uint32_t channels, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<float> v(n * channels);
+  for (size_t i = 0; i < n; ++i) {
+    v[i * channels] = 1.0f;
+    for (uint32_t c = 1; c < channels; ++c) v[i * channels + c] = u(rng);
+  }
+  return v;
+}
+
+class Crf : public GpuTest {};
+
+void check_lattice(engine::vk::Context& ctx, const std::vector<float>& f, uint32_t dims, double mean_tol, double max_tol) {
+  const size_t n = f.size() / dims;
+  const uint32_t channels = 6;  // two vec4 groups, the second partly padding
+  const std::vector<float> v = random_values(n, channels, 7);
+  const std::vector<float> exact = reference::exact_gaussian_filter(f, dims, v, channels);
+  engine::CrfPipelines pipelines(ctx);
+  engine::GpuLattice gpu(ctx, pipelines, f, dims);
+  const std::vector<float> got = gpu.filter(v, channels);
+  // The CPU twin: the same lattice, the same sums up to float rounding.
+  const reference::PermutohedralLatticeCpu cpu(f, dims);
+  std::vector<float> twin = cpu.filter(v, channels);
+  for (size_t i = 0; i < n; ++i) {
+    for (uint32_t c = 0; c < channels; ++c) twin[i * channels + c] -= cpu.self_response(i) * v[i * channels + c];
+  }
+  EXPECT_EQ(gpu.lattice_points(), cpu.lattice_points());
+  const FilterError vs_twin = compare(got, twin, channels, 1.0);
+  EXPECT_LT(vs_twin.max_relative, 1e-3) << dims << "-D lattice: GPU vs CPU lattice";
+  const double mass = dims == 3 ? 20.0 : 8.0;
+  const FilterError vs_exact = compare(got, exact, channels, mass);
+  EXPECT_LT(vs_exact.mean_relative, mean_tol) << dims << "-D lattice vs exact Gaussian";
+  EXPECT_LT(vs_exact.max_relative, max_tol) << dims << "-D lattice vs exact Gaussian";
+  std::printf("%u-D, %zu points, %u lattice points: vs exact mean %.4f max %.4f; vs CPU lattice max %.2e\n", dims, n,
+              gpu.lattice_points(), vs_exact.mean_relative, vs_exact.max_relative, vs_twin.max_relative);
+}
+
+TEST_F(Crf, LatticeMatchesExactGaussian3D) {
+  // The lattice is an approximation (Adams et al. report errors of this
+  // order): about 8% mean error per channel, under 35% at worst.
+  check_lattice(ctx(), volume_points(4000, 1), 3, 0.12, 0.35);
+  check_lattice(ctx(), sheet_points(3, 4000, 2), 3, 0.12, 0.35);
+}
+
+TEST_F(Crf, LatticeMatchesExactGaussian6D) { check_lattice(ctx(), sheet_points(6, 4000, 3), 6, 0.12, 0.6); }
+
+// A 60 x 60 patch at 2 cm (3,600 vertices) folded along x = 0.6 m: three
+// regions (classes 0, 1, 2 of 5) with their own colours, noisy fused
+// confidences (a fifth of the vertices lean towards a wrong class) and
+// reliabilities between 0.2 and 0.6.
+TriangleMesh labelled_patch(uint32_t seed) {
+  TriangleMesh mesh;
+  mesh.class_count = 5;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  for (int j = 0; j < 60; ++j) {
+    for (int i = 0; i < 60; ++i) {
+      const float x = 0.02f * i, y = 0.02f * j;
+      const bool folded = x > 0.6f;
+      mesh.positions.insert(mesh.positions.end(), {x, y, folded ? 0.5f * (x - 0.6f) : 0.0f});
+      const float nz = folded ? 0.894f : 1.0f, nx = folded ? -0.447f : 0.0f;
+      mesh.normals.insert(mesh.normals.end(), {nx, 0.0f, nz});
+      const uint32_t truth = folded ? 2 : (y > 0.6f ? 1 : 0);
+      const uint8_t base[3][3] = {{200, 60, 60}, {60, 200, 60}, {60, 60, 200}};
+      for (int c = 0; c < 3; ++c) mesh.colors.push_back(uint8_t(base[truth][c] + 20 * (u(rng) - 0.5f)));
+      std::vector<float> conf(5);
+      for (float& c : conf) c = 0.1f * u(rng);
+      const uint32_t lean = u(rng) < 0.2f ? uint32_t(u(rng) * 4.99f) : truth;
+      conf[lean] += 0.6f;
+      conf[truth] += 0.3f;
+      float sum = 0;
+      for (float c : conf) sum += c;
+      for (float c : conf) mesh.class_confidences.push_back(c / sum);
+      mesh.reliability.push_back(0.2f + 0.4f * u(rng));
+    }
+  }
+  return mesh;
+}
+
+uint32_t argmax(const float* p, uint32_t n) {
+  uint32_t best = 0;
+  for (uint32_t k = 1; k < n; ++k) best = p[k] > p[best] ? k : best;
+  return best;
+}
+
+struct Agreement {
+  double max_difference = 0;
+  double same_label = 0;
+};
+
+Agreement agreement(const std::vector<float>& a, const std::vector<float>& b, uint32_t C) {
+  Agreement r;
+  size_t same = 0;
+  for (size_t v = 0; v < a.size() / C; ++v) {
+    for (uint32_t k = 0; k < C; ++k) r.max_difference = std::max(r.max_difference, double(std::abs(a[v * C + k] - b[v * C + k])));
+    same += argmax(&a[v * C], C) == argmax(&b[v * C], C);
+  }
+  r.same_label = double(same) / double(a.size() / C);
+  return r;
+}
+
+TEST_F(Crf, MeanFieldMatchesBruteForce) {
+  const TriangleMesh mesh = labelled_patch(4);
+  CrfParams params;
+  // A confusion matrix where classes 0 and 1 are often mistaken for each
+  // other, so the semantic kernel joins two groups.
+  params.confusion.assign(25, 0.02f);
+  for (int k = 0; k < 5; ++k) params.confusion[k * 5 + k] = 0.9f;
+  params.confusion[0 * 5 + 1] = params.confusion[1 * 5 + 0] = 0.5f;
+  const engine::CrfModel model = engine::build_crf_model(mesh, params);
+  ASSERT_GE(model.semantic_targets[0].size(), 2u);
+  EXPECT_EQ(model.semantic_targets[0][1], 1u);  // the most similar row first
+
+  engine::DenseCrf crf(ctx());
+  engine::CrfStats stats;
+  const std::vector<float> gpu = crf.infer(model, &stats);
+  const std::vector<float> exact = reference::brute_force_mean_field(model);
+  const std::vector<float> cpu_lattice = reference::lattice_mean_field(model);
+  const Agreement vs_exact = agreement(gpu, exact, model.class_count);
+  const Agreement vs_twin = agreement(gpu, cpu_lattice, model.class_count);
+  std::printf("GPU vs brute force: max marginal difference %.4f, same label %.4f; vs CPU lattice %.2e, %.4f; "
+              "lattice points %u + %u + %u\n",
+              vs_exact.max_difference, vs_exact.same_label, vs_twin.max_difference, vs_twin.same_label,
+              stats.appearance_lattice_points, stats.smoothness_lattice_points, stats.semantic_lattice_points);
+  EXPECT_LT(vs_exact.max_difference, 0.05);
+  EXPECT_GE(vs_exact.same_label, 0.99);
+  EXPECT_LT(vs_twin.max_difference, 1e-3);
+  EXPECT_EQ(stats.iterations, 5u);
+
+  // The CRF repairs the leaning vertices: more labels right than the argmax of C(v).
+  size_t right_before = 0, right_after = 0;
+  for (size_t v = 0; v < mesh.vertex_count(); ++v) {
+    const float x = mesh.positions[3 * v], y = mesh.positions[3 * v + 1];
+    const uint32_t truth = x > 0.6f ? 2 : (y > 0.6f ? 1 : 0);
+    right_before += argmax(&mesh.class_confidences[5 * v], 5) == truth;
+    right_after += argmax(&gpu[5 * v], 5) == truth;
+  }
+  EXPECT_GT(right_after, right_before + mesh.vertex_count() / 10);
+
+  // Same input, same bytes.
+  const std::vector<float> again = crf.infer(model);
+  EXPECT_EQ(0, std::memcmp(gpu.data(), again.data(), gpu.size() * sizeof(float)));
+}
+
+// With the paper's weights the marginals of this patch end near 0 and 1;
+// weights 100x smaller keep them soft, where the lattice's approximation
+// shows in the marginals.
+TEST_F(Crf, SoftMeanFieldMatchesBruteForce) {
+  const TriangleMesh mesh = labelled_patch(9);
+  CrfParams params;
+  params.w_a = 0.1f;
+  params.w_n = 0.1f;
+  params.w_s = 0.03f;
+  const engine::CrfModel model = engine::build_crf_model(mesh, params);
+  engine::DenseCrf crf(ctx());
+  const std::vector<float> gpu = crf.infer(model);
+  const std::vector<float> exact = reference::brute_force_mean_field(model);
+  const Agreement a = agreement(gpu, exact, model.class_count);
+  const Agreement unary = agreement(engine::unary_marginals(model), exact, model.class_count);
+  std::printf("soft: GPU vs brute force max marginal difference %.4f, same label %.4f (the unary alone: %.4f, %.4f)\n",
+              a.max_difference, a.same_label, unary.max_difference, unary.same_label);
+  EXPECT_LT(a.max_difference, 0.05);
+  EXPECT_GE(a.same_label, 0.99);
+  EXPECT_GT(unary.max_difference, 0.2);  // the pairwise terms do move the marginals
+}
+
+// A floor (z = 0, 2 x 2 m) and a table top (z = 0.7 m) whose vertices the
+// 2D network also called floor: the plane is the floor, and only the table
+// top loses its floor confidence.
+TEST(CrfFloorPrior, TableTopAboveTheFloorLosesFloor) {
+  std::vector<float> positions, conf;
+  const uint32_t C = 3, floor = 1;
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  size_t floor_vertices = 0;
+  for (int j = 0; j < 100; ++j) {
+    for (int i = 0; i < 100; ++i) {
+      positions.insert(positions.end(), {0.02f * i, 0.02f * j, 0.005f * (u(rng) - 0.5f)});
+      conf.insert(conf.end(), {0.1f, 0.8f, 0.1f});
+      ++floor_vertices;
+    }
+  }
+  for (int j = 0; j < 40; ++j) {
+    for (int i = 0; i < 40; ++i) {
+      positions.insert(positions.end(), {0.5f + 0.02f * i, 0.5f + 0.02f * j, 0.7f});
+      conf.insert(conf.end(), {0.3f, 0.6f, 0.1f});
+    }
+  }
+  engine::FloorPriorParams params;
+  params.floor_class = floor;
+  std::vector<float> changed = conf;
+  const engine::FloorPriorResult r = engine::apply_floor_prior(positions, changed, C, params);
+  ASSERT_TRUE(r.plane_found);
+  EXPECT_NEAR(std::abs(r.plane[2]), 1.0f, 1e-3f);
+  EXPECT_NEAR(r.plane[3], 0.0f, 0.005f);
+  EXPECT_EQ(r.suppressed, 1600u);
+  for (size_t v = 0; v < positions.size() / 3; ++v) {
+    if (v < floor_vertices) {
+      EXPECT_FLOAT_EQ(changed[v * C + floor], 0.8f);
+    } else {
+      EXPECT_EQ(changed[v * C + floor], 0.0f);
+      EXPECT_NEAR(changed[v * C], 0.75f, 1e-6f);
+    }
+  }
+  // Seeded: the same plane again.
+  std::vector<float> again = conf;
+  const engine::FloorPriorResult r2 = engine::apply_floor_prior(positions, again, C, params);
+  EXPECT_EQ(r.plane, r2.plane);
+  EXPECT_EQ(changed, again);
+  // Through the model: no floor prior without a floor class.
+  params.floor_class = -1;
+  again = conf;
+  EXPECT_FALSE(engine::apply_floor_prior(positions, again, C, params).plane_found);
+  EXPECT_EQ(again, conf);
+}
+
+TEST_F(Crf, BadInputIsRefused) {
+  TriangleMesh mesh = labelled_patch(1);
+  engine::DenseCrf crf(ctx());
+  CrfParams params;
+  TriangleMesh plain = mesh;
+  plain.class_count = 0;
+  plain.class_confidences.clear();
+  EXPECT_THROW(crf.refine(plain, params), std::invalid_argument);
+  TriangleMesh short_reliability = mesh;
+  short_reliability.reliability.pop_back();
+  EXPECT_THROW(crf.refine(short_reliability, params), std::invalid_argument);
+  CrfParams bad = params;
+  bad.theta_p = 0;
+  EXPECT_THROW(crf.refine(mesh, bad), std::invalid_argument);
+  bad = params;
+  bad.confusion.assign(7, 1.0f);
+  EXPECT_THROW(crf.refine(mesh, bad), std::invalid_argument);
+  bad = params;
+  bad.iterations = 0;
+  EXPECT_THROW(crf.refine(mesh, bad), std::invalid_argument);
+  TriangleMesh nan_position = mesh;
+  nan_position.positions[5] = std::nanf("");
+  EXPECT_THROW(crf.refine(nan_position, params), std::invalid_argument);
+  engine::CrfPipelines pipelines(ctx());
+  const std::vector<float> f(20, 0.0f);
+  EXPECT_THROW(engine::GpuLattice(ctx(), pipelines, f, 2), std::invalid_argument);
+  // A scene far too wide for 64-bit keys at these kernel widths.
+  std::vector<float> wide = {0, 0, 0, 0, 0, 0, 1e6f, 1e6f, 1e6f, 1e6f, 1e6f, 1e6f};
+  EXPECT_THROW(engine::GpuLattice(ctx(), pipelines, wide, 6), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace semfuse::test
