@@ -123,10 +123,9 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
     return r;
   };
   const vk::Grid per_point = vk::grid_for(context_, n, 64);
-  vk::CommandRecorder rec(context_, 2 * model.iterations + 4);
+  vk::CommandRecorder rec(context_, 40 * model.iterations + 8);
   rec.begin();
   for (uint32_t it = 0; it < model.iterations; ++it) {
-    rec.mark("crf filter");
     if (kernels.empty()) {
       for (const auto& b : messages) rec.fill(b, 0u);
       rec.barrier();

@@ -273,12 +273,14 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
   const vk::Grid per_lattice = vk::grid_for(context_, std::max(L, 1u), 64);
 
   // Splat into scratch[0..3].
+  rec.mark("crf splat");
   std::vector<vk::BufferRange> b{offsets_.whole(), splat_list_.whole()};
   for (const auto& r : group_ranges(values)) b.push_back(r);
   for (const auto& r : scratch_ranges(0)) b.push_back(r);
   rec.dispatch(pipelines_.get("crf/lattice_splat", 10, false, sizeof(uint32_t), groups), b, L, per_lattice);
   rec.barrier();
   // Blur, ping-pong between scratch[0..3] and scratch[4..7].
+  rec.mark("crf blur");
   uint32_t from = 0;
   for (uint32_t j = 0; j <= dims_; ++j) {
     std::vector<vk::BufferRange> bb{neighbors_[j].whole()};
@@ -289,6 +291,7 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
     from = 4 - from;
   }
   // Slice.
+  rec.mark("crf slice");
   struct SlicePush {
     uint32_t points;
     float kernel_weight, gain;

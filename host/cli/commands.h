@@ -12,5 +12,7 @@ int render_labels_command(int argc, char** argv);
 int fit_depth_weight_command(int argc, char** argv);
 // semfuse eval OUT --gt SCAN: ScanNet-protocol and voxelised semantic scores of OUT/mesh.ply.
 int eval_command(int argc, char** argv);
+// semfuse crf IN -o OUT: the fully connected CRF on a labelled output folder.
+int crf_command(int argc, char** argv);
 
 }  // namespace semfuse::host

@@ -21,6 +21,7 @@ commands:
   render-labels OUT SCAN -o DIR  render a labelled mesh into the scan's cameras, score the 2D labels
   fit-depth-weight SCAN --semantics SPEC  fit the depth-accuracy weight W^D from 2D ground truth
   eval OUT --gt SCAN        score OUT/mesh.ply's labels against SCAN's ground truth (ScanNet protocol)
+  crf IN -o OUT             refine a labelled output folder with the fully connected CRF (GPU)
 
 Run `semfuse COMMAND --help` for a command's options.
 )";
@@ -44,6 +45,7 @@ int main(int argc, char** argv) {
     if (command == "render-labels") return semfuse::host::render_labels_command(argc, argv);
     if (command == "fit-depth-weight") return semfuse::host::fit_depth_weight_command(argc, argv);
     if (command == "eval") return semfuse::host::eval_command(argc, argv);
+    if (command == "crf") return semfuse::host::crf_command(argc, argv);
     std::fprintf(stderr, "semfuse: unknown command '%s'\n%s", command.c_str(), kUsage);
     return 2;
   } catch (const semfuse::host::UsageError& e) {

@@ -13,6 +13,7 @@
 #include "host/cli/commands.h"
 #include "host/cli/interrupt.h"
 #include "host/cli/progress.h"
+#include "host/crf/crf_setup.h"
 #include "host/io/atomic_file.h"
 #include "host/io/gltf_writer.h"
 #include "host/io/ply_writer.h"
@@ -62,7 +63,14 @@ per class):
   --weights MODE         adaptive (default: W^D(depth) * W^B at depth edges) or naive (1)
   --depth-weight C0,..,C4  the W^D polynomial in metres (default: shaped like the paper's Fig. 4)
   --color MODE           classes (default: the class palette) or rgb (camera colour)
-  --export-probs         also write OUT/mesh.probs.npy (vertices x classes) and mesh.probs.json
+  --export-probs         also write OUT/mesh.probs.npy (vertices x classes), mesh.probs.json and
+                         mesh.reliability.npy (what `semfuse crf` reads)
+  --crf                  refine the labels with the fully connected CRF on the GPU (seed 002, eq. 5-11)
+  --crf-confusion FILE   the semantic kernel's confusion matrix: an eval.json of `semfuse eval` or
+                         `true_id predicted_id weight` lines (default: the identity)
+  --crf-set K=V,...      CRF settings: theta_p theta_c theta_n theta_s w_a w_n w_s lambda_r
+                         floor_distance iterations (defaults 0.1 0.1 0.1 0.3 10 10 3 1.5 0.1 5)
+  --no-floor-prior       no RANSAC floor plane (default: on when the classes have a floor)
   --quiet                no progress output
   -h, --help             this help
 
@@ -83,6 +91,8 @@ int reconstruct_command(int argc, char** argv) {
                       gc_every = "32", max_memory, frames, decode_threads = "2";
   std::string semantics, classes = "scannet20", weights = "adaptive", depth_weight, color = "classes";
   bool quiet = false, help = false, preview = false, export_probs = false;
+  bool crf = false, no_floor_prior = false;
+  std::string crf_confusion, crf_set;
   ArgParser args("semfuse reconstruct");
   args.option("--output", &output);
   args.option("--voxel-size", &voxel_size);
@@ -102,6 +112,10 @@ int reconstruct_command(int argc, char** argv) {
   args.option("--depth-weight", &depth_weight);
   args.option("--color", &color);
   args.flag("--export-probs", &export_probs);
+  args.flag("--crf", &crf);
+  args.option("--crf-confusion", &crf_confusion);
+  args.option("--crf-set", &crf_set);
+  args.flag("--no-floor-prior", &no_floor_prior);
   args.flag("--help", &help);
   args.parse(argc, argv, 2);
   if (help) {
@@ -143,6 +157,7 @@ int reconstruct_command(int argc, char** argv) {
     throw UsageError(std::string("semfuse reconstruct: ") + e.what());
   }
   if (semantics.empty() && export_probs) throw UsageError("semfuse reconstruct: --export-probs needs --semantics");
+  if (semantics.empty() && crf) throw UsageError("semfuse reconstruct: --crf needs --semantics");
 
   const std::atomic<bool>& stop = install_interrupt_handler();
   const std::unique_ptr<ScanSource> scan = open_scan(scan_path);
@@ -163,6 +178,13 @@ int reconstruct_command(int argc, char** argv) {
       throw UsageError(std::string("semfuse reconstruct: ") + e.what());
     }
     options.semantics = sem;
+    if (crf) {
+      try {
+        options.crf = crf_params_from_options(sem->classes, crf_confusion, crf_set, no_floor_prior);
+      } catch (const std::invalid_argument& e) {
+        throw UsageError(std::string("semfuse reconstruct: ") + e.what());
+      }
+    }
   }
   engine::vk::ContextOptions context_options;
   context_options.log_device = !quiet;
@@ -199,6 +221,9 @@ int reconstruct_command(int argc, char** argv) {
                        {"depth_weight", sem.depth_weight.to_string()},
                        {"bytes_per_voxel", result.semantic_bytes_per_voxel},
                        {"color", color_mode_name(color_mode)}};
+    if (result.crf_stats) {
+      semantic_report["crf"] = crf_report(*options.crf, *result.crf_stats, crf_confusion.empty() ? "identity" : crf_confusion);
+    }
     if (result.segmenter_stats) {
       semantic_report["source_2d"] = {{"frames", result.segmenter_stats->frames},
                                       {"mean_iou", result.segmenter_stats->mean_iou},
@@ -246,6 +271,7 @@ int reconstruct_command(int argc, char** argv) {
   report["device_type"] = engine::vk::device_type_name(context.device_summary().type);
   report["parameters"] = parameters;
   if (options.semantics) report["semantics"] = semantic_report;
+  if (result.crf_stats) report["crf"] = semantic_report["crf"];
   report["frames"] = {{"total", result.frames_total},
                       {"integrated", result.frames_integrated},
                       {"skipped", result.frames_skipped}};

@@ -85,6 +85,11 @@ LabelledOutputFiles write_labelled_outputs(const fs::path& out_dir, const engine
                                                     options.probs_type)
                                   .dump(2) +
                               "\n");
+    // W(v) beside C(v), so `semfuse crf` can refine the set later (eq. 6).
+    if (mesh.reliability.size() == mesh.vertex_count()) {
+      files.reliability = out_dir / "mesh.reliability.npy";
+      write_npy(set.stage(files.reliability), mesh.reliability, mesh.vertex_count(), 1, NpyFloat::float32);
+    }
   }
   set.commit();
   return files;

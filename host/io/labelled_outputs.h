@@ -14,6 +14,8 @@
 // mesh.ply and mesh.glb, column k is class k of the table, the fused
 // confidences C(v) as the mesh carries them. mesh.probs.json names the array,
 // its dtype and shape, and lists the classes (column, id, name, colour).
+// mesh.reliability.npy (with probs, for meshes that carry W(v)): float32
+// N x 1, each vertex's mean fused reliability, the CRF's eq. 6 input.
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -35,6 +37,7 @@ struct LabelledOutputOptions {
 // without export_probs.
 struct LabelledOutputFiles {
   std::filesystem::path ply, glb, probs, probs_table;
+  std::filesystem::path reliability;  // mesh.reliability.npy, with probs when the mesh has W(v)
 };
 
 // Writes the set into `out_dir` (created when missing). `extras` (a JSON

@@ -125,6 +125,13 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
   if (sem) result.segmenter_stats = sem->segmenter->stats();
   result.timings.add("mesh", since_ms(mesh_start));
   for (const auto& s : mesh_stats.gpu_stages) result.timings.add("gpu_" + s.stage, s.milliseconds);
+  if (sem && options_.crf && result.mesh.vertex_count() > 0) {
+    const auto crf_start = std::chrono::steady_clock::now();
+    engine::DenseCrf crf(context_);
+    result.crf_stats = crf.refine(result.mesh, *options_.crf);
+    result.timings.add("crf", since_ms(crf_start));
+    for (const auto& s : result.crf_stats->gpu_stages) result.timings.add("gpu_" + s.stage, s.milliseconds);
+  }
   result.live_blocks = volume.live_blocks();
   result.volume_bytes = volume.device_bytes();
   return result;

@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 
+#include "engine/crf/dense_crf.h"
 #include "engine/fusion/tsdf_integrator.h"
 #include "engine/mesh/triangle_mesh.h"
 #include "host/pipeline/timings.h"
@@ -38,6 +39,9 @@ struct SemanticOptions {
 struct ReconstructOptions {
   engine::TsdfParams tsdf;
   std::shared_ptr<SemanticOptions> semantics;  // null: geometry only
+  // With semantics: the CRF of seed 002 (eq. 5-11) on the mesh, after
+  // meshing; the mesh's class confidences become its marginals.
+  std::optional<engine::CrfParams> crf;
   uint64_t max_memory_bytes = 0;  // 0: the engine's default budget
   FrameSelection frames;
   unsigned decode_threads = 2;
@@ -54,7 +58,8 @@ struct ReconstructResult {
   uint64_t out_of_range_blocks = 0;  // blocks beyond the volume's coordinate range, left out
   uint64_t volume_bytes = 0;
   double semantic_bytes_per_voxel = 0.0;  // with semantics
-  std::optional<SegmentationStats> segmenter_stats;  // the 2D source's own scores, where it keeps them
+  std::optional<SegmentationStats> segmenter_stats;
+  std::optional<engine::CrfStats> crf_stats;  // with options.crf  // the 2D source's own scores, where it keeps them
   Timings timings;               // per-frame series and one-off stages
   // When the first frame's decoding began: end-to-end times start here, after
   // the volume and the pipelines are set up.

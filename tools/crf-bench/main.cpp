@@ -1,0 +1,174 @@
+// semfuse-crf-bench: the CRF benchmark (make bench-crf). Builds a synthetic
+// labelled room surface of N vertices (floor, four walls and box furniture
+// sampled at a spacing that gives N vertices, colours per object, noisy
+// fused confidences over 20 classes), then times in one run, on the same
+// model: semfuse's GPU mean field (lattice builds included) and the
+// single-threaded CPU permutohedral mean field of tests/reference (the
+// densecrf stand-in). Prints one JSON object per size.
+//
+// usage: semfuse-crf-bench [--vertices N[,N...]] [--iterations K] [--skip-cpu]
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <sstream>
+#include <string>
+
+#include "engine/crf/crf_model.h"
+#include "engine/crf/dense_crf.h"
+#include "engine/vk/context.h"
+#include "tests/reference/crf_reference.h"
+
+using namespace semfuse;
+
+namespace {
+
+struct Box {
+  float lo[3], hi[3];
+  uint32_t label;
+};
+
+// Surface points of axis-aligned boxes (open at the floor) and the room.
+engine::TriangleMesh synthetic_room(size_t target, uint32_t seed) {
+  const std::vector<Box> boxes = {{{0, 0, 0}, {6, 5, 0}, 1},          {{0, 0, 0}, {6, 0, 2.6f}, 0},
+                                  {{0, 5, 0}, {6, 5, 2.6f}, 0},       {{0, 0, 0}, {0, 5, 2.6f}, 0},
+                                  {{6, 0, 0}, {6, 5, 2.6f}, 0},       {{1, 1, 0}, {2.6f, 1.8f, 0.75f}, 6},
+                                  {{3.5f, 3, 0}, {5.5f, 4.8f, 0.5f}, 3}, {{4, 0.2f, 0}, {4.5f, 0.7f, 0.9f}, 4},
+                                  {{0.1f, 3.5f, 0}, {0.6f, 4.9f, 1.9f}, 9}};
+  // Area of every box's faces (a flat box is one face).
+  auto faces = [](const Box& b) {
+    std::vector<std::pair<int, float>> f;  // (fixed axis, value)
+    for (int a = 0; a < 3; ++a) {
+      if (b.hi[a] - b.lo[a] < 1e-6f) {
+        f.push_back({a, b.lo[a]});
+      } else {
+        if (a != 2) f.push_back({a, b.lo[a]});
+        f.push_back({a, b.hi[a]});
+      }
+    }
+    return f;
+  };
+  double area = 0;
+  for (const auto& b : boxes) {
+    for (const auto& [a, v] : faces(b)) {
+      (void)v;
+      const int u = (a + 1) % 3, w = (a + 2) % 3;
+      area += double(b.hi[u] - b.lo[u]) * (b.hi[w] - b.lo[w]);
+    }
+  }
+  const float spacing = float(std::sqrt(area / double(target)));
+  engine::TriangleMesh mesh;
+  mesh.class_count = 20;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+  const uint8_t palette[10][3] = {{180, 180, 170}, {120, 90, 60}, {0, 0, 0},     {90, 60, 160}, {200, 40, 40},
+                                  {0, 0, 0},       {150, 110, 70}, {0, 0, 0},     {0, 0, 0},     {60, 120, 60}};
+  for (const auto& b : boxes) {
+    for (const auto& [a, v] : faces(b)) {
+      const int ua = (a + 1) % 3, wa = (a + 2) % 3;
+      for (float s = b.lo[ua]; s <= b.hi[ua]; s += spacing) {
+        for (float t = b.lo[wa]; t <= b.hi[wa]; t += spacing) {
+          float p[3];
+          p[a] = v;
+          p[ua] = s;
+          p[wa] = t;
+          mesh.positions.insert(mesh.positions.end(), {p[0], p[1], p[2]});
+          float n[3] = {0, 0, 0};
+          n[a] = v == b.lo[a] ? -1.0f : 1.0f;
+          mesh.normals.insert(mesh.normals.end(), {n[0], n[1], n[2]});
+          for (int c = 0; c < 3; ++c) mesh.colors.push_back(uint8_t(std::clamp(palette[b.label][c] + 30 * (u01(rng) - 0.5f), 0.0f, 255.0f)));
+          std::vector<float> conf(20);
+          for (float& x : conf) x = 0.05f * u01(rng);
+          const uint32_t lean = u01(rng) < 0.25f ? uint32_t(u01(rng) * 19.99f) : b.label;
+          conf[lean] += 0.5f;
+          conf[b.label] += 0.35f;
+          float sum = 0;
+          for (float x : conf) sum += x;
+          for (float x : conf) mesh.class_confidences.push_back(x / sum);
+          mesh.reliability.push_back(0.2f + 0.4f * u01(rng));
+        }
+      }
+    }
+  }
+  return mesh;
+}
+
+double ms_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<size_t> sizes = {300000, 1000000};
+  uint32_t iterations = 5;
+  bool skip_cpu = false;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--vertices") && i + 1 < argc) {
+      sizes.clear();
+      std::stringstream ss(argv[++i]);
+      for (std::string item; std::getline(ss, item, ',');) sizes.push_back(std::stoull(item));
+    } else if (!std::strcmp(argv[i], "--iterations") && i + 1 < argc) {
+      iterations = uint32_t(std::stoul(argv[++i]));
+    } else if (!std::strcmp(argv[i], "--skip-cpu")) {
+      skip_cpu = true;
+    } else {
+      std::fprintf(stderr, "usage: semfuse-crf-bench [--vertices N[,N...]] [--iterations K] [--skip-cpu]\n");
+      return 2;
+    }
+  }
+  engine::vk::Context context;
+  engine::DenseCrf crf(context);
+  for (size_t target : sizes) {
+    const engine::TriangleMesh mesh = synthetic_room(target, 1);
+    engine::CrfParams params;
+    params.iterations = iterations;
+    params.floor.floor_class = 1;
+    const auto model_start = std::chrono::steady_clock::now();
+    const engine::CrfModel model = engine::build_crf_model(mesh, params);
+    const double model_ms = ms_since(model_start);
+    // A warm-up run builds the pipelines, as a long-lived process would have.
+    if (&target == &sizes.front()) {
+      engine::CrfParams small = params;
+      small.iterations = 1;
+      engine::TriangleMesh warm = synthetic_room(5000, 2);
+      crf.refine(warm, small);
+    }
+    engine::CrfStats stats;
+    const auto gpu_start = std::chrono::steady_clock::now();
+    const std::vector<float> gpu = crf.infer(model, &stats);
+    const double gpu_ms = ms_since(gpu_start);
+    nlohmann::json out = {{"vertices", model.vertex_count},
+                          {"classes", model.class_count},
+                          {"iterations", iterations},
+                          {"device", context.device_name()},
+                          {"model_ms", model_ms},
+                          {"gpu_ms", gpu_ms},
+                          {"gpu_build_ms", stats.build_ms},
+                          {"gpu_inference_ms", stats.inference_ms},
+                          {"lattice_points", {stats.appearance_lattice_points, stats.smoothness_lattice_points,
+                                              stats.semantic_lattice_points}}};
+    nlohmann::json stages;
+    for (const auto& s : stats.gpu_stages) stages[s.stage] = s.milliseconds;
+    out["gpu_stages_ms"] = stages;
+    if (!skip_cpu) {
+      const auto cpu_start = std::chrono::steady_clock::now();
+      const std::vector<float> cpu = reference::lattice_mean_field(model);
+      const double cpu_ms = ms_since(cpu_start);
+      size_t same = 0;
+      const uint32_t C = model.class_count;
+      for (size_t v = 0; v < model.vertex_count; ++v) {
+        same += std::max_element(&gpu[v * C], &gpu[v * C] + C) - &gpu[v * C] ==
+                std::max_element(&cpu[v * C], &cpu[v * C] + C) - &cpu[v * C];
+      }
+      out["cpu_ms"] = cpu_ms;
+      out["speedup"] = cpu_ms / gpu_ms;
+      out["same_label"] = double(same) / model.vertex_count;
+    }
+    std::printf("%s\n", out.dump().c_str());
+    std::fflush(stdout);
+  }
+  return 0;
+}
