@@ -119,7 +119,7 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
 
   auto groups_of = [](const std::vector<vk::Buffer>& b, uint32_t first, uint32_t count) {
     std::vector<vk::BufferRange> r;
-    for (uint32_t i = 0; i < 4; ++i) r.push_back(b[first + std::min(i, count - 1)].whole());
+    for (uint32_t i = 0; i < kGroupsPerPass; ++i) r.push_back(b[first + std::min(i, count - 1)].whole());
     return r;
   };
   const vk::Grid per_point = vk::grid_for(context_, n, 64);
@@ -131,27 +131,28 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
       rec.barrier();
     }
     for (size_t k = 0; k < kernels.size(); ++k) {
-      for (uint32_t g = 0; g < G; g += 4) {
-        kernels[k].lattice->record_filter(rec, q, m, g, std::min(4u, G - g), kernels[k].weight, k > 0, scratch);
+      for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
+        kernels[k].lattice->record_filter(rec, q, m, g, std::min(kGroupsPerPass, G - g), kernels[k].weight, k > 0,
+                                          scratch);
         rec.barrier();
       }
     }
     rec.mark("crf update");
-    for (uint32_t g = 0; g < G; g += 4) {
-      const uint32_t count = std::min(4u, G - g);
+    for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
+      const uint32_t count = std::min(kGroupsPerPass, G - g);
       std::vector<vk::BufferRange> b = groups_of(unary, g, count);
       for (const auto& r : groups_of(messages, g, count)) b.push_back(r);
       b.push_back(softmax.whole());
-      rec.dispatch(pipelines_.get("crf/mean_field_logits", 9, false, sizeof(uint32_t), {{1, count}, {2, g == 0 ? 1u : 0u}}),
+      rec.dispatch(pipelines_.get("crf/mean_field_logits", 13, false, sizeof(uint32_t), {{1, count}, {2, g == 0 ? 1u : 0u}}),
                    b, n, per_point);
       rec.barrier();
     }
-    for (uint32_t g = 0; g < G; g += 4) {
-      const uint32_t count = std::min(4u, G - g);
+    for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
+      const uint32_t count = std::min(kGroupsPerPass, G - g);
       std::vector<vk::BufferRange> b = groups_of(messages, g, count);
       for (const auto& r : groups_of(marginals, g, count)) b.push_back(r);
       b.push_back(softmax.whole());
-      rec.dispatch(pipelines_.get("crf/mean_field_normalize", 9, false, sizeof(uint32_t), {{1, count}}), b, n, per_point);
+      rec.dispatch(pipelines_.get("crf/mean_field_normalize", 13, false, sizeof(uint32_t), {{1, count}}), b, n, per_point);
     }
     rec.barrier();
   }

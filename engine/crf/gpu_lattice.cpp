@@ -85,7 +85,7 @@ void key_layout(std::span<const float> features, uint32_t d, uint32_t group_coun
 
 std::vector<vk::Buffer> make_lattice_scratch(vk::Context& context, uint32_t lattice_points) {
   std::vector<vk::Buffer> b;
-  for (int i = 0; i < 8; ++i) b.push_back(device_buffer(context, uint64_t(lattice_points) * 16, "lattice values"));
+  for (int i = 0; i < 6; ++i) b.push_back(device_buffer(context, uint64_t(lattice_points) * 16, "lattice values"));
   return b;
 }
 
@@ -164,7 +164,7 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
   const vk::Grid per_point = vk::grid_for(context_, n, 64);
   vk::CommandRecorder rec(context_);
   rec.begin();
-  rec.mark("crf lattice build");
+  rec.mark("crf lattice embed");
   rec.fill(hash_keys, 0xFFFFFFFFu);
   rec.fill(counts, 0u);
   rec.fill(counters, 0u);
@@ -176,6 +176,7 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
                 self_weight_.whole(), lattice_keys.whole(), counters.whole()},
                gain, per_point);
   rec.barrier();
+  rec.mark("crf lattice resolve");
   rec.dispatch(pipelines_.get("crf/lattice_resolve", 6, true, 0, dim_constant),
                {uniform.whole(), hash_keys.whole(), hash_values.whole(), slice_index_[0].whole(),
                 slice_index_[1].whole(), counts.whole()},
@@ -212,13 +213,14 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
   for (uint32_t j = 0; j <= d; ++j) neighbors_.push_back(device_buffer(context_, uint64_t(L) * 8, "lattice neighbours"));
 
   rec.begin();
-  rec.mark("crf lattice build");
+  rec.mark("crf lattice fill");
   rec.fill(counts, 0u);
   rec.barrier();
   rec.dispatch(pipelines_.get("crf/lattice_fill", 8, true, 0, dim_constant),
                {uniform.whole(), slice_index_[0].whole(), slice_index_[1].whole(), slice_weight_[0].whole(),
                 slice_weight_[1].whole(), offsets_.whole(), counts.whole(), splat_list_.whole()},
                nullptr, 0, per_point);
+  rec.mark("crf lattice neighbors");
   struct NeighborPush {
     uint32_t lattice_points, direction;
   };
@@ -227,6 +229,7 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
                  {uniform.whole(), hash_keys.whole(), hash_values.whole(), lattice_keys.whole(), neighbors_[j].whole()},
                  NeighborPush{L, j}, vk::grid_for(context_, std::max(L, 1u), 64));
   }
+  rec.mark("crf lattice targets");
   if (targets) {
     vk::Buffer table = device_buffer(context_, targets->table.size() * 4, "lattice target table");
     vk::upload(context_, table, targets->table.data(), targets->table.size() * 4);
@@ -252,43 +255,45 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
 void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& values, const ChannelGroups& messages,
                                uint32_t first, uint32_t count, float kernel_weight, bool accumulate,
                                const std::vector<vk::Buffer>& scratch) const {
-  if (count < 1 || count > 4 || first + count > values.buffers.size() || first + count > messages.buffers.size()) {
+  if (count < 1 || count > kGroupsPerPass || first + count > values.buffers.size() ||
+      first + count > messages.buffers.size()) {
     throw std::invalid_argument("record_filter: bad channel groups");
   }
-  if (scratch.size() < 8 || scratch[0].size() < uint64_t(stats_.lattice_points) * 16) {
+  if (scratch.size() < 6 || scratch[0].size() < uint64_t(stats_.lattice_points) * 16) {
     throw std::invalid_argument("record_filter: lattice scratch too small");
   }
   const uint32_t L = stats_.lattice_points;
+  const uint32_t lattice_groups = (count + 1) / 2;
   auto group_ranges = [&](const ChannelGroups& g) {
     std::vector<vk::BufferRange> r;
-    for (uint32_t i = 0; i < 4; ++i) r.push_back(g.buffers[first + std::min(i, count - 1)]->whole());
+    for (uint32_t i = 0; i < kGroupsPerPass; ++i) r.push_back(g.buffers[first + std::min(i, count - 1)]->whole());
     return r;
   };
   auto scratch_ranges = [&](uint32_t base) {
     std::vector<vk::BufferRange> r;
-    for (uint32_t i = 0; i < 4; ++i) r.push_back(scratch[base + std::min(i, count - 1)].whole());
+    for (uint32_t i = 0; i < 3; ++i) r.push_back(scratch[base + std::min(i, lattice_groups - 1)].whole());
     return r;
   };
   const std::vector<vk::SpecializationConstant> groups{{1, count}};
   const vk::Grid per_lattice = vk::grid_for(context_, std::max(L, 1u), 64);
 
-  // Splat into scratch[0..3].
+  // Splat into scratch[0..2].
   rec.mark("crf splat");
   std::vector<vk::BufferRange> b{offsets_.whole(), splat_list_.whole()};
   for (const auto& r : group_ranges(values)) b.push_back(r);
   for (const auto& r : scratch_ranges(0)) b.push_back(r);
-  rec.dispatch(pipelines_.get("crf/lattice_splat", 10, false, sizeof(uint32_t), groups), b, L, per_lattice);
+  rec.dispatch(pipelines_.get("crf/lattice_splat", 11, false, sizeof(uint32_t), groups), b, L, per_lattice);
   rec.barrier();
-  // Blur, ping-pong between scratch[0..3] and scratch[4..7].
+  // Blur, ping-pong between scratch[0..2] and scratch[3..5].
   rec.mark("crf blur");
   uint32_t from = 0;
   for (uint32_t j = 0; j <= dims_; ++j) {
     std::vector<vk::BufferRange> bb{neighbors_[j].whole()};
     for (const auto& r : scratch_ranges(from)) bb.push_back(r);
-    for (const auto& r : scratch_ranges(4 - from)) bb.push_back(r);
-    rec.dispatch(pipelines_.get("crf/lattice_blur", 9, false, sizeof(uint32_t), groups), bb, L, per_lattice);
+    for (const auto& r : scratch_ranges(3 - from)) bb.push_back(r);
+    rec.dispatch(pipelines_.get("crf/lattice_blur", 7, false, sizeof(uint32_t), groups), bb, L, per_lattice);
     rec.barrier();
-    from = 4 - from;
+    from = 3 - from;
   }
   // Slice.
   rec.mark("crf slice");
@@ -305,9 +310,11 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
   for (const auto& r : scratch_ranges(from)) s.push_back(r);
   for (const auto& r : group_ranges(values)) s.push_back(r);
   for (const auto& r : group_ranges(messages)) s.push_back(r);
-  rec.dispatch(pipelines_.get("crf/lattice_slice", 21, false, sizeof(SlicePush),
+  // The blur is halved against the CPU twin's [1/2 1 1/2], d + 1 times.
+  const float gain = lattice_gain(dims_) * float(1u << (dims_ + 1));
+  rec.dispatch(pipelines_.get("crf/lattice_slice", 24, false, sizeof(SlicePush),
                               {{0, dims_}, {1, count}, {2, targets_}, {3, accumulate ? 1u : 0u}}),
-               s, SlicePush{points_, kernel_weight, lattice_gain(dims_)}, vk::grid_for(context_, points_, 64));
+               s, SlicePush{points_, kernel_weight, gain}, vk::grid_for(context_, points_, 64));
 }
 
 std::vector<float> GpuLattice::filter(std::span<const float> values, uint32_t channels) {
@@ -332,8 +339,8 @@ std::vector<float> GpuLattice::filter(std::span<const float> values, uint32_t ch
   const std::vector<vk::Buffer> scratch = make_lattice_scratch(context_, stats_.lattice_points);
   vk::CommandRecorder rec(context_);
   rec.begin();
-  for (uint32_t g = 0; g < G; g += 4) {
-    record_filter(rec, vin, vout, g, std::min(4u, G - g), 1.0f, false, scratch);
+  for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
+    record_filter(rec, vin, vout, g, std::min(kGroupsPerPass, G - g), 1.0f, false, scratch);
     rec.barrier();
   }
   rec.host_barrier();

@@ -12,13 +12,16 @@
 // put a group id in the key: groups never mix in the blur, and a point can
 // slice other groups' filters at its own position (up to four targets).
 //
-// Filter (per channel chunk of up to 4 vec4 groups, recorded into a
-// caller's command buffer): splat (a gather over the lists in fixed point,
-// so the result does not depend on the order atomics filled them), d + 1
-// blur passes, slice into the caller's message buffers.
+// Filter (per channel chunk of up to 6 vec4 groups, 24 classes, recorded
+// into a caller's command buffer): splat (a gather over the lists in fixed
+// point, so the result does not depend on the order atomics filled them),
+// d + 1 blur passes, slice into the caller's message buffers.
 //
 // Per-point values are vec4 channel groups, one buffer per group (N x 16
-// bytes each); lattice values likewise (L x 16 bytes). Each buffer is one
+// bytes each); lattice values are float16, two groups per uvec4 buffer
+// (L x 16 bytes): lavapipe pays per access, and 8 channels an access halve
+// the blur's accesses; float16's 11 bits are far below the lattice's own
+// approximation error. Each buffer is one
 // binding, so N and L stay below maxStorageBufferRange / 16 (8.4 million on
 // lavapipe's 128 MiB), the hash below 2^24 entries; a scene whose features
 // need more than 63 key bits is refused with a message.
@@ -50,6 +53,9 @@ struct LatticeBuildStats {
   std::vector<vk::StageTime> gpu_stages;
 };
 
+// Channel groups (vec4s) one filter dispatch covers (shaders/crf/groups.glsl).
+constexpr uint32_t kGroupsPerPass = 6;
+
 // The vec4 buffers a filter reads from or writes to: `buffers[g]` holds
 // channel group g of every point (or lattice point).
 struct ChannelGroups {
@@ -69,8 +75,9 @@ class GpuLattice {
   const LatticeBuildStats& build_stats() const { return stats_; }
 
   // Records messages[g] (+)= w * (filter of values[g] without the self
-  // term) for groups [first, first + count), count <= 4. `scratch` holds
-  // 8 lattice-value buffers of at least lattice_points() x 16 bytes.
+  // term) for groups [first, first + count), count <= kGroupsPerPass.
+  // `scratch` holds 6 lattice-value buffers of at least lattice_points() x
+  // 16 bytes (make_lattice_scratch).
   void record_filter(vk::CommandRecorder& rec, const ChannelGroups& values, const ChannelGroups& messages,
                      uint32_t first, uint32_t count, float kernel_weight, bool accumulate,
                      const std::vector<vk::Buffer>& scratch) const;
@@ -96,7 +103,7 @@ class GpuLattice {
   vk::Buffer placeholder_;
 };
 
-// Lattice-value scratch for record_filter: 8 buffers of `lattice_points` vec4s.
+// Lattice-value scratch for record_filter: 6 buffers of `lattice_points` x 16 bytes.
 std::vector<vk::Buffer> make_lattice_scratch(vk::Context& context, uint32_t lattice_points);
 
 }  // namespace semfuse::engine

@@ -28,29 +28,42 @@ layout(std430, binding = 5) readonly buffer TargetIndex2 { uvec4 target_index2[]
 layout(std430, binding = 6) readonly buffer TargetIndex3 { uvec4 target_index3[]; };
 layout(std430, binding = 7) readonly buffer TargetWeight { vec4 target_weight[]; };
 layout(std430, binding = 8) readonly buffer SelfWeight { float self_weight[]; };
-DECLARE_GROUPS(Lattice, v, 9, readonly)
-DECLARE_GROUPS(Values, q, 13, readonly)
-DECLARE_GROUPS(Messages, m, 17, )
+DECLARE_LATTICE_GROUPS(Lattice, v, 9, readonly)
+DECLARE_GROUPS(Values, q, 12, readonly)
+DECLARE_GROUPS(Messages, m, 18, )
 
 layout(push_constant) uniform Push {
   uint points;
   float kernel_weight;  // w_k
-  float gain;           // lattice_gain(d)
+  float gain;           // lattice_gain(d) * 2^(d+1) (the blur is halved)
 } pc;
 
-vec4 s0 = vec4(0.0), s1 = vec4(0.0), s2 = vec4(0.0), s3 = vec4(0.0);
+vec4 s0 = vec4(0.0), s1 = vec4(0.0), s2 = vec4(0.0), s3 = vec4(0.0), s4 = vec4(0.0), s5 = vec4(0.0);
 
 void gather(uvec4 index, vec4 weight) {
   for (int r = 0; r < 4; ++r) {
     bool valid = index[r] != LATTICE_NONE;
     uint i = valid ? index[r] : 0u;
     float w = valid ? weight[r] : 0.0;
-    s0 += w * v0[i];
-    if (GROUPS > 1u) s1 += w * v1[i];
-    if (GROUPS > 2u) s2 += w * v2[i];
-    if (GROUPS > 3u) s3 += w * v3[i];
+    uvec4 x0 = v0[i];
+    s0 += w * unpack_first(x0);
+    if (GROUPS > 1u) s1 += w * unpack_second(x0);
+    if (LATTICE_GROUPS > 1u) {
+      uvec4 x1 = v1[i];
+      s2 += w * unpack_first(x1);
+      if (GROUPS > 3u) s3 += w * unpack_second(x1);
+    }
+    if (LATTICE_GROUPS > 2u) {
+      uvec4 x2 = v2[i];
+      s4 += w * unpack_first(x2);
+      if (GROUPS > 5u) s5 += w * unpack_second(x2);
+    }
   }
 }
+
+float k, self_k;
+
+vec4 message(vec4 s, vec4 q) { return k * s - self_k * q; }
 
 void main() {
   uint p = flat_invocation_index();
@@ -69,20 +82,13 @@ void main() {
     if (TARGETS > 2u) gather(target_index2[p], w0 * t.z);
     if (TARGETS > 3u) gather(target_index3[p], w0 * t.w);
   }
-  float k = pc.kernel_weight * pc.gain;
-  float self_k = pc.kernel_weight * self_weight[p] * own;
-  vec4 r0 = k * s0 - self_k * q0[p];
+  k = pc.kernel_weight * pc.gain;
+  self_k = pc.kernel_weight * self_weight[p] * own;
+  vec4 r0 = message(s0, q0[p]);
   m0[p] = ACCUMULATE ? m0[p] + r0 : r0;
-  if (GROUPS > 1u) {
-    vec4 r1 = k * s1 - self_k * q1[p];
-    m1[p] = ACCUMULATE ? m1[p] + r1 : r1;
-  }
-  if (GROUPS > 2u) {
-    vec4 r2 = k * s2 - self_k * q2[p];
-    m2[p] = ACCUMULATE ? m2[p] + r2 : r2;
-  }
-  if (GROUPS > 3u) {
-    vec4 r3 = k * s3 - self_k * q3[p];
-    m3[p] = ACCUMULATE ? m3[p] + r3 : r3;
-  }
+  if (GROUPS > 1u) { vec4 r = message(s1, q1[p]); m1[p] = ACCUMULATE ? m1[p] + r : r; }
+  if (GROUPS > 2u) { vec4 r = message(s2, q2[p]); m2[p] = ACCUMULATE ? m2[p] + r : r; }
+  if (GROUPS > 3u) { vec4 r = message(s3, q3[p]); m3[p] = ACCUMULATE ? m3[p] + r : r; }
+  if (GROUPS > 4u) { vec4 r = message(s4, q4[p]); m4[p] = ACCUMULATE ? m4[p] + r : r; }
+  if (GROUPS > 5u) { vec4 r = message(s5, q5[p]); m5[p] = ACCUMULATE ? m5[p] + r : r; }
 }

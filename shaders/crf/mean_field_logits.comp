@@ -2,7 +2,7 @@
 #extension GL_GOOGLE_include_directive : require
 #include "common/core.glsl"
 // Mean field, step 1 of the update, one invocation per point: the logits
-// -U + M of up to four channel groups (written over the messages) and the
+// -U + M of up to six channel groups (written over the messages) and the
 // running softmax state (largest logit, sum of exp(logit - largest)) carried
 // across the dispatches that cover all groups.
 #include "crf/groups.glsl"
@@ -11,8 +11,8 @@ layout(constant_id = 2) const bool FIRST = true;
 layout(local_size_x = 64) in;
 
 DECLARE_GROUPS(Unary, u, 0, readonly)
-DECLARE_GROUPS(Messages, m, 4, )
-layout(std430, binding = 8) buffer Softmax { vec2 state[]; };
+DECLARE_GROUPS(Messages, m, 6, )
+layout(std430, binding = 12) buffer Softmax { vec2 state[]; };
 
 layout(push_constant) uniform Push { uint points; } pc;
 
@@ -36,5 +36,7 @@ void main() {
   if (GROUPS > 1u) { vec4 x = m1[p] - u1[p]; m1[p] = x; add(x); }
   if (GROUPS > 2u) { vec4 x = m2[p] - u2[p]; m2[p] = x; add(x); }
   if (GROUPS > 3u) { vec4 x = m3[p] - u3[p]; m3[p] = x; add(x); }
+  if (GROUPS > 4u) { vec4 x = m4[p] - u4[p]; m4[p] = x; add(x); }
+  if (GROUPS > 5u) { vec4 x = m5[p] - u5[p]; m5[p] = x; add(x); }
   state[p] = st;
 }

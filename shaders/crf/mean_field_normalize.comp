@@ -8,8 +8,8 @@
 layout(local_size_x = 64) in;
 
 DECLARE_GROUPS(Logits, m, 0, readonly)
-DECLARE_GROUPS(Marginals, q, 4, writeonly)
-layout(std430, binding = 8) readonly buffer Softmax { vec2 state[]; };
+DECLARE_GROUPS(Marginals, q, 6, writeonly)
+layout(std430, binding = 12) readonly buffer Softmax { vec2 state[]; };
 
 layout(push_constant) uniform Push { uint points; } pc;
 
@@ -22,4 +22,6 @@ void main() {
   if (GROUPS > 1u) q1[p] = exp(m1[p] - st.x) * inv;
   if (GROUPS > 2u) q2[p] = exp(m2[p] - st.x) * inv;
   if (GROUPS > 3u) q3[p] = exp(m3[p] - st.x) * inv;
+  if (GROUPS > 4u) q4[p] = exp(m4[p] - st.x) * inv;
+  if (GROUPS > 5u) q5[p] = exp(m5[p] - st.x) * inv;
 }

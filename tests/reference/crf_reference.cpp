@@ -1,6 +1,7 @@
 #include "tests/reference/crf_reference.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -308,12 +309,16 @@ std::vector<float> brute_force_mean_field(const engine::CrfModel& m) {
   return q;
 }
 
-std::vector<float> lattice_mean_field(const engine::CrfModel& m, size_t* lattice_points) {
+std::vector<float> lattice_mean_field(const engine::CrfModel& m, size_t* lattice_points, double* build_ms) {
   const size_t n = m.vertex_count;
   const uint32_t C = m.class_count, G = C + 1;
+  const auto build_start = std::chrono::steady_clock::now();
   const PermutohedralLatticeCpu appearance(m.appearance, 6);
   const PermutohedralLatticeCpu smoothness(m.smoothness, 6);
   const PermutohedralLatticeCpu semantic(m.spatial, 3, m.group);
+  if (build_ms) {
+    *build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - build_start).count();
+  }
   if (lattice_points) {
     *lattice_points = appearance.lattice_points() + smoothness.lattice_points() + semantic.lattice_points();
   }

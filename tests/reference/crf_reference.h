@@ -72,6 +72,8 @@ class PermutohedralLatticeCpu {
 // exact kernels (and the exact semantic table); the lattice version filters
 // as the GPU does (semantic table cut off as in CrfModel::semantic_targets).
 std::vector<float> brute_force_mean_field(const engine::CrfModel& model);
-std::vector<float> lattice_mean_field(const engine::CrfModel& model, size_t* lattice_points = nullptr);
+// `build_ms`, when given, receives the time spent building the three lattices.
+std::vector<float> lattice_mean_field(const engine::CrfModel& model, size_t* lattice_points = nullptr,
+                                      double* build_ms = nullptr);
 
 }  // namespace semfuse::reference

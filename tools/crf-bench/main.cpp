@@ -155,7 +155,9 @@ int main(int argc, char** argv) {
     out["gpu_stages_ms"] = stages;
     if (!skip_cpu) {
       const auto cpu_start = std::chrono::steady_clock::now();
-      const std::vector<float> cpu = reference::lattice_mean_field(model);
+      double cpu_build_ms = 0;
+      const std::vector<float> cpu = reference::lattice_mean_field(model, nullptr, &cpu_build_ms);
+      out["cpu_build_ms"] = cpu_build_ms;
       const double cpu_ms = ms_since(cpu_start);
       size_t same = 0;
       const uint32_t C = model.class_count;
