@@ -1,6 +1,7 @@
 # semfuse: `make demo` reconstructs a scan, `make test` runs the test suite,
 # `make bench` measures semfuse against Open3D (results in out/bench/),
-# `make bench-accuracy` seed 002's Table 1 on synthetic scans.
+# `make bench-accuracy` seed 002's Table 1 on synthetic scans, `make bench-crf`
+# the GPU CRF against a single-threaded CPU one.
 # Every target first installs missing Debian packages (scripts/install-deps.sh).
 
 BUILD ?= build
@@ -8,7 +9,7 @@ JOBS ?= $(shell nproc)
 SHARED ?= $(abspath ../shared)
 PYTHON ?= /usr/bin/python3
 
-.PHONY: all deps build test demo bench bench-accuracy clean
+.PHONY: all deps build test demo bench bench-accuracy bench-crf clean
 
 all: build
 
@@ -36,6 +37,15 @@ bench: build
 bench-accuracy: build
 	$(PYTHON) tools/bench/bench_accuracy.py --semfuse $(BUILD)/semfuse --out out/bench-accuracy \
 	  --scans 3 --frames 1000 --size 640x480
+
+# The CRF on 300k- and 1M-vertex meshes: GPU mean field against the
+# single-threaded CPU permutohedral mean field, one run (out/bench-crf/).
+bench-crf: build
+	@mkdir -p out/bench-crf
+	@uptime | tee out/bench-crf/load-before.txt
+	LP_NUM_THREADS=$${LP_NUM_THREADS:-2} $(BUILD)/semfuse-crf-bench --vertices 300000,1000000 --iterations 5 \
+	  | tee out/bench-crf/results.jsonl
+	@uptime | tee out/bench-crf/load-after.txt
 
 clean:
 	rm -rf $(BUILD) out

@@ -25,6 +25,9 @@ echo "== synthetic ScanNet-style scan: 200 frames, 640x480, sensor noise"
 "$semfuse" info "$out/scene0000_00"
 "$semfuse" reconstruct "$out/scene0000_00" -o "$out/scene0000_00-mesh" --preview
 "$build/semfuse-mesh-error" "$out/scene0000_00" "$out/scene0000_00-mesh/mesh.ply"
+echo "== the same scan labelled: simulated 2D segmenter, semantic fusion, the GPU CRF (--crf), scored"
+"$semfuse" reconstruct "$out/scene0000_00" -o "$out/scene0000_00-labelled" --semantics simulated --crf --quiet
+"$semfuse" eval "$out/scene0000_00-labelled" --gt "$out/scene0000_00" | grep -E "mIoU"
 
 echo
 for d in "$out"/tsdf-fusion-sample "$out"/scene0000_00-mesh; do

@@ -248,3 +248,49 @@ set_tests_properties(semantic.fit_depth_weight_labels PROPERTIES FIXTURES_REQUIR
 add_test(NAME cli.fit_depth_weight_needs_semantics COMMAND sh -c "$<TARGET_FILE:semfuse> fit-depth-weight x 2>&1; true")
 set_tests_properties(cli.fit_depth_weight_needs_semantics PROPERTIES PASS_REGULAR_EXPRESSION "--semantics SPEC is required"
                      TIMEOUT 30)
+
+# The CRF through the CLI: reconstruct --crf on the semantic scan (simulated
+# 2D input, so there is something to repair), the report's CRF section,
+# `semfuse crf` on an --export-probs --color rgb folder (the same labels as
+# reconstruct --crf, byte for byte: the CRF is deterministic), the CRF not
+# lowering the voxel mIoU, and one clear error for each bad input.
+set(crf_e2e_dir "${CMAKE_CURRENT_BINARY_DIR}/crf-e2e")
+add_test(NAME crf.reconstruct
+         COMMAND semfuse reconstruct "${semantic_e2e_dir}/scene0000_00" -o "${crf_e2e_dir}/fused"
+                 --semantics simulated --voxel-size 0.05 --export-probs --color rgb --quiet)
+set_tests_properties(crf.reconstruct PROPERTIES FIXTURES_REQUIRED semantic_scan FIXTURES_SETUP crf_fused
+                     TIMEOUT 120 ENVIRONMENT "${test_env}")
+add_test(NAME crf.reconstruct_crf
+         COMMAND sh -c "$<TARGET_FILE:semfuse> reconstruct '${semantic_e2e_dir}/scene0000_00' -o '${crf_e2e_dir}/direct' \
+--semantics simulated --voxel-size 0.05 --export-probs --color rgb --crf --quiet && \
+python3 -c \"import json; r = json.load(open('${crf_e2e_dir}/direct/report.json'))['crf']; \
+print('iterations', r['iterations'], 'lattice', r['lattice_points']['total'] > 0, 'ms', r['time_ms']['total'] > 0, \
+'floor', r['floor_prior']['plane_found'])\"")
+set_tests_properties(crf.reconstruct_crf PROPERTIES FIXTURES_REQUIRED semantic_scan FIXTURES_SETUP crf_direct
+                     TIMEOUT 180 ENVIRONMENT "${test_env}"
+                     PASS_REGULAR_EXPRESSION "iterations 5 lattice True ms True floor True")
+add_test(NAME crf.refine_folder
+         COMMAND sh -c "$<TARGET_FILE:semfuse> crf '${crf_e2e_dir}/fused' -o '${crf_e2e_dir}/refined' --quiet && \
+cmp '${crf_e2e_dir}/refined/mesh.probs.npy' '${crf_e2e_dir}/direct/mesh.probs.npy' && echo same-probs")
+set_tests_properties(crf.refine_folder PROPERTIES FIXTURES_REQUIRED "crf_fused;crf_direct" FIXTURES_SETUP crf_refined
+                     TIMEOUT 180 ENVIRONMENT "${test_env}" PASS_REGULAR_EXPRESSION "same-probs")
+add_test(NAME crf.not_worse
+         COMMAND sh -c "$<TARGET_FILE:semfuse> eval '${crf_e2e_dir}/fused' --gt '${semantic_e2e_dir}/scene0000_00' --quiet && \
+$<TARGET_FILE:semfuse> eval '${crf_e2e_dir}/refined' --gt '${semantic_e2e_dir}/scene0000_00' --quiet && \
+python3 -c \"import json; a = json.load(open('${crf_e2e_dir}/fused/eval.json'))['voxel']['miou']; \
+b = json.load(open('${crf_e2e_dir}/refined/eval.json'))['voxel']['miou']; print('voxel mIoU', a, '->', b, \
+'not-worse' if b >= a - 1e-9 else 'worse')\"")
+set_tests_properties(crf.not_worse PROPERTIES FIXTURES_REQUIRED crf_refined TIMEOUT 120 PASS_REGULAR_EXPRESSION "not-worse")
+add_test(NAME cli.crf_help COMMAND semfuse crf --help)
+set_tests_properties(cli.crf_help PROPERTIES PASS_REGULAR_EXPRESSION "usage: semfuse crf IN -o OUT" TIMEOUT 30)
+add_test(NAME cli.crf_missing_input COMMAND sh -c "$<TARGET_FILE:semfuse> crf /nonexistent/out -o x 2>&1; echo exit=$?")
+set_tests_properties(cli.crf_missing_input PROPERTIES TIMEOUT 30
+                     PASS_REGULAR_EXPRESSION "/nonexistent/out: no such folder[^\n]*\nexit=1")
+add_test(NAME cli.crf_needs_rgb
+         COMMAND sh -c "$<TARGET_FILE:semfuse> crf '${semantic_e2e_dir}/out' -o '${crf_e2e_dir}/bad' 2>&1; echo exit=$?")
+set_tests_properties(cli.crf_needs_rgb PROPERTIES FIXTURES_REQUIRED semantic_mesh TIMEOUT 60
+                     PASS_REGULAR_EXPRESSION "mesh.glb: its vertex colours are the classes palette[^\n]*--color rgb[^\n]*\nexit=1")
+add_test(NAME cli.crf_bad_setting COMMAND sh -c "$<TARGET_FILE:semfuse> crf x -o y --crf-set w_z=3 2>&1; echo exit=$?")
+set_tests_properties(cli.crf_bad_setting PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION "unknown name 'w_z'[^\n]*\nexit=2")
+add_test(NAME cli.reconstruct_crf_needs_semantics COMMAND sh -c "$<TARGET_FILE:semfuse> reconstruct x -o y --crf 2>&1; true")
+set_tests_properties(cli.reconstruct_crf_needs_semantics PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION "--crf needs --semantics")

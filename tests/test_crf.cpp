@@ -6,14 +6,20 @@
 // above it; determinism; bad input.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <random>
 
 #include "engine/crf/crf_model.h"
 #include "engine/crf/dense_crf.h"
 #include "engine/crf/floor_prior.h"
 #include "engine/crf/gpu_lattice.h"
+#include "host/crf/crf_setup.h"
+#include "host/scan/scan_source.h"
 #include "tests/reference/crf_reference.h"
 #include "tests/support/gpu.h"
 
@@ -318,6 +324,62 @@ TEST_F(Crf, BadInputIsRefused) {
   // A scene far too wide for 64-bit keys at these kernel widths.
   std::vector<float> wide = {0, 0, 0, 0, 0, 0, 1e6f, 1e6f, 1e6f, 1e6f, 1e6f, 1e6f};
   EXPECT_THROW(engine::GpuLattice(ctx(), pipelines, wide, 6), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace semfuse::test
+
+namespace semfuse::test {
+namespace {
+
+std::filesystem::path scratch_file(const std::string& name, const std::string& text) {
+  const auto p = std::filesystem::temp_directory_path() / ("semfuse-crf-" + std::to_string(::getpid()) + "-" + name);
+  std::ofstream(p) << text;
+  return p;
+}
+
+// The confusion matrix of `semfuse eval` (eval.json's scannet.confusion),
+// mapped onto the run's classes and row-normalised; the text format; errors.
+TEST(CrfConfusion, FromEvalJsonAndText) {
+  const host::ClassSet classes("three", {{1, "wall", {1, 2, 3}}, {2, "floor", {4, 5, 6}}, {5, "chair", {7, 8, 9}}});
+  const auto json = scratch_file("eval.json", R"({"scannet": {"confusion": {
+      "rows": [1, 2, 5, 7], "columns": [1, 2, 5, 7, "unknown"],
+      "counts": [[6, 2, 0, 0, 2], [0, 0, 0, 0, 9], [1, 0, 3, 4, 0], [5, 5, 5, 5, 5]]}}})");
+  const std::vector<float> m = host::load_crf_confusion(json, classes);
+  ASSERT_EQ(m.size(), 9u);
+  EXPECT_FLOAT_EQ(m[0], 0.75f);   // wall: 6 of the 8 counts on scored classes of the set
+  EXPECT_FLOAT_EQ(m[1], 0.25f);
+  EXPECT_FLOAT_EQ(m[4], 1.0f);    // floor: nothing but unknown, so an identity row
+  EXPECT_FLOAT_EQ(m[3], 0.0f);
+  EXPECT_FLOAT_EQ(m[6], 0.25f);   // chair: 1, 0, 3 (the table column is not a class of the set)
+  EXPECT_FLOAT_EQ(m[8], 0.75f);
+  EXPECT_EQ(host::floor_class_index(classes), 1);
+
+  const auto text = scratch_file("confusion.txt", "# true predicted weight\n1 1 3\n1 5 1\n5 5 1\n");
+  const std::vector<float> t = host::load_crf_confusion(text, classes);
+  EXPECT_FLOAT_EQ(t[0], 0.75f);
+  EXPECT_FLOAT_EQ(t[2], 0.25f);
+  EXPECT_FLOAT_EQ(t[4], 1.0f);  // no row for floor: always recognised
+
+  EXPECT_THROW(host::load_crf_confusion("/nonexistent/eval.json", classes), host::ScanError);
+  const auto bad = scratch_file("bad.json", R"({"voxel": {}})");
+  try {
+    host::load_crf_confusion(bad, classes);
+    ADD_FAILURE() << "no error";
+  } catch (const host::ScanError& e) {
+    EXPECT_NE(std::string(e.what()).find("no scannet.confusion"), std::string::npos) << e.what();
+  }
+  engine::CrfParams p;
+  EXPECT_THROW(host::apply_crf_setting(p, "w_a"), std::invalid_argument);
+  EXPECT_THROW(host::apply_crf_setting(p, "w_a=ten"), std::invalid_argument);
+  host::apply_crf_setting(p, "w_a=4.5");
+  EXPECT_FLOAT_EQ(p.w_a, 4.5f);
+  const engine::CrfParams q = host::crf_params_from_options(classes, "", "iterations=3,theta_p=0.2", false);
+  EXPECT_EQ(q.iterations, 3u);
+  EXPECT_FLOAT_EQ(q.theta_p, 0.2f);
+  EXPECT_EQ(q.floor.floor_class, 1);
+  EXPECT_TRUE(q.confusion.empty());
+  for (const auto& f : {json, text, bad}) std::filesystem::remove(f);
 }
 
 }  // namespace

@@ -6,8 +6,11 @@ reconstruct geometry-only, then with --semantics simulated and naive and
 adaptive weights, scores each labelled mesh with `semfuse eval`, and prints
 the 2D input's mIoU, the fused 3D mIoU (ScanNet protocol and seed 002's
 voxel protocol) per setting, and the per-frame cost of semantic fusion
-against geometry-only integration, measured in the same run. The CRF columns
-come with the CRF issue.
+against geometry-only integration, measured in the same run. The CRF
+columns: each labelled output (written with --export-probs --color rgb, so
+`semfuse crf` can read it back) refined by `semfuse crf` with its defaults
+(seed 002's kernels, 5 iterations, the floor prior, identity confusion) and
+scored the same way; the CRF's own time is reported beside it.
 """
 import argparse
 import json
@@ -54,7 +57,7 @@ def main():
         for weights in ("naive", "adaptive"):
             out = os.path.join(args.out, f"{name}-{weights}")
             run([args.semfuse, "reconstruct", scan, "-o", out, "--quiet", "--semantics",
-                 f"simulated:{args.segmenter_seed}", "--weights", weights])
+                 f"simulated:{args.segmenter_seed}", "--weights", weights, "--export-probs", "--color", "rgb"])
             run([args.semfuse, "eval", out, "--gt", scan, "--quiet"])
             r = json.load(open(os.path.join(out, "report.json")))
             e = json.load(open(os.path.join(out, "eval.json")))
@@ -63,6 +66,19 @@ def main():
                 "voxel_miou": e["voxel"]["miou"],
                 "voxel_accuracy": e["voxel"].get("global_accuracy"),
                 "integrate_ms": median(r, "integrate") + median(r, "semantics"),
+                "vertices": r["mesh"]["vertices"],
+            }
+            refined = out + "-crf"
+            run([args.semfuse, "crf", out, "-o", refined, "--quiet"])
+            run([args.semfuse, "eval", refined, "--gt", scan, "--quiet"])
+            c = json.load(open(os.path.join(refined, "report.json")))
+            ec = json.load(open(os.path.join(refined, "eval.json")))
+            row[weights + "_crf"] = {
+                "scannet_miou": ec["scannet"]["miou"],
+                "voxel_miou": ec["voxel"]["miou"],
+                "voxel_accuracy": ec["voxel"].get("global_accuracy"),
+                "crf_ms": c["crf"]["time_ms"]["total"],
+                "lattice_points": c["crf"]["lattice_points"]["total"],
             }
             row["miou_2d"] = r["semantics"]["source_2d"]["mean_iou"]
             row["bytes_per_voxel"] = r["semantics"]["bytes_per_voxel"]
@@ -79,6 +95,21 @@ def main():
               f" {100 * r['adaptive']['voxel_miou']:.1f} | {r['geometry_ms']:.1f} | {r['adaptive']['integrate_ms']:.1f} |"
               f" {ratio:.2f} |")
     mean = lambda f: statistics.mean(f(r) for r in rows)
+    print()
+    print("| scan | vertices | naive: ScanNet mIoU | naive + CRF | naive: voxel mIoU | naive + CRF |"
+          " adaptive: ScanNet mIoU | adaptive + CRF | adaptive: voxel mIoU | adaptive + CRF | CRF s | lattice points |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for r in rows:
+        n, nc, a, ac = r["naive"], r["naive_crf"], r["adaptive"], r["adaptive_crf"]
+        print(f"| {r['scan']} | {a['vertices']} | {100 * n['scannet_miou']:.1f} | {100 * nc['scannet_miou']:.1f} |"
+              f" {100 * n['voxel_miou']:.1f} | {100 * nc['voxel_miou']:.1f} | {100 * a['scannet_miou']:.1f} |"
+              f" {100 * ac['scannet_miou']:.1f} | {100 * a['voxel_miou']:.1f} | {100 * ac['voxel_miou']:.1f} |"
+              f" {ac['crf_ms'] / 1000:.1f} | {ac['lattice_points']} |")
+    print(f"| mean | | {100 * mean(lambda r: r['naive']['scannet_miou']):.1f} | {100 * mean(lambda r: r['naive_crf']['scannet_miou']):.1f} |"
+          f" {100 * mean(lambda r: r['naive']['voxel_miou']):.1f} | {100 * mean(lambda r: r['naive_crf']['voxel_miou']):.1f} |"
+          f" {100 * mean(lambda r: r['adaptive']['scannet_miou']):.1f} | {100 * mean(lambda r: r['adaptive_crf']['scannet_miou']):.1f} |"
+          f" {100 * mean(lambda r: r['adaptive']['voxel_miou']):.1f} | {100 * mean(lambda r: r['adaptive_crf']['voxel_miou']):.1f} | | |")
+    print()
     print(f"| mean | {100 * mean(lambda r: r['miou_2d']):.1f} | {100 * mean(lambda r: r['naive']['scannet_miou']):.1f} |"
           f" {100 * mean(lambda r: r['naive']['voxel_miou']):.1f} | {100 * mean(lambda r: r['adaptive']['scannet_miou']):.1f} |"
           f" {100 * mean(lambda r: r['adaptive']['voxel_miou']):.1f} | | | |")
