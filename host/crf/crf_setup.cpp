@@ -194,13 +194,17 @@ LabelledFolder read_labelled_folder(const std::filesystem::path& dir, float lamb
   }
   if (!t.contains("classes") || !t["classes"].is_array()) throw ScanError(table.string() + ": no classes list");
   std::vector<ClassInfo> infos;
-  for (const auto& c : t["classes"]) {
-    ClassInfo info;
-    info.id = c.at("id").get<uint16_t>();
-    info.name = c.at("name").get<std::string>();
-    const auto rgb = c.at("color");
-    info.color = {rgb.at(0).get<uint8_t>(), rgb.at(1).get<uint8_t>(), rgb.at(2).get<uint8_t>()};
-    infos.push_back(info);
+  try {
+    for (const auto& c : t["classes"]) {
+      ClassInfo info;
+      info.id = c.at("id").get<uint16_t>();
+      info.name = c.at("name").get<std::string>();
+      const auto rgb = c.at("color");
+      info.color = {rgb.at(0).get<uint8_t>(), rgb.at(1).get<uint8_t>(), rgb.at(2).get<uint8_t>()};
+      infos.push_back(info);
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw ScanError(table.string() + ": a class entry lacks id, name or color (" + e.what() + ")");
   }
   try {
     out.classes = ClassSet(t.value("class_set", std::string("file")), infos);
