@@ -570,12 +570,19 @@ TEST_F(LabelledExport, OutputsAreOneSetWithProbabilities) {
   EXPECT_EQ(files.glb, out / "mesh.glb");
   EXPECT_EQ(files.probs, out / "mesh.probs.npy");
   EXPECT_EQ(files.probs_table, out / "mesh.probs.json");
+  // The mesh carries W(v): mesh.reliability.npy joins the set (semfuse crf's input).
+  ASSERT_EQ(mesh.reliability.size(), 500u);
+  EXPECT_EQ(files.reliability, out / "mesh.reliability.npy");
   size_t entries = 0;
   for (const auto& e : fs::directory_iterator(out)) {
     EXPECT_EQ(e.path().string().find(".partial"), std::string::npos) << e.path();
     ++entries;
   }
-  EXPECT_EQ(entries, 4u);
+  EXPECT_EQ(entries, 5u);
+  const std::string reliability = read_bytes(files.reliability);
+  const std::string reliability_header = host::npy_header(500, 1, host::NpyFloat::float32);
+  ASSERT_EQ(reliability.size(), reliability_header.size() + 500 * 4);
+  EXPECT_EQ(std::memcmp(reliability.data() + reliability_header.size(), mesh.reliability.data(), 500 * 4), 0);
 
   const host::VertexLabels labels = host::label_vertices(mesh, classes);
   host::VertexLabels ply_labels;
