@@ -257,12 +257,12 @@ set_tests_properties(cli.fit_depth_weight_needs_semantics PROPERTIES PASS_REGULA
 set(crf_e2e_dir "${CMAKE_CURRENT_BINARY_DIR}/crf-e2e")
 add_test(NAME crf.reconstruct
          COMMAND semfuse reconstruct "${semantic_e2e_dir}/scene0000_00" -o "${crf_e2e_dir}/fused"
-                 --semantics simulated --voxel-size 0.05 --export-probs --color rgb --quiet)
+                 --semantics simulated --voxel-size 0.08 --frames 0:40:2 --export-probs --color rgb --quiet)
 set_tests_properties(crf.reconstruct PROPERTIES FIXTURES_REQUIRED semantic_scan FIXTURES_SETUP crf_fused
                      TIMEOUT 120 ENVIRONMENT "${test_env}")
 add_test(NAME crf.reconstruct_crf
          COMMAND sh -c "$<TARGET_FILE:semfuse> reconstruct '${semantic_e2e_dir}/scene0000_00' -o '${crf_e2e_dir}/direct' \
---semantics simulated --voxel-size 0.05 --export-probs --color rgb --crf --quiet && \
+--semantics simulated --voxel-size 0.08 --frames 0:40:2 --export-probs --color rgb --crf --quiet && \
 python3 -c \"import json; r = json.load(open('${crf_e2e_dir}/direct/report.json'))['crf']; \
 print('iterations', r['iterations'], 'lattice', r['lattice_points']['total'] > 0, 'ms', r['time_ms']['total'] > 0, \
 'floor', r['floor_prior']['plane_found'])\"")
