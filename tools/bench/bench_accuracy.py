@@ -95,6 +95,9 @@ def main():
               f" {100 * r['adaptive']['voxel_miou']:.1f} | {r['geometry_ms']:.1f} | {r['adaptive']['integrate_ms']:.1f} |"
               f" {ratio:.2f} |")
     mean = lambda f: statistics.mean(f(r) for r in rows)
+    print(f"| mean | {100 * mean(lambda r: r['miou_2d']):.1f} | {100 * mean(lambda r: r['naive']['scannet_miou']):.1f} |"
+          f" {100 * mean(lambda r: r['naive']['voxel_miou']):.1f} | {100 * mean(lambda r: r['adaptive']['scannet_miou']):.1f} |"
+          f" {100 * mean(lambda r: r['adaptive']['voxel_miou']):.1f} | | | |")
     print()
     print("| scan | vertices | naive: ScanNet mIoU | naive + CRF | naive: voxel mIoU | naive + CRF |"
           " adaptive: ScanNet mIoU | adaptive + CRF | adaptive: voxel mIoU | adaptive + CRF | CRF s | lattice points |")
@@ -109,10 +112,6 @@ def main():
           f" {100 * mean(lambda r: r['naive']['voxel_miou']):.1f} | {100 * mean(lambda r: r['naive_crf']['voxel_miou']):.1f} |"
           f" {100 * mean(lambda r: r['adaptive']['scannet_miou']):.1f} | {100 * mean(lambda r: r['adaptive_crf']['scannet_miou']):.1f} |"
           f" {100 * mean(lambda r: r['adaptive']['voxel_miou']):.1f} | {100 * mean(lambda r: r['adaptive_crf']['voxel_miou']):.1f} | | |")
-    print()
-    print(f"| mean | {100 * mean(lambda r: r['miou_2d']):.1f} | {100 * mean(lambda r: r['naive']['scannet_miou']):.1f} |"
-          f" {100 * mean(lambda r: r['naive']['voxel_miou']):.1f} | {100 * mean(lambda r: r['adaptive']['scannet_miou']):.1f} |"
-          f" {100 * mean(lambda r: r['adaptive']['voxel_miou']):.1f} | | | |")
     json.dump({"command": " ".join(sys.argv), "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "rows": rows},
               open(os.path.join(args.out, "results.json"), "w"), indent=2)
     print(f"\nwrote {os.path.join(args.out, 'results.json')}")
