@@ -15,3 +15,8 @@ target_link_libraries(semfuse_host PRIVATE TinyGLTF::TinyGLTF)
 
 add_executable(semfuse cli/main.cpp)
 target_link_libraries(semfuse PRIVATE semfuse_host)
+
+# The ONNX sidecar's script is found in the source tree this was built from
+# (host/sidecar/sidecar_client.cpp), unless SEMFUSE_SIDECAR_SCRIPT says otherwise.
+set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/sidecar/sidecar_client.cpp" PROPERTIES
+                            COMPILE_DEFINITIONS "SEMFUSE_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")

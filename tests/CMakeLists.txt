@@ -248,3 +248,11 @@ set_tests_properties(semantic.fit_depth_weight_labels PROPERTIES FIXTURES_REQUIR
 add_test(NAME cli.fit_depth_weight_needs_semantics COMMAND sh -c "$<TARGET_FILE:semfuse> fit-depth-weight x 2>&1; true")
 set_tests_properties(cli.fit_depth_weight_needs_semantics PROPERTIES PASS_REGULAR_EXPRESSION "--semantics SPEC is required"
                      TIMEOUT 30)
+
+# The ONNX sidecar's tests (test_sidecar.cpp) run the fake sidecar for the
+# failures and find the committed models and tools/sidecar in the source tree.
+add_executable(semfuse_fake_sidecar tools/fake_sidecar.cpp)
+target_link_libraries(semfuse_fake_sidecar PRIVATE semfuse_host)
+add_dependencies(test_sidecar semfuse_fake_sidecar)
+target_compile_definitions(test_sidecar PRIVATE SEMFUSE_FAKE_SIDECAR="$<TARGET_FILE:semfuse_fake_sidecar>"
+                           SEMFUSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

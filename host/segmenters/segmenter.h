@@ -10,9 +10,11 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "host/scan/scan_source.h"
+#include "host/segmenters/instances.h"
 
 namespace semfuse::host {
 
@@ -66,6 +68,15 @@ struct SegmentationStats {
   double pixel_accuracy() const { return pixels ? static_cast<double>(correct) / pixels : 0.0; }
 };
 
+// What a segmenter measured and found for the frame segment() last
+// returned, besides its confidences.
+struct SegmentDetails {
+  // Named parts of segment()'s time in ms, e.g. {"inference", 12.1}, {"ipc", 0.9}.
+  std::vector<std::pair<std::string, double>> timings_ms;
+  // An instance segmenter's detections (host/segmenters/instances.h).
+  std::optional<FrameInstances> instances;
+};
+
 class Segmenter {
  public:
   virtual ~Segmenter() = default;
@@ -78,6 +89,10 @@ class Segmenter {
   // The source's own 2D scores against ground truth, where it keeps them
   // (the simulated segmenter does). Safe to call while segment() runs.
   virtual std::optional<SegmentationStats> stats() const { return std::nullopt; }
+  // Hands over (and forgets) the details of the frame segment() last
+  // returned; called on segment()'s thread right after it. Most sources
+  // have none.
+  virtual SegmentDetails take_details() { return {}; }
 };
 
 // The confidences at the depth image's pixels: each depth pixel takes the

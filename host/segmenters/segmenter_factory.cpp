@@ -1,11 +1,14 @@
 #include "host/segmenters/segmenter_factory.h"
 
 #include <charconv>
+#include <chrono>
+#include <cstdlib>
 #include <stdexcept>
 
 #include "host/scan/scannet_annotations.h"
 #include "host/segmenters/file_segmenters.h"
 #include "host/segmenters/ground_truth_segmenter.h"
+#include "host/segmenters/onnx_segmenter.h"
 #include "host/segmenters/simulated_segmenter.h"
 
 namespace semfuse::host {
@@ -15,11 +18,28 @@ namespace fs = std::filesystem;
 const char* const kSemanticsSpecHelp =
     "npy:DIR (per-frame probabilities DIR/<frame>.npy), npy-logits:DIR (logits, softmaxed), "
     "png:DIR (per-frame argmax class ids DIR/<frame>.png), labels (the scan's 2D ground truth), "
-    "simulated[:SEED[:CONFUSION_FILE]] (a simulated 2D network)";
+    "simulated[:SEED[:CONFUSION_FILE]] (a simulated 2D network), "
+    "onnx:MODEL.onnx (an ONNX network run by the sidecar, MODEL.json its contract)";
 
 namespace {
 
 bool starts_with(const std::string& s, const std::string& prefix) { return s.rfind(prefix, 0) == 0; }
+
+// The sidecar's time limits from the environment, for runs on slow machines:
+// SEMFUSE_SIDECAR_TIMEOUT (seconds per frame), SEMFUSE_SIDECAR_THREADS.
+OnnxSegmenterOptions onnx_segmenter_options_from_env() {
+  OnnxSegmenterOptions options;
+  if (const char* t = std::getenv("SEMFUSE_SIDECAR_TIMEOUT"); t && *t) {
+    char* end = nullptr;
+    const double seconds = std::strtod(t, &end);
+    if (end == t || *end || !(seconds > 0)) {
+      throw std::invalid_argument(std::string("SEMFUSE_SIDECAR_TIMEOUT must be a positive number of seconds, not '") + t + "'");
+    }
+    options.sidecar.infer_timeout = std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000));
+  }
+  if (const char* t = std::getenv("SEMFUSE_SIDECAR_THREADS"); t && *t) options.sidecar.threads = std::atoi(t);
+  return options;
+}
 
 std::string folder_of(const std::string& spec, const std::string& prefix) {
   const std::string dir = spec.substr(prefix.size());
@@ -47,6 +67,9 @@ std::unique_ptr<Segmenter> make_segmenter(const std::string& spec, const ScanInf
     return std::make_unique<NpySegmenter>(folder_of(spec, "npy-logits:"), classes, true);
   }
   if (starts_with(spec, "png:")) return std::make_unique<LabelPngSegmenter>(folder_of(spec, "png:"), classes);
+  if (starts_with(spec, "onnx:")) {
+    return std::make_unique<OnnxSegmenter>(folder_of(spec, "onnx:"), classes, onnx_segmenter_options_from_env());
+  }
   if (spec == "labels") {
     require_labels(spec, scan, label_map);
     return std::make_unique<GroundTruthSegmenter>(*label_map, classes);

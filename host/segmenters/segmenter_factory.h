@@ -4,6 +4,7 @@
 //   npy:DIR, npy-logits:DIR, png:DIR     files a user's network wrote (file_segmenters.h)
 //   labels                               2D ground truth one-hot (ground_truth_segmenter.h)
 //   simulated[:SEED[:CONFUSION_FILE]]    the simulated segmenter (simulated_segmenter.h), seed 1 by default
+//   onnx:MODEL.onnx                      an ONNX network in the sidecar (onnx_segmenter.h)
 //
 // `labels` and `simulated` need the scan's label-filt images and its label
 // map (ScanNet label id -> nyu40).

@@ -56,6 +56,7 @@ SegmenterPrefetcher::Item SegmenterPrefetcher::produce() {
     const auto start = std::chrono::steady_clock::now();
     ClassConfidences confidences = segmenter_.segment(in->frame, in->position);
     SegmentedFrame out{std::move(in->frame), in->position, std::move(confidences), ms_since(start), frame_wait_ms};
+    out.details = segmenter_.take_details();  // on segment()'s thread, right after it
     if (finisher_) {
       const auto finish_start = std::chrono::steady_clock::now();
       finisher_(out);

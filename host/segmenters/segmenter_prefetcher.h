@@ -45,6 +45,7 @@ struct SegmentedFrame {
   // makes something (the reconstruction: the semantic fusion's packed
   // pixel records, engine::quantize_semantic_pixels).
   std::vector<uint32_t> packed;
+  SegmentDetails details;        // the segmenter's own timings and instances (take_details)
 };
 
 struct SegmenterTimings {
