@@ -256,3 +256,31 @@ target_link_libraries(semfuse_fake_sidecar PRIVATE semfuse_host)
 add_dependencies(test_sidecar semfuse_fake_sidecar)
 target_compile_definitions(test_sidecar PRIVATE SEMFUSE_FAKE_SIDECAR="$<TARGET_FILE:semfuse_fake_sidecar>"
                            SEMFUSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# --semantics onnx:MODEL through the CLI. Failures with the fake sidecar
+# (SEMFUSE_SIDECAR replaces `node sidecar.mjs`): it crashes at the fourth
+# frame, hangs past SEMFUSE_SIDECAR_TIMEOUT, or cannot be started; each time
+# one error line names the model and the frame, the exit status is 1 and
+# OUT holds nothing.
+set(fake_model "${CMAKE_CURRENT_SOURCE_DIR}/data/fake-model/model.onnx")
+set(onnx_fail_dir "${CMAKE_CURRENT_BINARY_DIR}/onnx-failures")
+foreach(case crash hang nostart)
+  if(case STREQUAL "crash")
+    set(env_prefix "SEMFUSE_SIDECAR='$<TARGET_FILE:semfuse_fake_sidecar> --crash-after 3'")
+    set(expect "^1: semfuse: onnx model [^\n]*fake-model/model.onnx \\(semantic\\), frame 3 \\(position 3\\): the ONNX sidecar [^\n]*killed by signal 6 \\(SIGABRT\\)[^\n]*\nexit=1 left=0")
+  elseif(case STREQUAL "hang")
+    set(env_prefix "SEMFUSE_SIDECAR_TIMEOUT=0.5 SEMFUSE_SIDECAR='$<TARGET_FILE:semfuse_fake_sidecar> --hang-after 2'")
+    set(expect "^1: semfuse: onnx model [^\n]*fake-model/model.onnx \\(semantic\\), frame 2 \\(position 2\\): [^\n]*within 0.5 s; it was killed by signal 15 \\(SIGTERM\\)[^\n]*\nexit=1 left=0")
+  else()
+    set(env_prefix "SEMFUSE_SIDECAR='/nonexistent/node sidecar.mjs'")
+    set(expect "^1: semfuse: [^\n]*fake-model/model.onnx: cannot start the ONNX sidecar \\(/nonexistent/node sidecar.mjs\\)[^\n]*\nexit=1 left=0")
+  endif()
+  add_test(NAME semantic.onnx_${case}
+           COMMAND sh -c "rm -rf '${onnx_fail_dir}/${case}'; \
+${env_prefix} $<TARGET_FILE:semfuse> reconstruct '${semantic_e2e_dir}/scene0000_00' -o '${onnx_fail_dir}/${case}' \
+--semantics 'onnx:${fake_model}' --frames 0:8 --quiet > '${onnx_fail_dir}-${case}.log' 2>&1; rc=$?; \
+awk 'END { print NR \": \" $0 }' '${onnx_fail_dir}-${case}.log'; \
+echo exit=$rc left=$(ls -A '${onnx_fail_dir}/${case}' 2>/dev/null | wc -l)")
+  set_tests_properties(semantic.onnx_${case} PROPERTIES FIXTURES_REQUIRED semantic_scan TIMEOUT 60
+                       ENVIRONMENT "${test_env}" PASS_REGULAR_EXPRESSION "${expect}")
+endforeach()

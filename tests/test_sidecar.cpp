@@ -439,7 +439,7 @@ TEST(OnnxSegmenterFailures, TimeoutStopsTheSidecar) {
   const std::string error = run_frames(seg, 4);
   EXPECT_LT(std::chrono::steady_clock::now() - t0, 10s);
   EXPECT_EQ(error.rfind("onnx model " + model.string() + " (semantic), frame 11 (position 1): ", 0), 0u) << error;
-  EXPECT_NE(error.find("did not send the answer to run the model within 0.3 s; it was stopped"), std::string::npos)
+  EXPECT_NE(error.find("did not send the answer to run the model within 0.3 s; it was killed by signal 15 (SIGTERM)"), std::string::npos)
       << error;
   EXPECT_FALSE(seg.sidecar().running());
   fs::remove_all(dir);
@@ -523,13 +523,14 @@ TEST(RealSidecar, TorchvisionMaskRcnnGraphRuns) {
     for (size_t p = 0; p < any.size(); ++p) any[p] |= inst.mask[p];
   }
   for (uint8_t a : any) covered += a;
-  // Random weights rarely give confident masks; when they do, the covered
-  // pixels carry information and the rest none (nearest resize, so exact up
-  // to the mask's own bilinear resize at the borders).
-  if (covered == 0) {
-    EXPECT_EQ(empty, c.pixel_count());
-  }
-  EXPECT_LE(c.pixel_count() - empty, c.pixel_count());
+  // The committed graph's random weights give detections everywhere (its
+  // contract accepts every score): covered pixels carry information, the
+  // rest none. The two differ only at mask borders (confidences are resized
+  // by nearest sample, the instance masks bilinearly before the threshold).
+  EXPECT_GT(found.instances.size(), 0u);
+  const size_t informative = c.pixel_count() - empty;
+  EXPECT_GT(informative, 0u);
+  EXPECT_NEAR(static_cast<double>(informative), static_cast<double>(covered), 0.1 * c.pixel_count());
 }
 
 }  // namespace

@@ -71,6 +71,7 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
     std::optional<Frame> frame;
     std::vector<uint32_t> semantic_records;
     double segment_ms = 0, pack_ms = 0;
+    SegmentDetails details;
     if (segmented) {
       std::optional<SegmentedFrame> s = segmented->next(&wait_ms);
       if (!s) break;
@@ -78,6 +79,7 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
       semantic_records = std::move(s->packed);
       segment_ms = s->segment_ms;
       pack_ms = s->finish_ms;
+      details = std::move(s->details);
     } else {
       frame = prefetcher.next(&wait_ms);
       if (!frame) break;
@@ -94,6 +96,9 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
       result.timings.add("segment", segment_ms);
       result.timings.add("semantic_pack", pack_ms);
     }
+    // The segmenter's own parts of segment_ms (the ONNX sidecar's inference,
+    // ipc and convert), one series each.
+    for (const auto& [stage, ms] : details.timings_ms) result.timings.add(stage, ms);
     if (!frame->pose_valid) {
       ++result.frames_skipped;
     } else {

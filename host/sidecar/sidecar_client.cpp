@@ -186,7 +186,7 @@ SidecarClient::Answer SidecarClient::receive(Deadline deadline, std::chrono::mil
     child_->read_exact(receive_buffer_.data(), a.header.data_bytes, deadline);
   } catch (const ChildProcessError& e) {
     if (e.kind() == ChildProcessError::Kind::timeout) {
-      fail("did not send " + std::string(waiting_for) + " within " + seconds_text(limit) + "; it was stopped");
+      fail("did not send " + std::string(waiting_for) + " within " + seconds_text(limit));
     }
     fail(std::string("stopped before ") + waiting_for + " (" + e.what() + ")");
   } catch (const SidecarProtocolError& e) {
@@ -212,7 +212,7 @@ SidecarClient::Answer SidecarClient::request(SidecarMessage type, const nlohmann
     send(type, json, tensors, deadline);
   } catch (const ChildProcessError& e) {
     if (e.kind() == ChildProcessError::Kind::timeout) {
-      fail(std::string("did not take the ") + what + " request within " + seconds_text(timeout) + "; it was stopped");
+      fail(std::string("did not take the ") + what + " request within " + seconds_text(timeout));
     }
     fail(std::string("stopped before the ") + what + " request was sent (" + e.what() + ")");
   }
