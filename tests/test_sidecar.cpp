@@ -18,6 +18,9 @@
 #include <fstream>
 #include <numeric>
 
+#include <opencv2/imgproc.hpp>
+
+#include "host/segmenters/confidence_resize.h"
 #include "host/segmenters/model_contract.h"
 #include "host/segmenters/onnx_segmenter.h"
 #include "host/segmenters/segmenter_prefetcher.h"
@@ -308,6 +311,22 @@ TEST(ModelContract, FoundBesideTheModel) {
   write_text(dir / "a.json", "{}");
   EXPECT_EQ(find_model_contract(dir / "a.onnx"), dir / "a.json");
   fs::remove_all(dir);
+}
+
+TEST(ConfidenceResize, MatchesOpenCvBilinear) {
+  // 20 channels, up by 4 (the shipped model's 40x30 to 160x120), down and
+  // by odd factors.
+  for (auto [sw, sh, dw, dh] : {std::array<int, 4>{40, 30, 160, 120}, {13, 7, 5, 9}, {9, 9, 9, 9}, {1, 1, 4, 3}}) {
+    const int k = 20;
+    std::vector<float> src(static_cast<size_t>(sw) * sh * k);
+    for (size_t i = 0; i < src.size(); ++i) src[i] = static_cast<float>((i * 7919) % 1000) / 1000.0f;
+    std::vector<float> ours(static_cast<size_t>(dw) * dh * k), theirs(ours.size());
+    resize_confidences_bilinear(src.data(), sw, sh, ours.data(), dw, dh, k);
+    const cv::Mat s(sh, sw, CV_32FC(k), src.data());
+    cv::Mat d(dh, dw, CV_32FC(k), theirs.data());
+    cv::resize(s, d, d.size(), 0, 0, cv::INTER_LINEAR);
+    for (size_t i = 0; i < ours.size(); ++i) ASSERT_NEAR(ours[i], theirs[i], 2e-3) << sw << "x" << sh << " -> " << dw << "x" << dh;
+  }
 }
 
 // --- the segmenter against the fake sidecar ---------------------------------

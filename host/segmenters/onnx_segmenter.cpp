@@ -5,6 +5,8 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "host/segmenters/confidence_resize.h"
+
 namespace semfuse::host {
 
 namespace fs = std::filesystem;
@@ -227,11 +229,9 @@ ClassConfidences OnnxSegmenter::semantic_output(const SidecarInferResult& result
     return conf;
   }
   conf.values.resize(static_cast<size_t>(width) * height * k);
-  const cv::Mat src(static_cast<int>(h), static_cast<int>(w), CV_32FC(static_cast<int>(k)), low.data());
-  cv::Mat dst(static_cast<int>(height), static_cast<int>(width), CV_32FC(static_cast<int>(k)), conf.values.data());
   // Bilinear blends of unit-sum vectors still sum to 1; only next to pixels
   // without information does a renormalisation pass have work.
-  cv::resize(src, dst, dst.size(), 0, 0, cv::INTER_LINEAR);
+  resize_confidences_bilinear(low.data(), w, h, conf.values.data(), width, height, k);
   if (any_empty) {
     for (size_t p = 0; p < conf.pixel_count(); ++p) {
       float* v = conf.values.data() + p * k;

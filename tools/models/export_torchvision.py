@@ -92,6 +92,21 @@ def write(out, name, model, args, contract, **export):
     print(f"{path}: {os.path.getsize(path)} bytes")
 
 
+def bench_graphs(out):
+    """Graphs for semfuse-sidecar-bench: a 1x1 convolution from RGB to 20
+    logits, so inference is nearly free and what is measured is the
+    sidecar's overhead (pipes, framing, conversions). At full 640x480 and at
+    a quarter of it (160x120, the shipped model's input)."""
+    for name, (w, h) in {"bench_640x480": (640, 480), "bench_160x120": (160, 120)}.items():
+        conv = torch.nn.Conv2d(3, 20, 1)
+        contract = segmentation_contract("1x1 convolution (overhead benchmark)", SCANNET20_IDS, SCANNET20_NAMES,
+                                         output="logits")
+        contract["size"] = [w, h]
+        contract["inputs"][0]["name"] = "rgb"
+        write(out, name, conv.eval(), (torch.rand(1, 3, h, w),), contract, input_names=["rgb"],
+              output_names=["logits"], opset_version=13)
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", required=True)
@@ -128,6 +143,7 @@ def main():
         "classes": [{"id": 0, "name": "background"}] +
                    [{"id": i, "name": n} for i, n in zip(INSTANCE18_IDS, INSTANCE18_NAMES)],
     }
+    bench_graphs(a.out)
     write(a.out, "maskrcnn", model, ([image[0]],), contract, input_names=["image"],
           output_names=["boxes", "labels", "scores", "masks"], opset_version=11)
 
