@@ -8,7 +8,7 @@ JOBS ?= $(shell nproc)
 SHARED ?= $(abspath ../shared)
 PYTHON ?= /usr/bin/python3
 
-.PHONY: all deps build test demo bench bench-accuracy clean
+.PHONY: all deps build test demo bench bench-accuracy models test-models clean
 
 all: build
 
@@ -36,6 +36,17 @@ bench: build
 bench-accuracy: build
 	$(PYTHON) tools/bench/bench_accuracy.py --semfuse $(BUILD)/semfuse --out out/bench-accuracy \
 	  --scans 3 --frames 1000 --size 640x480
+
+# The shipped ONNX models, trained from scratch on synthetic scans
+# (tools/models; python3-torch; about 45 minutes on 2 shared cores).
+models: build
+	@scripts/install-deps.sh models
+	tools/models/train_all.sh $(BUILD)
+
+# The random-weight torchvision graphs the sidecar tests run (tests/data/models).
+test-models:
+	@scripts/install-deps.sh models
+	$(PYTHON) tools/models/export_torchvision.py --out tests/data/models
 
 clean:
 	rm -rf $(BUILD) out

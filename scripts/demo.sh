@@ -4,6 +4,10 @@
 #   2. a synthetic ScanNet-style scan (always): `semfuse synth` writes it with
 #      its ground truth, `semfuse reconstruct` fuses it and renders a preview,
 #      and the mesh is scored against the ground-truth mesh
+#   3. semantic fusion of that scan, scored with `semfuse eval`: the 2D source
+#      is the shipped ONNX model (tools/models/rdfnet_lite.onnx, run by the
+#      sidecar) when Node.js and onnxruntime-node are installed, else the
+#      simulated segmenter; the demo says which it used
 set -euo pipefail
 build=${1:-build}
 shared=${2:-../shared}
@@ -26,8 +30,20 @@ echo "== synthetic ScanNet-style scan: 200 frames, 640x480, sensor noise"
 "$semfuse" reconstruct "$out/scene0000_00" -o "$out/scene0000_00-mesh" --preview
 "$build/semfuse-mesh-error" "$out/scene0000_00" "$out/scene0000_00-mesh/mesh.ply"
 
+model=tools/models/rdfnet_lite.onnx
+if command -v node >/dev/null && [[ -f tools/sidecar/node_modules/onnxruntime-node/package.json && -f "$model" ]]; then
+  source="onnx:$model"
+  why="the shipped RGB-D model, run by the ONNX sidecar (node $(node --version))"
+else
+  source="simulated"
+  why="the simulated 2D network (Node.js or tools/sidecar/node_modules missing: scripts/install-deps.sh installs them)"
+fi
+echo "== semantic fusion of the synthetic scan; 2D source: $source, $why"
+"$semfuse" reconstruct "$out/scene0000_00" -o "$out/scene0000_00-semantic" --semantics "$source"
+"$semfuse" eval "$out/scene0000_00-semantic" --gt "$out/scene0000_00"
+
 echo
-for d in "$out"/tsdf-fusion-sample "$out"/scene0000_00-mesh; do
+for d in "$out"/tsdf-fusion-sample "$out"/scene0000_00-mesh "$out"/scene0000_00-semantic; do
   [[ -f "$d/report.json" ]] || continue
   python3 - "$d" <<'PY'
 import json, sys
@@ -37,5 +53,9 @@ t = r["timings_ms"]
 print(f"{d}/mesh.glb (and .ply, preview.png): {r['mesh']['vertices']} vertices, {r['mesh']['triangles']} triangles; "
       f"{r['frames']['integrated']} frames on {r['device']}: integrate {t['integrate']['median']:.1f} ms/frame "
       f"(median), mesh {t['mesh']['total']:.0f} ms, end to end {t['end_to_end']['total'] / 1000:.1f} s")
+if "semantics" in r:
+    extra = "".join(f", {k} {t[k]['median']:.1f}" for k in ("inference", "ipc", "convert") if k in t)
+    print(f"  semantics from {r['semantics']['source']}: segment {t['segment']['median']:.1f} ms/frame{extra}, "
+          f"fusion waited {t['gpu_idle']['median']:.1f} ms/frame (median)")
 PY
 done

@@ -284,3 +284,39 @@ echo exit=$rc left=$(ls -A '${onnx_fail_dir}/${case}' 2>/dev/null | wc -l)")
   set_tests_properties(semantic.onnx_${case} PROPERTIES FIXTURES_REQUIRED semantic_scan TIMEOUT 60
                        ENVIRONMENT "${test_env}" PASS_REGULAR_EXPRESSION "${expect}")
 endforeach()
+
+# The shipped semantic model end to end: reconstruct the semantic e2e scan
+# with --semantics onnx:tools/models/rdfnet_lite.onnx (the real sidecar),
+# report.json carries the per-frame inference, ipc and gpu_idle series, and
+# eval scores the labelled mesh. Skipped (77) without node and
+# tools/sidecar/node_modules (scripts/install-deps.sh installs them).
+set(shipped_model "${PROJECT_SOURCE_DIR}/tools/models/rdfnet_lite.onnx")
+set(need_sidecar "command -v node >/dev/null && [ -f '${PROJECT_SOURCE_DIR}/tools/sidecar/node_modules/onnxruntime-node/package.json' ] || { echo 'node or onnxruntime-node missing: skipped'; exit 77; }")
+add_test(NAME semantic.onnx_model_reconstruct
+         COMMAND sh -c "${need_sidecar}; rm -rf '${semantic_e2e_dir}/onnx-out' && \
+$<TARGET_FILE:semfuse> reconstruct '${semantic_e2e_dir}/scene0000_00' -o '${semantic_e2e_dir}/onnx-out' \
+--semantics 'onnx:${shipped_model}' --voxel-size 0.03 --quiet")
+set_tests_properties(semantic.onnx_model_reconstruct PROPERTIES FIXTURES_REQUIRED semantic_scan
+                     FIXTURES_SETUP onnx_mesh TIMEOUT 180 ENVIRONMENT "${test_env}" SKIP_RETURN_CODE 77)
+add_test(NAME semantic.onnx_model_report
+         COMMAND sh -c "${need_sidecar}; ${SEMFUSE_SYSTEM_PYTHON} -c \"import json, sys; \
+r = json.load(open('${semantic_e2e_dir}/onnx-out/report.json')); t = r['timings_ms']; \
+n = r['frames']['total']; \
+ok = all(t[k]['count'] == n for k in ('segment', 'inference', 'ipc', 'convert', 'gpu_idle')); \
+print('source', r['semantics']['source'], 'frames', n, 'inference', t['inference']['median'], 'ipc', t['ipc']['median'], 'ok' if ok else 'MISSING')\"")
+set_tests_properties(semantic.onnx_model_report PROPERTIES FIXTURES_REQUIRED onnx_mesh TIMEOUT 60
+                     SKIP_RETURN_CODE 77 PASS_REGULAR_EXPRESSION "source onnx model [^\n]*rdfnet_lite.onnx \\(semantic\\) frames 40 [^\n]* ok")
+add_test(NAME semantic.onnx_model_eval
+         COMMAND sh -c "${need_sidecar}; $<TARGET_FILE:semfuse> eval '${semantic_e2e_dir}/onnx-out' --gt '${semantic_e2e_dir}/scene0000_00'")
+set_tests_properties(semantic.onnx_model_eval PROPERTIES FIXTURES_REQUIRED onnx_mesh TIMEOUT 120 SKIP_RETURN_CODE 77
+                     PASS_REGULAR_EXPRESSION "seed 002 voxels [^\n]* mIoU 0\\.[1-9]")
+# Ctrl-C during an ONNX run: exit 130 and nothing written, as without the
+# sidecar (which runs in its own process group and is shut down in order).
+add_test(NAME semantic.onnx_interrupt
+         COMMAND sh -c "rm -rf '${reconstruct_interrupt_dir}/onnx-out' && \
+SEMFUSE_SIDECAR='$<TARGET_FILE:semfuse_fake_sidecar>' $<TARGET_FILE:semfuse> reconstruct '${reconstruct_interrupt_dir}/scan' \
+-o '${reconstruct_interrupt_dir}/onnx-out' --semantics 'onnx:${fake_model}' --decode-threads 0 --quiet & pid=$!; \
+sleep 2; kill -INT $pid; wait $pid; rc=$?; \
+echo exit=$rc; ls -A '${reconstruct_interrupt_dir}/onnx-out' 2>/dev/null | wc -l | sed 's/^/left=/'")
+set_tests_properties(semantic.onnx_interrupt PROPERTIES FIXTURES_REQUIRED interrupt_scan
+                     PASS_REGULAR_EXPRESSION "exit=130[^0-9]*left=0" TIMEOUT 120 ENVIRONMENT "${test_env}")

@@ -99,7 +99,11 @@ ChildProcess::ChildProcess(std::vector<std::string> argv) : argv_(std::move(argv
   sigaddset(&defaults, SIGTERM);
   posix_spawnattr_setsigmask(&attr, &none);
   posix_spawnattr_setsigdefault(&attr, &defaults);
-  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
+  // Its own process group: a Ctrl-C at the terminal reaches only us, and we
+  // stop the child in order (an interrupted run then reports the interrupt,
+  // not a crashed sidecar). Should we die, it sees end of input and exits.
+  posix_spawnattr_setpgroup(&attr, 0);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETPGROUP);
 
   std::vector<char*> args;
   for (std::string& a : argv_) args.push_back(a.data());

@@ -4,7 +4,8 @@
 // Everything the child writes to stderr is drained while we wait on its
 // stdout (so it can never block on a full stderr pipe) and the last few
 // kilobytes are kept for error messages. A write to a child that has gone
-// raises no SIGPIPE: it fails with ChildProcessError{closed}.
+// raises no SIGPIPE: it fails with ChildProcessError{closed}. The child runs
+// in its own process group, so a terminal's Ctrl-C goes to the parent only.
 //
 // One thread at a time may use an object.
 
