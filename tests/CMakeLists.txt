@@ -309,7 +309,7 @@ set_tests_properties(semantic.onnx_model_report PROPERTIES FIXTURES_REQUIRED onn
 add_test(NAME semantic.onnx_model_eval
          COMMAND sh -c "${need_sidecar}; $<TARGET_FILE:semfuse> eval '${semantic_e2e_dir}/onnx-out' --gt '${semantic_e2e_dir}/scene0000_00'")
 set_tests_properties(semantic.onnx_model_eval PROPERTIES FIXTURES_REQUIRED onnx_mesh TIMEOUT 120 SKIP_RETURN_CODE 77
-                     PASS_REGULAR_EXPRESSION "seed 002 voxels [^\n]* mIoU 0\\.[1-9]")
+                     PASS_REGULAR_EXPRESSION "seed 002 voxels [^\n]* mIoU 0\\.[2-9]")
 # Ctrl-C during an ONNX run: exit 130 and nothing written, as without the
 # sidecar (which runs in its own process group and is shut down in order).
 add_test(NAME semantic.onnx_interrupt
