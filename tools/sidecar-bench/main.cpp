@@ -4,7 +4,8 @@
 // times: inference (session.run inside the sidecar), ipc (the round trip
 // minus inference: pipes, framing, the sidecar's copies), convert (input
 // resize and normalisation, softmax, class mapping, resize to the frame)
-// and their total. With a near-free model (tests/data/models/bench_*.onnx,
+// and their total (median and minimum: on a shared machine the minimum is
+// the run least disturbed by other processes). With a near-free model (tests/data/models/bench_*.onnx,
 // a 1x1 convolution) this is the sidecar's overhead; docs/benchmarks.md.
 #include <algorithm>
 #include <chrono>
@@ -81,7 +82,8 @@ int main(int argc, char** argv) {
     std::printf("%s: %d frames of %ux%u, %zu classes, %s\n", model.c_str(), frames, width, height, set.size(),
                 segmenter.sidecar().description().c_str());
     for (const char* name : {"inference", "ipc", "convert", "overhead", "segment"}) {
-      std::printf("  %-9s median %7.2f ms\n", name, median(series[name]));
+      const auto& v = series[name];
+      std::printf("  %-9s median %7.2f ms  min %7.2f ms\n", name, median(v), v.empty() ? 0.0 : *std::min_element(v.begin(), v.end()));
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "semfuse-sidecar-bench: %s\n", e.what());
