@@ -552,5 +552,25 @@ TEST(RealSidecar, TorchvisionMaskRcnnGraphRuns) {
   EXPECT_NEAR(static_cast<double>(informative), static_cast<double>(covered), 0.1 * c.pixel_count());
 }
 
+TEST(RealSidecar, ShippedModelsRun) {
+  REQUIRE_REAL_SIDECAR();
+  // The RGB-D model takes both inputs from one frame; its 40x30 logits come
+  // back at the frame's size, and a room-like frame is not all "other".
+  OnnxSegmenter semantic(kSource / "tools/models/rdfnet_lite.onnx", ClassSet::scannet20());
+  EXPECT_EQ(semantic.contract().inputs.size(), 2u);
+  const Frame frame = test_frame(320, 240);
+  const ClassConfidences c = semantic.segment(frame, 0);
+  EXPECT_EQ(c.width, 320u);
+  EXPECT_EQ(c.height, 240u);
+  EXPECT_LT(check_unit_sums(c), c.pixel_count());
+  OnnxSegmenter instances(kSource / "tools/models/maskrcnn_lite.onnx", ClassSet::scannet20());
+  const ClassConfidences m = instances.segment(frame, 0);
+  EXPECT_EQ(m.width, 320u);
+  check_unit_sums(m);
+  const SegmentDetails d = instances.take_details();
+  ASSERT_TRUE(d.instances.has_value());
+  EXPECT_EQ(d.instances->width, 320u);
+}
+
 }  // namespace
 }  // namespace semfuse::test
