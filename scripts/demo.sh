@@ -31,12 +31,16 @@ echo "== synthetic ScanNet-style scan: 200 frames, 640x480, sensor noise"
 "$build/semfuse-mesh-error" "$out/scene0000_00" "$out/scene0000_00-mesh/mesh.ply"
 
 model=tools/models/rdfnet_lite.onnx
-if command -v node >/dev/null && [[ -f tools/sidecar/node_modules/onnxruntime-node/package.json && -f "$model" ]]; then
+missing=()
+command -v node >/dev/null || missing+=("node")
+[[ -f tools/sidecar/node_modules/onnxruntime-node/package.json ]] || missing+=("tools/sidecar/node_modules")
+[[ -f "$model" ]] || missing+=("$model")
+if [[ ${#missing[@]} -eq 0 ]]; then
   source="onnx:$model"
   why="the shipped RGB-D model, run by the ONNX sidecar (node $(node --version))"
 else
   source="simulated"
-  why="the simulated 2D network (Node.js or tools/sidecar/node_modules missing: scripts/install-deps.sh installs them)"
+  why="the simulated 2D network, since ${missing[*]} is missing (scripts/install-deps.sh installs node and the sidecar's packages)"
 fi
 echo "== semantic fusion of the synthetic scan; 2D source: $source, $why"
 "$semfuse" reconstruct "$out/scene0000_00" -o "$out/scene0000_00-semantic" --semantics "$source"
