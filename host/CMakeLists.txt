@@ -20,3 +20,8 @@ target_link_libraries(semfuse PRIVATE semfuse_host)
 # (host/sidecar/sidecar_client.cpp), unless SEMFUSE_SIDECAR_SCRIPT says otherwise.
 set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/sidecar/sidecar_client.cpp" PROPERTIES
                             COMPILE_DEFINITIONS "SEMFUSE_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
+# class_scores.cpp's exponential loop only vectorises when GCC may assume
+# floating-point operations do not trap (it then if-converts the clamp);
+# results are unchanged, the loop takes 4 values at a time.
+set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/segmenters/class_scores.cpp" PROPERTIES
+                            COMPILE_OPTIONS "-fno-trapping-math")

@@ -20,6 +20,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "host/segmenters/class_scores.h"
 #include "host/segmenters/confidence_resize.h"
 #include "host/segmenters/model_contract.h"
 #include "host/segmenters/onnx_segmenter.h"
@@ -311,6 +312,50 @@ TEST(ModelContract, FoundBesideTheModel) {
   write_text(dir / "a.json", "{}");
   EXPECT_EQ(find_model_contract(dir / "a.onnx"), dir / "a.json");
   fs::remove_all(dir);
+}
+
+TEST(ClassScores, FastExponentialMatchesStdExp) {
+  for (float x = -90.0f; x <= 0.0f; x += 0.0137f) {
+    const double want = std::exp(static_cast<double>(std::max(x, -87.0f)));
+    ASSERT_NEAR(exp_nonpositive(x) / want, 1.0, 3e-7) << x;
+  }
+  EXPECT_FLOAT_EQ(exp_nonpositive(0.0f), 1.0f);
+}
+
+TEST(ClassScores, SoftmaxMappingAndLayouts) {
+  // 2 pixels, 3 model classes: background (no run class), run 1, run 0.
+  const std::vector<int32_t> run{-1, 1, 0};
+  const std::vector<float> planar{0.0f, 5.0f,   // class 0
+                                  2.0f, 1.0f,   // class 1
+                                  1.0f, 1.0f};  // class 2
+  std::vector<float> nhwc(6);
+  for (size_t p = 0; p < 2; ++p) {
+    for (size_t c = 0; c < 3; ++c) nhwc[p * 3 + c] = planar[c * 2 + p];
+  }
+  for (bool is_planar : {true, false}) {
+    std::vector<float> out(4, 7.0f);
+    EXPECT_TRUE(class_scores_to_confidences(is_planar ? planar.data() : nhwc.data(), 2, 3, is_planar, true, run, 2,
+                                            out.data()));
+    // Pixel 0: class 1 wins; e^0 : e^-1 between run classes 1 and 0.
+    EXPECT_NEAR(out[1], 1.0 / (1.0 + std::exp(-1.0)), 1e-6);
+    EXPECT_NEAR(out[0], std::exp(-1.0) / (1.0 + std::exp(-1.0)), 1e-6);
+    // Pixel 1: the background wins: no information.
+    EXPECT_EQ(out[2], 0.0f);
+    EXPECT_EQ(out[3], 0.0f);
+  }
+  // Probabilities are taken as they are (negative ones as 0) and renormalised.
+  const std::vector<float> probs{0.1f, 0.0f, 0.6f, 0.2f, -0.1f, 0.8f};
+  std::vector<float> out(4);
+  EXPECT_FALSE(class_scores_to_confidences(probs.data(), 2, 3, true, false, run, 2, out.data()));
+  EXPECT_FLOAT_EQ(out[0], 0.0f);
+  EXPECT_FLOAT_EQ(out[1], 1.0f);
+  EXPECT_NEAR(out[2], 0.8f / 1.0f, 1e-6);
+  EXPECT_NEAR(out[3], 0.2f / 1.0f, 1e-6);
+  std::vector<float> bad = planar;
+  bad[3] = std::nanf("");
+  bad[1] = std::nanf("");
+  bad[5] = std::nanf("");
+  EXPECT_THROW(class_scores_to_confidences(bad.data(), 2, 3, true, true, run, 2, out.data()), std::domain_error);
 }
 
 TEST(ConfidenceResize, MatchesOpenCvBilinear) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "host/segmenters/class_scores.h"
 #include "host/segmenters/confidence_resize.h"
 
 namespace semfuse::host {
@@ -156,11 +157,16 @@ void OnnxSegmenter::fill_inputs(const Frame& frame) {
     if (in.kind == InputKind::depth) byte_of[0] = -1;
     const uint8_t* rgba = color.empty() ? nullptr : color.ptr<uint8_t>();
     const uint16_t* d = depth.empty() ? nullptr : depth.ptr<uint16_t>();
+    // Element (c, p) lives at c * c_stride + p * p_stride.
     const bool is_planar = planar(in.layout);
+    const size_t c_stride = is_planar ? pixels : 1, p_stride = is_planar ? 1 : n;
     for (uint32_t c = 0; c < n; ++c) {
-      for (size_t p = 0; p < pixels; ++p) {
-        const float x = byte_of[c] >= 0 ? static_cast<float>(rgba[p * 4 + byte_of[c]]) : static_cast<float>(d[p]);
-        buffer[is_planar ? c * pixels + p : p * n + c] = x * a[c] + b[c];
+      float* dst = buffer.data() + c * c_stride;
+      if (byte_of[c] >= 0) {
+        const uint8_t* src = rgba + byte_of[c];
+        for (size_t p = 0; p < pixels; ++p) dst[p * p_stride] = static_cast<float>(src[p * 4]) * a[c] + b[c];
+      } else {
+        for (size_t p = 0; p < pixels; ++p) dst[p * p_stride] = static_cast<float>(d[p]) * a[c] + b[c];
       }
     }
   }
@@ -183,42 +189,13 @@ ClassConfidences OnnxSegmenter::semantic_output(const SidecarInferResult& result
   const size_t pixels = h * w, k = class_count_;
   const bool is_planar = planar(contract_.scores_layout);
   const float* in = t->as<float>();
-  std::vector<float> low(pixels * k, 0.0f);
-  std::vector<float> e(m);
+  std::vector<float> low(pixels * k);
   bool any_empty = false;
-  for (size_t p = 0; p < pixels; ++p) {
-    for (size_t c = 0; c < m; ++c) e[c] = is_planar ? in[c * pixels + p] : in[p * m + c];
-    size_t best = 0;
-    for (size_t c = 1; c < m; ++c) {
-      if (e[c] > e[best]) best = c;
-    }
-    if (!std::isfinite(e[best])) bad_output("output '" + t->name + "' holds non-finite values");
-    if (contract_.scores_are_logits) {
-      const float top = e[best];
-      for (size_t c = 0; c < m; ++c) e[c] = std::exp(e[c] - top);
-    } else {
-      for (size_t c = 0; c < m; ++c) e[c] = e[c] > 0.0f ? e[c] : 0.0f;
-    }
-    // A pixel whose most likely class is none of the run's (background, or
-    // a class outside the set) carries no information; otherwise the mass
-    // of the run's classes is renormalised.
-    float* out = low.data() + p * k;
-    float sum = 0.0f;
-    if (run_index_[best] >= 0) {
-      for (size_t c = 0; c < m; ++c) {
-        if (run_index_[c] >= 0) {
-          out[run_index_[c]] += e[c];
-          sum += e[c];
-        }
-      }
-    }
-    if (sum > 0.0f) {
-      const float inv = 1.0f / sum;
-      for (size_t c = 0; c < k; ++c) out[c] *= inv;
-    } else {
-      std::fill(out, out + k, 0.0f);
-      any_empty = true;
-    }
+  try {
+    any_empty = class_scores_to_confidences(in, pixels, m, is_planar, contract_.scores_are_logits, run_index_, k,
+                                            low.data());
+  } catch (const std::domain_error&) {
+    bad_output("output '" + t->name + "' holds non-finite values");
   }
   ClassConfidences conf;
   conf.width = width;
