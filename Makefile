@@ -9,7 +9,7 @@ JOBS ?= $(shell nproc)
 SHARED ?= $(abspath ../shared)
 PYTHON ?= /usr/bin/python3
 
-.PHONY: all deps build test demo bench bench-accuracy bench-crf clean
+.PHONY: all deps build test demo bench bench-accuracy bench-crf models test-models clean
 
 all: build
 
@@ -46,6 +46,17 @@ bench-crf: build
 	LP_NUM_THREADS=$${LP_NUM_THREADS:-2} $(BUILD)/semfuse-crf-bench --vertices 300000,1000000 --iterations 5 \
 	  | tee out/bench-crf/results.jsonl
 	@uptime | tee out/bench-crf/load-after.txt
+
+# The shipped ONNX models, trained from scratch on synthetic scans
+# (tools/models; python3-torch; about 45 minutes on 2 shared cores).
+models: build
+	@scripts/install-deps.sh models
+	tools/models/train_all.sh $(BUILD)
+
+# The random-weight torchvision graphs the sidecar tests run (tests/data/models).
+test-models:
+	@scripts/install-deps.sh models
+	$(PYTHON) tools/models/export_torchvision.py --out tests/data/models
 
 clean:
 	rm -rf $(BUILD) out

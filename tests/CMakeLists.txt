@@ -294,3 +294,75 @@ add_test(NAME cli.crf_bad_setting COMMAND sh -c "$<TARGET_FILE:semfuse> crf x -o
 set_tests_properties(cli.crf_bad_setting PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION "unknown name 'w_z'[^\n]*\nexit=2")
 add_test(NAME cli.reconstruct_crf_needs_semantics COMMAND sh -c "$<TARGET_FILE:semfuse> reconstruct x -o y --crf 2>&1; true")
 set_tests_properties(cli.reconstruct_crf_needs_semantics PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION "--crf needs --semantics")
+
+# The ONNX sidecar's tests (test_sidecar.cpp) run the fake sidecar for the
+# failures and find the committed models and tools/sidecar in the source tree.
+add_executable(semfuse_fake_sidecar tools/fake_sidecar.cpp)
+target_link_libraries(semfuse_fake_sidecar PRIVATE semfuse_host)
+add_dependencies(test_sidecar semfuse_fake_sidecar)
+target_compile_definitions(test_sidecar PRIVATE SEMFUSE_FAKE_SIDECAR="$<TARGET_FILE:semfuse_fake_sidecar>"
+                           SEMFUSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# --semantics onnx:MODEL through the CLI. Failures with the fake sidecar
+# (SEMFUSE_SIDECAR replaces `node sidecar.mjs`): it crashes at the fourth
+# frame, hangs past SEMFUSE_SIDECAR_TIMEOUT, or cannot be started; each time
+# one error line names the model and the frame, the exit status is 1 and
+# OUT holds nothing.
+set(fake_model "${CMAKE_CURRENT_SOURCE_DIR}/data/fake-model/model.onnx")
+set(onnx_fail_dir "${CMAKE_CURRENT_BINARY_DIR}/onnx-failures")
+foreach(case crash hang nostart)
+  if(case STREQUAL "crash")
+    set(env_prefix "SEMFUSE_SIDECAR='$<TARGET_FILE:semfuse_fake_sidecar> --crash-after 3'")
+    set(expect "^1: semfuse: onnx model [^\n]*fake-model/model.onnx \\(semantic\\), frame 3 \\(position 3\\): the ONNX sidecar [^\n]*killed by signal 6 \\(SIGABRT\\)[^\n]*\nexit=1 left=0")
+  elseif(case STREQUAL "hang")
+    set(env_prefix "SEMFUSE_SIDECAR_TIMEOUT=0.5 SEMFUSE_SIDECAR='$<TARGET_FILE:semfuse_fake_sidecar> --hang-after 2'")
+    set(expect "^1: semfuse: onnx model [^\n]*fake-model/model.onnx \\(semantic\\), frame 2 \\(position 2\\): [^\n]*within 0.5 s; it was killed by signal 15 \\(SIGTERM\\)[^\n]*\nexit=1 left=0")
+  else()
+    set(env_prefix "SEMFUSE_SIDECAR='/nonexistent/node sidecar.mjs'")
+    set(expect "^1: semfuse: [^\n]*fake-model/model.onnx: cannot start the ONNX sidecar \\(/nonexistent/node sidecar.mjs\\)[^\n]*\nexit=1 left=0")
+  endif()
+  add_test(NAME semantic.onnx_${case}
+           COMMAND sh -c "rm -rf '${onnx_fail_dir}/${case}'; \
+${env_prefix} $<TARGET_FILE:semfuse> reconstruct '${semantic_e2e_dir}/scene0000_00' -o '${onnx_fail_dir}/${case}' \
+--semantics 'onnx:${fake_model}' --frames 0:8 --quiet > '${onnx_fail_dir}-${case}.log' 2>&1; rc=$?; \
+awk 'END { print NR \": \" $0 }' '${onnx_fail_dir}-${case}.log'; \
+echo exit=$rc left=$(ls -A '${onnx_fail_dir}/${case}' 2>/dev/null | wc -l)")
+  set_tests_properties(semantic.onnx_${case} PROPERTIES FIXTURES_REQUIRED semantic_scan TIMEOUT 60
+                       ENVIRONMENT "${test_env}" PASS_REGULAR_EXPRESSION "${expect}")
+endforeach()
+
+# The shipped semantic model end to end: reconstruct the semantic e2e scan
+# with --semantics onnx:tools/models/rdfnet_lite.onnx (the real sidecar),
+# report.json carries the per-frame inference, ipc and gpu_idle series, and
+# eval scores the labelled mesh. Skipped (77) without node and
+# tools/sidecar/node_modules (scripts/install-deps.sh installs them).
+set(shipped_model "${PROJECT_SOURCE_DIR}/tools/models/rdfnet_lite.onnx")
+set(need_sidecar "command -v node >/dev/null && [ -f '${PROJECT_SOURCE_DIR}/tools/sidecar/node_modules/onnxruntime-node/package.json' ] || { echo 'node or onnxruntime-node missing: skipped'; exit 77; }")
+add_test(NAME semantic.onnx_model_reconstruct
+         COMMAND sh -c "${need_sidecar}; rm -rf '${semantic_e2e_dir}/onnx-out' && \
+$<TARGET_FILE:semfuse> reconstruct '${semantic_e2e_dir}/scene0000_00' -o '${semantic_e2e_dir}/onnx-out' \
+--semantics 'onnx:${shipped_model}' --voxel-size 0.03 --quiet")
+set_tests_properties(semantic.onnx_model_reconstruct PROPERTIES FIXTURES_REQUIRED semantic_scan
+                     FIXTURES_SETUP onnx_mesh TIMEOUT 180 ENVIRONMENT "${test_env}" SKIP_RETURN_CODE 77)
+add_test(NAME semantic.onnx_model_report
+         COMMAND sh -c "${need_sidecar}; ${SEMFUSE_SYSTEM_PYTHON} -c \"import json, sys; \
+r = json.load(open('${semantic_e2e_dir}/onnx-out/report.json')); t = r['timings_ms']; \
+n = r['frames']['total']; \
+ok = all(t[k]['count'] == n for k in ('segment', 'inference', 'ipc', 'convert', 'gpu_idle')); \
+print('source', r['semantics']['source'], 'frames', n, 'inference', t['inference']['median'], 'ipc', t['ipc']['median'], 'ok' if ok else 'MISSING')\"")
+set_tests_properties(semantic.onnx_model_report PROPERTIES FIXTURES_REQUIRED onnx_mesh TIMEOUT 60
+                     SKIP_RETURN_CODE 77 PASS_REGULAR_EXPRESSION "source onnx model [^\n]*rdfnet_lite.onnx \\(semantic\\) frames 40 [^\n]* ok")
+add_test(NAME semantic.onnx_model_eval
+         COMMAND sh -c "${need_sidecar}; $<TARGET_FILE:semfuse> eval '${semantic_e2e_dir}/onnx-out' --gt '${semantic_e2e_dir}/scene0000_00'")
+set_tests_properties(semantic.onnx_model_eval PROPERTIES FIXTURES_REQUIRED onnx_mesh TIMEOUT 120 SKIP_RETURN_CODE 77
+                     PASS_REGULAR_EXPRESSION "seed 002 voxels [^\n]* mIoU 0\\.[2-9]")
+# Ctrl-C during an ONNX run: exit 130 and nothing written, as without the
+# sidecar (which runs in its own process group and is shut down in order).
+add_test(NAME semantic.onnx_interrupt
+         COMMAND sh -c "rm -rf '${reconstruct_interrupt_dir}/onnx-out' && \
+SEMFUSE_SIDECAR='$<TARGET_FILE:semfuse_fake_sidecar>' $<TARGET_FILE:semfuse> reconstruct '${reconstruct_interrupt_dir}/scan' \
+-o '${reconstruct_interrupt_dir}/onnx-out' --semantics 'onnx:${fake_model}' --decode-threads 0 --quiet & pid=$!; \
+sleep 2; kill -INT $pid; wait $pid; rc=$?; \
+echo exit=$rc; ls -A '${reconstruct_interrupt_dir}/onnx-out' 2>/dev/null | wc -l | sed 's/^/left=/'")
+set_tests_properties(semantic.onnx_interrupt PROPERTIES FIXTURES_REQUIRED interrupt_scan
+                     PASS_REGULAR_EXPRESSION "exit=130[^0-9]*left=0" TIMEOUT 120 ENVIRONMENT "${test_env}")
