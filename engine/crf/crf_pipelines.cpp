@@ -6,7 +6,14 @@ const vk::ComputePipeline& CrfPipelines::get(const std::string& shader, uint32_t
                                              uint32_t push_bytes,
                                              const std::vector<vk::SpecializationConstant>& constants) {
   std::string key = shader;
-  for (const auto& c : constants) key += ":" + std::to_string(c.id) + "=" + std::to_string(c.value);
+  for (const auto& c : constants) {
+    // Appended piece by piece: `"literal" + std::string&&` trips GCC 12's
+    // false -Wrestrict warning (GCC bug 105329).
+    key += ':';
+    key += std::to_string(c.id);
+    key += '=';
+    key += std::to_string(c.value);
+  }
   auto it = cache_.find(key);
   if (it != cache_.end()) return *it->second;
   std::vector<vk::BindingDesc> b = vk::storage_bindings(bindings);

@@ -101,7 +101,10 @@ size_t TensorView::element_count() const {
 
 std::string TensorView::shape_text() const {
   std::string s = "[";
-  for (size_t i = 0; i < dims.size(); ++i) s += (i ? "," : "") + std::to_string(dims[i]);
+  for (size_t i = 0; i < dims.size(); ++i) {
+    if (i) s += ',';
+    s += std::to_string(dims[i]);  // appended apart: GCC 12's false -Wrestrict (bug 105329)
+  }
   return s + "]";
 }
 
