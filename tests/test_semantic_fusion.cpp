@@ -220,6 +220,49 @@ TEST_F(SemanticFusion, ReusedSlotsStartOver) {
 // values are its edge's two voxels' interpolated like its position (checked
 // against the downloaded voxel state), and the geometry is that of the plain
 // extraction.
+// The frame fused must be the frame staged: semantics of another size, or
+// of another volume, are refused before anything runs.
+TEST_F(SemanticFusion, IntegrationChecksTheStagedSemantics) {
+  TsdfParams tsdf;
+  tsdf.voxel_size = 0.05f;
+  SemanticParams sem;
+  sem.class_count = 4;
+  const auto scene = reference::AnalyticScene::box_room();
+  const auto camera = reference::PinholeCamera::with_fov(80, 60, 60.0);
+  const auto pose = reference::handheld_trajectory(scene, 2, 3)[0];
+  const reference::RgbdFrame r = reference::render_rgbd(scene, camera, pose, {}, 1, 1);
+  const engine::FusionFrame f = fusion_frame(r, camera);
+  std::vector<float> conf(size_t(r.width) * r.height * 4, 0.25f), wd(size_t(r.width) * r.height, 1.0f);
+  engine::SemanticFrame sf;
+  sf.width = r.width / 2;  // half the frame
+  sf.height = r.height;
+  sf.confidences = conf.data();
+  sf.depth_weight = wd.data();
+
+  engine::SparseVolumeParams vp;
+  vp.voxel_size = tsdf.voxel_size;
+  engine::SparseVolume volume(ctx(), vp), other(ctx(), vp);
+  engine::TsdfIntegrator gpu_tsdf(ctx(), volume, tsdf);
+  engine::SemanticFusion gpu_sem(ctx(), volume, sem), other_sem(ctx(), other, sem);
+  try {
+    gpu_tsdf.integrate(f, gpu_sem);  // nothing staged yet
+    FAIL() << "integrated without staged semantics";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("staged semantics are 0x0"), std::string::npos) << e.what();
+  }
+  gpu_sem.stage(sf);
+  try {
+    gpu_tsdf.integrate(f, gpu_sem);
+    FAIL() << "integrated semantics of another size";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("the frame is 80x60"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(gpu_tsdf.integrate(f, other_sem), std::invalid_argument);
+  sf.width = r.width;
+  gpu_sem.stage(sf);
+  EXPECT_GT(gpu_tsdf.integrate(f, gpu_sem).touched_blocks, 0u);
+}
+
 TEST_F(SemanticFusion, MeshVerticesInterpolateTheirEdgesVoxels) {
   TsdfParams tsdf;
   tsdf.voxel_size = 0.05f;
