@@ -57,7 +57,9 @@ import json, sys
 d = sys.argv[1]
 r = json.load(open(f"{d}/report.json"))
 t = r["timings_ms"]
-print(f"{d}/mesh.glb (and .ply, preview.png): {r['mesh']['vertices']} vertices, {r['mesh']['triangles']} triangles; "
+import os
+also = ", ".join(f for f in ("mesh.ply", "preview.png") if os.path.exists(f"{d}/{f}"))
+print(f"{d}/mesh.glb (and {also}): {r['mesh']['vertices']} vertices, {r['mesh']['triangles']} triangles; "
       f"{r['frames']['integrated']} frames on {r['device']}: integrate {t['integrate']['median']:.1f} ms/frame "
       f"(median), mesh {t['mesh']['total']:.0f} ms, end to end {t['end_to_end']['total'] / 1000:.1f} s")
 if "semantics" in r:
