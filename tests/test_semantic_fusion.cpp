@@ -216,10 +216,6 @@ TEST_F(SemanticFusion, ReusedSlotsStartOver) {
   EXPECT_GT(observed, 1000u);
 }
 
-// Marching cubes carries the confidences to the vertices: each vertex's
-// values are its edge's two voxels' interpolated like its position (checked
-// against the downloaded voxel state), and the geometry is that of the plain
-// extraction.
 // The frame fused must be the frame staged: semantics of another size, or
 // of another volume, are refused before anything runs.
 TEST_F(SemanticFusion, IntegrationChecksTheStagedSemantics) {
@@ -263,6 +259,10 @@ TEST_F(SemanticFusion, IntegrationChecksTheStagedSemantics) {
   EXPECT_GT(gpu_tsdf.integrate(f, gpu_sem).touched_blocks, 0u);
 }
 
+// Marching cubes carries the confidences to the vertices: each vertex's
+// values are its edge's two voxels' interpolated like its position (checked
+// against the downloaded voxel state), and the geometry is that of the plain
+// extraction.
 TEST_F(SemanticFusion, MeshVerticesInterpolateTheirEdgesVoxels) {
   TsdfParams tsdf;
   tsdf.voxel_size = 0.05f;

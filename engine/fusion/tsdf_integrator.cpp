@@ -68,35 +68,36 @@ TsdfIntegrator::TsdfIntegrator(vk::Context& context, SparseVolume& volume, const
   free_blocks_ = static_cast<int32_t>(volume.block_capacity() - volume.live_blocks());
 }
 
+// The integration pass without and with colour, with the semantic pool's
+// bindings and constants appended for the semantic variant.
+void TsdfIntegrator::build_integration_pipelines(vk::ComputePipeline (&out)[2], const char* shader,
+                                                 const SemanticFusion* semantics) {
+  std::vector<BindingDesc> bindings = {kStorage, kVoxelPages, kUniform, kStorage, kStorage,
+                                       kStorage, kStorage,    kStorage, kStorage};
+  if (semantics) bindings.insert(bindings.end(), {BindingDesc{BindingKind::Storage, kMaxSemanticPages}, kStorage});
+  for (uint32_t color = 0; color < 2; ++color) {
+    std::vector<vk::SpecializationConstant> constants = volume_.voxel_pool_constants();
+    constants.push_back({1, color});
+    if (semantics) {
+      for (const vk::SpecializationConstant& c : semantics->integration_constants()) constants.push_back(c);
+    }
+    out[color] = vk::ComputePipeline(context_, {shader, bindings, sizeof(WorkPush), constants});
+  }
+}
+
 void TsdfIntegrator::build_voxel_pipelines() {
   if (semantics_) {
     semantics_->ensure_capacity();
     if (semantic_pipelines_pages_ != semantics_->page_count() ||
         semantic_pipelines_voxel_pages_ != volume_.page_count()) {
-      for (uint32_t color = 0; color < 2; ++color) {
-        std::vector<vk::SpecializationConstant> constants = volume_.voxel_pool_constants();
-        constants.push_back({1, color});
-        for (const vk::SpecializationConstant& c : semantics_->integration_constants()) constants.push_back(c);
-        integrate_semantic_[color] = vk::ComputePipeline(
-            context_, {"fusion/integrate_tsdf_semantics",
-                       {kStorage, kVoxelPages, kUniform, kStorage, kStorage, kStorage, kStorage, kStorage, kStorage,
-                        BindingDesc{BindingKind::Storage, kMaxSemanticPages}, kStorage},
-                       sizeof(WorkPush), constants});
-      }
+      build_integration_pipelines(integrate_semantic_, "fusion/integrate_tsdf_semantics", semantics_);
       semantic_pipelines_pages_ = semantics_->page_count();
       semantic_pipelines_voxel_pages_ = volume_.page_count();
     }
   }
   if (pipelines_page_count_ == volume_.page_count()) return;
   const std::vector<vk::SpecializationConstant> pool = volume_.voxel_pool_constants();
-  for (uint32_t color = 0; color < 2; ++color) {
-    std::vector<vk::SpecializationConstant> constants = pool;
-    constants.push_back({1, color});
-    integrate_[color] = vk::ComputePipeline(
-        context_, {"fusion/integrate_tsdf",
-                   {kStorage, kVoxelPages, kUniform, kStorage, kStorage, kStorage, kStorage, kStorage, kStorage},
-                   sizeof(WorkPush), constants});
-  }
+  build_integration_pipelines(integrate_, "fusion/integrate_tsdf", nullptr);
   find_surface_ = vk::ComputePipeline(
       context_, {"fusion/find_surface_blocks", {kVoxelPages, kStorage, kStorage, kStorage}, sizeof(EpochPush), pool});
   free_empty_ = vk::ComputePipeline(

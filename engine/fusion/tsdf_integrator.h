@@ -66,6 +66,7 @@ class TsdfIntegrator {
   // (and, fusing semantics, on the semantic pool's), after growing the
   // semantic pool to the block pool's capacity.
   void build_voxel_pipelines();
+  void build_integration_pipelines(vk::ComputePipeline (&out)[2], const char* shader, const SemanticFusion* semantics);
   void prepare_images(const FusionFrame& frame);
   uint64_t allocation_invocations() const;
   void record_allocation(vk::CommandRecorder& rec, const GpuFrameParams& params);

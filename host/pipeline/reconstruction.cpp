@@ -21,6 +21,27 @@ double since_ms(std::chrono::steady_clock::time_point t) {
 
 }  // namespace
 
+engine::FusionFrame fusion_frame_of(const Frame& frame) {
+  engine::FusionFrame f;
+  f.width = frame.width;
+  f.height = frame.height;
+  f.depth = frame.depth.data();
+  f.depth_unit = frame.depth_unit;
+  f.rgba = frame.rgba.empty() ? nullptr : frame.rgba.data();
+  f.intrinsics = frame.intrinsics;
+  f.camera_to_world = frame.camera_to_world;
+  return f;
+}
+
+engine::SemanticParams semantic_params_for(const SemanticOptions& semantics) {
+  engine::SemanticParams p;
+  p.class_count = static_cast<uint32_t>(semantics.classes.size());
+  if (const auto wall = semantics.classes.index_of(1)) p.layout_class_a = static_cast<int32_t>(*wall);
+  if (const auto floor = semantics.classes.index_of(2)) p.layout_class_b = static_cast<int32_t>(*floor);
+  p.band_voxels = semantics.band_voxels;
+  return p;
+}
+
 Reconstruction::Reconstruction(engine::vk::Context& context, ReconstructOptions options)
     : context_(context), options_(std::move(options)) {
   options_.tsdf.validate();
@@ -45,13 +66,7 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
   std::unique_ptr<engine::SemanticFusion> semantic_fusion;
   if (sem) {
     if (!sem->segmenter) throw std::invalid_argument("semantic reconstruction without a segmenter");
-    engine::SemanticParams sp;
-    sp.class_count = static_cast<uint32_t>(sem->classes.size());
-    // Wall and floor take the boundary weight W^B (NYU40 ids 1 and 2).
-    if (const auto wall = sem->classes.index_of(1)) sp.layout_class_a = static_cast<int32_t>(*wall);
-    if (const auto floor = sem->classes.index_of(2)) sp.layout_class_b = static_cast<int32_t>(*floor);
-    sp.band_voxels = sem->band_voxels;
-    semantic_fusion = std::make_unique<engine::SemanticFusion>(context_, volume, sp);
+    semantic_fusion = std::make_unique<engine::SemanticFusion>(context_, volume, semantic_params_for(*sem));
     result.semantic_bytes_per_voxel = semantic_fusion->bytes_per_voxel();
   }
 
@@ -103,14 +118,7 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
     if (!frame->pose_valid) {
       ++result.frames_skipped;
     } else {
-      engine::FusionFrame f;
-      f.width = frame->width;
-      f.height = frame->height;
-      f.depth = frame->depth.data();
-      f.depth_unit = frame->depth_unit;
-      f.rgba = frame->rgba.empty() ? nullptr : frame->rgba.data();
-      f.intrinsics = frame->intrinsics;
-      f.camera_to_world = frame->camera_to_world;
+      const engine::FusionFrame f = fusion_frame_of(*frame);
       if (sem) {
         // The pass fuses semantics with the geometry (so "integrate" holds
         // both); "semantics" is staging the frame's packed records.

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "engine/crf/dense_crf.h"
+#include "engine/fusion/semantic_fusion.h"
 #include "engine/fusion/tsdf_integrator.h"
 #include "engine/mesh/triangle_mesh.h"
 #include "host/pipeline/timings.h"
@@ -66,6 +67,13 @@ struct ReconstructResult {
   // the volume and the pipelines are set up.
   std::chrono::steady_clock::time_point first_frame_read;
 };
+
+// The engine's views of a decoded frame and of the semantic options (the
+// frame's buffers are borrowed, not copied).
+engine::FusionFrame fusion_frame_of(const Frame& frame);
+// Class count, layout classes (wall and floor, NYU40 ids 1 and 2, take the
+// boundary weight W^B) and band of `semantics`.
+engine::SemanticParams semantic_params_for(const SemanticOptions& semantics);
 
 // Called after each frame with (frames done, frames total).
 using ProgressCallback = std::function<void(size_t, size_t)>;

@@ -32,7 +32,6 @@ const uint PIXEL_WORDS = 1u + (CLASS_COUNT + 3u) / 4u;
 const uint NO_PIXEL = 0xFFFFFFFFu;  // a voxel outside the band
 // Word 0 of a pixel without information (engine/fusion/semantic_fusion.cpp).
 const uint NO_INFORMATION = 0xFFFF0000u;
-const float INV_255 = 1.0 / 255.0;
 const float INV_65535 = 1.0 / 65535.0;
 
 

@@ -60,6 +60,18 @@ Sample measure(F&& f) {
   return {wall_ms() - w, process_cpu_ms() - c};
 }
 
+float parse_voxels(const std::string& text) {
+  size_t used = 0;
+  float v = 0;
+  try {
+    v = std::stof(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size()) throw std::invalid_argument("--band expects a number of voxels, not '" + text + "'");
+  return v;
+}
+
 int usage(int code) {
   std::fprintf(code ? stderr : stdout,
                "usage: semfuse-fusion-cost SCAN [--semantics SPEC] [--classes SET] [--weights adaptive|naive]\n"
@@ -89,7 +101,7 @@ int main(int argc, char** argv) {
       else if (a == "--classes") classes = value();
       else if (a == "--weights") weights = value();
       else if (a == "--frames") frames = value();
-      else if (a == "--band") band = std::stof(value());
+      else if (a == "--band") band = parse_voxels(value());
       else if (!a.empty() && a[0] == '-') throw std::invalid_argument("unknown option " + a);
       else scan_path = a;
     } catch (const std::exception& e) {
@@ -104,6 +116,7 @@ int main(int argc, char** argv) {
     sem.classes = ClassSet::parse(classes);
     if (weights != "adaptive" && weights != "naive") throw std::invalid_argument("--weights: adaptive or naive");
     sem.naive_weights = weights == "naive";
+    sem.band_voxels = band;
     const std::optional<ScanNetLabelMap> label_map = find_scannet_label_map(scan_path);
     sem.segmenter = make_segmenter(spec, scan->info(), sem.classes, label_map ? &*label_map : nullptr);
     const uint32_t class_count = static_cast<uint32_t>(sem.classes.size());
@@ -129,12 +142,7 @@ int main(int argc, char** argv) {
     engine::TsdfIntegrator geometry(context, geometry_volume, tsdf);
     engine::SparseVolume semantic_volume(context, engine::SparseVolumeParams{});
     engine::TsdfIntegrator semantic_geometry(context, semantic_volume, tsdf);
-    engine::SemanticParams sp;
-    sp.class_count = class_count;
-    sp.band_voxels = band;
-    if (const auto wall = sem.classes.index_of(1)) sp.layout_class_a = static_cast<int32_t>(*wall);
-    if (const auto floor = sem.classes.index_of(2)) sp.layout_class_b = static_cast<int32_t>(*floor);
-    engine::SemanticFusion semantic(context, semantic_volume, sp);
+    engine::SemanticFusion semantic(context, semantic_volume, semantic_params_for(sem));
 
     std::vector<double> geo_wall, geo_cpu, geo_gpu, sem_wall, sem_cpu, sem_gpu, stage_wall;
     auto device_ms = [](const engine::FrameIntegrationStats& stats) {
@@ -144,14 +152,7 @@ int main(int argc, char** argv) {
     };
     for (size_t k = 0; k < loaded.size(); ++k) {
       const Frame& frame = loaded[k];
-      engine::FusionFrame f;
-      f.width = frame.width;
-      f.height = frame.height;
-      f.depth = frame.depth.data();
-      f.depth_unit = frame.depth_unit;
-      f.rgba = frame.rgba.empty() ? nullptr : frame.rgba.data();
-      f.intrinsics = frame.intrinsics;
-      f.camera_to_world = frame.camera_to_world;
+      const engine::FusionFrame f = fusion_frame_of(frame);
       engine::FrameIntegrationStats g_stats, s_stats;
       const Sample g = measure([&] { g_stats = geometry.integrate(f); });
       Sample staging;

@@ -28,7 +28,7 @@ from torchvision.models.segmentation.fcn import FCN, FCNHead
 from torchvision.models.segmentation.lraspp import _lraspp_mobilenetv3
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from maskrcnn_lite import maskrcnn_lite  # noqa: E402
+from maskrcnn_lite import maskrcnn_contract, maskrcnn_lite  # noqa: E402
 from scan_data import INSTANCE18_IDS, INSTANCE18_NAMES, SCANNET20_IDS, SCANNET20_NAMES  # noqa: E402
 
 IMAGENET_MEAN = [0.485, 0.456, 0.406]
@@ -130,19 +130,9 @@ def main():
     model = maskrcnn_lite(len(INSTANCE18_IDS) + 1, min_size=HEIGHT, max_size=WIDTH).eval()
     # Random weights score everything about 1/19: accept all, so masks flow.
     model.roi_heads.score_thresh = 0.0
-    contract = {
-        "semfuse_model_contract": 1,
-        "task": "instance",
-        "description": "torchvision MaskRCNN on a light backbone, random weights (tools/models/export_torchvision.py)",
-        "size": [WIDTH, HEIGHT],
-        "inputs": [{"name": "image", "kind": "rgb", "layout": "CHW", "channel_order": "RGB", "scale": 255,
-                    "mean": [0, 0, 0], "std": [1, 1, 1]}],
-        "outputs": {"boxes": "boxes", "classes": "labels", "scores": "scores", "masks": "masks"},
-        "score_threshold": 0.0,
-        "mask_threshold": 0.5,
-        "classes": [{"id": 0, "name": "background"}] +
-                   [{"id": i, "name": n} for i, n in zip(INSTANCE18_IDS, INSTANCE18_NAMES)],
-    }
+    contract = maskrcnn_contract(
+        WIDTH, HEIGHT, "torchvision MaskRCNN on a light backbone, random weights (tools/models/export_torchvision.py)",
+        0.0, INSTANCE18_IDS, INSTANCE18_NAMES)
     bench_graphs(a.out)
     write(a.out, "maskrcnn", model, ([image[0]],), contract, input_names=["image"],
           output_names=["boxes", "labels", "scores", "masks"], opset_version=11)

@@ -35,3 +35,21 @@ def maskrcnn_lite(num_classes, min_size=240, max_size=320, width=64, representat
         box_batch_size_per_image=128, box_detections_per_img=detections, box_score_thresh=0.05,
         mask_head=MaskRCNNHeads(width, (mask_width, mask_width), 1),
         mask_predictor=MaskRCNNPredictor(mask_width, mask_width, num_classes))
+
+
+def maskrcnn_contract(width, height, description, score_threshold, class_ids, class_names):
+    """The model contract (docs/sidecar.md) of a maskrcnn_lite ONNX export:
+    one CHW RGB image in 0..255, torchvision's four detection outputs, label 0
+    the background and 1.. the given classes."""
+    return {
+        "semfuse_model_contract": 1,
+        "task": "instance",
+        "description": description,
+        "size": [width, height],
+        "inputs": [{"name": "image", "kind": "rgb", "layout": "CHW", "channel_order": "RGB", "scale": 255,
+                    "mean": [0, 0, 0], "std": [1, 1, 1]}],
+        "outputs": {"boxes": "boxes", "classes": "labels", "scores": "scores", "masks": "masks"},
+        "score_threshold": score_threshold,
+        "mask_threshold": 0.5,
+        "classes": [{"id": 0, "name": "background"}] + [{"id": i, "name": n} for i, n in zip(class_ids, class_names)],
+    }

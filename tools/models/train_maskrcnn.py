@@ -21,7 +21,7 @@ import numpy as np
 import torch
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from maskrcnn_lite import maskrcnn_lite  # noqa: E402
+from maskrcnn_lite import maskrcnn_contract, maskrcnn_lite  # noqa: E402
 from scan_data import INSTANCE18_IDS, INSTANCE18_NAMES, load_scene, lookup_table, scenes_in  # noqa: E402
 
 MIN_PIXELS = 60
@@ -120,22 +120,13 @@ def main():
     path = a.out + ".onnx"
     torch.onnx.export(model, ([torch.zeros(3, h, w)],), path, input_names=["image"],
                       output_names=["boxes", "labels", "scores", "masks"], opset_version=11, do_constant_folding=True)
-    contract = {
-        "semfuse_model_contract": 1,
-        "task": "instance",
-        "description": "torchvision MaskRCNN on a light backbone (tools/models/maskrcnn_lite.py), trained by "
-                       "tools/models/train_maskrcnn.py on synthetic scans",
-        "size": [w, h],
-        "inputs": [{"name": "image", "kind": "rgb", "layout": "CHW", "channel_order": "RGB", "scale": 255,
-                    "mean": [0, 0, 0], "std": [1, 1, 1]}],
-        "outputs": {"boxes": "boxes", "classes": "labels", "scores": "scores", "masks": "masks"},
-        "score_threshold": 0.5,
-        "mask_threshold": 0.5,
-        "classes": [{"id": 0, "name": "background"}] +
-                   [{"id": i, "name": n} for i, n in zip(INSTANCE18_IDS, INSTANCE18_NAMES)],
+    contract = maskrcnn_contract(
+        w, h, "torchvision MaskRCNN on a light backbone (tools/models/maskrcnn_lite.py), trained by "
+        "tools/models/train_maskrcnn.py on synthetic scans", 0.5, INSTANCE18_IDS, INSTANCE18_NAMES)
+    contract.update({
         "training": {"command": " ".join(sys.argv), "seed": a.seed, "steps": step, "minutes": minutes,
                      "training_frames": len(images), "parameters": params},
-    }
+    })
     with open(a.out + ".json", "w") as f:
         json.dump(contract, f, indent=2)
         f.write("\n")
