@@ -118,7 +118,7 @@ void TsdfIntegrator::prepare_images(const FusionFrame& frame) {
   if (frame.width != image_width_ || frame.height != image_height_) {
     depth_ = vk::StagedBuffer(context_, uint64_t(pitch) * frame.height * sizeof(uint16_t), "depth image");
     std::memset(depth_.host_data(), 0, depth_.size());  // the row padding stays zero: no depth
-    color_ = vk::StagedBuffer(context_, pixels * sizeof(uint32_t), "color image");
+    pixel_samples_ = vk::StagedBuffer(context_, pixels * 2 * sizeof(uint32_t), "depth and color samples");
     image_width_ = frame.width;
     image_height_ = frame.height;
   }
@@ -131,7 +131,11 @@ void TsdfIntegrator::prepare_images(const FusionFrame& frame) {
     }
   }
   has_color_ = frame.rgba != nullptr;
-  if (has_color_) std::memcpy(color_.host_data(), frame.rgba, pixels * sizeof(uint32_t));
+  auto* samples = static_cast<uint32_t*>(pixel_samples_.host_data());
+  for (uint64_t i = 0; i < pixels; ++i) {
+    samples[2 * i] = frame.depth[i];
+    samples[2 * i + 1] = has_color_ ? frame.rgba[i] : 0u;
+  }
 }
 
 void TsdfIntegrator::record_allocation(vk::CommandRecorder& rec, const GpuFrameParams& params) {
@@ -152,7 +156,7 @@ void TsdfIntegrator::record_integration(vk::CommandRecorder& rec, const vk::Buff
   const WorkPush push{first, count, from_counters ? 1u : 0u, semantics_ ? semantics_->band_metres(params_) : 0.0f};
   std::vector<vk::BufferRange> buffers =
       with_pages({volume_.hash_table().whole()}, volume_.voxel_page_ranges(),
-                 {frame_params_.whole(), depth_.device().whole(), color_.device().whole(), work.whole(),
+                 {frame_params_.whole(), depth_.device().whole(), pixel_samples_.device().whole(), work.whole(),
                   volume_.counters().whole(), volume_.slot_records().whole(),
                   volume_.collection_candidates().whole()});
   if (semantics_) {
@@ -231,7 +235,7 @@ FrameIntegrationStats TsdfIntegrator::run(const FusionFrame& frame, SemanticFusi
   recorder_.begin();
   recorder_.mark("upload");
   depth_.record_upload(recorder_, depth_.size());
-  if (has_color_) color_.record_upload(recorder_, color_.size());
+  pixel_samples_.record_upload(recorder_, pixel_samples_.size());
   record_allocation(recorder_, params);
   recorder_.mark("assign");
   volume_.record_plan_and_assign(recorder_);

@@ -92,8 +92,8 @@ class TsdfIntegrator {
   vk::ComputePipeline free_empty_;
   vk::ComputePipeline release_empty_;
 
-  vk::StagedBuffer depth_;
-  vk::StagedBuffer color_;
+  vk::StagedBuffer depth_;          // rows padded to depth_pitch_for(width): allocation reads 8 pixels an access
+  vk::StagedBuffer pixel_samples_;  // (raw depth, RGBA8) per pixel: integration gathers both in one access
   vk::Buffer frame_params_;
   uint32_t image_width_ = 0, image_height_ = 0;
   bool has_color_ = false;

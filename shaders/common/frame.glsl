@@ -3,7 +3,8 @@
 // `depth_pitch` pixels apart (a multiple of 8, so a row's 8-pixel groups are
 // aligned uvec4 words); colour is RGBA8 at depth resolution, rows `width`
 // pixels apart. Before including, define FRAME_BINDING and
-// DEPTH_BINDING, and COLOR_BINDING when the pass reads colour.
+// DEPTH_BINDING, and PIXEL_SAMPLES_BINDING when the pass gathers depth and
+// colour per pixel.
 
 #ifndef FRAME_GLSL
 #define FRAME_GLSL
@@ -34,8 +35,11 @@ struct FrameParams {
 layout(std140, set = 0, binding = FRAME_BINDING) uniform FrameBlock { FrameParams frame; };
 // Eight depth pixels per uvec4, two per word, low half first.
 layout(std430, set = 0, binding = DEPTH_BINDING) readonly buffer DepthImage { uvec4 depth_quads[]; };
-#ifdef COLOR_BINDING
-layout(std430, set = 0, binding = COLOR_BINDING) readonly buffer ColorImage { uint color_rgba[]; };
+#ifdef PIXEL_SAMPLES_BINDING
+// Depth and colour of each pixel side by side (x: raw depth, y: RGBA8 or 0),
+// rows `width` pixels apart: integration gathers one pixel per voxel, and
+// lavapipe pays per access, so one access brings both.
+layout(std430, set = 0, binding = PIXEL_SAMPLES_BINDING) readonly buffer PixelSamples { uvec2 pixel_samples[]; };
 #endif
 
 // The raw depth of pixel (u, v).

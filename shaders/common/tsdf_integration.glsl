@@ -20,7 +20,7 @@
 #include "common/voxel_pool.glsl"
 #define FRAME_BINDING 2
 #define DEPTH_BINDING 3
-#define COLOR_BINDING 4
+#define PIXEL_SAMPLES_BINDING 4
 #include "common/frame.glsl"
 #define MAP_COUNTERS_BINDING 6
 #include "common/map_state.glsl"
@@ -68,9 +68,9 @@ uint integrate_voxel(ivec3 g, inout uint tsdf_bits, inout uint weight_bits, inou
   precise float ur = floor(u + 0.5);
   precise float vr = floor(v + 0.5);
   if (ur < 0.0 || vr < 0.0 || ur >= float(frame.width) || vr >= float(frame.height)) return NO_PIXEL;
-  uint ui = uint(ur);
-  uint vi = uint(vr);
-  precise float d = float(raw_depth_at(ui, vi)) * frame.depth_unit;
+  uint pixel = uint(vr) * frame.width + uint(ur);
+  uvec2 sample_at = pixel_samples[pixel];
+  precise float d = float(sample_at.x) * frame.depth_unit;
   if (d < frame.depth_min || d > frame.depth_max) return NO_PIXEL;
   precise float sdf = d - c.z;
   if (sdf < -frame.truncation) return NO_PIXEL;
@@ -80,9 +80,9 @@ uint integrate_voxel(ivec3 g, inout uint tsdf_bits, inout uint weight_bits, inou
   precise float inv_nw = 1.0 / (w + 1.0);
   precise float blended = (uintBitsToFloat(tsdf_bits) * w + tsdf) * inv_nw;
   tsdf_bits = floatBitsToUint(blended);
-  if (INTEGRATE_COLOR) rgba = blend_color(rgba, color_rgba[vi * frame.width + ui], w, inv_nw);
+  if (INTEGRATE_COLOR) rgba = blend_color(rgba, sample_at.y, w, inv_nw);
   weight_bits = floatBitsToUint(min(w + 1.0, frame.max_weight));
-  return abs(sdf) > pc.band ? NO_PIXEL : vi * frame.width + ui;
+  return abs(sdf) > pc.band ? NO_PIXEL : pixel;
 }
 
 void main() {

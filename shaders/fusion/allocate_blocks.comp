@@ -137,11 +137,14 @@ void walk_band_loop(inout BandWalk w, inout Gathered g, bool direct, uint max_ce
   atomicAdd(counters.ray_overflows, 1u);
 }
 
-// Walks the blocks of pixel (u, v)'s band; each goes to gather_block, or,
-// with `direct`, straight to touch_block.
-void walk_pixel(uint u, uint v, uint raw, inout Gathered gathered, bool direct) {
+// The DDA over the blocks of pixel (u, v)'s band, set up without branches:
+// lavapipe turns every branch into masked code, and an early return makes
+// all the code after it conditional, which costs more than computing the
+// walk for an invalid pixel and discarding it. `walking` is false for a
+// pixel without valid depth.
+BandWalk band_walk(uint u, uint v, uint raw, out vec3 ga, out vec3 gb) {
   precise float d = float(raw) * frame.depth_unit;
-  if (d < frame.depth_min || d > frame.depth_max) return;
+  bool valid = d >= frame.depth_min && d <= frame.depth_max;
 
   // The pixel's ray at unit depth; the band is depth d - trunc .. d + trunc.
   precise float rx = (float(u) - frame.cx) * frame.inv_fx;
@@ -150,42 +153,43 @@ void walk_pixel(uint u, uint v, uint raw, inout Gathered gathered, bool direct) 
   precise float z1 = d + frame.truncation;
   vec3 a = transform_point(frame.camera_to_world, vec3(rx * z0, ry * z0, z0));
   vec3 b = transform_point(frame.camera_to_world, vec3(rx * z1, ry * z1, z1));
-  precise vec3 ga = a * frame.inv_block_size;  // in block units
-  precise vec3 gb = b * frame.inv_block_size;
+  ga = a * frame.inv_block_size;  // in block units
+  gb = b * frame.inv_block_size;
   precise vec3 dir = gb - ga;
-  // The box is centred on the first band the run meets (which is at most one
-  // block long at the default truncation), 1.5 blocks each way.
-  gathered.base = gathered.empty ? ivec3(floor(0.5 * (ga + gb) - 1.5)) : gathered.base;
-  gathered.empty = false;
 
   BandWalk w;
   w.cell = ivec3(floor(ga));
   w.last = ivec3(floor(gb));
-  w.walking = true;
-  precise vec3 t_delta = vec3(2.0);
-  precise vec3 t_max = vec3(2.0);
-  w.step_dir = ivec3(0);
-  if (dir.x != 0.0) {
-    t_delta.x = 1.0 / abs(dir.x);
-    t_max.x = (dir.x > 0.0 ? floor(ga.x) + 1.0 - ga.x : ga.x - floor(ga.x)) * t_delta.x;
-    w.step_dir.x = dir.x > 0.0 ? 1 : -1;
-  }
-  if (dir.y != 0.0) {
-    t_delta.y = 1.0 / abs(dir.y);
-    t_max.y = (dir.y > 0.0 ? floor(ga.y) + 1.0 - ga.y : ga.y - floor(ga.y)) * t_delta.y;
-    w.step_dir.y = dir.y > 0.0 ? 1 : -1;
-  }
-  if (dir.z != 0.0) {
-    t_delta.z = 1.0 / abs(dir.z);
-    t_max.z = (dir.z > 0.0 ? floor(ga.z) + 1.0 - ga.z : ga.z - floor(ga.z)) * t_delta.z;
-    w.step_dir.z = dir.z > 0.0 ? 1 : -1;
-  }
-  w.t_delta = t_delta;
-  w.t_max = t_max;
+  w.walking = valid;
+  // Per axis: how far t goes per cell, and where the segment first leaves
+  // the start cell; an axis the band does not move along never steps.
+  bvec3 moving = notEqual(dir, vec3(0.0));
+  bvec3 forward = greaterThan(dir, vec3(0.0));
+  precise vec3 inv_len = 1.0 / abs(dir);
+  precise vec3 to_boundary_up = floor(ga) + 1.0 - ga;
+  precise vec3 to_boundary_down = ga - floor(ga);
+  precise vec3 to_boundary = mix(to_boundary_down, to_boundary_up, forward);
+  precise vec3 t_first = to_boundary * inv_len;
+  w.t_delta = mix(vec3(2.0), inv_len, moving);
+  w.t_max = mix(vec3(2.0), t_first, moving);
+  w.step_dir = ivec3(mix(ivec3(0), mix(ivec3(-1), ivec3(1), forward), moving));
+  return w;
+}
+
+// Walks the blocks of pixel (u, v)'s band; each goes to gather_block, or,
+// with `direct`, straight to touch_block.
+void walk_pixel(uint u, uint v, uint raw, inout Gathered gathered, bool direct) {
+  vec3 ga, gb;
+  BandWalk w = band_walk(u, v, raw, ga, gb);
   if (direct) {
-    walk_band_loop(w, gathered, true, MAX_CELLS_PER_RAY);
+    if (w.walking) walk_band_loop(w, gathered, true, MAX_CELLS_PER_RAY);
     return;
   }
+  // The box is centred on the first band the run meets (which is at most one
+  // block long at the default truncation), 1.5 blocks each way.
+  bool first = gathered.empty && w.walking;
+  gathered.base = first ? ivec3(floor(0.5 * (ga + gb) - 1.5)) : gathered.base;
+  gathered.empty = gathered.empty && !w.walking;
   // A band at the default truncation crosses at most four blocks: those
   // steps run without branches, and only longer bands (oblique rays, larger
   // truncation) go on in the loop. lavapipe runs a loop for every lane until
