@@ -70,7 +70,7 @@ Sdf box_room(double x0, double y0, double z0, double x1, double y1, double z1) {
 class MarchingCubesTest : public GpuTest {
  protected:
   engine::TriangleMesh gpu_mesh(const reference::SparseVolume& volume, uint64_t chunk_bytes = 64ull << 20,
-                                bool shuffled = false) {
+                                bool shuffled = false, uint64_t max_samples_bytes = 0) {
     engine::SparseVolumeParams params;
     params.voxel_size = volume.voxel_size;
     params.initial_blocks = 64;
@@ -79,7 +79,7 @@ class MarchingCubesTest : public GpuTest {
     auto blocks = reference::to_engine_blocks(volume);
     if (shuffled) std::shuffle(blocks.begin(), blocks.end(), std::mt19937(7));
     gpu_volume.write_blocks(blocks);
-    engine::MarchingCubes mc(ctx(), gpu_volume, chunk_bytes);
+    engine::MarchingCubes mc(ctx(), gpu_volume, chunk_bytes, max_samples_bytes);
     engine::MeshExtractionStats stats;
     engine::TriangleMesh mesh = mc.extract(&stats);
     last_chunks_ = stats.chunks;
@@ -108,6 +108,26 @@ TEST_F(MarchingCubesTest, MatchesReferenceOnSphere) {
   const auto expected = reference::marching_cubes(volume);
   ASSERT_GT(expected.triangle_count(), 1000u);
   expect_same_mesh(gpu_mesh(volume), expected);
+}
+
+TEST_F(MarchingCubesTest, ReadsThePoolWhenTheSamplesWouldNotFitABinding) {
+  // A samples bound of one byte stands in for a volume of more than 65,535
+  // blocks on lavapipe: the passes read TSDF and weight from the pool (here
+  // over several voxel pages), with holes and missing blocks as above.
+  auto volume = analytic_volume(0.02f, sphere(0.0, 0.0, 0.0, 0.2), -3, 3);
+  std::mt19937 rng(5);
+  for (auto& [coord, block] : volume.blocks) {
+    for (auto& v : block) {
+      if (rng() % 10 == 0) v.weight = 0.0f;
+    }
+  }
+  for (auto it = volume.blocks.begin(); it != volume.blocks.end();) {
+    it = (rng() % 7 == 0) ? volume.blocks.erase(it) : std::next(it);
+  }
+  ASSERT_GT(volume.blocks.size(), 64u);  // more than one voxel page
+  const auto expected = reference::marching_cubes(volume);
+  ASSERT_GT(expected.triangle_count(), 500u);
+  expect_same_mesh(gpu_mesh(volume, 64ull << 20, true, 1), expected);
 }
 
 TEST_F(MarchingCubesTest, MatchesReferenceOnPartlyObservedVolume) {

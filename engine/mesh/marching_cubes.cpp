@@ -35,9 +35,9 @@ struct Chunk {
   uint64_t vertices = 0, triangles = 0;
 };
 
-// The binding list of the mesh passes: voxel pages, then 15 single buffers.
+// The binding list of the mesh passes: voxel pages, then 16 single buffers.
 std::vector<vk::BindingDesc> mesh_bindings() {
-  std::vector<vk::BindingDesc> b(16);
+  std::vector<vk::BindingDesc> b(17);
   b[0].count = kMaxVoxelPages;
   b[9].kind = vk::BindingKind::Uniform;
   return b;
@@ -92,12 +92,17 @@ std::vector<uint32_t> link_neighbors(const std::vector<BlockCoord>& coords) {
 
 }  // namespace
 
-MarchingCubes::MarchingCubes(vk::Context& context, const SparseVolume& volume, uint64_t max_chunk_bytes)
-    : context_(context), volume_(volume), max_chunk_bytes_(max_chunk_bytes) {
+MarchingCubes::MarchingCubes(vk::Context& context, const SparseVolume& volume, uint64_t max_chunk_bytes,
+                             uint64_t max_samples_bytes)
+    : context_(context),
+      volume_(volume),
+      max_chunk_bytes_(max_chunk_bytes),
+      max_samples_bytes_(max_samples_bytes ? std::min(max_samples_bytes, context.limits().max_storage_buffer_range)
+                                           : context.limits().max_storage_buffer_range) {
   cubes_ = vk::ComputePipeline(context, {"mesh/cubes", mesh_bindings(), sizeof(MeshPush), {}});
   vertices_ = vk::ComputePipeline(context, {"mesh/vertices", mesh_bindings(), sizeof(MeshPush), {}});
   emit_ = vk::ComputePipeline(context, {"mesh/emit", mesh_bindings(), sizeof(MeshPush), {}});
-  build_voxel_pipelines();
+  build_voxel_pipelines(false);
   const std::vector<int32_t> table = mc_table_for_gpu();
   static_assert(kMcGpuRowWidth == 16, "the mesh shaders index the case table in rows of 16");
   mc_table_ = vk::Buffer(context, table.size() * sizeof(int32_t), vk::MemoryUse::Device, "marching cubes table");
@@ -111,7 +116,8 @@ void MarchingCubes::warm_up() {
   // 0.5 ms each here), so every pass runs once now, over nothing, and
   // extract() pays only for its work.
   for (vk::Buffer* b : {&mesh_blocks_, &neighbors_, &block_offsets_, &emit_blocks_}) scratch(*b, 256, vk::MemoryUse::Upload, "mesh input");
-  for (vk::Buffer* b : {&occupancy_rows_, &samples_, &cubes_rows_, &vertex_rows_, &vertex_list_, &vertex_edges_}) {
+  for (vk::Buffer* b : {&occupancy_rows_, &samples_, &cube_masks_, &cube_configs_, &vertex_rows_, &vertex_list_,
+                        &vertex_edges_}) {
     scratch(*b, 256, vk::MemoryUse::Device, "mesh scratch");
   }
   for (vk::Buffer* b : {&block_totals_, &vertices_out_, &normals_out_, &triangles_out_}) {
@@ -129,17 +135,18 @@ void MarchingCubes::warm_up() {
 
 std::vector<vk::BufferRange> MarchingCubes::bindings() const {
   std::vector<vk::BufferRange> r(volume_.voxel_page_ranges().begin(), volume_.voxel_page_ranges().end());
-  for (const vk::Buffer* b : {&mesh_blocks_, &neighbors_, &occupancy_rows_, &samples_, &cubes_rows_, &vertex_rows_,
+  for (const vk::Buffer* b : {&mesh_blocks_, &neighbors_, &occupancy_rows_, &samples_, &cube_masks_, &vertex_rows_,
                               &block_offsets_, &block_totals_, &mc_table_, &vertex_list_, &vertices_out_,
-                              &normals_out_, &triangles_out_, &vertex_edges_, &emit_blocks_}) {
+                              &normals_out_, &triangles_out_, &vertex_edges_, &emit_blocks_, &cube_configs_}) {
     r.push_back(b->whole());
   }
   return r;
 }
 
-void MarchingCubes::build_voxel_pipelines() {
-  if (pipelines_page_count_ == volume_.page_count()) return;
-  const std::vector<vk::SpecializationConstant> pool = volume_.voxel_pool_constants();
+void MarchingCubes::build_voxel_pipelines(bool samples_in_pool) {
+  if (pipelines_page_count_ == volume_.page_count() && pipelines_samples_in_pool_ == samples_in_pool) return;
+  std::vector<vk::SpecializationConstant> pool = volume_.voxel_pool_constants();
+  pool.push_back({10, samples_in_pool ? 1u : 0u});
   occupancy_ = vk::ComputePipeline(context_, {"mesh/occupancy", mesh_bindings(), sizeof(MeshPush), pool});
   emit_vertices_ = vk::ComputePipeline(context_, {"mesh/emit_vertices", mesh_bindings(), sizeof(MeshPush), pool});
   std::vector<vk::SpecializationConstant> with_edges = pool;
@@ -147,6 +154,7 @@ void MarchingCubes::build_voxel_pipelines() {
   emit_vertices_edges_ =
       vk::ComputePipeline(context_, {"mesh/emit_vertices", mesh_bindings(), sizeof(MeshPush), with_edges});
   pipelines_page_count_ = volume_.page_count();
+  pipelines_samples_in_pool_ = samples_in_pool;
 }
 
 vk::Buffer& MarchingCubes::scratch(vk::Buffer& buffer, uint64_t bytes, vk::MemoryUse use, const char* name) {
@@ -168,7 +176,6 @@ TriangleMesh MarchingCubes::extract(const SemanticFusion& semantics, MeshExtract
 
 TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshExtractionStats* stats_out) {
   const auto start = std::chrono::steady_clock::now();
-  build_voxel_pipelines();
   MeshExtractionStats stats;
   TriangleMesh mesh;
 
@@ -193,15 +200,19 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
     if (stats_out) *stats_out = stats;
     return mesh;
   }
-  // n blocks and the empty stand-in; the samples (2 KiB a block) are the
-  // largest per-block array and must fit one binding.
+  // n blocks and the empty stand-in. The samples (2 KiB a block) are kept
+  // while they fit their bound; past it the passes read the pool. The other
+  // per-block arrays take at most 512 bytes a block and must fit a binding.
   const uint64_t m = uint64_t(n) + 1;
   const uint64_t range = context_.limits().max_storage_buffer_range;
-  if (m * 512 * sizeof(float) > range) {
+  if (m * kRowsPerBlock * 2 * sizeof(uint32_t) > range) {
     throw std::runtime_error("meshing " + std::to_string(n) + " blocks needs " +
-                             std::to_string(m * 512 * sizeof(float) >> 20) + " MiB of TSDF samples in one binding; " +
-                             "this device allows " + std::to_string(range >> 20) + " MiB (use a larger voxel size)");
+                             std::to_string(m * kRowsPerBlock * 2 * sizeof(uint32_t) >> 20) +
+                             " MiB of row records in one binding; this device allows " + std::to_string(range >> 20) +
+                             " MiB (use a larger voxel size)");
   }
+  const bool samples_in_pool = m * 512 * sizeof(float) > max_samples_bytes_;
+  build_voxel_pipelines(samples_in_pool);
 
   std::vector<BlockCoord> coords(n);
   std::vector<uint32_t> list(4 * m, 0);
@@ -222,8 +233,9 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
   host_input(mesh_blocks_, list.data(), list.size() * sizeof(uint32_t), "mesh blocks");
   host_input(neighbors_, links.data(), links.size() * sizeof(uint32_t), "block neighbours");
   scratch(occupancy_rows_, m * kRowsPerBlock * sizeof(uint32_t), vk::MemoryUse::Device, "row occupancy");
-  scratch(samples_, m * 512 * sizeof(float), vk::MemoryUse::Device, "tsdf samples");
-  scratch(cubes_rows_, m * kRowsPerBlock * 4 * sizeof(uint32_t), vk::MemoryUse::Device, "row cubes");
+  if (!samples_in_pool) scratch(samples_, m * 512 * sizeof(float), vk::MemoryUse::Device, "tsdf samples");
+  scratch(cube_masks_, m * kRowsPerBlock * 2 * sizeof(uint32_t), vk::MemoryUse::Device, "row cube masks");
+  scratch(cube_configs_, m * kRowsPerBlock * 2 * sizeof(uint32_t), vk::MemoryUse::Device, "row cube configurations");
   scratch(vertex_rows_, m * kRowsPerBlock * 2 * sizeof(uint32_t), vk::MemoryUse::Device, "row vertices");
   scratch(block_offsets_, m * 2 * sizeof(uint32_t), vk::MemoryUse::Upload, "block offsets");
   scratch(block_totals_, m * 2 * sizeof(uint32_t), vk::MemoryUse::Readback, "block mesh totals");

@@ -7,7 +7,7 @@
 //
 // Passes (shaders/mesh): the host lists the blocks in mesh order and links
 // each to its 26 neighbours; then occupancy (per row: observed and inside
-// voxels, and the TSDF samples), cubes (per row: complete cubes, crossing
+// voxels, and the TSDF samples unless the list is too long for them), cubes (per row: complete cubes, crossing
 // edges, configurations, triangle counts) and vertices (per row: edges that
 // carry a vertex; per block: prefix sums and totals) in one submission; the
 // host scans over blocks and splits the output into chunks that fit a bounded
@@ -39,8 +39,12 @@ struct MeshExtractionStats {
 
 class MarchingCubes {
  public:
-  // `max_chunk_bytes` bounds each output buffer of one emit chunk.
-  MarchingCubes(vk::Context& context, const SparseVolume& volume, uint64_t max_chunk_bytes = 64ull << 20);
+  // `max_chunk_bytes` bounds each output buffer of one emit chunk;
+  // `max_samples_bytes` (0: the device's binding limit) bounds the TSDF
+  // samples array, past which the passes read the pool instead (tests set
+  // it low to run that path on small volumes).
+  MarchingCubes(vk::Context& context, const SparseVolume& volume, uint64_t max_chunk_bytes = 64ull << 20,
+                uint64_t max_samples_bytes = 0);
 
   TriangleMesh extract(MeshExtractionStats* stats = nullptr);
   // The same mesh with each vertex's class confidences and mean
@@ -54,7 +58,9 @@ class MarchingCubes {
   vk::Context& context_;
   const SparseVolume& volume_;
   uint64_t max_chunk_bytes_;
-  void build_voxel_pipelines();
+  uint64_t max_samples_bytes_;
+  // The passes that read voxels, for the page count and the samples choice.
+  void build_voxel_pipelines(bool samples_in_pool);
   // Runs every pass once over nothing (see the definition).
   void warm_up();
   // The buffers every pass binds, in binding order.
@@ -63,6 +69,7 @@ class MarchingCubes {
   vk::Buffer& scratch(vk::Buffer& buffer, uint64_t bytes, vk::MemoryUse use, const char* name);
 
   uint32_t pipelines_page_count_ = 0;
+  bool pipelines_samples_in_pool_ = false;
   vk::ComputePipeline occupancy_;
   vk::ComputePipeline cubes_;
   vk::ComputePipeline vertices_;
@@ -75,7 +82,7 @@ class MarchingCubes {
   std::unique_ptr<vk::CommandRecorder> recorder_;
 
   // Per-block scratch (shaders/common/mesh_volume.glsl), kept between calls.
-  vk::Buffer mesh_blocks_, neighbors_, occupancy_rows_, samples_, cubes_rows_, vertex_rows_;
+  vk::Buffer mesh_blocks_, neighbors_, occupancy_rows_, samples_, cube_masks_, cube_configs_, vertex_rows_;
   vk::Buffer block_offsets_, block_totals_, emit_blocks_;
   // Per-chunk outputs.
   vk::Buffer vertex_list_, vertices_out_, normals_out_, triangles_out_;

@@ -9,18 +9,24 @@
 // of every branch, pays for one load, not for a load and a select chain.
 //
 //   occupancy    per row: bits 0-7 observed (weight > 0), bits 8-15 inside
-//   samples      per voxel: the TSDF where observed, else UNOBSERVED (quads)
-//   cubes        per row, uvec4: x = bits 0-7 the cube anchored at x is
+//   samples      per voxel: the TSDF where observed, else UNOBSERVED (quads);
+//                only with SAMPLES_IN_POOL false (below)
+//   cube_masks   per row, uvec2: x = bits 0-7 the cube anchored at x is
 //                complete (8 observed corners), bits 8-15, 16-23, 24-31 the
 //                voxel's owned edge along x, y, z crosses (ends observed,
-//                signs differ); y, z = the 8 cubes' configurations, a byte
-//                each; w = bits 0-7 the row's triangles, bits 8-15 the cubes
-//                that have triangles
+//                signs differ); y = bits 0-7 the row's triangles, bits 8-15
+//                the cubes that have triangles
+//   cube_configs per row, uvec2: the 8 cubes' configurations, a byte each
 //   vertex_rows  per row, uvec2: x = bits 0-23 the owned edges along x, y, z
 //                that carry a vertex (they cross and lie on a complete cube),
 //                bits 24-31 how many; y = vertices (bits 0-15) and triangles
 //                (bits 16-31) in earlier rows of the block
-// Every pass binds the same list (engine/mesh/marching_cubes.cpp).
+// Every pass binds the same list (engine/mesh/marching_cubes.cpp). The
+// per-block arrays must each fit one binding (128 MiB on lavapipe): at 512
+// bytes a block or less that is 262,143 blocks, more than a voxel pool of
+// eight pages holds; the samples (2 KiB a block) fit 65,535, so past that
+// the passes run the SAMPLES_IN_POOL variant, which reads TSDF and weight
+// from the pool instead.
 
 #ifndef MESH_VOLUME_GLSL
 #define MESH_VOLUME_GLSL
@@ -41,7 +47,9 @@ layout(std430, set = 0, binding = 1) readonly buffer MeshBlocks { uvec4 mesh_blo
 layout(std430, set = 0, binding = 2) readonly buffer Neighbors { uint neighbors[]; };
 layout(std430, set = 0, binding = 3) buffer Occupancy { uint occupancy[]; };
 layout(std430, set = 0, binding = 4) buffer Samples { vec4 samples[]; };  // 128 per block
-layout(std430, set = 0, binding = 5) buffer Cubes { uvec4 cubes[]; };
+layout(std430, set = 0, binding = 5) buffer CubeMasks { uvec2 cube_masks[]; };
+layout(std430, set = 0, binding = 16) buffer CubeConfigs { uvec2 cube_configs[]; };
+layout(constant_id = 10) const bool SAMPLES_IN_POOL = false;
 layout(std430, set = 0, binding = 6) buffer VertexRows { uvec2 vertex_rows[]; };
 layout(std430, set = 0, binding = 7) readonly buffer BlockOffsets { uvec2 block_offsets[]; };
 layout(std430, set = 0, binding = 8) writeonly buffer BlockTotals { uvec2 block_totals[]; };
@@ -57,6 +65,16 @@ layout(push_constant) uniform Push {
   uint triangle_base;
   float voxel_size;
 } pc;
+
+// The sample of voxel i (local index) of list block `block`: UNOBSERVED for
+// the empty stand-in and where the weight is 0, else the TSDF.
+float sample_of(uint block, uint i) {
+  if (!SAMPLES_IN_POOL) return samples[block * 128u + (i >> 2)][i & 3u];
+  uint slot = mesh_blocks[block].w;
+  float tsdf = uintBitsToFloat(load_voxel_word(slot, FIELD_TSDF, i));
+  float weight = uintBitsToFloat(load_voxel_word(slot, FIELD_WEIGHT, i));
+  return block == pc.empty_block || !(weight > 0.0) ? UNOBSERVED : tsdf;
+}
 
 uint neighbor_code(ivec3 d) { return uint((d.x + 1) + 3 * (d.y + 1) + 9 * (d.z + 1)); }
 uint neighbor_of(uint b, ivec3 d) { return neighbors[b * 27u + neighbor_code(d)]; }

@@ -64,8 +64,9 @@ void main() {
         triangles += ((meshed >> x) & 1u) * uint(mc_entry(c_lo, 0u)) +
                      ((meshed >> (x + 4u)) & 1u) * uint(mc_entry(c_hi, 0u));
       }
-      cubes[b * 64u + y + 8u * z] =
-          uvec4(complete | (cross_x << 8) | (cross_y << 16) | (cross_z << 24), lo, hi, triangles | (meshed << 8));
+      cube_masks[b * 64u + y + 8u * z] =
+          uvec2(complete | (cross_x << 8) | (cross_y << 16) | (cross_z << 24), triangles | (meshed << 8));
+      cube_configs[b * 64u + y + 8u * z] = uvec2(lo, hi);
       o00 = o10;
       i00 = i10;
       o01 = o11;

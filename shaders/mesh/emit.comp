@@ -47,7 +47,8 @@ void main() {
   uint r = gl_LocalInvocationID.x % 64u;
   uint y = r & 7u, z = r >> 3;
   uvec2 row = vertex_rows[b * 64u + r];
-  uvec4 cube = cubes[b * 64u + r];
+  uint meshed = cube_masks[b * 64u + r].y >> 8;
+  uvec2 configs = cube_configs[b * 64u + r];
   uvec2 offsets = block_offsets[b];
 
   // Loops run over set bits only: lavapipe executes a loop body for every
@@ -71,10 +72,10 @@ void main() {
   // One flat loop over the row's triangles (cube by cube, each cube's in
   // table order), so the loop runs as often as the busiest lane has
   // triangles, not cubes times triangles.
-  uint left = (cube.w >> 8) & 0xFFu;
+  uint left = meshed & 0xFFu;
   uint triangle = offsets.y + (row.y >> 16) - pc.triangle_base;
   uint x = uint(findLSB(left)) & 7u;
-  uint config = ((x < 4u ? cube.y : cube.z) >> (8u * (x & 3u))) & 0xFFu;
+  uint config = ((x < 4u ? configs.x : configs.y) >> (8u * (x & 3u))) & 0xFFu;
   int j = 0;
   int count = mc_entry(config, 0u);
   while (left != 0u) {
@@ -87,7 +88,7 @@ void main() {
     if (++j == count) {
       left &= left - 1u;
       x = uint(findLSB(left)) & 7u;
-      config = ((x < 4u ? cube.y : cube.z) >> (8u * (x & 3u))) & 0xFFu;
+      config = ((x < 4u ? configs.x : configs.y) >> (8u * (x & 3u))) & 0xFFu;
       j = 0;
       count = mc_entry(config, 0u);
     }

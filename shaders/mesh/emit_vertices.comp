@@ -6,8 +6,8 @@
 // from the interpolated central-difference TSDF gradient at both ends,
 // colour interpolated. One vertex per lane keeps every lane busy; a loop
 // over a row's vertices ran as often as the row with the most. TSDF values
-// come from the samples array (one load, UNOBSERVED built in), colours from
-// the pool.
+// come from the samples array (one load, UNOBSERVED built in) or, for lists
+// too long for it, from the pool (SAMPLES_IN_POOL); colours from the pool.
 #include "common/mesh_volume.glsl"
 
 layout(local_size_x = 64) in;
@@ -32,8 +32,7 @@ uint local_index_of(ivec3 p) {
 // and the list index of its block.
 float sample_at(uint b, ivec3 p, out uint block) {
   block = neighbor_of(b, p >> 3);  // arithmetic shift: -1 >> 3 == -1
-  uint i = local_index_of(p);
-  return samples[block * 128u + (i >> 2)][i & 3u];
+  return sample_of(block, local_index_of(p));
 }
 float sample_at(uint b, ivec3 p) {
   uint block;
@@ -72,7 +71,7 @@ void main() {
   ivec3 u1 = unit_axis(axis == 0u ? 1u : 0u), u2 = unit_axis(axis == 2u ? 1u : 2u);
   ivec3 m = l + e;  // the edge's other end
   uint block_m;
-  float fa = samples[b * 128u + (ia >> 2)][ia & 3u];
+  float fa = sample_of(b, ia);
   float fb = sample_at(b, m, block_m);
   uint ib = local_index_of(m);
   // Both ends' gradients: along the edge they share fa and fb.

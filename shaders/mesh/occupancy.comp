@@ -3,7 +3,8 @@
 #include "common/core.glsl"
 // Marching cubes, step 1: each row's observed and inside masks, and the
 // row's TSDF samples (UNOBSERVED where the weight is 0), which the vertex
-// pass reads instead of the pool's two fields through the slot. The empty
+// pass reads instead of the pool's two fields through the slot (unless the
+// samples of the whole list would not fit one binding: SAMPLES_IN_POOL). The empty
 // stand-in block (pc.empty_block) comes out unobserved.
 #include "common/mesh_volume.glsl"
 
@@ -31,6 +32,8 @@ void main() {
   uint observed = bits_of(o0) | (bits_of(o1) << 4);
   uint inside = bits_of(lessThan(t0, vec4(0.0))) | (bits_of(lessThan(t1, vec4(0.0))) << 4);
   occupancy[b * 64u + r] = observed | ((inside & observed) << 8);
-  samples[b * 128u + 2u * r] = mix(vec4(UNOBSERVED), t0, o0);
-  samples[b * 128u + 2u * r + 1u] = mix(vec4(UNOBSERVED), t1, o1);
+  if (!SAMPLES_IN_POOL) {
+    samples[b * 128u + 2u * r] = mix(vec4(UNOBSERVED), t0, o0);
+    samples[b * 128u + 2u * r + 1u] = mix(vec4(UNOBSERVED), t1, o1);
+  }
 }
