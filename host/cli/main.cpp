@@ -7,6 +7,7 @@
 #include "engine/vk/error.h"
 #include "host/cli/args.h"
 #include "host/cli/commands.h"
+#include "host/runtime/memory_reuse.h"
 #include "host/scan/scan_source.h"
 #include "host/version.h"
 
@@ -29,6 +30,7 @@ Run `semfuse COMMAND --help` for a command's options.
 }  // namespace
 
 int main(int argc, char** argv) {
+  semfuse::host::keep_freed_memory_for_reuse();
   if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
     std::fputs(kUsage, argc < 2 ? stderr : stdout);
     return argc < 2 ? 2 : 0;

@@ -19,6 +19,7 @@
 #include "engine/crf/crf_model.h"
 #include "engine/crf/dense_crf.h"
 #include "engine/vk/context.h"
+#include "host/runtime/memory_reuse.h"
 #include "tests/reference/crf_reference.h"
 
 using namespace semfuse;
@@ -102,6 +103,7 @@ double ms_since(std::chrono::steady_clock::time_point t) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  semfuse::host::keep_freed_memory_for_reuse();
   std::vector<size_t> sizes = {300000, 1000000};
   uint32_t iterations = 5;
   bool skip_cpu = false;

@@ -25,6 +25,7 @@
 #include "engine/vk/context.h"
 #include "host/pipeline/reconstruction.h"
 #include "host/pipeline/semantic_input.h"
+#include "host/runtime/memory_reuse.h"
 #include "host/scan/scan_source.h"
 #include "host/segmenters/segmenter_factory.h"
 
@@ -86,6 +87,7 @@ int usage(int code) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  semfuse::host::keep_freed_memory_for_reuse();
   if (argc < 2) return usage(2);
   float band = engine::SemanticParams{}.band_voxels;
   std::string scan_path, spec = "simulated:1", classes = "scannet20", weights = "adaptive", frames = "0:100:1";

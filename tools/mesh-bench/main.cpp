@@ -20,6 +20,7 @@
 #include "engine/mesh/marching_cubes.h"
 #include "engine/vk/context.h"
 #include "host/pipeline/reconstruction.h"
+#include "host/runtime/memory_reuse.h"
 #include "host/scan/scan_source.h"
 
 using namespace semfuse;
@@ -47,6 +48,7 @@ double since_ms(std::chrono::steady_clock::time_point start) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  semfuse::host::keep_freed_memory_for_reuse();
   std::string scan_path, frames = "::";
   int repeat = 20;
   bool samples_in_pool = false;

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "host/runtime/memory_reuse.h"
 #include "host/segmenters/onnx_segmenter.h"
 
 using namespace semfuse::host;
@@ -28,6 +29,7 @@ double median(std::vector<double> v) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  semfuse::host::keep_freed_memory_for_reuse();
   std::string model, classes = "scannet20";
   int frames = 50;
   unsigned width = 640, height = 480;
