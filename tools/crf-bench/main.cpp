@@ -7,6 +7,8 @@
 // densecrf stand-in). Prints one JSON object per size.
 //
 // usage: semfuse-crf-bench [--vertices N[,N...]] [--iterations K] [--skip-cpu]
+#include <sys/resource.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -102,6 +104,14 @@ double ms_since(std::chrono::steady_clock::time_point t) {
 
 }  // namespace
 
+// Page faults of the whole process so far (both sides allocate their
+// lattices fresh, and first-touch faults are costly on virtual machines).
+long minor_faults() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_minflt;
+}
+
 int main(int argc, char** argv) {
   semfuse::host::keep_freed_memory_for_reuse();
   std::vector<size_t> sizes = {300000, 1000000};
@@ -139,9 +149,11 @@ int main(int argc, char** argv) {
       crf.refine(warm, small);
     }
     engine::CrfStats stats;
+    const long gpu_faults_before = minor_faults();
     const auto gpu_start = std::chrono::steady_clock::now();
     const std::vector<float> gpu = crf.infer(model, &stats);
     const double gpu_ms = ms_since(gpu_start);
+    const long gpu_faults = minor_faults() - gpu_faults_before;
     nlohmann::json out = {{"vertices", model.vertex_count},
                           {"classes", model.class_count},
                           {"iterations", iterations},
@@ -150,17 +162,20 @@ int main(int argc, char** argv) {
                           {"gpu_ms", gpu_ms},
                           {"gpu_build_ms", stats.build_ms},
                           {"gpu_inference_ms", stats.inference_ms},
+                          {"gpu_minor_page_faults", gpu_faults},
                           {"lattice_points", {stats.appearance_lattice_points, stats.smoothness_lattice_points,
                                               stats.semantic_lattice_points}}};
     nlohmann::json stages;
     for (const auto& s : stats.gpu_stages) stages[s.stage] = s.milliseconds;
     out["gpu_stages_ms"] = stages;
     if (!skip_cpu) {
+      const long cpu_faults_before = minor_faults();
       const auto cpu_start = std::chrono::steady_clock::now();
       double cpu_build_ms = 0;
       const std::vector<float> cpu = reference::lattice_mean_field(model, nullptr, &cpu_build_ms);
       out["cpu_build_ms"] = cpu_build_ms;
       const double cpu_ms = ms_since(cpu_start);
+      out["cpu_minor_page_faults"] = minor_faults() - cpu_faults_before;
       size_t same = 0;
       const uint32_t C = model.class_count;
       for (size_t v = 0; v < model.vertex_count; ++v) {
