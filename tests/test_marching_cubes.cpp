@@ -110,12 +110,11 @@ TEST_F(MarchingCubesTest, MatchesReferenceOnSphere) {
   expect_same_mesh(gpu_mesh(volume), expected);
 }
 
-TEST_F(MarchingCubesTest, ReadsThePoolWhenTheSamplesWouldNotFitABinding) {
-  // A samples bound of one byte stands in for a volume of more than 65,535
-  // blocks on lavapipe: the passes read TSDF and weight from the pool (here
-  // over several voxel pages), with holes and missing blocks as above.
+// A sphere with random holes (unobserved voxels) and missing blocks:
+// incomplete cubes, vertices dropped, one-sided gradients.
+reference::SparseVolume partly_observed_sphere(uint32_t seed) {
   auto volume = analytic_volume(0.02f, sphere(0.0, 0.0, 0.0, 0.2), -3, 3);
-  std::mt19937 rng(5);
+  std::mt19937 rng(seed);
   for (auto& [coord, block] : volume.blocks) {
     for (auto& v : block) {
       if (rng() % 10 == 0) v.weight = 0.0f;
@@ -124,6 +123,14 @@ TEST_F(MarchingCubesTest, ReadsThePoolWhenTheSamplesWouldNotFitABinding) {
   for (auto it = volume.blocks.begin(); it != volume.blocks.end();) {
     it = (rng() % 7 == 0) ? volume.blocks.erase(it) : std::next(it);
   }
+  return volume;
+}
+
+TEST_F(MarchingCubesTest, ReadsThePoolWhenTheSamplesWouldNotFitABinding) {
+  // A samples bound of one byte stands in for a volume of more than 65,535
+  // blocks on lavapipe: the passes read TSDF and weight from the pool (here
+  // over several voxel pages).
+  const auto volume = partly_observed_sphere(5);
   ASSERT_GT(volume.blocks.size(), 64u);  // more than one voxel page
   const auto expected = reference::marching_cubes(volume);
   ASSERT_GT(expected.triangle_count(), 500u);
@@ -131,18 +138,7 @@ TEST_F(MarchingCubesTest, ReadsThePoolWhenTheSamplesWouldNotFitABinding) {
 }
 
 TEST_F(MarchingCubesTest, MatchesReferenceOnPartlyObservedVolume) {
-  // Random holes (unobserved voxels) and missing blocks: incomplete cubes,
-  // vertices dropped, one-sided gradients.
-  auto volume = analytic_volume(0.02f, sphere(0.0, 0.0, 0.0, 0.2), -3, 3);
-  std::mt19937 rng(3);
-  for (auto& [coord, block] : volume.blocks) {
-    for (auto& v : block) {
-      if (rng() % 10 == 0) v.weight = 0.0f;
-    }
-  }
-  for (auto it = volume.blocks.begin(); it != volume.blocks.end();) {
-    it = (rng() % 7 == 0) ? volume.blocks.erase(it) : std::next(it);
-  }
+  const auto volume = partly_observed_sphere(3);
   const auto expected = reference::marching_cubes(volume);
   ASSERT_GT(expected.triangle_count(), 500u);
   expect_same_mesh(gpu_mesh(volume), expected);

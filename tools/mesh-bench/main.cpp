@@ -19,6 +19,7 @@
 #include "engine/map/sparse_volume.h"
 #include "engine/mesh/marching_cubes.h"
 #include "engine/vk/context.h"
+#include "host/cli/args.h"
 #include "host/pipeline/reconstruction.h"
 #include "host/runtime/memory_reuse.h"
 #include "host/scan/scan_source.h"
@@ -49,28 +50,28 @@ double since_ms(std::chrono::steady_clock::time_point start) {
 
 int main(int argc, char** argv) {
   semfuse::host::keep_freed_memory_for_reuse();
-  std::string scan_path, frames = "::";
-  int repeat = 20;
-  bool samples_in_pool = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-      return argv[++i];
-    };
-    try {
-      if (a == "-h" || a == "--help") return usage(0);
-      if (a == "--frames") frames = value();
-      else if (a == "--repeat") repeat = std::stoi(value());
-      else if (a == "--samples-in-pool") samples_in_pool = true;
-      else if (!a.empty() && a[0] == '-') throw std::invalid_argument("unknown option " + a);
-      else scan_path = a;
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "semfuse-mesh-bench: %s\n", e.what());
-      return usage(2);
-    }
+  std::string frames = "::", repeat_text = "20";
+  bool samples_in_pool = false, help = false;
+  ArgParser args("semfuse-mesh-bench");
+  args.option("--frames", &frames);
+  args.option("--repeat", &repeat_text);
+  args.flag("--samples-in-pool", &samples_in_pool);
+  args.flag("--help", &help);
+  int repeat = 0;
+  try {
+    args.parse(argc, argv, 1);
+    if (help) return usage(0);
+    if (args.positionals().size() != 1) throw UsageError("semfuse-mesh-bench: expected one SCAN");
+    repeat = static_cast<int>(parse_number("--repeat", repeat_text));
+    if (repeat < 1) throw UsageError("semfuse-mesh-bench: --repeat must be at least 1");
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return usage(2);
+  } catch (const std::exception& e) {  // a --repeat that is not a number
+    std::fprintf(stderr, "semfuse-mesh-bench: %s\n", e.what());
+    return usage(2);
   }
-  if (scan_path.empty() || repeat < 1) return usage(2);
+  const std::string scan_path = args.positionals()[0];
   try {
     const std::unique_ptr<ScanSource> scan = open_scan(scan_path);
     engine::vk::ContextOptions context_options;
