@@ -137,24 +137,48 @@ void walk_band_loop(inout BandWalk w, inout Gathered g, bool direct, uint max_ce
   atomicAdd(counters.ray_overflows, 1u);
 }
 
-// The DDA over the blocks of pixel (u, v)'s band, set up without branches:
+// The rays of one image row in block units: pixel u's ray through the
+// camera centre `origin` is origin + z (row + rx(u) along_u) at depth z,
+// with rx(u) = (u - cx) / fx. Per row rather than per pixel, so a pixel's
+// band end points cost a handful of operations instead of two transforms
+// (tests/reference/tsdf_fusion_reference.cpp computes them the same way).
+struct RowRays {
+  vec3 origin;   // camera centre / block size
+  vec3 along_u;  // first column of the rotation / block size
+  vec3 row;      // ((v - cy) / fy * second column + third column) / block size
+};
+
+RowRays row_rays(uint v) {
+  RowRays r;
+  precise float ry = (float(v) - frame.cy) * frame.inv_fy;
+  vec4 m0 = frame.camera_to_world[0], m1 = frame.camera_to_world[1], m2 = frame.camera_to_world[2];
+  precise vec3 origin = vec3(m0.w, m1.w, m2.w) * frame.inv_block_size;
+  precise vec3 along_u = vec3(m0.x, m1.x, m2.x) * frame.inv_block_size;
+  precise vec3 row = (ry * vec3(m0.y, m1.y, m2.y) + vec3(m0.z, m1.z, m2.z)) * frame.inv_block_size;
+  r.origin = origin;
+  r.along_u = along_u;
+  r.row = row;
+  return r;
+}
+
+// The DDA over the blocks of pixel u's band, set up without branches:
 // lavapipe turns every branch into masked code, and an early return makes
 // all the code after it conditional, which costs more than computing the
 // walk for an invalid pixel and discarding it. `walking` is false for a
 // pixel without valid depth.
-BandWalk band_walk(uint u, uint v, uint raw, out vec3 ga, out vec3 gb) {
+BandWalk band_walk(uint u, RowRays rays, uint raw, out vec3 ga, out vec3 gb) {
   precise float d = float(raw) * frame.depth_unit;
   bool valid = d >= frame.depth_min && d <= frame.depth_max;
 
-  // The pixel's ray at unit depth; the band is depth d - trunc .. d + trunc.
+  // The band is depth d - trunc .. d + trunc along the pixel's ray.
   precise float rx = (float(u) - frame.cx) * frame.inv_fx;
-  precise float ry = (float(v) - frame.cy) * frame.inv_fy;
   precise float z0 = max(d - frame.truncation, 1e-3);
   precise float z1 = d + frame.truncation;
-  vec3 a = transform_point(frame.camera_to_world, vec3(rx * z0, ry * z0, z0));
-  vec3 b = transform_point(frame.camera_to_world, vec3(rx * z1, ry * z1, z1));
-  ga = a * frame.inv_block_size;  // in block units
-  gb = b * frame.inv_block_size;
+  precise vec3 ray = rays.row + rx * rays.along_u;
+  precise vec3 a = rays.origin + z0 * ray;  // in block units
+  precise vec3 b = rays.origin + z1 * ray;
+  ga = a;
+  gb = b;
   precise vec3 dir = gb - ga;
 
   BandWalk w;
@@ -178,9 +202,9 @@ BandWalk band_walk(uint u, uint v, uint raw, out vec3 ga, out vec3 gb) {
 
 // Walks the blocks of pixel (u, v)'s band; each goes to gather_block, or,
 // with `direct`, straight to touch_block.
-void walk_pixel(uint u, uint v, uint raw, inout Gathered gathered, bool direct) {
+void walk_pixel(uint u, RowRays rays, uint raw, inout Gathered gathered, bool direct) {
   vec3 ga, gb;
-  BandWalk w = band_walk(u, v, raw, ga, gb);
+  BandWalk w = band_walk(u, rays, raw, ga, gb);
   if (direct) {
     if (w.walking) walk_band_loop(w, gathered, true, MAX_CELLS_PER_RAY);
     return;
@@ -221,6 +245,7 @@ void main() {
   uvec4 first = depth_quads[q];
   uvec4 second = u0 + 8u < width ? depth_quads[q + 1u] : uvec4(0u);
 
+  RowRays rays = row_rays(v);
   Gathered gathered;
   gathered.base = ivec3(0);
   gathered.bits = uvec2(0u);
@@ -229,12 +254,12 @@ void main() {
   uint run_end = min(RUN_LENGTH, width - u0);
   for (uint k = 0u; k < run_end; ++k) {
     uint word = depth_word(first, second, k);
-    walk_pixel(u0 + k, v, (k & 1u) == 0u ? (word & 0xFFFFu) : (word >> 16), gathered, false);
+    walk_pixel(u0 + k, rays, (k & 1u) == 0u ? (word & 0xFFFFu) : (word >> 16), gathered, false);
   }
   if (gathered.overflow) {
     for (uint k = 0u; k < run_end; ++k) {
       uint word = depth_word(first, second, k);
-      walk_pixel(u0 + k, v, (k & 1u) == 0u ? (word & 0xFFFFu) : (word >> 16), gathered, true);
+      walk_pixel(u0 + k, rays, (k & 1u) == 0u ? (word & 0xFFFFu) : (word >> 16), gathered, true);
     }
     return;
   }

@@ -52,16 +52,22 @@ void TsdfFusionReference::touch_ray_blocks(const engine::GpuFrameParams& p, cons
                                            uint32_t u, uint32_t v) {
   const float d = depth_at(frame, p.depth_unit, u, v);
   if (d < p.depth_min || d > p.depth_max) return;
+  // The band's end points in block units, as the allocation shader computes
+  // them: camera centre + z * ray, the ray being the third rotation column
+  // plus ry and rx times the second and first (all over the block size).
+  const float* m = p.camera_to_world;
   const float rx = (static_cast<float>(u) - p.cx) * p.inv_fx;
   const float ry = (static_cast<float>(v) - p.cy) * p.inv_fy;
   const float z0 = std::max(d - p.truncation, 1e-3f);
   const float z1 = d + p.truncation;
-  const Vec3 a = transform_point(p.camera_to_world, {rx * z0, ry * z0, z0});
-  const Vec3 b = transform_point(p.camera_to_world, {rx * z1, ry * z1, z1});
   Vec3 ga, gb, dir;
   for (int k = 0; k < 3; ++k) {
-    ga[k] = a[k] * p.inv_block_size;
-    gb[k] = b[k] * p.inv_block_size;
+    const float origin = m[k * 4 + 3] * p.inv_block_size;
+    const float along_u = m[k * 4 + 0] * p.inv_block_size;
+    const float row = (ry * m[k * 4 + 1] + m[k * 4 + 2]) * p.inv_block_size;
+    const float ray = row + rx * along_u;
+    ga[k] = origin + z0 * ray;
+    gb[k] = origin + z1 * ray;
     dir[k] = gb[k] - ga[k];
   }
   std::array<int, 3> cell, last, step;
