@@ -372,6 +372,30 @@ def ratio(o3d_value, semfuse_value):
     return o3d_value / semfuse_value
 
 
+def round_ratios(ds):
+    """Per round, Open3D's fastest path / semfuse, each from that round's runs.
+
+    Each round runs every engine once, back to back, so a round's ratio is
+    measured under one machine speed; on a shared VM the speed drifts between
+    rounds (the same binary's medians move by up to 45%), which the ratio of
+    medians over all rounds does not cancel. Rounds where semfuse or every
+    Open3D engine failed are left out.
+    """
+    runs = ds.get("runs", {})
+    out = {"integrate": [], "mesh": []}
+    for i, s in enumerate(runs.get("semfuse", [])):
+        if not s.get("ok"):
+            continue
+        st = s["report"]["timings_ms"]
+        o3d = [runs[e][i]["report"]["timings_ms"] for e in ENGINES[1:]
+               if e in runs and i < len(runs[e]) and runs[e][i].get("ok")]
+        if not o3d:
+            continue
+        out["integrate"].append(min(float(t["integrate"]["median"]) for t in o3d) / float(st["integrate"]["median"]))
+        out["mesh"].append(min(float(t["mesh"]["total"]) for t in o3d) / float(st["mesh"]["total"]))
+    return out
+
+
 def dataset_markdown(ds, a):
     L = [f"### {ds['name']}", ""]
     L.append(f"`{ds['path']}`: {ds['frames']} frames"
@@ -442,6 +466,13 @@ def dataset_markdown(ds, a):
                      f"meshing {fnum(ratio(o3d_ok[fm]['mesh_ms'], sf['mesh_ms']))}x "
                      f"({fm}, {o3d_ok[fm]['mesh_ms']:.1f} vs {sf['mesh_ms']:.1f} ms). "
                      "Above 1 = semfuse faster.")
+            rr = round_ratios(ds)
+            if rr["integrate"]:
+                per = lambda xs: ", ".join(f"{x:.2f}x" for x in xs)
+                L.append(f"Per round (every engine once, back to back; Open3D's fastest in that round / "
+                         f"semfuse): integration {per(rr['integrate'])} (median "
+                         f"{median_or_none(rr['integrate']):.2f}x), meshing {per(rr['mesh'])} (median "
+                         f"{median_or_none(rr['mesh']):.2f}x).")
             dev = sf.get("reported_peak_device_mib")
             L.append(f"semfuse reports peak host {fnum(sf.get('reported_peak_host_mib'), '{:.1f}')} MiB, "
                      f"peak device {fnum(dev, '{:.1f}')} MiB; device: {sf.get('device')}.")
