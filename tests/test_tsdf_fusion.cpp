@@ -97,7 +97,7 @@ class TsdfFusion : public GpuTest {
   // Fuses frames on both sides and compares after every frame; returns the
   // GPU side's totals so tests can check they exercised what they claim.
   engine::FrameIntegrationStats fuse_and_compare(const TsdfParams& params, int frames, double noise_sigma,
-                        engine::SparseVolumeParams volume_params) {
+                        engine::SparseVolumeParams volume_params, bool with_color = true) {
     volume_params.voxel_size = params.voxel_size;
     const uint32_t w = 160, h = 120;
     const engine::PinholeIntrinsics k{150.0f, 150.0f, 79.5f, 59.5f};
@@ -116,7 +116,7 @@ class TsdfFusion : public GpuTest {
       f.height = h;
       f.depth = r.depth.data();
       const std::vector<uint32_t> rgba = engine::pack_rgba(r.rgb.data(), r.rgb.size() / 3);
-      f.rgba = rgba.data();
+      f.rgba = with_color ? rgba.data() : nullptr;
       f.intrinsics = k;
       f.camera_to_world = r.pose;
       const auto stats = gpu_fusion.integrate(f);
@@ -160,6 +160,14 @@ TEST_F(TsdfFusion, MatchesReferenceOnCleanDepth) {
   TsdfParams params;
   params.gc_every_frames = 0;
   fuse_and_compare(params, 6, 0.0, {});
+}
+
+TEST_F(TsdfFusion, MatchesReferenceWithoutColour) {
+  // Depth-only frames take the integration variant without colour; the
+  // voxels' colours stay zero on both sides.
+  TsdfParams params;
+  params.gc_every_frames = 0;
+  fuse_and_compare(params, 4, 0.002, {}, false);
 }
 
 TEST_F(TsdfFusion, MatchesReferenceWithNoiseWeightCapAndCollection) {
