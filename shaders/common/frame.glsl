@@ -42,13 +42,6 @@ layout(std430, set = 0, binding = DEPTH_BINDING) readonly buffer DepthImage { uv
 layout(std430, set = 0, binding = PIXEL_SAMPLES_BINDING) readonly buffer PixelSamples { uvec2 pixel_samples[]; };
 #endif
 
-// The raw depth of pixel (u, v).
-uint raw_depth_at(uint u, uint v) {
-  uint i = v * frame.depth_pitch + u;
-  uint word = depth_quads[i >> 3][(i >> 1) & 3u];
-  return (i & 1u) == 0u ? (word & 0xFFFFu) : (word >> 16);
-}
-
 // p transformed by the 3x4 rows m, summed left to right as the CPU reference
 // does (precise: no fused multiply-add, no reassociation).
 vec3 transform_point(vec4 m[3], vec3 p) {
