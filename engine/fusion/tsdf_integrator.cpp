@@ -72,7 +72,7 @@ TsdfIntegrator::TsdfIntegrator(vk::Context& context, SparseVolume& volume, const
 // bindings and constants appended for the semantic variant.
 void TsdfIntegrator::build_integration_pipelines(vk::ComputePipeline (&out)[2], const char* shader,
                                                  const SemanticFusion* semantics) {
-  std::vector<BindingDesc> bindings = {kStorage, kVoxelPages, kUniform, kStorage, kStorage,
+  std::vector<BindingDesc> bindings = {kStorage, kVoxelPages, kUniform, kStorage,
                                        kStorage, kStorage,    kStorage, kStorage};
   if (semantics) bindings.insert(bindings.end(), {BindingDesc{BindingKind::Storage, kMaxSemanticPages}, kStorage});
   for (uint32_t color = 0; color < 2; ++color) {
@@ -156,7 +156,7 @@ void TsdfIntegrator::record_integration(vk::CommandRecorder& rec, const vk::Buff
   const WorkPush push{first, count, from_counters ? 1u : 0u, semantics_ ? semantics_->band_metres(params_) : 0.0f};
   std::vector<vk::BufferRange> buffers =
       with_pages({volume_.hash_table().whole()}, volume_.voxel_page_ranges(),
-                 {frame_params_.whole(), depth_.device().whole(), pixel_samples_.device().whole(), work.whole(),
+                 {frame_params_.whole(), pixel_samples_.device().whole(), work.whole(),
                   volume_.counters().whole(), volume_.slot_records().whole(),
                   volume_.collection_candidates().whole()});
   if (semantics_) {

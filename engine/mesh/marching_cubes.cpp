@@ -27,9 +27,9 @@ struct MeshPush {
   float voxel_size;
 };
 
-// One emit chunk: blocks [first, first + count) and where their output starts.
+// One emit chunk: `count` consecutive blocks and where their output starts.
 struct Chunk {
-  uint32_t first = 0, count = 0;
+  uint32_t count = 0;
   uint32_t emit_first = 0, emit_count = 0;  // its blocks with output, in the emit list
   uint64_t vertex_base = 0, triangle_base = 0;
   uint64_t vertices = 0, triangles = 0;
@@ -282,7 +282,7 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
     offsets[2 * i + 1] = static_cast<uint32_t>(triangles);
     Chunk* chunk = &chunks.back();
     if (chunk->count > 0 && (chunk->vertices + nv > max_vertices || chunk->triangles + nt > max_triangles)) {
-      chunks.push_back({i, 0, static_cast<uint32_t>(emit_list.size()), 0, vertices, triangles, 0, 0});
+      chunks.push_back({0, static_cast<uint32_t>(emit_list.size()), 0, vertices, triangles, 0, 0});
       chunk = &chunks.back();
     }
     if (nv + nt > 0) {

@@ -1,10 +1,11 @@
 // One RGB-D frame as the fusion passes see it (engine/fusion/fusion_types.h
-// mirrors FrameParams). Depth is uint16 in sensor units, two per word, rows
-// `depth_pitch` pixels apart (a multiple of 8, so a row's 8-pixel groups are
-// aligned uvec4 words); colour is RGBA8 at depth resolution, rows `width`
-// pixels apart. Before including, define FRAME_BINDING and
-// DEPTH_BINDING, and PIXEL_SAMPLES_BINDING when the pass gathers depth and
-// colour per pixel.
+// mirrors FrameParams), in one of two layouts: the depth rows (uint16 in
+// sensor units, two per word, rows `depth_pitch` pixels apart, a multiple of
+// 8, so a row's 8-pixel groups are aligned uvec4 words), which allocation
+// reads 8 pixels at a time; and the pixel samples (depth and RGBA8 side by
+// side, rows `width` apart), which integration gathers a pixel at a time.
+// Before including, define FRAME_BINDING, and DEPTH_BINDING or
+// PIXEL_SAMPLES_BINDING for the layout the pass reads.
 
 #ifndef FRAME_GLSL
 #define FRAME_GLSL
@@ -33,8 +34,10 @@ struct FrameParams {
 // A uniform buffer: lavapipe reads it once for all lanes at a uniform
 // offset, where a storage buffer is read lane by lane.
 layout(std140, set = 0, binding = FRAME_BINDING) uniform FrameBlock { FrameParams frame; };
+#ifdef DEPTH_BINDING
 // Eight depth pixels per uvec4, two per word, low half first.
 layout(std430, set = 0, binding = DEPTH_BINDING) readonly buffer DepthImage { uvec4 depth_quads[]; };
+#endif
 #ifdef PIXEL_SAMPLES_BINDING
 // Depth and colour of each pixel side by side (x: raw depth, y: RGBA8 or 0),
 // rows `width` pixels apart: integration gathers one pixel per voxel, and

@@ -19,14 +19,13 @@
 #define VOXEL_PAGES_BINDING 1
 #include "common/voxel_pool.glsl"
 #define FRAME_BINDING 2
-#define DEPTH_BINDING 3
-#define PIXEL_SAMPLES_BINDING 4
+#define PIXEL_SAMPLES_BINDING 3
 #include "common/frame.glsl"
-#define MAP_COUNTERS_BINDING 6
+#define MAP_COUNTERS_BINDING 5
 #include "common/map_state.glsl"
 #ifdef FUSE_SEMANTICS
-#define SEMANTIC_PAGES_BINDING 9
-#define PIXELS_BINDING 10
+#define SEMANTIC_PAGES_BINDING 8
+#define PIXELS_BINDING 9
 #include "common/semantic_update.glsl"
 #else
 const uint NO_PIXEL = 0xFFFFFFFFu;
@@ -37,9 +36,9 @@ layout(local_size_x = 64) in;
 // a frame constant, since lavapipe runs such a branch around a memory read
 // tens of times slower than the code without it.
 layout(constant_id = 1) const bool INTEGRATE_COLOR = true;
-layout(std430, set = 0, binding = 5) readonly buffer Work { uint work_entries[]; };
-layout(std430, set = 0, binding = 7) buffer Slots { SlotRecord slots[]; };
-layout(std430, set = 0, binding = 8) writeonly buffer Candidates { uint gc_candidates[]; };
+layout(std430, set = 0, binding = 4) readonly buffer Work { uint work_entries[]; };
+layout(std430, set = 0, binding = 6) buffer Slots { SlotRecord slots[]; };
+layout(std430, set = 0, binding = 7) writeonly buffer Candidates { uint gc_candidates[]; };
 layout(push_constant) uniform Push {
   uint first;          // offset into work_entries
   uint count;

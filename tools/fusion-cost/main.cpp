@@ -23,6 +23,7 @@
 #include "engine/fusion/tsdf_integrator.h"
 #include "engine/map/sparse_volume.h"
 #include "engine/vk/context.h"
+#include "host/cli/args.h"
 #include "host/pipeline/reconstruction.h"
 #include "host/pipeline/semantic_input.h"
 #include "host/runtime/memory_reuse.h"
@@ -61,18 +62,6 @@ Sample measure(F&& f) {
   return {wall_ms() - w, process_cpu_ms() - c};
 }
 
-float parse_voxels(const std::string& text) {
-  size_t used = 0;
-  float v = 0;
-  try {
-    v = std::stof(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size()) throw std::invalid_argument("--band expects a number of voxels, not '" + text + "'");
-  return v;
-}
-
 int usage(int code) {
   std::fprintf(code ? stderr : stdout,
                "usage: semfuse-fusion-cost SCAN [--semantics SPEC] [--classes SET] [--weights adaptive|naive]\n"
@@ -88,30 +77,26 @@ int usage(int code) {
 
 int main(int argc, char** argv) {
   semfuse::host::keep_freed_memory_for_reuse();
-  if (argc < 2) return usage(2);
+  std::string spec = "simulated:1", classes = "scannet20", weights = "adaptive", frames = "0:100:1", band_text;
+  bool help = false;
+  ArgParser args("semfuse-fusion-cost");
+  args.option("--semantics", &spec);
+  args.option("--classes", &classes);
+  args.option("--weights", &weights);
+  args.option("--frames", &frames);
+  args.option("--band", &band_text);
+  args.flag("--help", &help);
   float band = engine::SemanticParams{}.band_voxels;
-  std::string scan_path, spec = "simulated:1", classes = "scannet20", weights = "adaptive", frames = "0:100:1";
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-      return argv[++i];
-    };
-    try {
-      if (a == "--help" || a == "-h") return usage(0);
-      if (a == "--semantics") spec = value();
-      else if (a == "--classes") classes = value();
-      else if (a == "--weights") weights = value();
-      else if (a == "--frames") frames = value();
-      else if (a == "--band") band = parse_voxels(value());
-      else if (!a.empty() && a[0] == '-') throw std::invalid_argument("unknown option " + a);
-      else scan_path = a;
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "semfuse-fusion-cost: %s\n", e.what());
-      return usage(2);
-    }
+  try {
+    args.parse(argc, argv, 1);
+    if (help) return usage(0);
+    if (args.positionals().size() != 1) throw UsageError("semfuse-fusion-cost: expected one SCAN");
+    if (!band_text.empty()) band = static_cast<float>(parse_number("--band", band_text));
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return usage(2);
   }
-  if (scan_path.empty()) return usage(2);
+  const std::string scan_path = args.positionals()[0];
   try {
     const std::unique_ptr<ScanSource> scan = open_scan(scan_path);
     SemanticOptions sem;
