@@ -33,16 +33,22 @@ const uint RUN_LENGTH = 16u;
 // The band spans at most 2 * 16 voxels = 4 blocks; a DDA over a segment of
 // length L blocks visits at most 3 * (L + 1) cells.
 const uint MAX_CELLS_PER_RAY = 32u;
+// A time past every crossing of a band (t runs over 0..1).
+const float BEYOND = 3.0e38;
 
-// The distinct blocks a run crossed, as bits of a 4x4x4 box of blocks around
-// the first band it met: setting a bit is a few register operations, where
-// comparing against a list of blocks costs one compare per entry at every
-// step. A run whose blocks leave the box (a depth edge inside the run, a long
-// band) sets `overflow` and is walked again with direct touches; that is
-// about 3% of runs on a furnished room at the default truncation.
+// The distinct blocks a run crossed, as bits of a 4x4x4 box of blocks
+// around the band of the run's middle pixel (or, when that pixel has no
+// valid depth, the first band the run meets): setting a bit is a few
+// register operations, where comparing against a list of blocks costs one
+// compare per entry at every step. A run whose blocks leave the box (a depth
+// edge inside the run, a slanted surface, a long band) sets `overflow` and is
+// walked again with direct touches; that is about 3% of runs on a furnished
+// room at the default truncation and 0.2% on the desk sample. (A second box
+// for those runs instead, filled in the same walk or in a second one, was
+// no faster.)
 struct Gathered {
   ivec3 base;
-  uvec2 bits;     // bit x + 4y + 16z of the box; .x holds bits 0..31, .y 32..63
+  uint64_t bits;  // bit x + 4y + 16z of the box
   bool empty;     // no band met yet (base unset)
   bool overflow;  // a block fell outside the box
 };
@@ -70,69 +76,53 @@ void touch_block(ivec3 c) {
   }
 }
 
+bool in_box(ivec3 o) { return all(greaterThanEqual(o, ivec3(0))) && all(lessThan(o, ivec3(4))); }
+int box_index(ivec3 o) { return o.x + 4 * o.y + 16 * o.z; }
+
 // Sets block c's bit when `take` holds.
 void gather_block(ivec3 c, bool take, inout Gathered g) {
   ivec3 o = c - g.base;
-  bool inside = all(greaterThanEqual(o, ivec3(0))) && all(lessThan(o, ivec3(4)));
-  uint index = uint(o.x + 4 * o.y + 16 * o.z) & 63u;
-  uint bit = 1u << (index & 31u);
-  g.bits.x |= (take && inside && index < 32u) ? bit : 0u;
-  g.bits.y |= (take && inside && index >= 32u) ? bit : 0u;
+  bool inside = in_box(o);
+  g.bits |= (take && inside) ? (uint64_t(1) << uint(box_index(o) & 63)) : uint64_t(0);
   g.overflow = g.overflow || (take && !inside);
 }
 
-// A 3-D DDA over the block grid along one band: the current cell, where the
-// segment (t in 0..1) leaves it on each axis, and how far t goes per cell.
-struct BandWalk {
-  ivec3 cell;
+// A pixel's band as the blocks it crosses: the segment from `a` to `b` (in
+// block units) starts in cell `first` and ends in cell `last`, crossing
+// |last - first| cell boundaries on each axis, the first of them at t_first
+// (t in 0..1 along the segment) and then every t_delta. The cells it visits
+// are those of a 3-D DDA that steps, of the axes not yet at `last`, the one
+// whose next boundary comes first (ties: x, then y, then z); bounded so, it
+// ends exactly at `last` whatever the rounding.
+struct Band {
+  ivec3 first;
   ivec3 last;
   ivec3 step_dir;
-  vec3 t_max;
+  ivec3 crossings;  // boundaries crossed per axis
+  vec3 t_first;
   vec3 t_delta;
-  bool walking;  // false once the walk has reached `last` or t > 1
+  bool valid;       // valid depth
 };
 
-// One DDA step written with selects instead of branches: gathers the current
-// cell, then crosses the nearest cell boundary (ties: x, then y, then z) or
-// ends the walk. The same decisions as the loop in walk_band_loop.
-void gather_and_step(inout BandWalk w, inout Gathered g) {
-  gather_block(w.cell, w.walking, g);
-  bool along_x = w.t_max.x <= w.t_max.y && w.t_max.x <= w.t_max.z;
-  bool along_y = !along_x && w.t_max.y <= w.t_max.z;
-  bool along_z = !along_x && !along_y;
-  float t = along_x ? w.t_max.x : (along_y ? w.t_max.y : w.t_max.z);
-  w.walking = w.walking && w.cell != w.last && t <= 1.0;
-  w.cell.x += (w.walking && along_x) ? w.step_dir.x : 0;
-  w.cell.y += (w.walking && along_y) ? w.step_dir.y : 0;
-  w.cell.z += (w.walking && along_z) ? w.step_dir.z : 0;
-  w.t_max.x = (w.walking && along_x) ? w.t_max.x + w.t_delta.x : w.t_max.x;
-  w.t_max.y = (w.walking && along_y) ? w.t_max.y + w.t_delta.y : w.t_max.y;
-  w.t_max.z = (w.walking && along_z) ? w.t_max.z + w.t_delta.z : w.t_max.z;
-}
-
-// The DDA as a loop from the walk's current cell, gathering or (`direct`)
-// touching each cell.
-void walk_band_loop(inout BandWalk w, inout Gathered g, bool direct, uint max_cells) {
-  for (uint i = 0u; i < max_cells; ++i) {
+// The DDA as a loop from the band's first cell, gathering or (`direct`)
+// touching each cell. Takes the same decisions as the closed form in
+// walk_pixel and as tests/reference/tsdf_fusion_reference.cpp.
+void walk_band_loop(Band band, inout Gathered g, bool direct) {
+  ivec3 cell = band.first;
+  ivec3 left = band.crossings;
+  vec3 t_max = band.t_first;
+  for (uint i = 0u; i < MAX_CELLS_PER_RAY; ++i) {
     if (direct) {
-      touch_block(w.cell);
+      touch_block(cell);
     } else {
-      gather_block(w.cell, true, g);
+      gather_block(cell, true, g);
     }
-    if (w.cell == w.last) return;
-    if (w.t_max.x <= w.t_max.y && w.t_max.x <= w.t_max.z) {
-      if (w.t_max.x > 1.0) return;
-      w.cell.x += w.step_dir.x;
-      w.t_max.x += w.t_delta.x;
-    } else if (w.t_max.y <= w.t_max.z) {
-      if (w.t_max.y > 1.0) return;
-      w.cell.y += w.step_dir.y;
-      w.t_max.y += w.t_delta.y;
-    } else {
-      if (w.t_max.z > 1.0) return;
-      w.cell.z += w.step_dir.z;
-      w.t_max.z += w.t_delta.z;
-    }
+    if (left == ivec3(0)) return;
+    vec3 t = mix(vec3(BEYOND), t_max, greaterThan(left, ivec3(0)));
+    int axis = (t.x <= t.y && t.x <= t.z) ? 0 : (t.y <= t.z ? 1 : 2);
+    cell[axis] += band.step_dir[axis];
+    t_max[axis] += band.t_delta[axis];
+    left[axis] -= 1;
   }
   atomicAdd(counters.ray_overflows, 1u);
 }
@@ -161,14 +151,12 @@ RowRays row_rays(uint v) {
   return r;
 }
 
-// The DDA over the blocks of pixel u's band, set up without branches:
-// lavapipe turns every branch into masked code, and an early return makes
-// all the code after it conditional, which costs more than computing the
-// walk for an invalid pixel and discarding it. `walking` is false for a
-// pixel without valid depth.
-BandWalk band_walk(uint u, RowRays rays, uint raw, out vec3 ga, out vec3 gb) {
+// Pixel u's band, set up without branches: lavapipe turns every branch into
+// masked code, and an early return makes all the code after it conditional,
+// which costs more than computing the band of an invalid pixel and
+// discarding it.
+Band pixel_band(uint u, RowRays rays, uint raw, out vec3 ga, out vec3 gb) {
   precise float d = float(raw) * frame.depth_unit;
-  bool valid = d >= frame.depth_min && d <= frame.depth_max;
 
   // The band is depth d - trunc .. d + trunc along the pixel's ray.
   precise float rx = (float(u) - frame.cx) * frame.inv_fx;
@@ -181,48 +169,78 @@ BandWalk band_walk(uint u, RowRays rays, uint raw, out vec3 ga, out vec3 gb) {
   gb = b;
   precise vec3 dir = gb - ga;
 
-  BandWalk w;
-  w.cell = ivec3(floor(ga));
-  w.last = ivec3(floor(gb));
-  w.walking = valid;
-  // Per axis: how far t goes per cell, and where the segment first leaves
-  // the start cell; an axis the band does not move along never steps.
-  bvec3 moving = notEqual(dir, vec3(0.0));
+  Band band;
+  band.valid = d >= frame.depth_min && d <= frame.depth_max;
+  band.first = ivec3(floor(ga));
+  band.last = ivec3(floor(gb));
+  band.crossings = abs(band.last - band.first);
   bvec3 forward = greaterThan(dir, vec3(0.0));
+  band.step_dir = mix(ivec3(-1), ivec3(1), forward);
+  // An axis the band does not move along crosses nothing, so its t values
+  // are never used (and may be infinite).
   precise vec3 inv_len = 1.0 / abs(dir);
   precise vec3 to_boundary_up = floor(ga) + 1.0 - ga;
   precise vec3 to_boundary_down = ga - floor(ga);
   precise vec3 to_boundary = mix(to_boundary_down, to_boundary_up, forward);
   precise vec3 t_first = to_boundary * inv_len;
-  w.t_delta = mix(vec3(2.0), inv_len, moving);
-  w.t_max = mix(vec3(2.0), t_first, moving);
-  w.step_dir = ivec3(mix(ivec3(0), mix(ivec3(-1), ivec3(1), forward), moving));
-  return w;
+  band.t_first = t_first;
+  band.t_delta = inv_len;
+  return band;
 }
 
-// Walks the blocks of pixel (u, v)'s band; each goes to gather_block, or,
-// with `direct`, straight to touch_block.
-void walk_pixel(uint u, RowRays rays, uint raw, inout Gathered gathered, bool direct) {
+// The box around a band (which is at most one block long at the default
+// truncation), 1.5 blocks each way from its middle.
+ivec3 box_around(vec3 ga, vec3 gb) { return ivec3(floor(0.5 * (ga + gb) - 1.5)); }
+
+// Walks the blocks of pixel u's band; each goes to gather_block, or, with
+// `direct`, straight to touch_block.
+void walk_pixel(uint u, RowRays rays, uint raw, inout Gathered g, bool direct) {
   vec3 ga, gb;
-  BandWalk w = band_walk(u, rays, raw, ga, gb);
+  Band band = pixel_band(u, rays, raw, ga, gb);
   if (direct) {
-    if (w.walking) walk_band_loop(w, gathered, true, MAX_CELLS_PER_RAY);
+    if (band.valid) walk_band_loop(band, g, true);
     return;
   }
-  // The box is centred on the first band the run meets (which is at most one
-  // block long at the default truncation), 1.5 blocks each way.
-  bool first = gathered.empty && w.walking;
-  gathered.base = first ? ivec3(floor(0.5 * (ga + gb) - 1.5)) : gathered.base;
-  gathered.empty = gathered.empty && !w.walking;
-  // A band at the default truncation crosses at most four blocks: those
-  // steps run without branches, and only longer bands (oblique rays, larger
-  // truncation) go on in the loop. lavapipe runs a loop for every lane until
-  // the last lane leaves it, so the loop costs little when no lane is in it.
-  gather_and_step(w, gathered);
-  gather_and_step(w, gathered);
-  gather_and_step(w, gathered);
-  gather_and_step(w, gathered);
-  if (w.walking) walk_band_loop(w, gathered, false, MAX_CELLS_PER_RAY - 4u);
+  // Without a box yet, the box goes around this band.
+  bool first_band = g.empty && band.valid;
+  g.base = first_band ? box_around(ga, gb) : g.base;
+  g.empty = g.empty && !band.valid;
+
+  // A band that crosses at most three boundaries (at the default truncation
+  // nearly all do) visits at most four cells: its first cell, the one after
+  // its first crossing, the one before its last crossing, and its last cell
+  // (with fewer crossings some of these coincide). Of the DDA only the axes
+  // of the first and the last crossing are needed, which is a few selects.
+  bvec3 moving = greaterThan(band.crossings, ivec3(0));
+  vec3 t_first = mix(vec3(BEYOND), band.t_first, moving);
+  // The first crossing: the least (t, axis) of the axes that move.
+  bool first_x = moving.x && t_first.x <= t_first.y && t_first.x <= t_first.z;
+  bool first_y = !first_x && moving.y && t_first.y <= t_first.z;
+  bool first_z = !first_x && !first_y && moving.z;
+  // The last crossing: the greatest (t, axis) of each moving axis's last
+  // boundary, the second at t_first + t_delta when it crosses two.
+  precise vec3 t_second = band.t_first + band.t_delta;
+  vec3 t_last = mix(vec3(-BEYOND), mix(band.t_first, t_second, greaterThan(band.crossings, ivec3(1))), moving);
+  bool last_z = moving.z && t_last.z >= t_last.x && t_last.z >= t_last.y;
+  bool last_y = !last_z && moving.y && t_last.y >= t_last.x;
+  bool last_x = !last_z && !last_y && moving.x;
+  ivec3 after_first = band.first + band.step_dir * ivec3(bvec3(first_x, first_y, first_z));
+  ivec3 before_last = band.last - band.step_dir * ivec3(bvec3(last_x, last_y, last_z));
+
+  // The four cells lie in the box spanned by the first and the last.
+  ivec3 oa = band.first - g.base, ob = band.last - g.base;
+  bool inside = in_box(oa) && in_box(ob);
+  bool short_band = band.crossings.x + band.crossings.y + band.crossings.z <= 3;
+  bool take = band.valid && short_band && inside;
+  uint64_t one = uint64_t(1);
+  uint64_t bits = (one << uint(box_index(oa) & 63)) | (one << uint(box_index(ob) & 63)) |
+                  (one << uint(box_index(after_first - g.base) & 63)) |
+                  (one << uint(box_index(before_last - g.base) & 63));
+  g.bits |= take ? bits : uint64_t(0);
+  g.overflow = g.overflow || (band.valid && short_band && !inside);
+  // Longer bands (oblique rays, larger truncation) take the loop, which
+  // lavapipe runs only when some lane needs it.
+  if (band.valid && !short_band) walk_band_loop(band, g, false);
 }
 
 // The 32-bit word holding pixel k of the run, by selects: indexing a vector
@@ -248,10 +266,21 @@ void main() {
   RowRays rays = row_rays(v);
   Gathered gathered;
   gathered.base = ivec3(0);
-  gathered.bits = uvec2(0u);
+  gathered.bits = uint64_t(0);
   gathered.empty = true;
   gathered.overflow = false;
   uint run_end = min(RUN_LENGTH, width - u0);
+  {
+    // The run's bands drift less from its middle than from its first pixel:
+    // this cut the allocation pass by 7-11% against placing the box at the
+    // first band.
+    uint k = min(run_end - 1u, RUN_LENGTH / 2u - 1u);
+    uint word = depth_word(first, second, k);
+    vec3 ga, gb;
+    Band band = pixel_band(u0 + k, rays, (k & 1u) == 0u ? (word & 0xFFFFu) : (word >> 16), ga, gb);
+    gathered.base = box_around(ga, gb);
+    gathered.empty = !band.valid;
+  }
   for (uint k = 0u; k < run_end; ++k) {
     uint word = depth_word(first, second, k);
     walk_pixel(u0 + k, rays, (k & 1u) == 0u ? (word & 0xFFFFu) : (word >> 16), gathered, false);
@@ -264,15 +293,16 @@ void main() {
     return;
   }
   // All lanes touch their next block together, lowest bit first.
+  uvec2 bits = unpackUint2x32(gathered.bits);
   for (uint i = 0u; i < 64u; ++i) {
-    if (gathered.bits == uvec2(0u)) break;
-    bool low = gathered.bits.x != 0u;
-    uint index = low ? uint(findLSB(gathered.bits.x)) : 32u + uint(findLSB(gathered.bits.y));
+    if (bits == uvec2(0u)) break;
+    bool low = bits.x != 0u;
+    uint index = low ? uint(findLSB(bits.x)) : 32u + uint(findLSB(bits.y));
     touch_block(gathered.base + ivec3(int(index & 3u), int((index >> 2) & 3u), int(index >> 4)));
     if (low) {
-      gathered.bits.x &= gathered.bits.x - 1u;
+      bits.x &= bits.x - 1u;
     } else {
-      gathered.bits.y &= gathered.bits.y - 1u;
+      bits.y &= bits.y - 1u;
     }
   }
 }

@@ -70,30 +70,33 @@ void TsdfFusionReference::touch_ray_blocks(const engine::GpuFrameParams& p, cons
     gb[k] = origin + z1 * ray;
     dir[k] = gb[k] - ga[k];
   }
-  std::array<int, 3> cell, last, step;
+  // A 3-D DDA over the block grid from the cell of one end point to the
+  // cell of the other: each step crosses, of the axes not yet at the end
+  // cell, the one whose next cell boundary comes first along the band
+  // (ties: x, then y, then z).
+  std::array<int, 3> cell, last, step, left;
   Vec3 t_max, t_delta;
   for (int k = 0; k < 3; ++k) {
     cell[k] = static_cast<int>(std::floor(ga[k]));
     last[k] = static_cast<int>(std::floor(gb[k]));
-    step[k] = 0;
-    t_max[k] = 2.0f;
-    t_delta[k] = 2.0f;
-    if (dir[k] != 0.0f) {
-      t_delta[k] = 1.0f / std::abs(dir[k]);
-      const float to_boundary = dir[k] > 0.0f ? std::floor(ga[k]) + 1.0f - ga[k] : ga[k] - std::floor(ga[k]);
-      t_max[k] = to_boundary * t_delta[k];
-      step[k] = dir[k] > 0.0f ? 1 : -1;
-    }
+    left[k] = std::abs(last[k] - cell[k]);
+    step[k] = dir[k] > 0.0f ? 1 : -1;
+    t_delta[k] = 1.0f / std::abs(dir[k]);
+    const float to_boundary = dir[k] > 0.0f ? std::floor(ga[k]) + 1.0f - ga[k] : ga[k] - std::floor(ga[k]);
+    t_max[k] = to_boundary * t_delta[k];
   }
-  for (int i = 0; i < 32; ++i) {
+  for (;;) {
     const BlockCoord c{cell[0], cell[1], cell[2]};
     touched_.insert(c);
     volume_.blocks.try_emplace(c);  // a new block: every voxel unobserved
-    if (cell == last) return;
-    const int axis = (t_max[0] <= t_max[1] && t_max[0] <= t_max[2]) ? 0 : (t_max[1] <= t_max[2] ? 1 : 2);
-    if (t_max[axis] > 1.0f) return;
+    int axis = -1;
+    for (int k = 0; k < 3; ++k) {
+      if (left[k] > 0 && (axis < 0 || t_max[k] < t_max[axis])) axis = k;
+    }
+    if (axis < 0) return;
     cell[axis] += step[axis];
     t_max[axis] += t_delta[axis];
+    --left[axis];
   }
 }
 
