@@ -54,34 +54,71 @@ uint blend_color(uint old_rgba, uint new_rgba, float w, float inv_nw) {
   return q.x | (q.y << 8) | (q.z << 16);
 }
 
-// Integrates the voxel at global coordinate g (tsdf and weight as raw bits).
-// Returns the voxel's pixel when the voxel lies within the semantic band of
-// its depth, else NO_PIXEL.
-uint integrate_voxel(ivec3 g, inout uint tsdf_bits, inout uint weight_bits, inout uint rgba) {
+// A voxel's new TSDF sample when the voxel is not updated (any value above 1).
+const float NO_SAMPLE = 2.0;
+
+// What the frame says about four voxels along x: each one's new TSDF sample
+// (NO_SAMPLE: not updated), its pixel's colour, and its pixel when the voxel
+// lies within the semantic band of the pixel's depth (else NO_PIXEL).
+struct QuadSamples {
+  vec4 tsdf;
+  uvec4 rgba;
+  uvec4 pixel;
+};
+
+// Projects the voxel at global coordinate g into the depth image (nearest
+// pixel). Where the depth is valid and the voxel lies no deeper than the
+// truncation band behind it, the voxel gets a sample.
+void sample_voxel(ivec3 g, out float tsdf_sample, out uint rgba, out uint pixel_seen) {
+  tsdf_sample = NO_SAMPLE;
+  rgba = 0u;
+  pixel_seen = NO_PIXEL;
   precise vec3 p = vec3(g) * frame.voxel_size;
   vec3 c = transform_point(frame.world_to_camera, p);
-  if (c.z <= 0.0) return NO_PIXEL;
+  if (c.z <= 0.0) return;
   precise float inv_z = 1.0 / c.z;
   precise float u = frame.fx * (c.x * inv_z) + frame.cx;
   precise float v = frame.fy * (c.y * inv_z) + frame.cy;
   precise float ur = floor(u + 0.5);
   precise float vr = floor(v + 0.5);
-  if (ur < 0.0 || vr < 0.0 || ur >= float(frame.width) || vr >= float(frame.height)) return NO_PIXEL;
+  if (ur < 0.0 || vr < 0.0 || ur >= float(frame.width) || vr >= float(frame.height)) return;
   uint pixel = uint(vr) * frame.width + uint(ur);
   uvec2 sample_at = pixel_samples[pixel];
   precise float d = float(sample_at.x) * frame.depth_unit;
-  if (d < frame.depth_min || d > frame.depth_max) return NO_PIXEL;
+  if (d < frame.depth_min || d > frame.depth_max) return;
   precise float sdf = d - c.z;
-  if (sdf < -frame.truncation) return NO_PIXEL;
-  precise float tsdf = min(1.0, sdf * frame.inv_truncation);
+  if (sdf < -frame.truncation) return;
+  tsdf_sample = min(1.0, sdf * frame.inv_truncation);
+  rgba = sample_at.y;
+  pixel_seen = abs(sdf) > pc.band ? NO_PIXEL : pixel;
+}
 
-  precise float w = uintBitsToFloat(weight_bits);
-  precise float inv_nw = 1.0 / (w + 1.0);
-  precise float blended = (uintBitsToFloat(tsdf_bits) * w + tsdf) * inv_nw;
-  tsdf_bits = floatBitsToUint(blended);
-  if (INTEGRATE_COLOR) rgba = blend_color(rgba, sample_at.y, w, inv_nw);
-  weight_bits = floatBitsToUint(min(w + 1.0, frame.max_weight));
-  return abs(sdf) > pc.band ? NO_PIXEL : pixel;
+QuadSamples sample_quad(ivec3 g) {
+  QuadSamples s;
+  sample_voxel(g, s.tsdf.x, s.rgba.x, s.pixel.x);
+  sample_voxel(g + ivec3(1, 0, 0), s.tsdf.y, s.rgba.y, s.pixel.y);
+  sample_voxel(g + ivec3(2, 0, 0), s.tsdf.z, s.rgba.z, s.pixel.z);
+  sample_voxel(g + ivec3(3, 0, 0), s.tsdf.w, s.rgba.w, s.pixel.w);
+  return s;
+}
+
+// Folds the samples into quad q of the block in `slot`: the TSDF and the
+// colour join running averages, the weight grows by one up to max_weight.
+void blend_quad(uint slot, uint q, QuadSamples s) {
+  bvec4 sampled = lessThanEqual(s.tsdf, vec4(1.0));
+  uvec4 tsdf_bits = load_voxel_quad(slot, FIELD_TSDF, q);
+  uvec4 weight_bits = load_voxel_quad(slot, FIELD_WEIGHT, q);
+  precise vec4 w = uintBitsToFloat(weight_bits);
+  precise vec4 inv_nw = 1.0 / (w + 1.0);
+  precise vec4 blended = (uintBitsToFloat(tsdf_bits) * w + s.tsdf) * inv_nw;
+  store_voxel_quad(slot, FIELD_TSDF, q, mix(tsdf_bits, floatBitsToUint(blended), sampled));
+  store_voxel_quad(slot, FIELD_WEIGHT, q, mix(weight_bits, floatBitsToUint(min(w + 1.0, frame.max_weight)), sampled));
+  if (INTEGRATE_COLOR) {
+    uvec4 rgba = load_voxel_quad(slot, FIELD_COLOR, q);
+    uvec4 blended_rgba = uvec4(blend_color(rgba.x, s.rgba.x, w.x, inv_nw.x), blend_color(rgba.y, s.rgba.y, w.y, inv_nw.y),
+                               blend_color(rgba.z, s.rgba.z, w.z, inv_nw.z), blend_color(rgba.w, s.rgba.w, w.w, inv_nw.w));
+    store_voxel_quad(slot, FIELD_COLOR, q, mix(rgba, blended_rgba, sampled));
+  }
 }
 
 void main() {
@@ -100,29 +137,16 @@ void main() {
     gc_candidates[atomicAdd(counters.gc_candidates, 1u)] = slot;
   }
 
+  // The row's samples first, its voxels after, and only for quads that got
+  // a sample: a loop that runs once, or not at all when no lane's quad got
+  // one (lavapipe runs an if's body whatever its lanes say, but leaves a
+  // loop no lane is in). Voxels deep behind the surface are left alone.
   ivec3 g = block * int(BLOCK_SIDE) + ivec3(0, int(row & 7u), int(row >> 3));
   uint q = 2u * row;
-  uvec4 t0 = load_voxel_quad(slot, FIELD_TSDF, q), t1 = load_voxel_quad(slot, FIELD_TSDF, q + 1u);
-  uvec4 w0 = load_voxel_quad(slot, FIELD_WEIGHT, q), w1 = load_voxel_quad(slot, FIELD_WEIGHT, q + 1u);
-  uvec4 c0 = load_voxel_quad(slot, FIELD_COLOR, q), c1 = load_voxel_quad(slot, FIELD_COLOR, q + 1u);
-  // Unrolled by hand: a loop would index the quads dynamically, which
-  // lavapipe spills to memory.
-  uvec4 pa, pb;
-  pa.x = integrate_voxel(g + ivec3(0, 0, 0), t0.x, w0.x, c0.x);
-  pa.y = integrate_voxel(g + ivec3(1, 0, 0), t0.y, w0.y, c0.y);
-  pa.z = integrate_voxel(g + ivec3(2, 0, 0), t0.z, w0.z, c0.z);
-  pa.w = integrate_voxel(g + ivec3(3, 0, 0), t0.w, w0.w, c0.w);
-  pb.x = integrate_voxel(g + ivec3(4, 0, 0), t1.x, w1.x, c1.x);
-  pb.y = integrate_voxel(g + ivec3(5, 0, 0), t1.y, w1.y, c1.y);
-  pb.z = integrate_voxel(g + ivec3(6, 0, 0), t1.z, w1.z, c1.z);
-  pb.w = integrate_voxel(g + ivec3(7, 0, 0), t1.w, w1.w, c1.w);
-  store_voxel_quad(slot, FIELD_TSDF, q, t0);
-  store_voxel_quad(slot, FIELD_TSDF, q + 1u, t1);
-  store_voxel_quad(slot, FIELD_WEIGHT, q, w0);
-  store_voxel_quad(slot, FIELD_WEIGHT, q + 1u, w1);
-  store_voxel_quad(slot, FIELD_COLOR, q, c0);
-  store_voxel_quad(slot, FIELD_COLOR, q + 1u, c1);
+  QuadSamples a = sample_quad(g), b = sample_quad(g + ivec3(4, 0, 0));
+  for (bool pending = any(lessThanEqual(a.tsdf, vec4(1.0))); pending; pending = false) blend_quad(slot, q, a);
+  for (bool pending = any(lessThanEqual(b.tsdf, vec4(1.0))); pending; pending = false) blend_quad(slot, q + 1u, b);
 #ifdef FUSE_SEMANTICS
-  update_semantic_row(slot, slots[slot].generation, row, pa, pb);
+  update_semantic_row(slot, slots[slot].generation, row, a.pixel, b.pixel);
 #endif
 }
