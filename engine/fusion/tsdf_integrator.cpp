@@ -16,7 +16,7 @@ namespace {
 
 // Pixels per allocation invocation, a run along a row (RUN_LENGTH in
 // fusion/allocate_blocks).
-constexpr uint32_t kAllocationRun = 16;
+constexpr uint32_t kAllocationRun = 32;
 
 struct WorkPush {
   uint32_t first;

@@ -7,13 +7,15 @@
 // slots next); every entry this frame touches is stamped and listed once, and
 // that list is what integration visits.
 //
-// Each invocation walks a run of 16 pixels of one row, read as two 16-byte
+// Each invocation walks a run of 32 pixels of one row, read as four 16-byte
 // loads, gathers the distinct blocks the run crosses as bits in registers,
 // and touches them after the walk. Neighbouring pixels cross nearly the same
 // blocks, so the hash table sees each block a few times per frame rather
 // than once per pixel. The walk's loop holds no memory access: lavapipe runs
 // a loop body, ifs and all, for every lane until the last lane is done, so
-// hash probes inside it would run at every step of every ray.
+// hash probes inside it would run at every step of every ray. (Runs of 16
+// pixels made the pass 35% slower on a furnished room; one pixel per
+// invocation, pooling through subgroup operations, three times slower.)
 
 #define BLOCK_HASH_BINDING 0
 #include "common/block_hash.glsl"
@@ -29,28 +31,27 @@ layout(std430, set = 0, binding = 5) writeonly buffer Touched { uint touched[]; 
 
 // Pixels per invocation (engine/fusion/tsdf_integrator.cpp sizes the grid
 // with the same number).
-const uint RUN_LENGTH = 16u;
+const uint RUN_LENGTH = 32u;
 // The band spans at most 2 * 16 voxels = 4 blocks; a DDA over a segment of
 // length L blocks visits at most 3 * (L + 1) cells.
 const uint MAX_CELLS_PER_RAY = 32u;
 // A time past every crossing of a band (t runs over 0..1).
 const float BEYOND = 3.0e38;
 
-// The distinct blocks a run crossed, as bits of a 4x4x4 box of blocks
-// around the band of the run's middle pixel (or, when that pixel has no
-// valid depth, the first band the run meets): setting a bit is a few
-// register operations, where comparing against a list of blocks costs one
-// compare per entry at every step. A run whose blocks leave the box (a depth
-// edge inside the run, a slanted surface, a long band) sets `overflow` and is
-// walked again with direct touches; that is about 3% of runs on a furnished
-// room at the default truncation and 0.2% on the desk sample. (A second box
-// for those runs instead, filled in the same walk or in a second one, was
-// no faster.)
+// The distinct blocks a run crossed, as bits of two 4x4x4 boxes of blocks:
+// setting a bit is a few register operations, where comparing against a
+// list of blocks costs one compare per entry at every step. The first box
+// goes around the band of the run's middle pixel (or, when that pixel has
+// no valid depth, the first band the run meets), the second around the
+// first band that leaves the first box (a depth edge inside the run, a
+// slanted surface). A run with a band outside both sets `overflow` and is
+// walked again with direct touches: 0.2% of runs on a furnished room at the
+// default truncation and on the desk sample (3% with one box).
 struct Gathered {
-  ivec3 base;
-  uint64_t bits;  // bit x + 4y + 16z of the box
-  bool empty;     // no band met yet (base unset)
-  bool overflow;  // a block fell outside the box
+  ivec3 base, base2;
+  uint64_t bits, bits2;  // bit x + 4y + 16z of each box
+  bool empty, empty2;    // box not placed yet
+  bool overflow;         // a block fell outside both boxes
 };
 
 void touch_block(ivec3 c) {
@@ -79,7 +80,15 @@ void touch_block(ivec3 c) {
 bool in_box(ivec3 o) { return all(greaterThanEqual(o, ivec3(0))) && all(lessThan(o, ivec3(4))); }
 int box_index(ivec3 o) { return o.x + 4 * o.y + 16 * o.z; }
 
-// Sets block c's bit when `take` holds.
+// The bits of four cells of a box, given as box indices.
+uint64_t box_bits(ivec4 index) {
+  uvec4 i = uvec4(index & 63);
+  uint64_t one = uint64_t(1);
+  return (one << i.x) | (one << i.y) | (one << i.z) | (one << i.w);
+}
+
+// Sets block c's bit in the first box when `take` holds (the loop for
+// long bands, which are rare, does not try the second).
 void gather_block(ivec3 c, bool take, inout Gathered g) {
   ivec3 o = c - g.base;
   bool inside = in_box(o);
@@ -227,28 +236,50 @@ void walk_pixel(uint u, RowRays rays, uint raw, inout Gathered g, bool direct) {
   ivec3 after_first = band.first + band.step_dir * ivec3(bvec3(first_x, first_y, first_z));
   ivec3 before_last = band.last - band.step_dir * ivec3(bvec3(last_x, last_y, last_z));
 
-  // The four cells lie in the box spanned by the first and the last.
-  ivec3 oa = band.first - g.base, ob = band.last - g.base;
-  bool inside = in_box(oa) && in_box(ob);
+  // The four cells lie in the box spanned by the first and the last, so a
+  // box holds them all when it holds those two. A band the first box does
+  // not hold goes to the second, placed around the first such band.
   bool short_band = band.crossings.x + band.crossings.y + band.crossings.z <= 3;
-  bool take = band.valid && short_band && inside;
-  uint64_t one = uint64_t(1);
-  uint64_t bits = (one << uint(box_index(oa) & 63)) | (one << uint(box_index(ob) & 63)) |
-                  (one << uint(box_index(after_first - g.base) & 63)) |
-                  (one << uint(box_index(before_last - g.base) & 63));
-  g.bits |= take ? bits : uint64_t(0);
-  g.overflow = g.overflow || (band.valid && short_band && !inside);
+  bool gathers = band.valid && short_band;
+  bool in_first_box = in_box(band.first - g.base) && in_box(band.last - g.base);
+  bool opens_second = g.empty2 && gathers && !in_first_box;
+  g.base2 = opens_second ? box_around(ga, gb) : g.base2;
+  g.empty2 = g.empty2 && !opens_second;
+  bool in_second_box = in_box(band.first - g.base2) && in_box(band.last - g.base2);
+  // A cell's bit in a box is index(cell) - index(base): the index is linear.
+  ivec4 cells = ivec4(box_index(band.first), box_index(band.last), box_index(after_first), box_index(before_last));
+  g.bits |= (gathers && in_first_box) ? box_bits(cells - box_index(g.base)) : uint64_t(0);
+  g.bits2 |= (gathers && !in_first_box && in_second_box) ? box_bits(cells - box_index(g.base2)) : uint64_t(0);
+  g.overflow = g.overflow || (gathers && !in_first_box && !in_second_box);
   // Longer bands (oblique rays, larger truncation) take the loop, which
   // lavapipe runs only when some lane needs it.
   if (band.valid && !short_band) walk_band_loop(band, g, false);
 }
 
-// The 32-bit word holding pixel k of the run, by selects: indexing a vector
-// with a loop counter puts it in memory on lavapipe.
-uint depth_word(uvec4 first, uvec4 second, uint k) {
-  uvec4 quad = k < 8u ? first : second;
+// The raw depth of pixel k of the run from its four quads, by selects:
+// indexing a vector with a loop counter puts it in memory on lavapipe.
+uint raw_depth(uvec4 q0, uvec4 q1, uvec4 q2, uvec4 q3, uint k) {
+  uvec4 quad = k < 16u ? (k < 8u ? q0 : q1) : (k < 24u ? q2 : q3);
   uint j = (k >> 1) & 3u;
-  return j == 0u ? quad.x : (j == 1u ? quad.y : (j == 2u ? quad.z : quad.w));
+  uint word = j == 0u ? quad.x : (j == 1u ? quad.y : (j == 2u ? quad.z : quad.w));
+  return (k & 1u) == 0u ? (word & 0xFFFFu) : (word >> 16);
+}
+
+// Touches the blocks of a box's bits; all lanes touch their next block
+// together, lowest bit first.
+void touch_box(ivec3 base, uint64_t box) {
+  uvec2 bits = unpackUint2x32(box);
+  for (uint i = 0u; i < 64u; ++i) {
+    if (bits == uvec2(0u)) break;
+    bool low = bits.x != 0u;
+    uint index = low ? uint(findLSB(bits.x)) : 32u + uint(findLSB(bits.y));
+    touch_block(base + ivec3(int(index & 3u), int((index >> 2) & 3u), int(index >> 4)));
+    if (low) {
+      bits.x &= bits.x - 1u;
+    } else {
+      bits.y &= bits.y - 1u;
+    }
+  }
 }
 
 void main() {
@@ -258,51 +289,38 @@ void main() {
   uint v = run / runs_per_row;
   if (v >= frame.height) return;
   uint u0 = (run % runs_per_row) * RUN_LENGTH;
-  // Rows are padded to a multiple of 8 pixels, so a run is 1 or 2 quads.
+  // Rows are padded to a multiple of 8 pixels, so a run is 1 to 4 quads.
   uint q = (v * frame.depth_pitch + u0) >> 3;
-  uvec4 first = depth_quads[q];
-  uvec4 second = u0 + 8u < width ? depth_quads[q + 1u] : uvec4(0u);
+  uvec4 q0 = depth_quads[q];
+  uvec4 q1 = u0 + 8u < width ? depth_quads[q + 1u] : uvec4(0u);
+  uvec4 q2 = u0 + 16u < width ? depth_quads[q + 2u] : uvec4(0u);
+  uvec4 q3 = u0 + 24u < width ? depth_quads[q + 3u] : uvec4(0u);
 
   RowRays rays = row_rays(v);
   Gathered gathered;
   gathered.base = ivec3(0);
+  gathered.base2 = ivec3(0);
   gathered.bits = uint64_t(0);
+  gathered.bits2 = uint64_t(0);
   gathered.empty = true;
+  gathered.empty2 = true;
   gathered.overflow = false;
   uint run_end = min(RUN_LENGTH, width - u0);
   {
     // The run's bands drift less from its middle than from its first pixel:
-    // this cut the allocation pass by 7-11% against placing the box at the
-    // first band.
+    // this cut the pass by 7-11% (runs of 16) against placing the box at
+    // the first band.
     uint k = min(run_end - 1u, RUN_LENGTH / 2u - 1u);
-    uint word = depth_word(first, second, k);
     vec3 ga, gb;
-    Band band = pixel_band(u0 + k, rays, (k & 1u) == 0u ? (word & 0xFFFFu) : (word >> 16), ga, gb);
+    Band band = pixel_band(u0 + k, rays, raw_depth(q0, q1, q2, q3, k), ga, gb);
     gathered.base = box_around(ga, gb);
     gathered.empty = !band.valid;
   }
-  for (uint k = 0u; k < run_end; ++k) {
-    uint word = depth_word(first, second, k);
-    walk_pixel(u0 + k, rays, (k & 1u) == 0u ? (word & 0xFFFFu) : (word >> 16), gathered, false);
-  }
+  for (uint k = 0u; k < run_end; ++k) walk_pixel(u0 + k, rays, raw_depth(q0, q1, q2, q3, k), gathered, false);
   if (gathered.overflow) {
-    for (uint k = 0u; k < run_end; ++k) {
-      uint word = depth_word(first, second, k);
-      walk_pixel(u0 + k, rays, (k & 1u) == 0u ? (word & 0xFFFFu) : (word >> 16), gathered, true);
-    }
+    for (uint k = 0u; k < run_end; ++k) walk_pixel(u0 + k, rays, raw_depth(q0, q1, q2, q3, k), gathered, true);
     return;
   }
-  // All lanes touch their next block together, lowest bit first.
-  uvec2 bits = unpackUint2x32(gathered.bits);
-  for (uint i = 0u; i < 64u; ++i) {
-    if (bits == uvec2(0u)) break;
-    bool low = bits.x != 0u;
-    uint index = low ? uint(findLSB(bits.x)) : 32u + uint(findLSB(bits.y));
-    touch_block(gathered.base + ivec3(int(index & 3u), int((index >> 2) & 3u), int(index >> 4)));
-    if (low) {
-      bits.x &= bits.x - 1u;
-    } else {
-      bits.y &= bits.y - 1u;
-    }
-  }
+  touch_box(gathered.base, gathered.bits);
+  touch_box(gathered.base2, gathered.bits2);
 }
