@@ -37,6 +37,7 @@ using vk::BindingKind;
 
 const BindingDesc kStorage{BindingKind::Storage, 1};
 const BindingDesc kUniform{BindingKind::Uniform, 1};
+const BindingDesc kUniformTexel{BindingKind::UniformTexel, 1};
 const BindingDesc kVoxelPages{BindingKind::Storage, kMaxVoxelPages};
 
 // Binding ranges in order, the voxel pages spliced in where `pages` is.
@@ -72,7 +73,7 @@ TsdfIntegrator::TsdfIntegrator(vk::Context& context, SparseVolume& volume, const
 // bindings and constants appended for the semantic variant.
 void TsdfIntegrator::build_integration_pipelines(vk::ComputePipeline (&out)[2], const char* shader,
                                                  const SemanticFusion* semantics) {
-  std::vector<BindingDesc> bindings = {kStorage, kVoxelPages, kUniform, kStorage,
+  std::vector<BindingDesc> bindings = {kStorage, kVoxelPages, kUniform, kUniformTexel,
                                        kStorage, kStorage,    kStorage, kStorage};
   if (semantics) bindings.insert(bindings.end(), {BindingDesc{BindingKind::Storage, kMaxSemanticPages}, kStorage});
   for (uint32_t color = 0; color < 2; ++color) {
@@ -118,7 +119,9 @@ void TsdfIntegrator::prepare_images(const FusionFrame& frame) {
   if (frame.width != image_width_ || frame.height != image_height_) {
     depth_ = vk::StagedBuffer(context_, uint64_t(pitch) * frame.height * sizeof(uint16_t), "depth image");
     std::memset(depth_.host_data(), 0, depth_.size());  // the row padding stays zero: no depth
+    pixel_texels_ = vk::TexelView();  // the view goes before its buffer
     pixel_samples_ = vk::StagedBuffer(context_, pixels * 2 * sizeof(uint32_t), "depth and color samples");
+    pixel_texels_ = vk::TexelView(context_, pixel_samples_.device(), VK_FORMAT_R32G32_UINT, 2 * sizeof(uint32_t));
     image_width_ = frame.width;
     image_height_ = frame.height;
   }
@@ -156,7 +159,7 @@ void TsdfIntegrator::record_integration(vk::CommandRecorder& rec, const vk::Buff
   const WorkPush push{first, count, from_counters ? 1u : 0u, semantics_ ? semantics_->band_metres(params_) : 0.0f};
   std::vector<vk::BufferRange> buffers =
       with_pages({volume_.hash_table().whole()}, volume_.voxel_page_ranges(),
-                 {frame_params_.whole(), pixel_samples_.device().whole(), work.whole(),
+                 {frame_params_.whole(), pixel_texels_.binding(), work.whole(),
                   volume_.counters().whole(), volume_.slot_records().whole(),
                   volume_.collection_candidates().whole()});
   if (semantics_) {

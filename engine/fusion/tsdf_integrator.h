@@ -94,6 +94,7 @@ class TsdfIntegrator {
 
   vk::StagedBuffer depth_;          // rows padded to depth_pitch_for(width): allocation reads 8 pixels an access
   vk::StagedBuffer pixel_samples_;  // (raw depth, RGBA8) per pixel: integration gathers both in one access
+  vk::TexelView pixel_texels_;      // pixel_samples_ as (depth, RGBA) texels, which integration fetches
   vk::Buffer frame_params_;
   uint32_t image_width_ = 0, image_height_ = 0;
   bool has_color_ = false;

@@ -28,7 +28,7 @@ Buffer::Buffer(Context& context, VkDeviceSize size, MemoryUse use, std::string n
 
   VkBufferCreateInfo bci{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
   bci.size = size;
-  bci.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
+  bci.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
               VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT |
               VK_BUFFER_USAGE_VERTEX_BUFFER_BIT |
               VK_BUFFER_USAGE_INDEX_BUFFER_BIT;
@@ -141,6 +141,42 @@ BufferRange Buffer::range(VkDeviceSize offset, VkDeviceSize size) const {
                              mib(context_->limits().max_storage_buffer_range) + ")");
   }
   return BufferRange{buffer_, offset, size};
+}
+
+TexelView::TexelView(Context& context, const Buffer& buffer, VkFormat format, uint32_t texel_bytes)
+    : context_(&context), buffer_(buffer.handle()), size_(buffer.size()) {
+  const uint64_t texels = buffer.size() / texel_bytes;
+  if (texels > context.limits().max_texel_buffer_elements) {
+    throw std::runtime_error("buffer '" + buffer.name() + "' holds " + std::to_string(texels) +
+                             " texels, over the device's limit of " +
+                             std::to_string(context.limits().max_texel_buffer_elements) + " for one texel view");
+  }
+  VkBufferViewCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+  info.buffer = buffer_;
+  info.format = format;
+  info.offset = 0;
+  info.range = texels * texel_bytes;
+  SEMFUSE_VK_CHECK(vkCreateBufferView(context.device(), &info, nullptr, &view_));
+}
+
+TexelView::~TexelView() { release(); }
+
+TexelView::TexelView(TexelView&& other) noexcept { *this = std::move(other); }
+
+TexelView& TexelView::operator=(TexelView&& other) noexcept {
+  if (this != &other) {
+    release();
+    context_ = std::exchange(other.context_, nullptr);
+    buffer_ = std::exchange(other.buffer_, VK_NULL_HANDLE);
+    size_ = std::exchange(other.size_, 0);
+    view_ = std::exchange(other.view_, VK_NULL_HANDLE);
+  }
+  return *this;
+}
+
+void TexelView::release() {
+  if (view_ != VK_NULL_HANDLE) vkDestroyBufferView(context_->device(), view_, nullptr);
+  view_ = VK_NULL_HANDLE;
 }
 
 }  // namespace semfuse::engine::vk

@@ -31,6 +31,7 @@ struct BufferRange {
   VkBuffer buffer = VK_NULL_HANDLE;
   VkDeviceSize offset = 0;
   VkDeviceSize size = 0;
+  VkBufferView view = VK_NULL_HANDLE;  // texel-buffer bindings only: the view to bind
 };
 
 class Buffer {
@@ -75,6 +76,33 @@ class Buffer {
   void* mapped_ = nullptr;
   bool coherent_ = true;
   std::string name_;
+};
+
+// A buffer seen as an array of texels of one format, for texel-buffer
+// bindings: lavapipe fetches texels a good deal faster than it gathers from
+// a storage buffer (docs/lavapipe.md). The buffer must outlive the view.
+class TexelView {
+ public:
+  TexelView() = default;
+  // Throws when the buffer holds more texels than one view may address
+  // (maxTexelBufferElements, at least 65,536; 2^27 on lavapipe).
+  TexelView(Context& context, const Buffer& buffer, VkFormat format, uint32_t texel_bytes);
+  ~TexelView();
+  TexelView(TexelView&& other) noexcept;
+  TexelView& operator=(TexelView&& other) noexcept;
+  TexelView(const TexelView&) = delete;
+  TexelView& operator=(const TexelView&) = delete;
+
+  // The whole buffer as a texel-buffer binding.
+  BufferRange binding() const { return {buffer_, 0, size_, view_}; }
+
+ private:
+  void release();
+
+  Context* context_ = nullptr;
+  VkBuffer buffer_ = VK_NULL_HANDLE;
+  VkDeviceSize size_ = 0;
+  VkBufferView view_ = VK_NULL_HANDLE;
 };
 
 }  // namespace semfuse::engine::vk

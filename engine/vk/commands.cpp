@@ -84,18 +84,26 @@ void CommandRecorder::bind(const ComputePipeline& pipeline, std::span<const Buff
   vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline.handle());
   if (buffers.size() > 0) {
     std::vector<VkDescriptorBufferInfo> infos;
+    std::vector<VkBufferView> views;
     std::vector<VkWriteDescriptorSet> writes;
     infos.reserve(buffers.size());
-    for (const BufferRange& b : buffers) infos.push_back({b.buffer, b.offset, b.size});
+    views.reserve(buffers.size());
+    for (const BufferRange& b : buffers) {
+      infos.push_back({b.buffer, b.offset, b.size});
+      views.push_back(b.view);
+    }
     size_t first = 0;
     for (uint32_t binding = 0; binding < pipeline.bindings().size(); ++binding) {
       const BindingDesc& d = pipeline.bindings()[binding];
       VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
       w.dstBinding = binding;
       w.descriptorCount = d.count;
-      w.descriptorType =
-          d.kind == BindingKind::Uniform ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-      w.pBufferInfo = &infos[first];
+      w.descriptorType = descriptor_type(d.kind);
+      if (d.kind == BindingKind::UniformTexel) {
+        w.pTexelBufferView = &views[first];
+      } else {
+        w.pBufferInfo = &infos[first];
+      }
       writes.push_back(w);
       first += d.count;
     }

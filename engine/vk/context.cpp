@@ -326,6 +326,7 @@ void Context::pick_physical_device(const std::string& selector) {
   for (int i = 0; i < 3; ++i) limits_.max_workgroup_count[i] = l.maxComputeWorkGroupCount[i];
   limits_.max_workgroup_invocations = l.maxComputeWorkGroupInvocations;
   limits_.max_push_constants_size = l.maxPushConstantsSize;
+  limits_.max_texel_buffer_elements = l.maxTexelBufferElements;
   limits_.timestamp_period_ns = l.timestampPeriod;
 
   vkGetPhysicalDeviceMemoryProperties(physical_device_, &memory_properties_);

@@ -24,6 +24,7 @@ struct DeviceLimits {
   uint32_t max_workgroup_count[3] = {0, 0, 0};
   uint32_t max_workgroup_invocations = 0;
   uint32_t max_push_constants_size = 0;
+  uint32_t max_texel_buffer_elements = 0;  // texels one texel-buffer view may address
   double timestamp_period_ns = 0.0;   // nanoseconds per timestamp tick
   bool timestamps_supported = false;  // on the compute queue
   VkDeviceSize device_local_heap_bytes = 0;  // the largest device-local heap

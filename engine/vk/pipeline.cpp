@@ -26,8 +26,7 @@ ComputePipeline::ComputePipeline(Context& context, const ComputePipelineDesc& de
   std::vector<VkDescriptorSetLayoutBinding> bindings(desc.bindings.size());
   for (uint32_t i = 0; i < desc.bindings.size(); ++i) {
     bindings[i].binding = i;
-    bindings[i].descriptorType = desc.bindings[i].kind == BindingKind::Uniform ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER
-                                                                                : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    bindings[i].descriptorType = descriptor_type(desc.bindings[i].kind);
     bindings[i].descriptorCount = desc.bindings[i].count;
     bindings[i].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
     descriptor_count_ += desc.bindings[i].count;

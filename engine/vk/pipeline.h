@@ -32,7 +32,19 @@ struct SpecializationConstant {
   uint32_t value = 0;
 };
 
-enum class BindingKind { Storage, Uniform };
+enum class BindingKind { Storage, Uniform, UniformTexel };
+
+inline VkDescriptorType descriptor_type(BindingKind kind) {
+  switch (kind) {
+    case BindingKind::Uniform:
+      return VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+    case BindingKind::UniformTexel:
+      return VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+    case BindingKind::Storage:
+      break;
+  }
+  return VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+}
 
 struct BindingDesc {
   BindingKind kind = BindingKind::Storage;

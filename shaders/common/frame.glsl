@@ -3,7 +3,8 @@
 // sensor units, two per word, rows `depth_pitch` pixels apart, a multiple of
 // 8, so a row's 8-pixel groups are aligned uvec4 words), which allocation
 // reads 8 pixels at a time; and the pixel samples (depth and RGBA8 side by
-// side, rows `width` apart), which integration gathers a pixel at a time.
+// side, rows `width` apart, a texel buffer), which integration fetches a
+// pixel at a time.
 // Before including, define FRAME_BINDING, and DEPTH_BINDING or
 // PIXEL_SAMPLES_BINDING for the layout the pass reads.
 
@@ -40,9 +41,11 @@ layout(std430, set = 0, binding = DEPTH_BINDING) readonly buffer DepthImage { uv
 #endif
 #ifdef PIXEL_SAMPLES_BINDING
 // Depth and colour of each pixel side by side (x: raw depth, y: RGBA8 or 0),
-// rows `width` pixels apart: integration gathers one pixel per voxel, and
-// lavapipe pays per access, so one access brings both.
-layout(std430, set = 0, binding = PIXEL_SAMPLES_BINDING) readonly buffer PixelSamples { uvec2 pixel_samples[]; };
+// rows `width` pixels apart, as R32G32_UINT texels: integration fetches one
+// pixel per voxel, and lavapipe fetches a texel faster than it gathers from
+// a storage buffer (the room's integration 5.43 -> 4.86 ms a frame); one
+// fetch brings both.
+layout(set = 0, binding = PIXEL_SAMPLES_BINDING) uniform usamplerBuffer pixel_texels;
 #endif
 
 // p transformed by the 3x4 rows m, summed left to right as the CPU reference

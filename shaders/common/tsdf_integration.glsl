@@ -83,7 +83,7 @@ void sample_voxel(ivec3 g, out float tsdf_sample, out uint rgba, out uint pixel_
   precise float vr = floor(v + 0.5);
   if (ur < 0.0 || vr < 0.0 || ur >= float(frame.width) || vr >= float(frame.height)) return;
   uint pixel = uint(vr) * frame.width + uint(ur);
-  uvec2 sample_at = pixel_samples[pixel];
+  uvec2 sample_at = texelFetch(pixel_texels, int(pixel)).xy;
   precise float d = float(sample_at.x) * frame.depth_unit;
   if (d < frame.depth_min || d > frame.depth_max) return;
   precise float sdf = d - c.z;
