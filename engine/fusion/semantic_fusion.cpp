@@ -152,7 +152,9 @@ void SemanticFusion::ensure_capacity() {
 
 uint32_t* SemanticFusion::pixel_memory(VkDeviceSize bytes) {
   if (!pixels_.device().valid() || pixels_.size() < bytes) {
+    pixel_texels_ = vk::TexelView();  // the view goes before its buffer
     pixels_ = vk::StagedBuffer(context_, bytes, "semantic pixels");
+    pixel_texels_ = vk::TexelView(context_, pixels_.device(), VK_FORMAT_R32_UINT, sizeof(uint32_t));
   }
   return static_cast<uint32_t*>(pixels_.host_data());
 }

@@ -109,7 +109,8 @@ class SemanticFusion {
   // (3..7); the staged pixel records; the band's half-width in metres.
   void ensure_capacity();
   std::vector<vk::SpecializationConstant> integration_constants() const;
-  vk::BufferRange staged_pixels() const { return pixels_.device().whole(); }
+  // The staged records as R32_UINT texels (integration fetches them).
+  vk::BufferRange staged_pixels() const { return pixel_texels_.binding(); }
   float band_metres(const TsdfParams& tsdf) const;
 
   // Every live block's state (blocks whose state is stale read as zero).
@@ -128,6 +129,7 @@ class SemanticFusion {
   std::vector<vk::Buffer> pages_;
   std::array<vk::BufferRange, kMaxSemanticPages> page_ranges_{};
   vk::StagedBuffer pixels_;
+  vk::TexelView pixel_texels_;  // pixels_ as words: lavapipe fetches texels faster than it gathers
   uint32_t staged_width_ = 0, staged_height_ = 0;
 };
 

@@ -75,7 +75,7 @@ void TsdfIntegrator::build_integration_pipelines(vk::ComputePipeline (&out)[2], 
                                                  const SemanticFusion* semantics) {
   std::vector<BindingDesc> bindings = {kStorage, kVoxelPages, kUniform, kUniformTexel,
                                        kStorage, kStorage,    kStorage, kStorage};
-  if (semantics) bindings.insert(bindings.end(), {BindingDesc{BindingKind::Storage, kMaxSemanticPages}, kStorage});
+  if (semantics) bindings.insert(bindings.end(), {BindingDesc{BindingKind::Storage, kMaxSemanticPages}, kUniformTexel});
   for (uint32_t color = 0; color < 2; ++color) {
     std::vector<vk::SpecializationConstant> constants = volume_.voxel_pool_constants();
     constants.push_back({1, color});

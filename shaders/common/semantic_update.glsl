@@ -35,12 +35,16 @@ const uint NO_INFORMATION = 0xFFFF0000u;
 const float INV_65535 = 1.0 / 65535.0;
 
 
-layout(std430, set = 0, binding = PIXELS_BINDING) readonly buffer Pixels { uint pixels[]; };
+// The records as R32_UINT texels: lavapipe fetches a texel faster than it
+// gathers from a storage buffer.
+layout(set = 0, binding = PIXELS_BINDING) uniform usamplerBuffer pixel_records;
 
 // Word `word` of the record of `pixel`; NO_PIXEL reads pixel 0 instead
 // (its value is then multiplied by zero): a plain load, not one under a
 // condition, which lavapipe runs lane by lane.
-uint pixel_word(uint pixel, uint word) { return pixels[(pixel == NO_PIXEL ? 0u : pixel) * PIXEL_WORDS + word]; }
+uint pixel_word(uint pixel, uint word) {
+  return texelFetch(pixel_records, int((pixel == NO_PIXEL ? 0u : pixel) * PIXEL_WORDS + word)).x;
+}
 
 bool is_layout(uint c) { return c == LAYOUT_CLASS_A || c == LAYOUT_CLASS_B; }
 
