@@ -3,6 +3,8 @@
 // plain float ops round like the CPU's (the CPU references depend on it).
 #include <gtest/gtest.h>
 
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "engine/vk/buffer.h"
@@ -52,6 +54,25 @@ TEST_F(VkSmoke, DispatchWritesBitExactFloats) {
     EXPECT_EQ(rec.stage_times()[0].stage, "fill");
     EXPECT_GE(rec.stage_times()[0].milliseconds, 0.0);
   }
+}
+
+// A texel view addresses at most maxTexelBufferElements texels; a buffer
+// past that is refused with an error naming it, not bound half-visible.
+TEST_F(VkSmoke, TexelViewRefusesBuffersPastTheTexelLimit) {
+  const uint64_t texels = uint64_t(ctx().limits().max_texel_buffer_elements) + 1;
+  if (texels > ctx().limits().max_buffer_size) GTEST_SKIP() << "the device cannot allocate a buffer that large";
+  Buffer big(ctx(), texels, MemoryUse::Device, "oversized texels");
+  try {
+    engine::vk::TexelView view(ctx(), big, VK_FORMAT_R8_UINT, 1);
+    FAIL() << "no error for " << texels << " texels";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("oversized texels"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("texel"), std::string::npos) << e.what();
+  }
+  Buffer small(ctx(), 4096, MemoryUse::Device, "small texels");
+  engine::vk::TexelView view(ctx(), small, VK_FORMAT_R32_UINT, 4);
+  EXPECT_EQ(view.binding().buffer, small.handle());
+  EXPECT_NE(view.binding().view, VkBufferView(VK_NULL_HANDLE));
 }
 
 }  // namespace
