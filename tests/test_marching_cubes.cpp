@@ -21,6 +21,15 @@ namespace {
 
 using Sdf = std::function<double(double, double, double)>;
 
+// The volume as the block pool keeps it (TSDF in 16-bit fixed point), which
+// is what the GPU meshes: the reference meshes the same values.
+reference::SparseVolume as_stored(reference::SparseVolume volume) {
+  for (auto& [coord, block] : volume.blocks) {
+    for (reference::Voxel& v : block) v.tsdf = engine::voxel_sample_tsdf(engine::pack_voxel_sample(v.tsdf, v.weight));
+  }
+  return volume;
+}
+
 // Blocks whose centre lies within the surface band are allocated and every
 // voxel in them observed with tsdf = clamp(sdf / truncation, -1, 1).
 reference::SparseVolume analytic_volume(float voxel_size, const Sdf& sdf, int lo, int hi,
@@ -105,7 +114,7 @@ class MarchingCubesTest : public GpuTest {
 
 TEST_F(MarchingCubesTest, MatchesReferenceOnSphere) {
   const auto volume = analytic_volume(0.02f, sphere(0.05, -0.03, 0.02, 0.23), -3, 3);
-  const auto expected = reference::marching_cubes(volume);
+  const auto expected = reference::marching_cubes(as_stored(volume));
   ASSERT_GT(expected.triangle_count(), 1000u);
   expect_same_mesh(gpu_mesh(volume), expected);
 }
@@ -132,14 +141,14 @@ TEST_F(MarchingCubesTest, ReadsThePoolWhenTheSamplesWouldNotFitABinding) {
   // over several voxel pages).
   const auto volume = partly_observed_sphere(5);
   ASSERT_GT(volume.blocks.size(), 64u);  // more than one voxel page
-  const auto expected = reference::marching_cubes(volume);
+  const auto expected = reference::marching_cubes(as_stored(volume));
   ASSERT_GT(expected.triangle_count(), 500u);
   expect_same_mesh(gpu_mesh(volume, 64ull << 20, true, 1), expected);
 }
 
 TEST_F(MarchingCubesTest, MatchesReferenceOnPartlyObservedVolume) {
   const auto volume = partly_observed_sphere(3);
-  const auto expected = reference::marching_cubes(volume);
+  const auto expected = reference::marching_cubes(as_stored(volume));
   ASSERT_GT(expected.triangle_count(), 500u);
   expect_same_mesh(gpu_mesh(volume), expected);
 }
@@ -231,7 +240,7 @@ TEST_F(MarchingCubesTest, MatchesReferenceOnFarApartBlocks) {
   const auto far = analytic_volume(0.02f, sphere(160.05, 160.03, 160.07, 0.1), 998, 1003);
   ASSERT_FALSE(far.blocks.empty());
   for (const auto& [coord, block] : far.blocks) volume.blocks[coord] = block;
-  const auto expected = reference::marching_cubes(volume);
+  const auto expected = reference::marching_cubes(as_stored(volume));
   ASSERT_GT(expected.triangle_count(), 500u);
   expect_same_mesh(gpu_mesh(volume), expected);
 }
@@ -248,13 +257,13 @@ TEST_F(MarchingCubesTest, ReusedMesherFollowsAGrowingVolume) {
   gpu_volume.write_blocks(reference::to_engine_blocks(volume));
   engine::MarchingCubes mc(ctx(), gpu_volume);
   const uint32_t pages_before = gpu_volume.page_count();
-  expect_same_mesh(mc.extract(), reference::marching_cubes(volume));
+  expect_same_mesh(mc.extract(), reference::marching_cubes(as_stored(volume)));
 
   const auto larger = analytic_volume(0.02f, sphere(0.01, -0.02, 0.03, 0.29), -3, 3);
   for (const auto& [coord, block] : larger.blocks) volume.blocks[coord] = block;
   gpu_volume.write_blocks(reference::to_engine_blocks(larger));
   EXPECT_GT(gpu_volume.page_count(), pages_before);
-  const auto expected = reference::marching_cubes(volume);
+  const auto expected = reference::marching_cubes(as_stored(volume));
   const auto grown = mc.extract();
   expect_same_mesh(grown, expected);
   expect_same_mesh(mc.extract(), grown);

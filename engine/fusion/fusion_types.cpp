@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -9,6 +10,12 @@
 
 namespace semfuse::engine {
 namespace {
+
+std::string number(float x) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%g", x);
+  return text;
+}
 
 void require(bool ok, const std::string& what) {
   if (!ok) throw std::invalid_argument(what);
@@ -23,7 +30,9 @@ void TsdfParams::validate() const {
           "truncation of " + std::to_string(truncation_voxels) + " voxels is outside 1 .. 16");
   require(depth_min > 0.0f && depth_max > depth_min,
           "depth range " + std::to_string(depth_min) + " .. " + std::to_string(depth_max) + " m is empty");
-  require(max_weight >= 1.0f, "the weight cap must be at least 1");
+  require(max_weight >= 1.0f && max_weight <= static_cast<float>(kMaxVoxelWeight) && max_weight == std::floor(max_weight),
+          "the weight cap " + number(max_weight) + " must be a whole number in 1 .. " +
+              std::to_string(kMaxVoxelWeight) + " (a voxel keeps its weight in 16 bits)");
 }
 
 GpuFrameParams make_frame_params(const FusionFrame& frame, const TsdfParams& params, uint32_t pass_id,

@@ -3,7 +3,9 @@
 // block_hash.glsl, voxel_pool.glsl, map_state.glsl). Layouts must match
 // std430 byte for byte; the static_asserts pin the sizes.
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 
 namespace semfuse::engine {
@@ -13,8 +15,26 @@ inline constexpr uint32_t kBlockVoxels = kBlockSide * kBlockSide * kBlockSide;
 
 // Pages the block pool spreads over (MAX_VOXEL_PAGES in voxel_pool.glsl).
 inline constexpr uint32_t kMaxVoxelPages = 8;
-// A block's bytes in a page: 512 TSDF floats, 512 weight floats, 512 RGBA8.
-inline constexpr uint32_t kBlockBytes = kBlockVoxels * 12;
+// A block's bytes in a page: 512 sample words (TSDF and weight), 512 RGBA8.
+inline constexpr uint32_t kBlockBytes = kBlockVoxels * 8;
+
+// A voxel's sample word (voxel_pool.glsl): the TSDF in [-1, 1] as 16-bit
+// fixed point in the low half (two's complement, 32767 = 1), the weight, a
+// whole number up to kMaxVoxelWeight, in the high half. Sixteen bits hold
+// the TSDF to 3e-5 of the truncation band, as KinectFusion-style systems
+// keep it, and make a voxel 8 bytes instead of 12.
+inline constexpr float kTsdfSteps = 32767.0f;
+inline constexpr uint32_t kMaxVoxelWeight = 65535;
+
+inline uint32_t pack_voxel_sample(float tsdf, float weight) {
+  const float steps = std::nearbyint(std::clamp(tsdf, -1.0f, 1.0f) * kTsdfSteps);
+  const uint32_t w = static_cast<uint32_t>(std::clamp(weight, 0.0f, static_cast<float>(kMaxVoxelWeight)));
+  return (static_cast<uint32_t>(static_cast<int32_t>(steps)) & 0xFFFFu) | (w << 16);
+}
+inline float voxel_sample_tsdf(uint32_t word) {
+  return static_cast<float>(static_cast<int16_t>(word & 0xFFFFu)) / kTsdfSteps;
+}
+inline float voxel_sample_weight(uint32_t word) { return static_cast<float>(word >> 16); }
 
 inline constexpr uint64_t kHashEmptyKey = 0xFFFFFFFFFFFFFFFFull;
 inline constexpr uint64_t kHashTombstoneKey = 0xFFFFFFFFFFFFFFFEull;
@@ -51,12 +71,13 @@ inline uint32_t block_hash(BlockCoord c) {
   return h;
 }
 
+// One voxel as the host reads and writes it (SparseVolume::download_blocks,
+// write_blocks); on the device the TSDF and weight share a sample word.
 struct GpuVoxel {
   float tsdf = 0.0f;
   float weight = 0.0f;
   uint32_t rgba = 0;
 };
-static_assert(sizeof(GpuVoxel) == 12);
 
 struct HashEntry {
   uint64_t key;

@@ -137,18 +137,17 @@ void SparseVolume::read_voxels(uint32_t slot, GpuVoxel* out) const {
   vk::download(*context_, pages_[slot / blocks_per_page_], words.data(), kBlockBytes,
                uint64_t(slot % blocks_per_page_) * kBlockBytes);
   for (uint32_t i = 0; i < kBlockVoxels; ++i) {
-    std::memcpy(&out[i].tsdf, &words[i], 4);
-    std::memcpy(&out[i].weight, &words[kBlockVoxels + i], 4);
-    out[i].rgba = words[2 * kBlockVoxels + i];
+    out[i].tsdf = voxel_sample_tsdf(words[i]);
+    out[i].weight = voxel_sample_weight(words[i]);
+    out[i].rgba = words[kBlockVoxels + i];
   }
 }
 
 void SparseVolume::write_voxels(uint32_t slot, const GpuVoxel* in) {
   std::vector<uint32_t> words(kBlockBytes / 4);
   for (uint32_t i = 0; i < kBlockVoxels; ++i) {
-    std::memcpy(&words[i], &in[i].tsdf, 4);
-    std::memcpy(&words[kBlockVoxels + i], &in[i].weight, 4);
-    words[2 * kBlockVoxels + i] = in[i].rgba;
+    words[i] = pack_voxel_sample(in[i].tsdf, in[i].weight);
+    words[kBlockVoxels + i] = in[i].rgba;
   }
   vk::upload(*context_, pages_[slot / blocks_per_page_], words.data(), kBlockBytes,
              uint64_t(slot % blocks_per_page_) * kBlockBytes);

@@ -71,9 +71,8 @@ layout(push_constant) uniform Push {
 float sample_of(uint block, uint i) {
   if (!SAMPLES_IN_POOL) return samples[block * 128u + (i >> 2)][i & 3u];
   uint slot = mesh_blocks[block].w;
-  float tsdf = uintBitsToFloat(load_voxel_word(slot, FIELD_TSDF, i));
-  float weight = uintBitsToFloat(load_voxel_word(slot, FIELD_WEIGHT, i));
-  return block == pc.empty_block || !(weight > 0.0) ? UNOBSERVED : tsdf;
+  uint word = load_voxel_word(slot, FIELD_SAMPLE, i);
+  return block == pc.empty_block || !(sample_weight(word) > 0.0) ? UNOBSERVED : sample_tsdf(word);
 }
 
 uint neighbor_code(ivec3 d) { return uint((d.x + 1) + 3 * (d.y + 1) + 9 * (d.z + 1)); }

@@ -106,13 +106,11 @@ QuadSamples sample_quad(ivec3 g) {
 // colour join running averages, the weight grows by one up to max_weight.
 void blend_quad(uint slot, uint q, QuadSamples s) {
   bvec4 sampled = lessThanEqual(s.tsdf, vec4(1.0));
-  uvec4 tsdf_bits = load_voxel_quad(slot, FIELD_TSDF, q);
-  uvec4 weight_bits = load_voxel_quad(slot, FIELD_WEIGHT, q);
-  precise vec4 w = uintBitsToFloat(weight_bits);
+  uvec4 words = load_voxel_quad(slot, FIELD_SAMPLE, q);
+  precise vec4 w = sample_weight(words);
   precise vec4 inv_nw = 1.0 / (w + 1.0);
-  precise vec4 blended = (uintBitsToFloat(tsdf_bits) * w + s.tsdf) * inv_nw;
-  store_voxel_quad(slot, FIELD_TSDF, q, mix(tsdf_bits, floatBitsToUint(blended), sampled));
-  store_voxel_quad(slot, FIELD_WEIGHT, q, mix(weight_bits, floatBitsToUint(min(w + 1.0, frame.max_weight)), sampled));
+  precise vec4 blended = (sample_tsdf(words) * w + s.tsdf) * inv_nw;
+  store_voxel_quad(slot, FIELD_SAMPLE, q, mix(words, pack_samples(blended, min(w + 1.0, frame.max_weight)), sampled));
   if (INTEGRATE_COLOR) {
     uvec4 rgba = load_voxel_quad(slot, FIELD_COLOR, q);
     uvec4 blended_rgba = uvec4(blend_color(rgba.x, s.rgba.x, w.x, inv_nw.x), blend_color(rgba.y, s.rgba.y, w.y, inv_nw.y),

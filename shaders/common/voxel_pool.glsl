@@ -1,7 +1,8 @@
 // The block pool's voxels (engine/map/sparse_volume.h). A block is 8x8x8
-// voxels stored field by field: 512 TSDF values, 512 weights, 512 RGBA8
-// colours, each in local order (x fastest), read and written as quads of 4
-// voxels along x, since lavapipe pays per memory access, not per byte.
+// voxels stored field by field: 512 samples (TSDF and weight in one word),
+// 512 RGBA8 colours, each in local order (x fastest), read and written as
+// quads of 4 voxels along x, since lavapipe pays per memory access, not per
+// byte: one word for TSDF and weight is one access fewer per quad than two.
 // Blocks live in up to MAX_VOXEL_PAGES pages, each its own buffer within
 // the binding limit (128 MiB on lavapipe), bound as an array and indexed with
 // constants only (lavapipe has no non-uniform descriptor indexing).
@@ -15,10 +16,24 @@
 const uint BLOCK_SIDE = 8u;
 const uint BLOCK_VOXELS = 512u;
 const uint MAX_VOXEL_PAGES = 8u;
-const uint BLOCK_QUADS = 384u;      // 3 fields x 128 quads
-const uint FIELD_TSDF = 0u;         // quad offset of each field in a block
-const uint FIELD_WEIGHT = 128u;
-const uint FIELD_COLOR = 256u;
+const uint BLOCK_QUADS = 256u;      // 2 fields x 128 quads
+const uint FIELD_SAMPLE = 0u;       // quad offset of each field in a block
+const uint FIELD_COLOR = 128u;
+
+// A voxel's sample word (engine/map/map_types.h mirrors it): the TSDF in
+// [-1, 1] as 16-bit fixed point in the low half (two's complement, 32767 =
+// 1), the weight, a whole number up to 65535, in the high half.
+const float TSDF_STEPS = 32767.0;
+
+float sample_tsdf(uint word) { return float(int(word << 16) >> 16) / TSDF_STEPS; }
+vec4 sample_tsdf(uvec4 words) { return vec4(ivec4(words << 16) >> 16) / TSDF_STEPS; }
+float sample_weight(uint word) { return float(word >> 16); }
+vec4 sample_weight(uvec4 words) { return vec4(words >> 16); }
+// The TSDF rounds to the nearest step (ties to even), as the CPU reference.
+uvec4 pack_samples(vec4 tsdf, vec4 weight) {
+  precise vec4 steps = clamp(tsdf, vec4(-1.0), vec4(1.0)) * TSDF_STEPS;
+  return (uvec4(ivec4(roundEven(steps))) & 0xFFFFu) | (uvec4(weight) << 16);
+}
 
 layout(constant_id = 0) const uint BLOCKS_PER_PAGE = 4096u;
 // Pages the pool has now (1 .. MAX_VOXEL_PAGES): users rebuild their

@@ -19,9 +19,9 @@ layout(std430, set = 0, binding = 2) buffer Slots { SlotRecord slots[]; };
 layout(std430, set = 0, binding = 3) readonly buffer Candidates { uint gc_candidates[]; };
 layout(push_constant) uniform Push { uint epoch; } pc;
 
-bool holds_surface(uvec4 tsdf_bits, uvec4 weight_bits) {
-  bvec4 observed = greaterThan(uintBitsToFloat(weight_bits), vec4(0.0));
-  bvec4 in_band = lessThan(abs(uintBitsToFloat(tsdf_bits)), vec4(1.0));
+bool holds_surface(uvec4 words) {
+  bvec4 observed = greaterThan(sample_weight(words), vec4(0.0));
+  bvec4 in_band = lessThan(abs(sample_tsdf(words)), vec4(1.0));
   return any(bvec4(observed.x && in_band.x, observed.y && in_band.y, observed.z && in_band.z,
                    observed.w && in_band.w));
 }
@@ -32,8 +32,8 @@ void main() {
   uint slot = gc_candidates[item];
   if (slots[slot].live == 0u) return;
   uint q = 2u * gl_LocalInvocationID.x;
-  bool surface = holds_surface(load_voxel_quad(slot, FIELD_TSDF, q), load_voxel_quad(slot, FIELD_WEIGHT, q)) ||
-                 holds_surface(load_voxel_quad(slot, FIELD_TSDF, q + 1u), load_voxel_quad(slot, FIELD_WEIGHT, q + 1u));
+  bool surface = holds_surface(load_voxel_quad(slot, FIELD_SAMPLE, q)) ||
+                 holds_surface(load_voxel_quad(slot, FIELD_SAMPLE, q + 1u));
   // One atomic per subgroup that saw surface, not one per invocation.
   if (subgroupAny(surface) && subgroupElect()) atomicMax(slots[slot].surface_epoch, pc.epoch);
 }

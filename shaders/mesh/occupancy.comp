@@ -20,10 +20,9 @@ void main() {
   bool real = b != pc.empty_block;
   uint slot = real ? mesh_blocks[b].w : 0u;
   uint r = gl_LocalInvocationID.x % 64u;
-  vec4 t0 = uintBitsToFloat(load_voxel_quad(slot, FIELD_TSDF, 2u * r));
-  vec4 t1 = uintBitsToFloat(load_voxel_quad(slot, FIELD_TSDF, 2u * r + 1u));
-  vec4 w0 = uintBitsToFloat(load_voxel_quad(slot, FIELD_WEIGHT, 2u * r));
-  vec4 w1 = uintBitsToFloat(load_voxel_quad(slot, FIELD_WEIGHT, 2u * r + 1u));
+  uvec4 s0 = load_voxel_quad(slot, FIELD_SAMPLE, 2u * r), s1 = load_voxel_quad(slot, FIELD_SAMPLE, 2u * r + 1u);
+  vec4 t0 = sample_tsdf(s0), t1 = sample_tsdf(s1);
+  vec4 w0 = sample_weight(s0), w1 = sample_weight(s1);
   bvec4 o0 = greaterThan(w0, vec4(0.0)), o1 = greaterThan(w1, vec4(0.0));
   if (!real) {
     o0 = bvec4(false);

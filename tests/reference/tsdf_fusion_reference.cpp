@@ -17,6 +17,10 @@ Vec3 transform_point(const float m[12], const Vec3& p) {
   return out;
 }
 
+// The TSDF as the volume stores it: 16-bit fixed point, 32767 steps to 1,
+// rounded to the nearest step (ties to even).
+float stored_tsdf(float tsdf) { return std::nearbyint(std::clamp(tsdf, -1.0f, 1.0f) * 32767.0f) / 32767.0f; }
+
 float depth_at(const engine::FusionFrame& frame, float depth_unit, uint32_t u, uint32_t v) {
   return static_cast<float>(frame.depth[v * frame.width + u]) * depth_unit;
 }
@@ -115,7 +119,7 @@ void TsdfFusionReference::integrate_block(const engine::GpuFrameParams& p, const
         Voxel& vox = block[local_index(x, y, z)];
         const float w = vox.weight;
         const float inv_nw = 1.0f / (w + 1.0f);
-        vox.tsdf = (vox.tsdf * w + tsdf) * inv_nw;
+        vox.tsdf = stored_tsdf((vox.tsdf * w + tsdf) * inv_nw);
         if (frame.rgba) {
           const uint32_t rgba = frame.rgba[seen->pixel];
           for (int k = 0; k < 3; ++k) {

@@ -580,7 +580,8 @@ def parse_args(argv):
     p.add_argument("--trunc-voxels", type=float, default=4.0)
     p.add_argument("--depth-min", type=float, default=0.1)
     p.add_argument("--depth-max", type=float, default=4.0)
-    p.add_argument("--max-weight", type=float, default=100000.0, help="semfuse only")
+    p.add_argument("--max-weight", type=float, default=65535.0,
+                   help="semfuse only (default 65535, its largest: far above any weight these runs reach, like Open3D's unclamped weights)")
     a = p.parse_args(argv)
     if a.repeat < 1:
         p.error("--repeat must be >= 1")
