@@ -56,6 +56,26 @@ TEST_F(VkSmoke, DispatchWritesBitExactFloats) {
   }
 }
 
+// Timestamps can be switched off between submissions (per-frame work
+// samples them): a recording without them reports no stage times, the next
+// one with them does again.
+TEST_F(VkSmoke, TimingCanBeSwitchedOffBetweenSubmissions) {
+  if (!ctx().limits().timestamps_supported) GTEST_SKIP() << "no timestamps on this queue";
+  ComputePipeline pipeline(ctx(), {"vk/fill_sequence", engine::vk::storage_bindings(1), sizeof(FillPush), {}});
+  Buffer out(ctx(), 1024 * sizeof(float), MemoryUse::Device, "out");
+  CommandRecorder rec(ctx());
+  const FillPush push{1.0f, 2.0f, 3.0f, 1024};
+  for (bool timed : {false, true, false}) {
+    rec.set_timing(timed);
+    rec.begin();
+    rec.mark("fill");
+    rec.dispatch(pipeline, {out.whole()}, push, engine::vk::grid_for(ctx(), 1024, 64));
+    EXPECT_THROW(rec.set_timing(!timed), std::logic_error);
+    rec.submit_and_wait();
+    EXPECT_EQ(rec.stage_times().size(), timed ? 1u : 0u) << (timed ? "timed" : "untimed");
+  }
+}
+
 // A texel view addresses at most maxTexelBufferElements texels; a buffer
 // past that is refused with an error naming it, not bound half-visible.
 TEST_F(VkSmoke, TexelViewRefusesBuffersPastTheTexelLimit) {

@@ -234,6 +234,7 @@ FrameIntegrationStats TsdfIntegrator::run(const FusionFrame& frame, SemanticFusi
 
   ++frames_;
   const bool collect = params_.gc_every_frames > 0 && frames_ % params_.gc_every_frames == 0;
+  recorder_.set_timing(timing_every_ > 0 && (frames_ - 1) % timing_every_ == 0);
   const GpuFrameParams params = make_frame_params(frame, params_, ++pass_id_, volume_.hash_capacity(), gc_epoch_);
   recorder_.begin();
   recorder_.mark("upload");

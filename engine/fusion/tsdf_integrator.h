@@ -60,6 +60,12 @@ class TsdfIntegrator {
   const TsdfParams& params() const { return params_; }
   uint32_t frames_integrated() const { return frames_; }
 
+  // GPU stage times (FrameIntegrationStats::gpu_stages) are measured on
+  // frames 1, 1 + n, 1 + 2n, ... (n = 1: every frame; 0: none). They cost a
+  // frame about 0.1 ms each stage on lavapipe, so the default samples them.
+  void set_timing_every(uint32_t n) { timing_every_ = n; }
+  static constexpr uint32_t kDefaultTimingEvery = 8;
+
  private:
   FrameIntegrationStats run(const FusionFrame& frame, SemanticFusion* semantics);
   // (Re)builds the pipelines specialised on the voxel pool's page count
@@ -101,6 +107,7 @@ class TsdfIntegrator {
   vk::CommandRecorder recorder_;
 
   uint32_t frames_ = 0;
+  uint32_t timing_every_ = kDefaultTimingEvery;
   uint32_t pass_id_ = 0;
   uint32_t gc_epoch_ = 1;
   uint32_t max_touched_ = 0;

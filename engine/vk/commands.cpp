@@ -63,7 +63,8 @@ void CommandRecorder::begin() {
   VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
   bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
   SEMFUSE_VK_CHECK(vkBeginCommandBuffer(cmd_, &bi));
-  if (queries_) vkCmdResetQueryPool(cmd_, queries_, 0, max_timestamps_ + 1);
+  if (queries_ && timing_) vkCmdResetQueryPool(cmd_, queries_, 0, max_timestamps_ + 1);
+  stage_times_.clear();
   marks_.clear();
   recording_ = true;
 }
@@ -174,8 +175,13 @@ void CommandRecorder::update(const Buffer& dst, const void* data, VkDeviceSize b
   vkCmdUpdateBuffer(cmd_, dst.handle(), offset, bytes, data);
 }
 
+void CommandRecorder::set_timing(bool on) {
+  if (recording_) throw std::logic_error("CommandRecorder::set_timing while recording");
+  timing_ = on;
+}
+
 void CommandRecorder::mark(const std::string& stage) {
-  if (!queries_) return;
+  if (!queries_ || !timing_) return;
   if (marks_.size() >= max_timestamps_) throw std::logic_error("too many timestamp marks in one submission");
   vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_,
                       static_cast<uint32_t>(marks_.size()));

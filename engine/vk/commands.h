@@ -99,6 +99,11 @@ class CommandRecorder {
 
   // From here until the next mark (or the end), device time goes to `stage`.
   void mark(const std::string& stage);
+  // Whether the recordings from the next begin() write their marks'
+  // timestamps (default yes). Timestamps are not free: on lavapipe each one
+  // waits for the work before it, about 0.1 ms, so per-frame work samples
+  // them on some frames only.
+  void set_timing(bool on);
 
   void submit_and_wait();
 
@@ -120,6 +125,7 @@ class CommandRecorder {
   std::vector<std::string> marks_;
   std::vector<StageTime> stage_times_;
   bool recording_ = false;
+  bool timing_ = true;
 };
 
 // One-shot helpers for setup and tests: copy host data into a buffer and back,

@@ -129,6 +129,9 @@ int main(int argc, char** argv) {
     engine::TsdfIntegrator geometry(context, geometry_volume, tsdf);
     engine::SparseVolume semantic_volume(context, engine::SparseVolumeParams{});
     engine::TsdfIntegrator semantic_geometry(context, semantic_volume, tsdf);
+    // Device time on every frame: it is one of the columns.
+    geometry.set_timing_every(1);
+    semantic_geometry.set_timing_every(1);
     engine::SemanticFusion semantic(context, semantic_volume, semantic_params_for(sem));
 
     std::vector<double> geo_wall, geo_cpu, geo_gpu, sem_wall, sem_cpu, sem_gpu, stage_wall;
