@@ -249,6 +249,7 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
   const MeshPush all{0, static_cast<uint32_t>(m), n, 0, 0, volume_.voxel_size()};
 
   vk::CommandRecorder& rec = *recorder_;
+  rec.set_timing(timing_);
   {
     const std::vector<vk::BufferRange> counting = bindings();
     rec.begin();

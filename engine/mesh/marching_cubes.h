@@ -47,6 +47,10 @@ class MarchingCubes {
                 uint64_t max_samples_bytes = 0);
 
   TriangleMesh extract(MeshExtractionStats* stats = nullptr);
+  // Whether extraction measures its GPU stages (MeshExtractionStats::
+  // gpu_stages; default no): each timestamp waits for the work before it,
+  // which on lavapipe cost a small volume's extraction a quarter of its time.
+  void set_timing(bool on) { timing_ = on; }
   // The same mesh with each vertex's class confidences and mean
   // reliability interpolated from `semantics` (TriangleMesh::class_count,
   // class_confidences, reliability), in the pass mesh/semantic_vertices.
@@ -80,6 +84,7 @@ class MarchingCubes {
   uint32_t semantic_pipeline_pages_ = 0;
   vk::Buffer mc_table_;
   std::unique_ptr<vk::CommandRecorder> recorder_;
+  bool timing_ = false;
 
   // Per-block scratch (shaders/common/mesh_volume.glsl), kept between calls.
   vk::Buffer mesh_blocks_, neighbors_, occupancy_rows_, samples_, cube_masks_, cube_configs_, vertex_rows_;

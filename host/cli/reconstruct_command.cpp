@@ -53,6 +53,8 @@ options:
   --decode-threads N     threads decoding frames ahead of fusion (default 2);
                          0 decodes in turn with fusion (cleaner per-stage timings)
   --preview              also write OUT/preview.png, the mesh rendered from above
+  --gpu-timings          GPU time per stage on every frame and for meshing, in report.json
+                         (default: every 8th frame, meshing untimed: timestamps cost time)
 
 semantic fusion (seed 002): per-voxel class confidences from a 2D source,
 a labelled mesh (PLY `label` property, glTF _LABEL/_CONFIDENCE and one node
@@ -94,7 +96,7 @@ int reconstruct_command(int argc, char** argv) {
                       gc_every = "32", max_memory, frames, decode_threads = "2";
   std::string semantics, classes = "scannet20", weights = "adaptive", depth_weight, color = "classes",
               semantic_band = "0";
-  bool quiet = false, help = false, preview = false, export_probs = false;
+  bool quiet = false, help = false, preview = false, export_probs = false, gpu_timings = false;
   bool crf = false, no_floor_prior = false;
   std::string crf_confusion, crf_set;
   ArgParser args("semfuse reconstruct");
@@ -110,6 +112,7 @@ int reconstruct_command(int argc, char** argv) {
   args.option("--decode-threads", &decode_threads);
   args.flag("--quiet", &quiet);
   args.flag("--preview", &preview);
+  args.flag("--gpu-timings", &gpu_timings);
   args.option("--semantics", &semantics);
   args.option("--classes", &classes);
   args.option("--weights", &weights);
@@ -147,6 +150,7 @@ int reconstruct_command(int argc, char** argv) {
   options.tsdf.max_weight = static_cast<float>(parse_number("--max-weight", max_weight));
   options.tsdf.gc_every_frames = static_cast<uint32_t>(parse_number("--gc-every", gc_every));
   options.decode_threads = static_cast<unsigned>(parse_number("--decode-threads", decode_threads));
+  options.gpu_timings = gpu_timings;
   if (!max_memory.empty()) options.max_memory_bytes = parse_memory_size("--max-memory", max_memory);
   if (!frames.empty()) options.frames = FrameSelection::parse(frames);
   try {

@@ -61,6 +61,8 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
   // Built before the first frame: creating pipelines compiles shaders (on
   // lavapipe, tens of milliseconds), which belongs to setup, not meshing.
   engine::MarchingCubes mesher(context_, volume);
+  fusion.set_timing_every(options_.gpu_timings ? 1 : engine::TsdfIntegrator::kDefaultTimingEvery);
+  mesher.set_timing(options_.gpu_timings);
 
   SemanticOptions* sem = options_.semantics.get();
   std::unique_ptr<engine::SemanticFusion> semantic_fusion;

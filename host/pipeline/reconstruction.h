@@ -48,6 +48,9 @@ struct ReconstructOptions {
   FrameSelection frames;
   unsigned decode_threads = 2;
   size_t prefetch_depth = 4;
+  // GPU time per stage on every fusion frame and for meshing; otherwise on
+  // every 8th fusion frame and not for meshing (timestamps cost time).
+  bool gpu_timings = false;
 };
 
 struct ReconstructResult {

@@ -89,6 +89,7 @@ int main(int argc, char** argv) {
     if (fused == 0) throw std::runtime_error(scan_path + ": no frame with a valid pose in " + frames);
 
     engine::MarchingCubes mesher(context, volume, 64ull << 20, samples_in_pool ? 1 : 0);
+    mesher.set_timing(true);  // it reports the time per stage
     std::vector<double> wall;
     std::map<std::string, std::vector<double>> stages;
     engine::MeshExtractionStats stats;
