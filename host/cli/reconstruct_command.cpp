@@ -45,7 +45,7 @@ options:
   --trunc-voxels N       truncation band half-width in voxels, 1 .. 16 (default 4)
   --depth-min M          ignore depth below M metres (default 0.1)
   --depth-max M          ignore depth above M metres (default 4.0)
-  --max-weight W         cap on a voxel's running-average weight (default 128)
+  --max-weight W         cap on a voxel's running-average weight, a whole number 1 .. 65535 (default 128)
   --gc-every N           free blocks without surface every N frames, 0 = never (default 32)
   --max-memory SIZE      GPU memory budget for the volume, e.g. 2G or 512M
                          (default: 3/4 of the device's memory)
