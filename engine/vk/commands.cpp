@@ -64,7 +64,6 @@ void CommandRecorder::begin() {
   bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
   SEMFUSE_VK_CHECK(vkBeginCommandBuffer(cmd_, &bi));
   if (queries_ && timing_) vkCmdResetQueryPool(cmd_, queries_, 0, max_timestamps_ + 1);
-  stage_times_.clear();
   marks_.clear();
   recording_ = true;
 }

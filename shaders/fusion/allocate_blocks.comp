@@ -87,13 +87,13 @@ uint64_t box_bits(ivec4 index) {
   return (one << i.x) | (one << i.y) | (one << i.z) | (one << i.w);
 }
 
-// Sets block c's bit in the first box when `take` holds (the loop for
-// long bands, which are rare, does not try the second).
-void gather_block(ivec3 c, bool take, inout Gathered g) {
+// Sets block c's bit in the first box, or `overflow` when it lies outside
+// (the loop for long bands, which are rare, does not try the second box).
+void gather_block(ivec3 c, inout Gathered g) {
   ivec3 o = c - g.base;
   bool inside = in_box(o);
-  g.bits |= (take && inside) ? (uint64_t(1) << uint(box_index(o) & 63)) : uint64_t(0);
-  g.overflow = g.overflow || (take && !inside);
+  g.bits |= inside ? (uint64_t(1) << uint(box_index(o) & 63)) : uint64_t(0);
+  g.overflow = g.overflow || !inside;
 }
 
 // A pixel's band as the blocks it crosses: the segment from `a` to `b` (in
@@ -114,8 +114,7 @@ struct Band {
 };
 
 // The DDA as a loop from the band's first cell, gathering or (`direct`)
-// touching each cell. Takes the same decisions as the closed form in
-// walk_pixel and as tests/reference/tsdf_fusion_reference.cpp.
+// touching each cell. Takes the same decisions as short_band_cells and as tests/reference/tsdf_fusion_reference.cpp.
 void walk_band_loop(Band band, inout Gathered g, bool direct) {
   ivec3 cell = band.first;
   ivec3 left = band.crossings;
@@ -124,7 +123,7 @@ void walk_band_loop(Band band, inout Gathered g, bool direct) {
     if (direct) {
       touch_block(cell);
     } else {
-      gather_block(cell, true, g);
+      gather_block(cell, g);
     }
     if (left == ivec3(0)) return;
     vec3 t = mix(vec3(BEYOND), t_max, greaterThan(left, ivec3(0)));
@@ -201,25 +200,17 @@ Band pixel_band(uint u, RowRays rays, uint raw, out vec3 ga, out vec3 gb) {
 // truncation), 1.5 blocks each way from its middle.
 ivec3 box_around(vec3 ga, vec3 gb) { return ivec3(floor(0.5 * (ga + gb) - 1.5)); }
 
-// Walks the blocks of pixel u's band; each goes to gather_block, or, with
-// `direct`, straight to touch_block.
-void walk_pixel(uint u, RowRays rays, uint raw, inout Gathered g, bool direct) {
-  vec3 ga, gb;
-  Band band = pixel_band(u, rays, raw, ga, gb);
-  if (direct) {
-    if (band.valid) walk_band_loop(band, g, true);
-    return;
-  }
-  // Without a box yet, the box goes around this band.
-  bool first_band = g.empty && band.valid;
-  g.base = first_band ? box_around(ga, gb) : g.base;
-  g.empty = g.empty && !band.valid;
+// Whether the box at `base` holds a short band's cells: they lie in the box
+// spanned by its first and last cell, so it is enough that it holds those.
+bool box_holds(ivec3 base, Band band) { return in_box(band.first - base) && in_box(band.last - base); }
 
-  // A band that crosses at most three boundaries (at the default truncation
-  // nearly all do) visits at most four cells: its first cell, the one after
-  // its first crossing, the one before its last crossing, and its last cell
-  // (with fewer crossings some of these coincide). Of the DDA only the axes
-  // of the first and the last crossing are needed, which is a few selects.
+// The middle cells of a band that crosses at most three boundaries (at the
+// default truncation nearly all do): such a band visits at most four cells,
+// its first cell, the one after its first crossing, the one before its last
+// crossing, and its last cell (with fewer crossings some coincide). Of the
+// DDA only the axes of the first and the last crossing are needed, which is
+// a few selects.
+void short_band_cells(Band band, out ivec3 after_first, out ivec3 before_last) {
   bvec3 moving = greaterThan(band.crossings, ivec3(0));
   vec3 t_first = mix(vec3(BEYOND), band.t_first, moving);
   // The first crossing: the least (t, axis) of the axes that move.
@@ -233,19 +224,37 @@ void walk_pixel(uint u, RowRays rays, uint raw, inout Gathered g, bool direct) {
   bool last_z = moving.z && t_last.z >= t_last.x && t_last.z >= t_last.y;
   bool last_y = !last_z && moving.y && t_last.y >= t_last.x;
   bool last_x = !last_z && !last_y && moving.x;
-  ivec3 after_first = band.first + band.step_dir * ivec3(bvec3(first_x, first_y, first_z));
-  ivec3 before_last = band.last - band.step_dir * ivec3(bvec3(last_x, last_y, last_z));
+  after_first = band.first + band.step_dir * ivec3(bvec3(first_x, first_y, first_z));
+  before_last = band.last - band.step_dir * ivec3(bvec3(last_x, last_y, last_z));
+}
 
-  // The four cells lie in the box spanned by the first and the last, so a
-  // box holds them all when it holds those two. A band the first box does
-  // not hold goes to the second, placed around the first such band.
+// Walks the blocks of pixel u's band; each goes to gather_block, or, with
+// `direct`, straight to touch_block.
+void walk_pixel(uint u, RowRays rays, uint raw, inout Gathered g, bool direct) {
+  vec3 ga, gb;
+  Band band = pixel_band(u, rays, raw, ga, gb);
+  if (direct) {
+    if (band.valid) walk_band_loop(band, g, true);
+    return;
+  }
+  // Without a box yet, the box goes around this band.
+  ivec3 around = box_around(ga, gb);
+  bool first_band = g.empty && band.valid;
+  g.base = first_band ? around : g.base;
+  g.empty = g.empty && !band.valid;
+
+  ivec3 after_first, before_last;
+  short_band_cells(band, after_first, before_last);
+
+  // A band the first box does not hold goes to the second, placed around
+  // the first such band.
   bool short_band = band.crossings.x + band.crossings.y + band.crossings.z <= 3;
   bool gathers = band.valid && short_band;
-  bool in_first_box = in_box(band.first - g.base) && in_box(band.last - g.base);
+  bool in_first_box = box_holds(g.base, band);
   bool opens_second = g.empty2 && gathers && !in_first_box;
-  g.base2 = opens_second ? box_around(ga, gb) : g.base2;
+  g.base2 = opens_second ? around : g.base2;
   g.empty2 = g.empty2 && !opens_second;
-  bool in_second_box = in_box(band.first - g.base2) && in_box(band.last - g.base2);
+  bool in_second_box = box_holds(g.base2, band);
   // A cell's bit in a box is index(cell) - index(base): the index is linear.
   ivec4 cells = ivec4(box_index(band.first), box_index(band.last), box_index(after_first), box_index(before_last));
   g.bits |= (gathers && in_first_box) ? box_bits(cells - box_index(g.base)) : uint64_t(0);

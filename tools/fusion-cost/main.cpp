@@ -159,15 +159,12 @@ int main(int argc, char** argv) {
       sem_gpu.push_back(device_ms(s_stats));
     }
     const double gw = median(geo_wall), gc = median(geo_cpu), sw = median(sem_wall), sc = median(sem_cpu);
-    char band_text_out[48];
-    if (band > 0) {
-      std::snprintf(band_text_out, sizeof(band_text_out), "%.2g voxels", band);
-    } else {
-      std::snprintf(band_text_out, sizeof(band_text_out), "the truncation band");
-    }
+    char band_voxels[16];
+    std::snprintf(band_voxels, sizeof(band_voxels), "%.2g voxels", band);
+    const std::string band_name = band > 0 ? band_voxels : "the truncation band";
     std::printf("scan %s, %zu frames %ux%u, %u classes, %s weights, semantic band %s, device %s\n",
                 scan_path.c_str(), loaded.size(), loaded[0].width, loaded[0].height, class_count, weights.c_str(),
-                band_text_out, context.device_name().c_str());
+                band_name.c_str(), context.device_name().c_str());
     std::printf("per frame (median)          wall ms    cpu ms  device ms\n");
     std::printf("  geometry only            %8.2f  %8.2f  %8.2f\n", gw, gc, median(geo_gpu));
     std::printf("  geometry + semantics     %8.2f  %8.2f  %8.2f\n", sw, sc, median(sem_gpu));
