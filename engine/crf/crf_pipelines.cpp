@@ -4,7 +4,8 @@ namespace semfuse::engine {
 
 const vk::ComputePipeline& CrfPipelines::get(const std::string& shader, uint32_t bindings, bool uniform_first,
                                              uint32_t push_bytes,
-                                             const std::vector<vk::SpecializationConstant>& constants) {
+                                             const std::vector<vk::SpecializationConstant>& constants,
+                                             const std::vector<uint32_t>& texels) {
   std::string key = shader;
   for (const auto& c : constants) {
     // Appended piece by piece: `"literal" + std::string&&` trips GCC 12's
@@ -18,6 +19,7 @@ const vk::ComputePipeline& CrfPipelines::get(const std::string& shader, uint32_t
   if (it != cache_.end()) return *it->second;
   std::vector<vk::BindingDesc> b = vk::storage_bindings(bindings);
   if (uniform_first) b[0].kind = vk::BindingKind::Uniform;
+  for (uint32_t t : texels) b.at(t).kind = vk::BindingKind::UniformTexel;
   auto pipeline = std::make_unique<vk::ComputePipeline>(context_, vk::ComputePipelineDesc{shader, b, push_bytes, constants});
   return *cache_.emplace(key, std::move(pipeline)).first->second;
 }

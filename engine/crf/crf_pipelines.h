@@ -19,9 +19,11 @@ class CrfPipelines {
  public:
   explicit CrfPipelines(vk::Context& context) : context_(context) {}
 
-  // `storage` bindings, binding 0 a uniform buffer when `uniform_first`.
+  // `bindings` storage bindings, binding 0 a uniform buffer when
+  // `uniform_first`, and those in `texels` uniform texel buffers.
   const vk::ComputePipeline& get(const std::string& shader, uint32_t bindings, bool uniform_first,
-                                 uint32_t push_bytes, const std::vector<vk::SpecializationConstant>& constants);
+                                 uint32_t push_bytes, const std::vector<vk::SpecializationConstant>& constants,
+                                 const std::vector<uint32_t>& texels = {});
 
  private:
   vk::Context& context_;

@@ -114,8 +114,11 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
   std::vector<vk::Buffer> messages;
   for (uint32_t g = 0; g < G; ++g) messages.emplace_back(context_, uint64_t(n) * 16, vk::MemoryUse::Device, "crf messages");
   vk::Buffer softmax(context_, uint64_t(n) * 8, vk::MemoryUse::Device, "crf softmax state");
-  const std::vector<vk::Buffer> scratch = make_lattice_scratch(context_, max_lattice);
-  const ChannelGroups q = view(marginals), m = view(messages);
+  const LatticeScratch scratch = make_lattice_scratch(context_, max_lattice);
+  const ChannelPairs marginal_pairs = make_channel_pairs(context_, n, G);
+  ChannelGroups q = view(marginals);
+  q.pairs = marginal_pairs.bindings();
+  const ChannelGroups m = view(messages);
 
   auto groups_of = [](const std::vector<vk::Buffer>& b, uint32_t first, uint32_t count) {
     std::vector<vk::BufferRange> r;
@@ -125,6 +128,8 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
   const vk::Grid per_point = vk::grid_for(context_, n, 64);
   vk::CommandRecorder rec(context_, 40 * model.iterations + 8);
   rec.begin();
+  record_pack_pairs(rec, pipelines_, q, marginal_pairs, n);
+  rec.barrier();
   for (uint32_t it = 0; it < model.iterations; ++it) {
     if (kernels.empty()) {
       for (const auto& b : messages) rec.fill(b, 0u);
@@ -152,7 +157,8 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
       std::vector<vk::BufferRange> b = groups_of(messages, g, count);
       for (const auto& r : groups_of(marginals, g, count)) b.push_back(r);
       b.push_back(softmax.whole());
-      rec.dispatch(pipelines_.get("crf/mean_field_normalize", 13, false, sizeof(uint32_t), {{1, count}}), b, n, per_point);
+      for (uint32_t i = 0; i < 3; ++i) b.push_back(marginal_pairs.buffers[g / 2 + std::min(i, (count - 1) / 2)].whole());
+      rec.dispatch(pipelines_.get("crf/mean_field_normalize", 16, false, sizeof(uint32_t), {{1, count}}), b, n, per_point);
     }
     rec.barrier();
   }

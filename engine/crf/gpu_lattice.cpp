@@ -83,10 +83,45 @@ void key_layout(std::span<const float> features, uint32_t d, uint32_t group_coun
 
 }  // namespace
 
-std::vector<vk::Buffer> make_lattice_scratch(vk::Context& context, uint32_t lattice_points) {
-  std::vector<vk::Buffer> b;
-  for (int i = 0; i < 6; ++i) b.push_back(device_buffer(context, uint64_t(lattice_points) * 16, "lattice values"));
+LatticeScratch make_lattice_scratch(vk::Context& context, uint32_t lattice_points) {
+  LatticeScratch s;
+  s.buffers.reserve(6);  // the views point at these buffers
+  for (int i = 0; i < 6; ++i) {
+    s.buffers.push_back(device_buffer(context, uint64_t(lattice_points) * 16, "lattice values"));
+    s.texels.emplace_back(context, s.buffers.back(), VK_FORMAT_R32G32B32A32_UINT, 16);
+  }
+  return s;
+}
+
+ChannelPairs make_channel_pairs(vk::Context& context, uint32_t points, uint32_t groups) {
+  ChannelPairs p;
+  const uint32_t count = (groups + 1) / 2;
+  p.buffers.reserve(count);  // the views point at these buffers
+  for (uint32_t i = 0; i < count; ++i) {
+    p.buffers.push_back(device_buffer(context, uint64_t(points) * 16, "channel pairs"));
+    p.texels.emplace_back(context, p.buffers.back(), VK_FORMAT_R32G32B32A32_UINT, 16);
+  }
+  return p;
+}
+
+std::vector<vk::BufferRange> ChannelPairs::bindings() const {
+  std::vector<vk::BufferRange> b;
+  for (const auto& t : texels) b.push_back(t.binding());
   return b;
+}
+
+void record_pack_pairs(vk::CommandRecorder& rec, CrfPipelines& pipelines, const ChannelGroups& values,
+                       const ChannelPairs& pairs, uint32_t points) {
+  const uint32_t G = uint32_t(values.buffers.size());
+  if (pairs.buffers.size() != (G + 1) / 2) throw std::invalid_argument("record_pack_pairs: pairs do not match the groups");
+  for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
+    const uint32_t count = std::min(kGroupsPerPass, G - g), lattice_groups = (count + 1) / 2;
+    std::vector<vk::BufferRange> b;
+    for (uint32_t i = 0; i < kGroupsPerPass; ++i) b.push_back(values.buffers[g + std::min(i, count - 1)]->whole());
+    for (uint32_t i = 0; i < 3; ++i) b.push_back(pairs.buffers[g / 2 + std::min(i, lattice_groups - 1)].whole());
+    rec.dispatch(pipelines.get("crf/pack_pairs", 9, false, sizeof(uint32_t), {{1, count}}), b, points,
+                 vk::grid_for(rec.context(), points, 64));
+  }
 }
 
 GpuLattice::GpuLattice(vk::Context& context, CrfPipelines& pipelines, std::span<const float> features, uint32_t dims,
@@ -254,12 +289,12 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
 
 void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& values, const ChannelGroups& messages,
                                uint32_t first, uint32_t count, float kernel_weight, bool accumulate,
-                               const std::vector<vk::Buffer>& scratch) const {
+                               const LatticeScratch& scratch) const {
   if (count < 1 || count > kGroupsPerPass || first + count > values.buffers.size() ||
       first + count > messages.buffers.size()) {
     throw std::invalid_argument("record_filter: bad channel groups");
   }
-  if (scratch.size() < 6 || scratch[0].size() < uint64_t(stats_.lattice_points) * 16) {
+  if (scratch.buffers.size() < 6 || scratch.buffers[0].size() < uint64_t(stats_.lattice_points) * 16) {
     throw std::invalid_argument("record_filter: lattice scratch too small");
   }
   const uint32_t L = stats_.lattice_points;
@@ -271,7 +306,12 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
   };
   auto scratch_ranges = [&](uint32_t base) {
     std::vector<vk::BufferRange> r;
-    for (uint32_t i = 0; i < 3; ++i) r.push_back(scratch[base + std::min(i, lattice_groups - 1)].whole());
+    for (uint32_t i = 0; i < 3; ++i) r.push_back(scratch.buffers[base + std::min(i, lattice_groups - 1)].whole());
+    return r;
+  };
+  auto scratch_texels = [&](uint32_t base) {
+    std::vector<vk::BufferRange> r;
+    for (uint32_t i = 0; i < 3; ++i) r.push_back(scratch.texels[base + std::min(i, lattice_groups - 1)].binding());
     return r;
   };
   const std::vector<vk::SpecializationConstant> groups{{1, count}};
@@ -279,19 +319,21 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
 
   // Splat into scratch[0..2].
   rec.mark("crf splat");
+  if (values.pairs.size() < (first + count + 1) / 2) throw std::invalid_argument("record_filter: values lack their pairs");
   std::vector<vk::BufferRange> b{offsets_.whole(), splat_list_.whole()};
-  for (const auto& r : group_ranges(values)) b.push_back(r);
+  for (uint32_t i = 0; i < 3; ++i) b.push_back(values.pairs[first / 2 + std::min(i, lattice_groups - 1)]);
   for (const auto& r : scratch_ranges(0)) b.push_back(r);
-  rec.dispatch(pipelines_.get("crf/lattice_splat", 11, false, sizeof(uint32_t), groups), b, L, per_lattice);
+  rec.dispatch(pipelines_.get("crf/lattice_splat", 8, false, sizeof(uint32_t), groups, {2, 3, 4}), b, L, per_lattice);
   rec.barrier();
   // Blur, ping-pong between scratch[0..2] and scratch[3..5].
   rec.mark("crf blur");
   uint32_t from = 0;
   for (uint32_t j = 0; j <= dims_; ++j) {
     std::vector<vk::BufferRange> bb{neighbors_[j].whole()};
-    for (const auto& r : scratch_ranges(from)) bb.push_back(r);
+    for (const auto& r : scratch_texels(from)) bb.push_back(r);
     for (const auto& r : scratch_ranges(3 - from)) bb.push_back(r);
-    rec.dispatch(pipelines_.get("crf/lattice_blur", 7, false, sizeof(uint32_t), groups), bb, L, per_lattice);
+    rec.dispatch(pipelines_.get("crf/lattice_blur", 7, false, sizeof(uint32_t), groups, {1, 2, 3}), bb, L,
+                 per_lattice);
     rec.barrier();
     from = 3 - from;
   }
@@ -307,13 +349,13 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
   for (uint32_t t = 0; t < 3; ++t) s.push_back(target_index_[t].valid() ? target_index_[t].whole() : unused.whole());
   s.push_back(target_weight_.valid() ? target_weight_.whole() : unused.whole());
   s.push_back(self_weight_.whole());
-  for (const auto& r : scratch_ranges(from)) s.push_back(r);
+  for (const auto& r : scratch_texels(from)) s.push_back(r);
   for (const auto& r : group_ranges(values)) s.push_back(r);
   for (const auto& r : group_ranges(messages)) s.push_back(r);
   // The blur is halved against the CPU twin's [1/2 1 1/2], d + 1 times.
   const float gain = lattice_gain(dims_) * float(1u << (dims_ + 1));
   rec.dispatch(pipelines_.get("crf/lattice_slice", 24, false, sizeof(SlicePush),
-                              {{0, dims_}, {1, count}, {2, targets_}, {3, accumulate ? 1u : 0u}}),
+                              {{0, dims_}, {1, count}, {2, targets_}, {3, accumulate ? 1u : 0u}}, {9, 10, 11}),
                s, SlicePush{points_, kernel_weight, gain}, vk::grid_for(context_, points_, 64));
 }
 
@@ -336,9 +378,13 @@ std::vector<float> GpuLattice::filter(std::span<const float> values, uint32_t ch
     vin.buffers.push_back(&in[g]);
     vout.buffers.push_back(&out[g]);
   }
-  const std::vector<vk::Buffer> scratch = make_lattice_scratch(context_, stats_.lattice_points);
+  const ChannelPairs pairs = make_channel_pairs(context_, points_, G);
+  vin.pairs = pairs.bindings();
+  const LatticeScratch scratch = make_lattice_scratch(context_, stats_.lattice_points);
   vk::CommandRecorder rec(context_);
   rec.begin();
+  record_pack_pairs(rec, pipelines_, vin, pairs, points_);
+  rec.barrier();
   for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
     record_filter(rec, vin, vout, g, std::min(kGroupsPerPass, G - g), 1.0f, false, scratch);
     rec.barrier();

@@ -56,11 +56,36 @@ struct LatticeBuildStats {
 // Channel groups (vec4s) one filter dispatch covers (shaders/crf/groups.glsl).
 constexpr uint32_t kGroupsPerPass = 6;
 
+// Lattice-value scratch for record_filter: 6 buffers of lattice points x 16
+// bytes, each also seen as uvec4 texels, which the blur and the slice fetch.
+struct LatticeScratch {
+  std::vector<vk::Buffer> buffers;
+  std::vector<vk::TexelView> texels;
+};
+
 // The vec4 buffers a filter reads from or writes to: `buffers[g]` holds
-// channel group g of every point (or lattice point).
+// channel group g of every point. Values to splat also come as float16
+// pairs, `pairs[g / 2]` holding groups g and g + 1 as uvec4 texels
+// (pack_channel_pairs): the splat gathers them, and 8 channels a fetch
+// halve its fetches.
 struct ChannelGroups {
   std::vector<const vk::Buffer*> buffers;
+  std::vector<vk::BufferRange> pairs;
 };
+
+// Float16 pairs of channel groups: `count` buffers of points x 16 bytes and
+// their texel views.
+struct ChannelPairs {
+  std::vector<vk::Buffer> buffers;
+  std::vector<vk::TexelView> texels;
+  std::vector<vk::BufferRange> bindings() const;
+};
+ChannelPairs make_channel_pairs(vk::Context& context, uint32_t points, uint32_t groups);
+
+// Records pairs[g / 2] = float16(groups g, g + 1) for every group of
+// `values` (points entries each).
+void record_pack_pairs(vk::CommandRecorder& rec, CrfPipelines& pipelines, const ChannelGroups& values,
+                       const ChannelPairs& pairs, uint32_t points);
 
 class GpuLattice {
  public:
@@ -76,11 +101,10 @@ class GpuLattice {
 
   // Records messages[g] (+)= w * (filter of values[g] without the self
   // term) for groups [first, first + count), count <= kGroupsPerPass.
-  // `scratch` holds 6 lattice-value buffers of at least lattice_points() x
-  // 16 bytes (make_lattice_scratch).
+  // `scratch` holds at least lattice_points() values (make_lattice_scratch).
   void record_filter(vk::CommandRecorder& rec, const ChannelGroups& values, const ChannelGroups& messages,
                      uint32_t first, uint32_t count, float kernel_weight, bool accumulate,
-                     const std::vector<vk::Buffer>& scratch) const;
+                     const LatticeScratch& scratch) const;
 
   // Test and tool helper: the filter of `values` (N x channels, host) without
   // the self term, through the GPU.
@@ -103,7 +127,6 @@ class GpuLattice {
   vk::Buffer placeholder_;
 };
 
-// Lattice-value scratch for record_filter: 6 buffers of `lattice_points` x 16 bytes.
-std::vector<vk::Buffer> make_lattice_scratch(vk::Context& context, uint32_t lattice_points);
+LatticeScratch make_lattice_scratch(vk::Context& context, uint32_t lattice_points);
 
 }  // namespace semfuse::engine

@@ -44,6 +44,8 @@ class CommandRecorder {
   CommandRecorder(const CommandRecorder&) = delete;
   CommandRecorder& operator=(const CommandRecorder&) = delete;
 
+  Context& context() const { return context_; }
+
   void begin();
 
   // `buffers`: one range per descriptor, in binding order (an array

@@ -28,6 +28,14 @@ const uint LATTICE_GROUPS = (GROUPS + 1u) / 2u;
   layout(std430, binding = first + 1) qualifier buffer Name##1 { uvec4 array##1[]; }; \
   layout(std430, binding = first + 2) qualifier buffer Name##2 { uvec4 array##2[]; };
 
+// DECLARE_LATTICE_TEXELS(array, first): the same three as uvec4 texel
+// buffers (`array0 .. array2`), for values a pass fetches at scattered
+// lattice points: lavapipe fetches texels faster than it gathers.
+#define DECLARE_LATTICE_TEXELS(array, first)                             \
+  layout(set = 0, binding = first) uniform usamplerBuffer array##0;     \
+  layout(set = 0, binding = first + 1) uniform usamplerBuffer array##1; \
+  layout(set = 0, binding = first + 2) uniform usamplerBuffer array##2;
+
 uvec4 pack_pair(vec4 a, vec4 b) {
   return uvec4(packHalf2x16(a.xy), packHalf2x16(a.zw), packHalf2x16(b.xy), packHalf2x16(b.zw));
 }

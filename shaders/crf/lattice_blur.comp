@@ -13,7 +13,7 @@ layout(local_size_x = 64) in;
 const uint LATTICE_NONE = 0xFFFFFFFFu;
 
 layout(std430, binding = 0) readonly buffer Neighbors { uvec2 neighbors[]; };
-DECLARE_LATTICE_GROUPS(Input, a, 1, readonly)
+DECLARE_LATTICE_TEXELS(a, 1)
 DECLARE_LATTICE_GROUPS(Output, b, 4, writeonly)
 
 layout(push_constant) uniform Push { uint lattice_points; } pc;
@@ -34,7 +34,8 @@ void main() {
   uint i1 = h1 ? n.x : l, i2 = h2 ? n.y : l;
   f1 = h1 ? 1.0 : 0.0;
   f2 = h2 ? 1.0 : 0.0;
-  b0[l] = blur(a0[l], a0[i1], a0[i2]);
-  if (LATTICE_GROUPS > 1u) b1[l] = blur(a1[l], a1[i1], a1[i2]);
-  if (LATTICE_GROUPS > 2u) b2[l] = blur(a2[l], a2[i1], a2[i2]);
+  int s = int(l), n1 = int(i1), n2 = int(i2);
+  b0[l] = blur(texelFetch(a0, s), texelFetch(a0, n1), texelFetch(a0, n2));
+  if (LATTICE_GROUPS > 1u) b1[l] = blur(texelFetch(a1, s), texelFetch(a1, n1), texelFetch(a1, n2));
+  if (LATTICE_GROUPS > 2u) b2[l] = blur(texelFetch(a2, s), texelFetch(a2, n1), texelFetch(a2, n2));
 }

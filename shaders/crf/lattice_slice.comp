@@ -28,7 +28,7 @@ layout(std430, binding = 5) readonly buffer TargetIndex2 { uvec4 target_index2[]
 layout(std430, binding = 6) readonly buffer TargetIndex3 { uvec4 target_index3[]; };
 layout(std430, binding = 7) readonly buffer TargetWeight { vec4 target_weight[]; };
 layout(std430, binding = 8) readonly buffer SelfWeight { float self_weight[]; };
-DECLARE_LATTICE_GROUPS(Lattice, v, 9, readonly)
+DECLARE_LATTICE_TEXELS(v, 9)
 DECLARE_GROUPS(Values, q, 12, readonly)
 DECLARE_GROUPS(Messages, m, 18, )
 
@@ -43,18 +43,18 @@ vec4 s0 = vec4(0.0), s1 = vec4(0.0), s2 = vec4(0.0), s3 = vec4(0.0), s4 = vec4(0
 void gather(uvec4 index, vec4 weight) {
   for (int r = 0; r < 4; ++r) {
     bool valid = index[r] != LATTICE_NONE;
-    uint i = valid ? index[r] : 0u;
+    int i = valid ? int(index[r]) : 0;
     float w = valid ? weight[r] : 0.0;
-    uvec4 x0 = v0[i];
+    uvec4 x0 = texelFetch(v0, i);
     s0 += w * unpack_first(x0);
     if (GROUPS > 1u) s1 += w * unpack_second(x0);
     if (LATTICE_GROUPS > 1u) {
-      uvec4 x1 = v1[i];
+      uvec4 x1 = texelFetch(v1, i);
       s2 += w * unpack_first(x1);
       if (GROUPS > 3u) s3 += w * unpack_second(x1);
     }
     if (LATTICE_GROUPS > 2u) {
-      uvec4 x2 = v2[i];
+      uvec4 x2 = texelFetch(v2, i);
       s4 += w * unpack_first(x2);
       if (GROUPS > 5u) s5 += w * unpack_second(x2);
     }

@@ -2,22 +2,25 @@
 #extension GL_GOOGLE_include_directive : require
 #include "common/core.glsl"
 // Splat, one invocation per lattice point: the sum over its splat list of
-// weight * value, gathered (no float atomics). The sum is kept in 32-bit
-// fixed point (2^-16 units; weights and marginals lie in [0, 1] and a list
-// holds at most 32,768 entries, so it cannot overflow) and does not depend
-// on the list's order, which atomics chose. Stored as float16 pairs.
+// weight * value, gathered (no float atomics) from the values' float16
+// pairs (8 channels a fetch). The sum is kept in 32-bit fixed point (2^-16
+// units; weights and marginals lie in [0, 1] and a list holds at most
+// 32,768 entries, so it cannot overflow) and does not depend on the list's
+// order, which atomics chose. Stored as float16 pairs.
 #include "crf/groups.glsl"
 
 layout(local_size_x = 64) in;
 
 layout(std430, binding = 0) readonly buffer Offsets { uint offsets[]; };
 layout(std430, binding = 1) readonly buffer SplatList { uvec2 splat_list[]; };
-DECLARE_GROUPS(Values, q, 2, readonly)
-DECLARE_LATTICE_GROUPS(Lattice, v, 8, writeonly)
+DECLARE_LATTICE_TEXELS(q, 2)
+DECLARE_LATTICE_GROUPS(Lattice, v, 5, writeonly)
 
 layout(push_constant) uniform Push { uint lattice_points; } pc;
 
 const float FIXED_ONE = 65536.0;
+
+uvec4 fixed_point(vec4 x, float w) { return uvec4(max(x * w + 0.5, 0.0)); }
 
 void main() {
   uint l = flat_invocation_index();
@@ -26,13 +29,21 @@ void main() {
   uvec4 a0 = uvec4(0), a1 = uvec4(0), a2 = uvec4(0), a3 = uvec4(0), a4 = uvec4(0), a5 = uvec4(0);
   for (uint e = begin; e < end; ++e) {
     uvec2 entry = splat_list[e];
+    int p = int(entry.x);
     float w = uintBitsToFloat(entry.y) * FIXED_ONE;
-    a0 += uvec4(max(q0[entry.x] * w + 0.5, 0.0));
-    if (GROUPS > 1u) a1 += uvec4(max(q1[entry.x] * w + 0.5, 0.0));
-    if (GROUPS > 2u) a2 += uvec4(max(q2[entry.x] * w + 0.5, 0.0));
-    if (GROUPS > 3u) a3 += uvec4(max(q3[entry.x] * w + 0.5, 0.0));
-    if (GROUPS > 4u) a4 += uvec4(max(q4[entry.x] * w + 0.5, 0.0));
-    if (GROUPS > 5u) a5 += uvec4(max(q5[entry.x] * w + 0.5, 0.0));
+    uvec4 x0 = texelFetch(q0, p);
+    a0 += fixed_point(unpack_first(x0), w);
+    if (GROUPS > 1u) a1 += fixed_point(unpack_second(x0), w);
+    if (LATTICE_GROUPS > 1u) {
+      uvec4 x1 = texelFetch(q1, p);
+      a2 += fixed_point(unpack_first(x1), w);
+      if (GROUPS > 3u) a3 += fixed_point(unpack_second(x1), w);
+    }
+    if (LATTICE_GROUPS > 2u) {
+      uvec4 x2 = texelFetch(q2, p);
+      a4 += fixed_point(unpack_first(x2), w);
+      if (GROUPS > 5u) a5 += fixed_point(unpack_second(x2), w);
+    }
   }
   const float unit = 1.0 / FIXED_ONE;
   v0[l] = pack_pair(vec4(a0) * unit, vec4(a1) * unit);
