@@ -118,7 +118,8 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
   const ChannelPairs marginal_pairs = make_channel_pairs(context_, n, G);
   ChannelGroups q = view(marginals);
   q.pairs = marginal_pairs.bindings();
-  const ChannelGroups m = view(messages);
+  const ChannelGroups m = view(messages), u = view(unary);
+  const SliceLogits logits{&u, &softmax};
 
   auto groups_of = [](const std::vector<vk::Buffer>& b, uint32_t first, uint32_t count) {
     std::vector<vk::BufferRange> r;
@@ -135,30 +136,40 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
       for (const auto& b : messages) rec.fill(b, 0u);
       rec.barrier();
     }
+    // The kernels' messages; the last kernel's slice also makes them the
+    // logits and builds the softmax state.
     for (size_t k = 0; k < kernels.size(); ++k) {
+      const bool last = k + 1 == kernels.size();
       for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
         kernels[k].lattice->record_filter(rec, q, m, g, std::min(kGroupsPerPass, G - g), kernels[k].weight, k > 0,
-                                          scratch);
+                                          scratch, last ? &logits : nullptr);
         rec.barrier();
       }
     }
     rec.mark("crf update");
-    for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
-      const uint32_t count = std::min(kGroupsPerPass, G - g);
-      std::vector<vk::BufferRange> b = groups_of(unary, g, count);
-      for (const auto& r : groups_of(messages, g, count)) b.push_back(r);
-      b.push_back(softmax.whole());
-      rec.dispatch(pipelines_.get("crf/mean_field_logits", 13, false, sizeof(uint32_t), {{1, count}, {2, g == 0 ? 1u : 0u}}),
-                   b, n, per_point);
-      rec.barrier();
+    if (kernels.empty()) {
+      for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
+        const uint32_t count = std::min(kGroupsPerPass, G - g);
+        std::vector<vk::BufferRange> b = groups_of(unary, g, count);
+        for (const auto& r : groups_of(messages, g, count)) b.push_back(r);
+        b.push_back(softmax.whole());
+        rec.dispatch(pipelines_.get("crf/mean_field_logits", 13, false, sizeof(uint32_t), {{1, count}, {2, g == 0 ? 1u : 0u}}),
+                     b, n, per_point);
+        rec.barrier();
+      }
     }
+    // The marginals as float16 pairs for the next splats; as floats after
+    // the last iteration, for the result.
+    const bool last_iteration = it + 1 == model.iterations;
     for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
       const uint32_t count = std::min(kGroupsPerPass, G - g);
       std::vector<vk::BufferRange> b = groups_of(messages, g, count);
       for (const auto& r : groups_of(marginals, g, count)) b.push_back(r);
       b.push_back(softmax.whole());
       for (uint32_t i = 0; i < 3; ++i) b.push_back(marginal_pairs.buffers[g / 2 + std::min(i, (count - 1) / 2)].whole());
-      rec.dispatch(pipelines_.get("crf/mean_field_normalize", 16, false, sizeof(uint32_t), {{1, count}}), b, n, per_point);
+      rec.dispatch(pipelines_.get("crf/mean_field_normalize", 16, false, sizeof(uint32_t),
+                                  {{1, count}, {2, last_iteration ? 1u : 0u}}),
+                   b, n, per_point);
     }
     rec.barrier();
   }

@@ -289,7 +289,7 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
 
 void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& values, const ChannelGroups& messages,
                                uint32_t first, uint32_t count, float kernel_weight, bool accumulate,
-                               const LatticeScratch& scratch) const {
+                               const LatticeScratch& scratch, const SliceLogits* logits) const {
   if (count < 1 || count > kGroupsPerPass || first + count > values.buffers.size() ||
       first + count > messages.buffers.size()) {
     throw std::invalid_argument("record_filter: bad channel groups");
@@ -350,12 +350,24 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
   s.push_back(target_weight_.valid() ? target_weight_.whole() : unused.whole());
   s.push_back(self_weight_.whole());
   for (const auto& r : scratch_texels(from)) s.push_back(r);
-  for (const auto& r : group_ranges(values)) s.push_back(r);
+  for (uint32_t i = 0; i < 3; ++i) s.push_back(values.pairs[first / 2 + std::min(i, lattice_groups - 1)]);
   for (const auto& r : group_ranges(messages)) s.push_back(r);
+  if (logits) {
+    for (const auto& r : group_ranges(*logits->unary)) s.push_back(r);
+    s.push_back(logits->softmax->whole());
+  } else {
+    for (uint32_t i = 0; i < kGroupsPerPass + 1; ++i) s.push_back(unused.whole());
+  }
   // The blur is halved against the CPU twin's [1/2 1 1/2], d + 1 times.
   const float gain = lattice_gain(dims_) * float(1u << (dims_ + 1));
-  rec.dispatch(pipelines_.get("crf/lattice_slice", 24, false, sizeof(SlicePush),
-                              {{0, dims_}, {1, count}, {2, targets_}, {3, accumulate ? 1u : 0u}}, {9, 10, 11}),
+  rec.dispatch(pipelines_.get("crf/lattice_slice", 28, false, sizeof(SlicePush),
+                              {{0, dims_},
+                               {1, count},
+                               {2, targets_},
+                               {3, accumulate ? 1u : 0u},
+                               {4, logits ? 1u : 0u},
+                               {5, first == 0 ? 1u : 0u}},
+                              {9, 10, 11, 12, 13, 14}),
                s, SlicePush{points_, kernel_weight, gain}, vk::grid_for(context_, points_, 64));
 }
 

@@ -87,6 +87,14 @@ ChannelPairs make_channel_pairs(vk::Context& context, uint32_t points, uint32_t 
 void record_pack_pairs(vk::CommandRecorder& rec, CrfPipelines& pipelines, const ChannelGroups& values,
                        const ChannelPairs& pairs, uint32_t points);
 
+// What the last kernel of a mean-field iteration also does in its slice:
+// turn the messages into the logits -U + M and fold them into the running
+// softmax state (N x vec2), as shaders/crf/mean_field_logits.comp does.
+struct SliceLogits {
+  const ChannelGroups* unary = nullptr;
+  const vk::Buffer* softmax = nullptr;
+};
+
 class GpuLattice {
  public:
   // `features`: N x dims; `groups`: N entries below group_count (or empty);
@@ -100,11 +108,12 @@ class GpuLattice {
   const LatticeBuildStats& build_stats() const { return stats_; }
 
   // Records messages[g] (+)= w * (filter of values[g] without the self
-  // term) for groups [first, first + count), count <= kGroupsPerPass.
+  // term) for groups [first, first + count), count <= kGroupsPerPass, then
+  // with `logits` messages[g] -= unary[g] and the softmax state updated.
   // `scratch` holds at least lattice_points() values (make_lattice_scratch).
   void record_filter(vk::CommandRecorder& rec, const ChannelGroups& values, const ChannelGroups& messages,
                      uint32_t first, uint32_t count, float kernel_weight, bool accumulate,
-                     const LatticeScratch& scratch) const;
+                     const LatticeScratch& scratch, const SliceLogits* logits = nullptr) const;
 
   // Test and tool helper: the filter of `values` (N x channels, host) without
   // the self term, through the GPU.

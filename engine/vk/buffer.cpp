@@ -3,11 +3,34 @@
 #include <stdexcept>
 #include <utility>
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#include <unistd.h>
+#endif
+
 #include "engine/vk/context.h"
 #include "engine/vk/error.h"
 
 namespace semfuse::engine::vk {
 namespace {
+
+// On a CPU device (lavapipe) device memory is host memory, touched first by
+// the shaders: with 4 KiB pages every first touch of a large buffer is a
+// page fault (12-14 us each on the virtual machines measured, as much as
+// the CRF's arithmetic). Asking for transparent huge pages on the 2 MiB
+// pages inside the mapping makes that one fault per 2 MiB. A hint only: the
+// kernel may decline, and where THP is off nothing changes.
+void prefer_huge_pages(void* mapped, VkDeviceSize bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr uintptr_t kHuge = uintptr_t(2) << 20;
+  const uintptr_t begin = (reinterpret_cast<uintptr_t>(mapped) + kHuge - 1) & ~(kHuge - 1);
+  const uintptr_t end = (reinterpret_cast<uintptr_t>(mapped) + bytes) & ~(kHuge - 1);
+  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#else
+  (void)mapped;
+  (void)bytes;
+#endif
+}
 
 std::string mib(VkDeviceSize bytes) {
   return std::to_string((bytes + (1u << 20) - 1) >> 20) + " MiB";
@@ -78,6 +101,7 @@ Buffer::Buffer(Context& context, VkDeviceSize size, MemoryUse use, std::string n
   if (flags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT) {
     SEMFUSE_VK_CHECK(vkMapMemory(device, memory_, 0, VK_WHOLE_SIZE, 0, &mapped_));
     coherent_ = (flags & VK_MEMORY_PROPERTY_HOST_COHERENT_BIT) != 0;
+    if (context.is_cpu_device()) prefer_huge_pages(mapped_, allocation_size_);
   }
 }
 

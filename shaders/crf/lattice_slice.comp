@@ -10,11 +10,18 @@
 // TARGETS = 0: an ordinary kernel. TARGETS = n >= 1: the factored semantic
 // kernel, which sums n groups' filters at the point, each weighted by the
 // point's table entry T(own group, target) (target 0: its own group).
+//
+// LOGITS (the last kernel of a mean-field iteration): the messages become
+// the logits -U + M, and the running softmax state (largest logit, sum of
+// exp(logit - largest)) takes in these groups, as mean_field_logits does;
+// FIRST_CHUNK starts the state.
 #include "crf/groups.glsl"
 
 layout(constant_id = 0) const uint DIMS = 3u;
 layout(constant_id = 2) const uint TARGETS = 0u;
 layout(constant_id = 3) const bool ACCUMULATE = false;
+layout(constant_id = 4) const bool LOGITS = false;
+layout(constant_id = 5) const bool FIRST_CHUNK = true;
 layout(local_size_x = 64) in;
 
 const uint LATTICE_NONE = 0xFFFFFFFFu;
@@ -29,8 +36,10 @@ layout(std430, binding = 6) readonly buffer TargetIndex3 { uvec4 target_index3[]
 layout(std430, binding = 7) readonly buffer TargetWeight { vec4 target_weight[]; };
 layout(std430, binding = 8) readonly buffer SelfWeight { float self_weight[]; };
 DECLARE_LATTICE_TEXELS(v, 9)
-DECLARE_GROUPS(Values, q, 12, readonly)
-DECLARE_GROUPS(Messages, m, 18, )
+DECLARE_LATTICE_TEXELS(q, 12)
+DECLARE_GROUPS(Messages, m, 15, )
+DECLARE_GROUPS(Unary, u, 21, readonly)
+layout(std430, binding = 27) buffer Softmax { vec2 state[]; };
 
 layout(push_constant) uniform Push {
   uint points;
@@ -62,8 +71,40 @@ void gather(uvec4 index, vec4 weight) {
 }
 
 float k, self_k;
+vec2 st;
 
 vec4 message(vec4 s, vec4 q) { return k * s - self_k * q; }
+
+void add_to_softmax(vec4 x) {
+  float hi = max(max(x.x, x.y), max(x.z, x.w));
+  float top = max(st.x, hi);
+  vec4 e = exp(x - top);
+  st.y = st.y * exp(st.x - top) + (e.x + e.y) + (e.z + e.w);
+  st.x = top;
+}
+
+// Message r of channel group `g` at point p, into the messages (or logits).
+void finish(uint g, uint p, vec4 r) {
+  vec4 old = vec4(0.0), unary = vec4(0.0);
+  switch (g) {
+    case 0u: if (ACCUMULATE) old = m0[p]; if (LOGITS) unary = u0[p]; break;
+    case 1u: if (ACCUMULATE) old = m1[p]; if (LOGITS) unary = u1[p]; break;
+    case 2u: if (ACCUMULATE) old = m2[p]; if (LOGITS) unary = u2[p]; break;
+    case 3u: if (ACCUMULATE) old = m3[p]; if (LOGITS) unary = u3[p]; break;
+    case 4u: if (ACCUMULATE) old = m4[p]; if (LOGITS) unary = u4[p]; break;
+    default: if (ACCUMULATE) old = m5[p]; if (LOGITS) unary = u5[p]; break;
+  }
+  vec4 x = old + r - unary;
+  if (LOGITS) add_to_softmax(x);
+  switch (g) {
+    case 0u: m0[p] = x; break;
+    case 1u: m1[p] = x; break;
+    case 2u: m2[p] = x; break;
+    case 3u: m3[p] = x; break;
+    case 4u: m4[p] = x; break;
+    default: m5[p] = x; break;
+  }
+}
 
 void main() {
   uint p = flat_invocation_index();
@@ -84,11 +125,20 @@ void main() {
   }
   k = pc.kernel_weight * pc.gain;
   self_k = pc.kernel_weight * self_weight[p] * own;
-  vec4 r0 = message(s0, q0[p]);
-  m0[p] = ACCUMULATE ? m0[p] + r0 : r0;
-  if (GROUPS > 1u) { vec4 r = message(s1, q1[p]); m1[p] = ACCUMULATE ? m1[p] + r : r; }
-  if (GROUPS > 2u) { vec4 r = message(s2, q2[p]); m2[p] = ACCUMULATE ? m2[p] + r : r; }
-  if (GROUPS > 3u) { vec4 r = message(s3, q3[p]); m3[p] = ACCUMULATE ? m3[p] + r : r; }
-  if (GROUPS > 4u) { vec4 r = message(s4, q4[p]); m4[p] = ACCUMULATE ? m4[p] + r : r; }
-  if (GROUPS > 5u) { vec4 r = message(s5, q5[p]); m5[p] = ACCUMULATE ? m5[p] + r : r; }
+  if (LOGITS) st = FIRST_CHUNK ? vec2(-3.0e38, 0.0) : state[p];
+  // The point's own marginals, as the splat saw them (float16 pairs).
+  uvec4 own0 = texelFetch(q0, int(p));
+  finish(0u, p, message(s0, unpack_first(own0)));
+  if (GROUPS > 1u) finish(1u, p, message(s1, unpack_second(own0)));
+  if (LATTICE_GROUPS > 1u) {
+    uvec4 own1 = texelFetch(q1, int(p));
+    finish(2u, p, message(s2, unpack_first(own1)));
+    if (GROUPS > 3u) finish(3u, p, message(s3, unpack_second(own1)));
+  }
+  if (LATTICE_GROUPS > 2u) {
+    uvec4 own2 = texelFetch(q2, int(p));
+    finish(4u, p, message(s4, unpack_first(own2)));
+    if (GROUPS > 5u) finish(5u, p, message(s5, unpack_second(own2)));
+  }
+  if (LOGITS) state[p] = st;
 }
