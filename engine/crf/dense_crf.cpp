@@ -110,9 +110,11 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
 
   const auto inference_start = std::chrono::steady_clock::now();
   const std::vector<vk::Buffer> unary = upload_groups(context_, model.unary, n, C, kPaddingUnary, "crf unary");
-  const std::vector<vk::Buffer> marginals = upload_groups(context_, unary_marginals(model), n, C, 0.0f, "crf marginals");
-  std::vector<vk::Buffer> messages;
-  for (uint32_t g = 0; g < G; ++g) messages.emplace_back(context_, uint64_t(n) * 16, vk::MemoryUse::Device, "crf messages");
+  std::vector<vk::Buffer> marginals, messages;
+  for (uint32_t g = 0; g < G; ++g) {
+    marginals.emplace_back(context_, uint64_t(n) * 16, vk::MemoryUse::Device, "crf marginals");
+    messages.emplace_back(context_, uint64_t(n) * 16, vk::MemoryUse::Device, "crf messages");
+  }
   vk::Buffer softmax(context_, uint64_t(n) * 8, vk::MemoryUse::Device, "crf softmax state");
   const LatticeScratch scratch = make_lattice_scratch(context_, max_lattice);
   const ChannelPairs marginal_pairs = make_channel_pairs(context_, n, G);
@@ -128,14 +130,40 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
   };
   const vk::Grid per_point = vk::grid_for(context_, n, 64);
   vk::CommandRecorder rec(context_, 40 * model.iterations + 8);
-  rec.begin();
-  record_pack_pairs(rec, pipelines_, q, marginal_pairs, n);
-  rec.barrier();
-  for (uint32_t it = 0; it < model.iterations; ++it) {
-    if (kernels.empty()) {
-      for (const auto& b : messages) rec.fill(b, 0u);
+  // Logits from messages that are all zero: -U.
+  auto record_unary_logits = [&] {
+    for (const auto& b : messages) rec.fill(b, 0u);
+    rec.barrier();
+    for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
+      const uint32_t count = std::min(kGroupsPerPass, G - g);
+      std::vector<vk::BufferRange> b = groups_of(unary, g, count);
+      for (const auto& r : groups_of(messages, g, count)) b.push_back(r);
+      b.push_back(softmax.whole());
+      rec.dispatch(pipelines_.get("crf/mean_field_logits", 13, false, sizeof(uint32_t), {{1, count}, {2, g == 0 ? 1u : 0u}}),
+                   b, n, per_point);
       rec.barrier();
     }
+  };
+  // The marginals from the logits, as float16 pairs for the splats and
+  // slices, and as floats when `floats` (the result).
+  auto record_marginals = [&](bool floats) {
+    for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
+      const uint32_t count = std::min(kGroupsPerPass, G - g);
+      std::vector<vk::BufferRange> b = groups_of(messages, g, count);
+      for (const auto& r : groups_of(marginals, g, count)) b.push_back(r);
+      b.push_back(softmax.whole());
+      for (uint32_t i = 0; i < 3; ++i) b.push_back(marginal_pairs.buffers[g / 2 + std::min(i, (count - 1) / 2)].whole());
+      rec.dispatch(pipelines_.get("crf/mean_field_normalize", 16, false, sizeof(uint32_t), {{1, count}, {2, floats ? 1u : 0u}}),
+                   b, n, per_point);
+    }
+    rec.barrier();
+  };
+  rec.begin();
+  rec.mark("crf update");
+  // Q_0 = softmax(-U), on the device.
+  record_unary_logits();
+  record_marginals(model.iterations == 0);
+  for (uint32_t it = 0; it < model.iterations; ++it) {
     // The kernels' messages; the last kernel's slice also makes them the
     // logits and builds the softmax state.
     for (size_t k = 0; k < kernels.size(); ++k) {
@@ -147,31 +175,8 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
       }
     }
     rec.mark("crf update");
-    if (kernels.empty()) {
-      for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
-        const uint32_t count = std::min(kGroupsPerPass, G - g);
-        std::vector<vk::BufferRange> b = groups_of(unary, g, count);
-        for (const auto& r : groups_of(messages, g, count)) b.push_back(r);
-        b.push_back(softmax.whole());
-        rec.dispatch(pipelines_.get("crf/mean_field_logits", 13, false, sizeof(uint32_t), {{1, count}, {2, g == 0 ? 1u : 0u}}),
-                     b, n, per_point);
-        rec.barrier();
-      }
-    }
-    // The marginals as float16 pairs for the next splats; as floats after
-    // the last iteration, for the result.
-    const bool last_iteration = it + 1 == model.iterations;
-    for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
-      const uint32_t count = std::min(kGroupsPerPass, G - g);
-      std::vector<vk::BufferRange> b = groups_of(messages, g, count);
-      for (const auto& r : groups_of(marginals, g, count)) b.push_back(r);
-      b.push_back(softmax.whole());
-      for (uint32_t i = 0; i < 3; ++i) b.push_back(marginal_pairs.buffers[g / 2 + std::min(i, (count - 1) / 2)].whole());
-      rec.dispatch(pipelines_.get("crf/mean_field_normalize", 16, false, sizeof(uint32_t),
-                                  {{1, count}, {2, last_iteration ? 1u : 0u}}),
-                   b, n, per_point);
-    }
-    rec.barrier();
+    if (kernels.empty()) record_unary_logits();
+    record_marginals(it + 1 == model.iterations);
   }
   rec.host_barrier();
   rec.submit_and_wait();
