@@ -18,7 +18,9 @@ constexpr uint32_t kWeightFieldQuads = 128;
 constexpr uint32_t kWOther = 16, kWLayout = 144, kCount = 272, kClasses = 400;
 
 uint32_t class_pairs(uint32_t classes) { return (classes + 1) / 2; }
-uint32_t pixel_words(uint32_t classes) { return 1 + (classes + 3) / 4; }
+// A record is whole uvec4 texels (the pass fetches 4 words at a time:
+// lavapipe pays per fetch, not per byte), padded with zero words.
+uint32_t pixel_words(uint32_t classes) { return (1 + (classes + 3) / 4 + 3) & ~3u; }
 
 // Round to nearest (values are non-negative after the clamp); NaN maps to 0.
 uint32_t unorm8(float v) { return static_cast<uint32_t>((v > 0.0f ? std::min(v, 1.0f) : 0.0f) * 255.0f + 0.5f); }
@@ -59,7 +61,7 @@ void quantize_semantic_pixels(const SemanticFrame& frame, uint32_t class_count, 
   const uint32_t words = pixel_words(class_count);
   for (size_t p = 0; p < pixels; ++p) {
     uint32_t* record = out + p * words;
-    record[words - 1] = 0;  // the padding bytes of the last word
+    for (uint32_t w = 1 + class_count / 4; w < words; ++w) record[w] = 0;  // padding bytes and words
     uint8_t* bytes = reinterpret_cast<uint8_t*>(record + 1);
     const float* c = frame.confidences + p * class_count;
     uint32_t any = 0;
@@ -154,7 +156,7 @@ uint32_t* SemanticFusion::pixel_memory(VkDeviceSize bytes) {
   if (!pixels_.device().valid() || pixels_.size() < bytes) {
     pixel_texels_ = vk::TexelView();  // the view goes before its buffer
     pixels_ = vk::StagedBuffer(context_, bytes, "semantic pixels");
-    pixel_texels_ = vk::TexelView(context_, pixels_.device(), VK_FORMAT_R32_UINT, sizeof(uint32_t));
+    pixel_texels_ = vk::TexelView(context_, pixels_.device(), VK_FORMAT_R32G32B32A32_UINT, 4 * sizeof(uint32_t));
   }
   return static_cast<uint32_t*>(pixels_.host_data());
 }

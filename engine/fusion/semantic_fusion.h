@@ -129,7 +129,7 @@ class SemanticFusion {
   std::vector<vk::Buffer> pages_;
   std::array<vk::BufferRange, kMaxSemanticPages> page_ranges_{};
   vk::StagedBuffer pixels_;
-  vk::TexelView pixel_texels_;  // pixels_ as words: lavapipe fetches texels faster than it gathers
+  vk::TexelView pixel_texels_;  // pixels_ as uvec4 texels: lavapipe fetches texels faster than it gathers
   uint32_t staged_width_ = 0, staged_height_ = 0;
 };
 
