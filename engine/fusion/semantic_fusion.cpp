@@ -118,6 +118,7 @@ void SemanticFusion::ensure_capacity() {
   if (needed <= capacity_) return;
   // Like the voxel pool: fill the last page up to its full size, then start
   // new pages. Fresh memory is zeroed, so its headers match no generation.
+  page_texels_.clear();  // the views go before their buffers
   vk::CommandRecorder rec(context_, 0);
   rec.begin();
   while (capacity_ < needed) {
@@ -148,7 +149,12 @@ void SemanticFusion::ensure_capacity() {
   }
   rec.barrier();
   rec.submit_and_wait();
-  for (uint32_t i = 0; i < kMaxSemanticPages; ++i) page_ranges_[i] = pages_[i < pages_.size() ? i : 0].whole();
+  for (const vk::Buffer& page : pages_) page_texels_.emplace_back(context_, page, VK_FORMAT_R32G32B32A32_UINT, 16);
+  for (uint32_t i = 0; i < kMaxSemanticPages; ++i) {
+    const uint32_t k = i < pages_.size() ? i : 0;
+    page_ranges_[i] = pages_[k].whole();
+    page_texel_ranges_[i] = page_texels_[k].binding();
+  }
 }
 
 

@@ -101,6 +101,8 @@ class SemanticFusion {
   double bytes_per_voxel() const { return static_cast<double>(block_bytes_) / kBlockVoxels; }
   uint32_t page_count() const { return static_cast<uint32_t>(pages_.size()); }
   const std::array<vk::BufferRange, kMaxSemanticPages>& page_ranges() const { return page_ranges_; }
+  // The same pages as uvec4 texels, which the update reads its old state from.
+  const std::array<vk::BufferRange, kMaxSemanticPages>& page_texel_ranges() const { return page_texel_ranges_; }
   // Specialisation constants 3..5 of shaders/common/semantic_pool.glsl.
   std::vector<vk::SpecializationConstant> pool_constants() const;
 
@@ -128,6 +130,8 @@ class SemanticFusion {
   uint32_t capacity_ = 0;  // blocks the pages hold
   std::vector<vk::Buffer> pages_;
   std::array<vk::BufferRange, kMaxSemanticPages> page_ranges_{};
+  std::vector<vk::TexelView> page_texels_;
+  std::array<vk::BufferRange, kMaxSemanticPages> page_texel_ranges_{};
   vk::StagedBuffer pixels_;
   vk::TexelView pixel_texels_;  // pixels_ as uvec4 texels: lavapipe fetches texels faster than it gathers
   uint32_t staged_width_ = 0, staged_height_ = 0;

@@ -75,7 +75,10 @@ void TsdfIntegrator::build_integration_pipelines(vk::ComputePipeline (&out)[2], 
                                                  const SemanticFusion* semantics) {
   std::vector<BindingDesc> bindings = {kStorage, kVoxelPages, kUniform, kUniformTexel,
                                        kStorage, kStorage,    kStorage, kStorage};
-  if (semantics) bindings.insert(bindings.end(), {BindingDesc{BindingKind::Storage, kMaxSemanticPages}, kUniformTexel});
+  if (semantics) {
+    bindings.insert(bindings.end(), {BindingDesc{BindingKind::Storage, kMaxSemanticPages}, kUniformTexel,
+                                     BindingDesc{BindingKind::UniformTexel, kMaxSemanticPages}});
+  }
   for (uint32_t color = 0; color < 2; ++color) {
     std::vector<vk::SpecializationConstant> constants = volume_.voxel_pool_constants();
     constants.push_back({1, color});
@@ -165,6 +168,7 @@ void TsdfIntegrator::record_integration(vk::CommandRecorder& rec, const vk::Buff
   if (semantics_) {
     buffers.insert(buffers.end(), semantics_->page_ranges().begin(), semantics_->page_ranges().end());
     buffers.push_back(semantics_->staged_pixels());
+    buffers.insert(buffers.end(), semantics_->page_texel_ranges().begin(), semantics_->page_texel_ranges().end());
   }
   const vk::ComputePipeline& pipeline = (semantics_ ? integrate_semantic_ : integrate_)[has_color_ ? 1 : 0];
   if (from_counters) {

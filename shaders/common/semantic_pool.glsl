@@ -39,6 +39,13 @@ layout(std430, set = 0, binding = SEMANTIC_PAGES_BINDING) SEMANTIC_POOL_ACCESS b
   uvec4 quads[];
 } semantic_pages[MAX_SEMANTIC_PAGES];
 
+#ifdef SEMANTIC_TEXELS_BINDING
+// The pages again as uvec4 texels: a pass that reads a quad before it
+// writes it (and no other invocation touches the quad) fetches the old
+// value, faster on lavapipe than a storage-buffer gather.
+layout(set = 0, binding = SEMANTIC_TEXELS_BINDING) uniform usamplerBuffer semantic_texels[MAX_SEMANTIC_PAGES];
+#endif
+
 uint semantic_quad_index(uint slot, uint quad) {
   return (slot % SEMANTIC_BLOCKS_PER_PAGE) * SEMANTIC_BLOCK_QUADS + quad;
 }
@@ -59,7 +66,11 @@ uint semantic_quad_index(uint slot, uint quad) {
 uvec4 load_semantic_quad(uint slot, uint quad) {
   uint i = semantic_quad_index(slot, quad);
   uvec4 value = uvec4(0u);
+#ifdef SEMANTIC_TEXELS_BINDING
+#define LOAD_SEM(k) value = texelFetch(semantic_texels[k], int(i));
+#else
 #define LOAD_SEM(k) value = semantic_pages[k].quads[i];
+#endif
   SEMANTIC_PAGE_CHAIN(LOAD_SEM)
 #undef LOAD_SEM
   return value;

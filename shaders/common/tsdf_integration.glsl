@@ -26,6 +26,7 @@
 #ifdef FUSE_SEMANTICS
 #define SEMANTIC_PAGES_BINDING 8
 #define PIXELS_BINDING 9
+#define SEMANTIC_TEXELS_BINDING 10
 #include "common/semantic_update.glsl"
 #else
 const uint NO_PIXEL = 0xFFFFFFFFu;
