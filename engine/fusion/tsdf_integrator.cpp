@@ -78,6 +78,8 @@ void TsdfIntegrator::build_integration_pipelines(vk::ComputePipeline (&out)[2], 
   if (semantics) {
     bindings.insert(bindings.end(), {BindingDesc{BindingKind::Storage, kMaxSemanticPages}, kUniformTexel,
                                      BindingDesc{BindingKind::UniformTexel, kMaxSemanticPages}});
+  } else {
+    bindings.push_back(BindingDesc{BindingKind::UniformTexel, kMaxVoxelPages});
   }
   for (uint32_t color = 0; color < 2; ++color) {
     std::vector<vk::SpecializationConstant> constants = volume_.voxel_pool_constants();
@@ -169,6 +171,8 @@ void TsdfIntegrator::record_integration(vk::CommandRecorder& rec, const vk::Buff
     buffers.insert(buffers.end(), semantics_->page_ranges().begin(), semantics_->page_ranges().end());
     buffers.push_back(semantics_->staged_pixels());
     buffers.insert(buffers.end(), semantics_->page_texel_ranges().begin(), semantics_->page_texel_ranges().end());
+  } else {
+    buffers.insert(buffers.end(), volume_.voxel_page_texel_ranges().begin(), volume_.voxel_page_texel_ranges().end());
   }
   const vk::ComputePipeline& pipeline = (semantics_ ? integrate_semantic_ : integrate_)[has_color_ ? 1 : 0];
   if (from_counters) {

@@ -97,6 +97,7 @@ uint64_t SparseVolume::bytes_for(uint64_t blocks, uint64_t table_entries) const 
 
 void SparseVolume::grow_pages(uint32_t new_capacity) {
   // Fill the last page up to its full size first, then start new ones.
+  page_texels_.clear();  // the views go before their buffers
   vk::CommandRecorder rec(*context_, 0);
   rec.begin();
   uint32_t capacity = block_capacity_;
@@ -127,8 +128,11 @@ void SparseVolume::grow_pages(uint32_t new_capacity) {
   }
   rec.barrier();
   rec.submit_and_wait();
+  for (const vk::Buffer& page : pages_) page_texels_.emplace_back(*context_, page, VK_FORMAT_R32G32B32A32_UINT, 16);
   for (uint32_t i = 0; i < kMaxVoxelPages; ++i) {
-    page_ranges_[i] = pages_[i < pages_.size() ? i : 0].whole();
+    const uint32_t k = i < pages_.size() ? i : 0;
+    page_ranges_[i] = pages_[k].whole();
+    page_texel_ranges_[i] = page_texels_[k].binding();
   }
 }
 

@@ -55,6 +55,8 @@ class SparseVolume {
   // The voxel pages as the VOXEL_PAGES_BINDING array of shaders/common/
   // voxel_pool.glsl (unused entries repeat page 0).
   const std::array<vk::BufferRange, kMaxVoxelPages>& voxel_page_ranges() const { return page_ranges_; }
+  // The same pages as uvec4 texels, for passes that fetch voxel quads.
+  const std::array<vk::BufferRange, kMaxVoxelPages>& voxel_page_texel_ranges() const { return page_texel_ranges_; }
   const vk::Buffer& slot_records() const { return slots_; }
   const vk::Buffer& free_slots() const { return free_slots_; }
   // Slots changed since the last garbage collection (engine/fusion).
@@ -148,6 +150,8 @@ class SparseVolume {
   uint32_t blocks_per_page_ = 0;
   std::vector<vk::Buffer> pages_;
   std::array<vk::BufferRange, kMaxVoxelPages> page_ranges_{};
+  std::vector<vk::TexelView> page_texels_;  // declared after pages_: destroyed first
+  std::array<vk::BufferRange, kMaxVoxelPages> page_texel_ranges_{};
   vk::Buffer slots_;
   vk::Buffer free_slots_;
   vk::Buffer candidates_;

@@ -17,6 +17,10 @@
 #define BLOCK_HASH_READONLY
 #include "common/block_hash.glsl"
 #define VOXEL_PAGES_BINDING 1
+#ifndef FUSE_SEMANTICS
+// (The semantic variant has no descriptors left for these: 32 at most.)
+#define VOXEL_TEXELS_BINDING 8
+#endif
 #include "common/voxel_pool.glsl"
 #define FRAME_BINDING 2
 #define PIXEL_SAMPLES_BINDING 3

@@ -50,6 +50,13 @@ layout(std430, set = 0, binding = VOXEL_PAGES_BINDING) VOXEL_POOL_ACCESS buffer 
   uvec4 quads[];
 } voxel_pages[MAX_VOXEL_PAGES];
 
+#ifdef VOXEL_TEXELS_BINDING
+// The pages again as uvec4 texels: a pass that reads a quad before it
+// writes it (and no other invocation touches the quad) fetches it, faster
+// on lavapipe than a storage-buffer gather.
+layout(set = 0, binding = VOXEL_TEXELS_BINDING) uniform usamplerBuffer voxel_texels[MAX_VOXEL_PAGES];
+#endif
+
 uint local_voxel_index(uvec3 v) { return v.x + BLOCK_SIDE * (v.y + BLOCK_SIDE * v.z); }
 
 uint voxel_quad_index(uint slot, uint field, uint quad) {
@@ -75,7 +82,11 @@ uint voxel_quad_index(uint slot, uint field, uint quad) {
 uvec4 load_voxel_quad(uint slot, uint field, uint quad) {
   uint i = voxel_quad_index(slot, field, quad);
   uvec4 value = uvec4(0u);
+#ifdef VOXEL_TEXELS_BINDING
+#define LOAD_QUAD(k) value = texelFetch(voxel_texels[k], int(i));
+#else
 #define LOAD_QUAD(k) value = voxel_pages[k].quads[i];
+#endif
   VOXEL_PAGE_CHAIN(LOAD_QUAD)
 #undef LOAD_QUAD
   return value;
