@@ -178,6 +178,7 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
   key_layout(features, d, groups.empty() ? 1 : group_count, params);
   stats_.hash_capacity = capacity;
 
+  views_.clear();  // the views go before their buffers
   vk::Buffer uniform = device_buffer(context_, sizeof(params), "lattice params");
   vk::upload(context_, uniform, &params, sizeof(params));
   vk::Buffer feature_buffer = device_buffer(context_, features.size_bytes(), "lattice features");
@@ -284,7 +285,27 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
     rec.submit_and_wait();
   }
   vk::add_stage_times(stats_.gpu_stages, rec.stage_times());
+
+  const VkFormat u1 = VK_FORMAT_R32_UINT, u2 = VK_FORMAT_R32G32_UINT, u4 = VK_FORMAT_R32G32B32A32_UINT;
+  const VkFormat f1 = VK_FORMAT_R32_SFLOAT, f4 = VK_FORMAT_R32G32B32A32_SFLOAT;
+  FilterInputs& in = inputs_;
+  for (int k = 0; k < 2; ++k) {
+    in.slice_index[k] = texels(slice_index_[k], u4, 16);
+    in.slice_weight[k] = texels(slice_weight_[k], f4, 16);
+  }
+  in.self_weight = texels(self_weight_, f1, 4);
+  for (uint32_t t = 0; t < 3; ++t) in.target_index[t] = texels(target_index_[t].valid() ? target_index_[t] : placeholder_, u4, 16);
+  in.target_weight = texels(target_weight_.valid() ? target_weight_ : placeholder_, f4, 16);
+  in.offsets = texels(offsets_, u1, 4);
+  in.splat_list = texels(splat_list_, u2, 8);
+  in.neighbors.clear();
+  for (const vk::Buffer& b : neighbors_) in.neighbors.push_back(texels(b, u2, 8));
   return true;
+}
+
+vk::BufferRange GpuLattice::texels(const vk::Buffer& buffer, VkFormat format, uint32_t texel_bytes) {
+  views_.emplace_back(context_, buffer, format, texel_bytes);
+  return views_.back().binding();
 }
 
 void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& values, const ChannelGroups& messages,
@@ -320,19 +341,20 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
   // Splat into scratch[0..2].
   rec.mark("crf splat");
   if (values.pairs.size() < (first + count + 1) / 2) throw std::invalid_argument("record_filter: values lack their pairs");
-  std::vector<vk::BufferRange> b{offsets_.whole(), splat_list_.whole()};
+  std::vector<vk::BufferRange> b{inputs_.offsets, inputs_.splat_list};
   for (uint32_t i = 0; i < 3; ++i) b.push_back(values.pairs[first / 2 + std::min(i, lattice_groups - 1)]);
   for (const auto& r : scratch_ranges(0)) b.push_back(r);
-  rec.dispatch(pipelines_.get("crf/lattice_splat", 8, false, sizeof(uint32_t), groups, {2, 3, 4}), b, L, per_lattice);
+  rec.dispatch(pipelines_.get("crf/lattice_splat", 8, false, sizeof(uint32_t), groups, {0, 1, 2, 3, 4}), b, L,
+               per_lattice);
   rec.barrier();
   // Blur, ping-pong between scratch[0..2] and scratch[3..5].
   rec.mark("crf blur");
   uint32_t from = 0;
   for (uint32_t j = 0; j <= dims_; ++j) {
-    std::vector<vk::BufferRange> bb{neighbors_[j].whole()};
+    std::vector<vk::BufferRange> bb{inputs_.neighbors[j]};
     for (const auto& r : scratch_texels(from)) bb.push_back(r);
     for (const auto& r : scratch_ranges(3 - from)) bb.push_back(r);
-    rec.dispatch(pipelines_.get("crf/lattice_blur", 7, false, sizeof(uint32_t), groups, {1, 2, 3}), bb, L,
+    rec.dispatch(pipelines_.get("crf/lattice_blur", 7, false, sizeof(uint32_t), groups, {0, 1, 2, 3}), bb, L,
                  per_lattice);
     rec.barrier();
     from = 3 - from;
@@ -344,11 +366,10 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
     float kernel_weight, gain;
   };
   const vk::Buffer& unused = placeholder_;
-  std::vector<vk::BufferRange> s{slice_index_[0].whole(), slice_index_[1].whole(), slice_weight_[0].whole(),
-                                 slice_weight_[1].whole()};
-  for (uint32_t t = 0; t < 3; ++t) s.push_back(target_index_[t].valid() ? target_index_[t].whole() : unused.whole());
-  s.push_back(target_weight_.valid() ? target_weight_.whole() : unused.whole());
-  s.push_back(self_weight_.whole());
+  const FilterInputs& in = inputs_;
+  std::vector<vk::BufferRange> s{in.slice_index[0],  in.slice_index[1],  in.slice_weight[0],
+                                 in.slice_weight[1], in.target_index[0], in.target_index[1],
+                                 in.target_index[2], in.target_weight,   in.self_weight};
   for (const auto& r : scratch_texels(from)) s.push_back(r);
   for (uint32_t i = 0; i < 3; ++i) s.push_back(values.pairs[first / 2 + std::min(i, lattice_groups - 1)]);
   for (const auto& r : group_ranges(messages)) s.push_back(r);
@@ -367,7 +388,7 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
                                {3, accumulate ? 1u : 0u},
                                {4, logits ? 1u : 0u},
                                {5, first == 0 ? 1u : 0u}},
-                              {9, 10, 11, 12, 13, 14}),
+                              {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14}),
                s, SlicePush{points_, kernel_weight, gain}, vk::grid_for(context_, points_, 64));
 }
 

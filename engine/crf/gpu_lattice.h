@@ -129,11 +129,24 @@ class GpuLattice {
   uint32_t points_ = 0;
   uint32_t targets_ = 0;  // 0: an ordinary kernel
   LatticeBuildStats stats_;
+  // A texel view of `buffer`, kept in views_ (declared after the buffers,
+  // so destroyed first), as a binding.
+  vk::BufferRange texels(const vk::Buffer& buffer, VkFormat format, uint32_t texel_bytes);
+
   vk::Buffer slice_index_[2], slice_weight_[2], self_weight_;
   vk::Buffer target_index_[3], target_weight_;
   vk::Buffer offsets_, splat_list_;
   std::vector<vk::Buffer> neighbors_;  // one per direction
   vk::Buffer placeholder_;
+  // The filter's inputs as texels: lavapipe fetches texels faster than it
+  // loads from storage buffers, scattered or not.
+  std::vector<vk::TexelView> views_;
+  struct FilterInputs {
+    vk::BufferRange slice_index[2], slice_weight[2], self_weight;
+    vk::BufferRange target_index[3], target_weight;
+    vk::BufferRange offsets, splat_list;
+    std::vector<vk::BufferRange> neighbors;
+  } inputs_;
 };
 
 LatticeScratch make_lattice_scratch(vk::Context& context, uint32_t lattice_points);

@@ -12,7 +12,7 @@ layout(local_size_x = 64) in;
 
 const uint LATTICE_NONE = 0xFFFFFFFFu;
 
-layout(std430, binding = 0) readonly buffer Neighbors { uvec2 neighbors[]; };
+layout(set = 0, binding = 0) uniform usamplerBuffer neighbors;  // R32G32_UINT
 DECLARE_LATTICE_TEXELS(a, 1)
 DECLARE_LATTICE_GROUPS(Output, b, 4, writeonly)
 
@@ -29,7 +29,7 @@ uvec4 blur(uvec4 self, uvec4 x1, uvec4 x2) {
 void main() {
   uint l = flat_invocation_index();
   if (l >= pc.lattice_points) return;
-  uvec2 n = neighbors[l];
+  uvec2 n = texelFetch(neighbors, int(l)).xy;
   bool h1 = n.x != LATTICE_NONE, h2 = n.y != LATTICE_NONE;
   uint i1 = h1 ? n.x : l, i2 = h2 ? n.y : l;
   f1 = h1 ? 1.0 : 0.0;

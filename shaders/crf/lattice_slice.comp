@@ -26,15 +26,17 @@ layout(local_size_x = 64) in;
 
 const uint LATTICE_NONE = 0xFFFFFFFFu;
 
-layout(std430, binding = 0) readonly buffer SliceIndex0 { uvec4 slice_index0[]; };
-layout(std430, binding = 1) readonly buffer SliceIndex1 { uvec4 slice_index1[]; };
-layout(std430, binding = 2) readonly buffer SliceWeight0 { vec4 slice_weight0[]; };
-layout(std430, binding = 3) readonly buffer SliceWeight1 { vec4 slice_weight1[]; };
-layout(std430, binding = 4) readonly buffer TargetIndex1 { uvec4 target_index1[]; };
-layout(std430, binding = 5) readonly buffer TargetIndex2 { uvec4 target_index2[]; };
-layout(std430, binding = 6) readonly buffer TargetIndex3 { uvec4 target_index3[]; };
-layout(std430, binding = 7) readonly buffer TargetWeight { vec4 target_weight[]; };
-layout(std430, binding = 8) readonly buffer SelfWeight { float self_weight[]; };
+// Every input is a texel buffer: lavapipe fetches texels faster than it
+// loads from storage buffers.
+layout(set = 0, binding = 0) uniform usamplerBuffer slice_index0;
+layout(set = 0, binding = 1) uniform usamplerBuffer slice_index1;
+layout(set = 0, binding = 2) uniform samplerBuffer slice_weight0;
+layout(set = 0, binding = 3) uniform samplerBuffer slice_weight1;
+layout(set = 0, binding = 4) uniform usamplerBuffer target_index1;
+layout(set = 0, binding = 5) uniform usamplerBuffer target_index2;
+layout(set = 0, binding = 6) uniform usamplerBuffer target_index3;
+layout(set = 0, binding = 7) uniform samplerBuffer target_weight;
+layout(set = 0, binding = 8) uniform samplerBuffer self_weight;
 DECLARE_LATTICE_TEXELS(v, 9)
 DECLARE_LATTICE_TEXELS(q, 12)
 DECLARE_GROUPS(Messages, m, 15, )
@@ -109,22 +111,23 @@ void finish(uint g, uint p, vec4 r) {
 void main() {
   uint p = flat_invocation_index();
   if (p >= pc.points) return;
-  vec4 w0 = slice_weight0[p];
+  int at = int(p);
+  vec4 w0 = texelFetch(slice_weight0, at);
   float own = 1.0;
   if (TARGETS == 0u) {
-    gather(slice_index0[p], w0);
-    if (DIMS >= 4u) gather(slice_index1[p], slice_weight1[p]);
+    gather(texelFetch(slice_index0, at), w0);
+    if (DIMS >= 4u) gather(texelFetch(slice_index1, at), texelFetch(slice_weight1, at));
   } else {
     // d + 1 <= 4 here: one index vector per target.
-    vec4 t = target_weight[p];
+    vec4 t = texelFetch(target_weight, at);
     own = t.x;
-    gather(slice_index0[p], w0 * t.x);
-    if (TARGETS > 1u) gather(target_index1[p], w0 * t.y);
-    if (TARGETS > 2u) gather(target_index2[p], w0 * t.z);
-    if (TARGETS > 3u) gather(target_index3[p], w0 * t.w);
+    gather(texelFetch(slice_index0, at), w0 * t.x);
+    if (TARGETS > 1u) gather(texelFetch(target_index1, at), w0 * t.y);
+    if (TARGETS > 2u) gather(texelFetch(target_index2, at), w0 * t.z);
+    if (TARGETS > 3u) gather(texelFetch(target_index3, at), w0 * t.w);
   }
   k = pc.kernel_weight * pc.gain;
-  self_k = pc.kernel_weight * self_weight[p] * own;
+  self_k = pc.kernel_weight * texelFetch(self_weight, at).x * own;
   if (LOGITS) st = FIRST_CHUNK ? vec2(-3.0e38, 0.0) : state[p];
   // The point's own marginals, as the splat saw them (float16 pairs).
   uvec4 own0 = texelFetch(q0, int(p));

@@ -11,8 +11,10 @@
 
 layout(local_size_x = 64) in;
 
-layout(std430, binding = 0) readonly buffer Offsets { uint offsets[]; };
-layout(std430, binding = 1) readonly buffer SplatList { uvec2 splat_list[]; };
+// Every input is a texel buffer: lavapipe fetches texels faster than it
+// loads from storage buffers.
+layout(set = 0, binding = 0) uniform usamplerBuffer offsets;     // R32_UINT
+layout(set = 0, binding = 1) uniform usamplerBuffer splat_list;  // R32G32_UINT: point, weight bits
 DECLARE_LATTICE_TEXELS(q, 2)
 DECLARE_LATTICE_GROUPS(Lattice, v, 5, writeonly)
 
@@ -25,10 +27,10 @@ uvec4 fixed_point(vec4 x, float w) { return uvec4(max(x * w + 0.5, 0.0)); }
 void main() {
   uint l = flat_invocation_index();
   if (l >= pc.lattice_points) return;
-  uint begin = offsets[l], end = offsets[l + 1u];
+  int begin = int(texelFetch(offsets, int(l)).x), end = int(texelFetch(offsets, int(l) + 1).x);
   uvec4 a0 = uvec4(0), a1 = uvec4(0), a2 = uvec4(0), a3 = uvec4(0), a4 = uvec4(0), a5 = uvec4(0);
-  for (uint e = begin; e < end; ++e) {
-    uvec2 entry = splat_list[e];
+  for (int e = begin; e < end; ++e) {
+    uvec2 entry = texelFetch(splat_list, e).xy;
     int p = int(entry.x);
     float w = uintBitsToFloat(entry.y) * FIXED_ONE;
     uvec4 x0 = texelFetch(q0, p);
