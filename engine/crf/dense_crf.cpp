@@ -116,6 +116,10 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
     messages.emplace_back(context_, uint64_t(n) * 16, vk::MemoryUse::Device, "crf messages");
   }
   vk::Buffer softmax(context_, uint64_t(n) * 8, vk::MemoryUse::Device, "crf softmax state");
+  // What the normalisation reads, as texels (faster to fetch on lavapipe).
+  std::vector<vk::TexelView> message_texels;
+  for (const auto& b : messages) message_texels.emplace_back(context_, b, VK_FORMAT_R32G32B32A32_SFLOAT, 16);
+  const vk::TexelView softmax_texels(context_, softmax, VK_FORMAT_R32G32_SFLOAT, 8);
   const LatticeScratch scratch = make_lattice_scratch(context_, max_lattice);
   const ChannelPairs marginal_pairs = make_channel_pairs(context_, n, G);
   ChannelGroups q = view(marginals);
@@ -149,11 +153,13 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
   auto record_marginals = [&](bool floats) {
     for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
       const uint32_t count = std::min(kGroupsPerPass, G - g);
-      std::vector<vk::BufferRange> b = groups_of(messages, g, count);
+      std::vector<vk::BufferRange> b;
+      for (uint32_t i = 0; i < kGroupsPerPass; ++i) b.push_back(message_texels[g + std::min(i, count - 1)].binding());
       for (const auto& r : groups_of(marginals, g, count)) b.push_back(r);
-      b.push_back(softmax.whole());
+      b.push_back(softmax_texels.binding());
       for (uint32_t i = 0; i < 3; ++i) b.push_back(marginal_pairs.buffers[g / 2 + std::min(i, (count - 1) / 2)].whole());
-      rec.dispatch(pipelines_.get("crf/mean_field_normalize", 16, false, sizeof(uint32_t), {{1, count}, {2, floats ? 1u : 0u}}),
+      rec.dispatch(pipelines_.get("crf/mean_field_normalize", 16, false, sizeof(uint32_t),
+                                  {{1, count}, {2, floats ? 1u : 0u}}, {0, 1, 2, 3, 4, 5, 12}),
                    b, n, per_point);
     }
     rec.barrier();

@@ -11,9 +11,15 @@ layout(constant_id = 2) const bool WRITE_MARGINALS = true;
 
 layout(local_size_x = 64) in;
 
-DECLARE_GROUPS(Logits, m, 0, readonly)
+// The logits and the state as texels (faster to fetch on lavapipe).
+layout(set = 0, binding = 0) uniform samplerBuffer m0;
+layout(set = 0, binding = 1) uniform samplerBuffer m1;
+layout(set = 0, binding = 2) uniform samplerBuffer m2;
+layout(set = 0, binding = 3) uniform samplerBuffer m3;
+layout(set = 0, binding = 4) uniform samplerBuffer m4;
+layout(set = 0, binding = 5) uniform samplerBuffer m5;
 DECLARE_GROUPS(Marginals, q, 6, writeonly)
-layout(std430, binding = 12) readonly buffer Softmax { vec2 state[]; };
+layout(set = 0, binding = 12) uniform samplerBuffer state;  // R32G32_SFLOAT
 DECLARE_LATTICE_GROUPS(Pairs, h, 13, writeonly)
 
 layout(push_constant) uniform Push { uint points; } pc;
@@ -26,21 +32,22 @@ vec4 marginal(vec4 logit) { return exp(logit - st.x) * inv; }
 void main() {
   uint p = flat_invocation_index();
   if (p >= pc.points) return;
-  st = state[p];
+  int at = int(p);
+  st = texelFetch(state, at).xy;
   inv = 1.0 / st.y;
   vec4 zero = vec4(0.0);
-  vec4 r0 = marginal(m0[p]), r1 = GROUPS > 1u ? marginal(m1[p]) : zero;
+  vec4 r0 = marginal(texelFetch(m0, at)), r1 = GROUPS > 1u ? marginal(texelFetch(m1, at)) : zero;
   if (WRITE_MARGINALS) q0[p] = r0;
   if (WRITE_MARGINALS && GROUPS > 1u) q1[p] = r1;
   h0[p] = pack_pair(r0, r1);
   if (GROUPS > 2u) {
-    vec4 r2 = marginal(m2[p]), r3 = GROUPS > 3u ? marginal(m3[p]) : zero;
+    vec4 r2 = marginal(texelFetch(m2, at)), r3 = GROUPS > 3u ? marginal(texelFetch(m3, at)) : zero;
     if (WRITE_MARGINALS) q2[p] = r2;
     if (WRITE_MARGINALS && GROUPS > 3u) q3[p] = r3;
     h1[p] = pack_pair(r2, r3);
   }
   if (GROUPS > 4u) {
-    vec4 r4 = marginal(m4[p]), r5 = GROUPS > 5u ? marginal(m5[p]) : zero;
+    vec4 r4 = marginal(texelFetch(m4, at)), r5 = GROUPS > 5u ? marginal(texelFetch(m5, at)) : zero;
     if (WRITE_MARGINALS) q4[p] = r4;
     if (WRITE_MARGINALS && GROUPS > 5u) q5[p] = r5;
     h2[p] = pack_pair(r4, r5);
