@@ -59,12 +59,23 @@ uint lattice_hash(uint64_t k) {
 }
 
 #ifdef LATTICE_KEYS_BINDING
+#ifdef LATTICE_HASH_TEXELS
+// A pass that only reads the finished hash fetches it as texels (keys as
+// R32G32_UINT pairs, values as R32_UINT): faster on lavapipe.
+layout(set = 0, binding = LATTICE_KEYS_BINDING) uniform usamplerBuffer hash_key_texels;
+layout(set = 0, binding = LATTICE_VALUES_BINDING) uniform usamplerBuffer hash_value_texels;
+
+uint64_t load_hash_key(uint e) { return packUint2x32(texelFetch(hash_key_texels, int(e)).xy); }
+uint hash_value(uint e) { return texelFetch(hash_value_texels, int(e)).x; }
+#else
 layout(std430, set = 0, binding = LATTICE_KEYS_BINDING) buffer LatticeHashKeys { uint64_t hash_keys[]; };
 layout(std430, set = 0, binding = LATTICE_VALUES_BINDING) buffer LatticeHashValues { uint hash_values[]; };
 
 uint64_t load_hash_key(uint e) {
   return atomicLoad(hash_keys[e], gl_ScopeDevice, gl_StorageSemanticsBuffer, gl_SemanticsRelaxed);
 }
+uint hash_value(uint e) { return hash_values[e]; }
+#endif
 
 // Hash entry holding `key`, or LATTICE_NONE.
 uint lattice_find(uint64_t key) {

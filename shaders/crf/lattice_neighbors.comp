@@ -9,11 +9,12 @@
 #define LATTICE_PARAMS_BINDING 0
 #define LATTICE_KEYS_BINDING 1
 #define LATTICE_VALUES_BINDING 2
+#define LATTICE_HASH_TEXELS
 #include "crf/lattice.glsl"
 
 layout(local_size_x = 64) in;
 
-layout(std430, binding = 3) readonly buffer LatticeKeys { uint64_t lattice_keys[]; };
+layout(set = 0, binding = 3) uniform usamplerBuffer lattice_keys;  // R32G32_UINT
 layout(std430, binding = 4) writeonly buffer Neighbors { uvec2 neighbors[]; };
 
 layout(push_constant) uniform Push {
@@ -31,12 +32,12 @@ uint neighbor(uint64_t key, int step) {
     n |= fits ? coord_field(c, uint(i)) : 0ul;
   }
   uint e = fits ? lattice_find(n) : LATTICE_NONE;
-  return e == LATTICE_NONE ? LATTICE_NONE : hash_values[e];
+  return e == LATTICE_NONE ? LATTICE_NONE : hash_value(e);
 }
 
 void main() {
   uint l = flat_invocation_index();
   if (l >= pc.lattice_points) return;
-  uint64_t key = lattice_keys[l];
+  uint64_t key = packUint2x32(texelFetch(lattice_keys, int(l)).xy);
   neighbors[l] = uvec2(neighbor(key, -1), neighbor(key, 1));
 }
