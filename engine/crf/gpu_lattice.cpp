@@ -206,8 +206,9 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
   rec.fill(counters, 0u);
   rec.barrier();
   const float gain = lattice_gain(d);
-  rec.dispatch(pipelines_.get("crf/lattice_embed", 12, true, sizeof(float), {{0, d}, {1, groups.empty() ? 0u : 1u}}),
-               {uniform.whole(), hash_keys.whole(), hash_values.whole(), feature_buffer.whole(), group_buffer.whole(),
+  const vk::TexelView feature_texels(context_, feature_buffer, VK_FORMAT_R32_SFLOAT, 4);
+  rec.dispatch(pipelines_.get("crf/lattice_embed", 12, true, sizeof(float), {{0, d}, {1, groups.empty() ? 0u : 1u}}, {3}),
+               {uniform.whole(), hash_keys.whole(), hash_values.whole(), feature_texels.binding(), group_buffer.whole(),
                 slice_index_[0].whole(), slice_index_[1].whole(), slice_weight_[0].whole(), slice_weight_[1].whole(),
                 self_weight_.whole(), lattice_keys.whole(), counters.whole()},
                gain, per_point);

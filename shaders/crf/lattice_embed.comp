@@ -17,7 +17,7 @@
 layout(constant_id = 1) const bool GROUPED = false;
 layout(local_size_x = 64) in;
 
-layout(std430, binding = 3) readonly buffer Features { float features[]; };
+layout(set = 0, binding = 3) uniform samplerBuffer features;  // R32_SFLOAT, N x DIMS (a texel fetch is faster on lavapipe)
 layout(std430, binding = 4) readonly buffer Groups { uint groups[]; };
 layout(std430, binding = 5) writeonly buffer SliceIndex0 { uvec4 slice_index0[]; };
 layout(std430, binding = 6) writeonly buffer SliceIndex1 { uvec4 slice_index1[]; };
@@ -62,7 +62,7 @@ void main() {
   float bary[9];
   precise float sm = 0.0;
   for (int j = d; j > 0; --j) {
-    precise float cf = features[p * DIMS + uint(j - 1)] * lattice.scale[(j - 1) >> 2][(j - 1) & 3];
+    precise float cf = texelFetch(features, int(p * DIMS) + j - 1).x * lattice.scale[(j - 1) >> 2][(j - 1) & 3];
     precise float e = sm - float(j) * cf;
     elevated[j] = e;
     sm += cf;
