@@ -84,10 +84,16 @@ void key_layout(std::span<const float> features, uint32_t d, uint32_t group_coun
 }  // namespace
 
 LatticeScratch make_lattice_scratch(vk::Context& context, uint32_t lattice_points) {
+  const uint64_t bytes = uint64_t(lattice_points) * kLatticeValueBytes;
+  if (bytes > context.limits().max_storage_buffer_range) {
+    throw std::invalid_argument("the CRF lattice has " + std::to_string(lattice_points) + " points, more than the " +
+                                std::to_string(context.limits().max_storage_buffer_range / kLatticeValueBytes) +
+                                " one buffer binding holds on this device");
+  }
   LatticeScratch s;
-  s.buffers.reserve(6);  // the views point at these buffers
-  for (int i = 0; i < 6; ++i) {
-    s.buffers.push_back(device_buffer(context, uint64_t(lattice_points) * 16, "lattice values"));
+  s.buffers.reserve(2);  // the views point at these buffers
+  for (int i = 0; i < 2; ++i) {
+    s.buffers.push_back(device_buffer(context, bytes, "lattice values"));
     s.texels.emplace_back(context, s.buffers.back(), VK_FORMAT_R32G32B32A32_UINT, 16);
   }
   return s;
@@ -320,7 +326,7 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
       first + count > messages.buffers.size()) {
     throw std::invalid_argument("record_filter: bad channel groups");
   }
-  if (scratch.buffers.size() < 6 || scratch.buffers[0].size() < uint64_t(stats_.lattice_points) * 16) {
+  if (scratch.buffers.size() < 2 || scratch.buffers[0].size() < uint64_t(stats_.lattice_points) * kLatticeValueBytes) {
     throw std::invalid_argument("record_filter: lattice scratch too small");
   }
   const uint32_t L = stats_.lattice_points;
@@ -330,39 +336,27 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
     for (uint32_t i = 0; i < kGroupsPerPass; ++i) r.push_back(g.buffers[first + std::min(i, count - 1)]->whole());
     return r;
   };
-  auto scratch_ranges = [&](uint32_t base) {
-    std::vector<vk::BufferRange> r;
-    for (uint32_t i = 0; i < 3; ++i) r.push_back(scratch.buffers[base + std::min(i, lattice_groups - 1)].whole());
-    return r;
-  };
-  auto scratch_texels = [&](uint32_t base) {
-    std::vector<vk::BufferRange> r;
-    for (uint32_t i = 0; i < 3; ++i) r.push_back(scratch.texels[base + std::min(i, lattice_groups - 1)].binding());
-    return r;
-  };
   const std::vector<vk::SpecializationConstant> groups{{1, count}};
   const vk::Grid per_lattice = vk::grid_for(context_, std::max(L, 1u), 64);
 
-  // Splat into scratch[0..2].
+  // Splat into scratch 0.
   rec.mark("crf splat");
   if (values.pairs.size() < (first + count + 1) / 2) throw std::invalid_argument("record_filter: values lack their pairs");
   std::vector<vk::BufferRange> b{inputs_.offsets, inputs_.splat_list};
   for (uint32_t i = 0; i < 3; ++i) b.push_back(values.pairs[first / 2 + std::min(i, lattice_groups - 1)]);
-  for (const auto& r : scratch_ranges(0)) b.push_back(r);
-  rec.dispatch(pipelines_.get("crf/lattice_splat", 8, false, sizeof(uint32_t), groups, {0, 1, 2, 3, 4}), b, L,
+  b.push_back(scratch.buffers[0].whole());
+  rec.dispatch(pipelines_.get("crf/lattice_splat", 6, false, sizeof(uint32_t), groups, {0, 1, 2, 3, 4}), b, L,
                per_lattice);
   rec.barrier();
-  // Blur, ping-pong between scratch[0..2] and scratch[3..5].
+  // Blur, ping-pong between scratch 0 and 1.
   rec.mark("crf blur");
   uint32_t from = 0;
   for (uint32_t j = 0; j <= dims_; ++j) {
-    std::vector<vk::BufferRange> bb{inputs_.neighbors[j]};
-    for (const auto& r : scratch_texels(from)) bb.push_back(r);
-    for (const auto& r : scratch_ranges(3 - from)) bb.push_back(r);
-    rec.dispatch(pipelines_.get("crf/lattice_blur", 7, false, sizeof(uint32_t), groups, {0, 1, 2, 3}), bb, L,
+    rec.dispatch(pipelines_.get("crf/lattice_blur", 3, false, sizeof(uint32_t), groups, {0, 1}),
+                 {inputs_.neighbors[j], scratch.texels[from].binding(), scratch.buffers[1 - from].whole()}, L,
                  per_lattice);
     rec.barrier();
-    from = 3 - from;
+    from = 1 - from;
   }
   // Slice.
   rec.mark("crf slice");
@@ -375,7 +369,7 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
   std::vector<vk::BufferRange> s{in.slice_index[0],  in.slice_index[1],  in.slice_weight[0],
                                  in.slice_weight[1], in.target_index[0], in.target_index[1],
                                  in.target_index[2], in.target_weight,   in.self_weight};
-  for (const auto& r : scratch_texels(from)) s.push_back(r);
+  s.push_back(scratch.texels[from].binding());
   for (uint32_t i = 0; i < 3; ++i) s.push_back(values.pairs[first / 2 + std::min(i, lattice_groups - 1)]);
   for (const auto& r : group_ranges(messages)) s.push_back(r);
   if (logits) {
@@ -386,14 +380,14 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
   }
   // The blur is halved against the CPU twin's [1/2 1 1/2], d + 1 times.
   const float gain = lattice_gain(dims_) * float(1u << (dims_ + 1));
-  rec.dispatch(pipelines_.get("crf/lattice_slice", 28, false, sizeof(SlicePush),
+  rec.dispatch(pipelines_.get("crf/lattice_slice", 26, false, sizeof(SlicePush),
                               {{0, dims_},
                                {1, count},
                                {2, targets_},
                                {3, accumulate ? 1u : 0u},
                                {4, logits ? 1u : 0u},
                                {5, first == 0 ? 1u : 0u}},
-                              {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14}),
+                              {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12}),
                s, SlicePush{points_, kernel_weight, gain}, vk::grid_for(context_, points_, 64));
 }
 

@@ -55,9 +55,14 @@ struct LatticeBuildStats {
 
 // Channel groups (vec4s) one filter dispatch covers (shaders/crf/groups.glsl).
 constexpr uint32_t kGroupsPerPass = 6;
+// Bytes of one lattice point's values in a filter pass: kGroupsPerPass
+// groups as float16 pairs.
+constexpr uint32_t kLatticeValueBytes = kGroupsPerPass / 2 * 16;
 
-// Lattice-value scratch for record_filter: 6 buffers of lattice points x 16
-// bytes, each also seen as uvec4 texels, which the blur and the slice fetch.
+// Lattice-value scratch for record_filter: two buffers (the blur's ping and
+// pong) of lattice points x 48 bytes, a lattice point's (up to) three
+// float16 pairs side by side, so that a gather of a point touches one place;
+// each also seen as uvec4 texels, which the blur and the slice fetch.
 struct LatticeScratch {
   std::vector<vk::Buffer> buffers;
   std::vector<vk::TexelView> texels;

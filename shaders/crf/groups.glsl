@@ -36,6 +36,10 @@ const uint LATTICE_GROUPS = (GROUPS + 1u) / 2u;
   layout(set = 0, binding = first + 1) uniform usamplerBuffer array##1; \
   layout(set = 0, binding = first + 2) uniform usamplerBuffer array##2;
 
+// A lattice point's values: LATTICE_GROUPS float16 pairs side by side
+// (gpu_lattice.h, LatticeScratch); pair g of point l is uvec4 `l * LATTICE_GROUPS + g`.
+int lattice_texel(uint l, uint g) { return int(l * LATTICE_GROUPS + g); }
+
 uvec4 pack_pair(vec4 a, vec4 b) {
   return uvec4(packHalf2x16(a.xy), packHalf2x16(a.zw), packHalf2x16(b.xy), packHalf2x16(b.zw));
 }

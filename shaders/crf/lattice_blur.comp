@@ -13,8 +13,8 @@ layout(local_size_x = 64) in;
 const uint LATTICE_NONE = 0xFFFFFFFFu;
 
 layout(set = 0, binding = 0) uniform usamplerBuffer neighbors;  // R32G32_UINT
-DECLARE_LATTICE_TEXELS(a, 1)
-DECLARE_LATTICE_GROUPS(Output, b, 4, writeonly)
+layout(set = 0, binding = 1) uniform usamplerBuffer a;               // lattice_texel order
+layout(std430, binding = 2) writeonly buffer Output { uvec4 b[]; };  // the same
 
 layout(push_constant) uniform Push { uint lattice_points; } pc;
 
@@ -34,8 +34,8 @@ void main() {
   uint i1 = h1 ? n.x : l, i2 = h2 ? n.y : l;
   f1 = h1 ? 1.0 : 0.0;
   f2 = h2 ? 1.0 : 0.0;
-  int s = int(l), n1 = int(i1), n2 = int(i2);
-  b0[l] = blur(texelFetch(a0, s), texelFetch(a0, n1), texelFetch(a0, n2));
-  if (LATTICE_GROUPS > 1u) b1[l] = blur(texelFetch(a1, s), texelFetch(a1, n1), texelFetch(a1, n2));
-  if (LATTICE_GROUPS > 2u) b2[l] = blur(texelFetch(a2, s), texelFetch(a2, n1), texelFetch(a2, n2));
+  for (uint g = 0u; g < LATTICE_GROUPS; ++g) {
+    b[lattice_texel(l, g)] = blur(texelFetch(a, lattice_texel(l, g)), texelFetch(a, lattice_texel(i1, g)),
+                                  texelFetch(a, lattice_texel(i2, g)));
+  }
 }

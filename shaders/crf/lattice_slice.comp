@@ -37,11 +37,11 @@ layout(set = 0, binding = 5) uniform usamplerBuffer target_index2;
 layout(set = 0, binding = 6) uniform usamplerBuffer target_index3;
 layout(set = 0, binding = 7) uniform samplerBuffer target_weight;
 layout(set = 0, binding = 8) uniform samplerBuffer self_weight;
-DECLARE_LATTICE_TEXELS(v, 9)
-DECLARE_LATTICE_TEXELS(q, 12)
-DECLARE_GROUPS(Messages, m, 15, )
-DECLARE_GROUPS(Unary, u, 21, readonly)
-layout(std430, binding = 27) buffer Softmax { vec2 state[]; };
+layout(set = 0, binding = 9) uniform usamplerBuffer v;  // blurred lattice values, lattice_texel order
+DECLARE_LATTICE_TEXELS(q, 10)
+DECLARE_GROUPS(Messages, m, 13, )
+DECLARE_GROUPS(Unary, u, 19, readonly)
+layout(std430, binding = 25) buffer Softmax { vec2 state[]; };
 
 layout(push_constant) uniform Push {
   uint points;
@@ -54,18 +54,18 @@ vec4 s0 = vec4(0.0), s1 = vec4(0.0), s2 = vec4(0.0), s3 = vec4(0.0), s4 = vec4(0
 void gather(uvec4 index, vec4 weight) {
   for (int r = 0; r < 4; ++r) {
     bool valid = index[r] != LATTICE_NONE;
-    int i = valid ? int(index[r]) : 0;
+    uint i = valid ? index[r] : 0u;
     float w = valid ? weight[r] : 0.0;
-    uvec4 x0 = texelFetch(v0, i);
+    uvec4 x0 = texelFetch(v, lattice_texel(i, 0u));
     s0 += w * unpack_first(x0);
     if (GROUPS > 1u) s1 += w * unpack_second(x0);
     if (LATTICE_GROUPS > 1u) {
-      uvec4 x1 = texelFetch(v1, i);
+      uvec4 x1 = texelFetch(v, lattice_texel(i, 1u));
       s2 += w * unpack_first(x1);
       if (GROUPS > 3u) s3 += w * unpack_second(x1);
     }
     if (LATTICE_GROUPS > 2u) {
-      uvec4 x2 = texelFetch(v2, i);
+      uvec4 x2 = texelFetch(v, lattice_texel(i, 2u));
       s4 += w * unpack_first(x2);
       if (GROUPS > 5u) s5 += w * unpack_second(x2);
     }

@@ -16,7 +16,7 @@ layout(local_size_x = 64) in;
 layout(set = 0, binding = 0) uniform usamplerBuffer offsets;     // R32_UINT
 layout(set = 0, binding = 1) uniform usamplerBuffer splat_list;  // R32G32_UINT: point, weight bits
 DECLARE_LATTICE_TEXELS(q, 2)
-DECLARE_LATTICE_GROUPS(Lattice, v, 5, writeonly)
+layout(std430, binding = 5) writeonly buffer Lattice { uvec4 v[]; };  // lattice_texel order
 
 layout(push_constant) uniform Push { uint lattice_points; } pc;
 
@@ -48,7 +48,7 @@ void main() {
     }
   }
   const float unit = 1.0 / FIXED_ONE;
-  v0[l] = pack_pair(vec4(a0) * unit, vec4(a1) * unit);
-  if (LATTICE_GROUPS > 1u) v1[l] = pack_pair(vec4(a2) * unit, vec4(a3) * unit);
-  if (LATTICE_GROUPS > 2u) v2[l] = pack_pair(vec4(a4) * unit, vec4(a5) * unit);
+  v[lattice_texel(l, 0u)] = pack_pair(vec4(a0) * unit, vec4(a1) * unit);
+  if (LATTICE_GROUPS > 1u) v[lattice_texel(l, 1u)] = pack_pair(vec4(a2) * unit, vec4(a3) * unit);
+  if (LATTICE_GROUPS > 2u) v[lattice_texel(l, 2u)] = pack_pair(vec4(a4) * unit, vec4(a5) * unit);
 }
