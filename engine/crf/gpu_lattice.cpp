@@ -81,6 +81,26 @@ void key_layout(std::span<const float> features, uint32_t d, uint32_t group_coun
   p.info[3] = shift;
 }
 
+// The order in which the splat visits lattice points: each window of
+// kSplatWindow consecutive points (numbered as points created them, so
+// near each other in space and memory) sorted by list length, longest
+// first, ties by number. Lavapipe runs a loop until the longest of its 8
+// lanes is done: in creation order only 21-59% of the lanes' iterations did
+// work on a 1M-vertex room, sorted windows of 256 raise that to 83-97%,
+// and sorting the whole lattice (no windows) tripled the splat's time by
+// scattering its reads.
+constexpr uint32_t kSplatWindow = 256;
+
+std::vector<uint32_t> splat_order(const std::vector<uint32_t>& sizes) {
+  std::vector<uint32_t> order(sizes.size());
+  for (uint32_t l = 0; l < order.size(); ++l) order[l] = l;
+  for (size_t a = 0; a < order.size(); a += kSplatWindow) {
+    const auto end = order.begin() + std::min(order.size(), a + kSplatWindow);
+    std::sort(order.begin() + a, end, [&](uint32_t x, uint32_t y) { return sizes[x] != sizes[y] ? sizes[x] > sizes[y] : x < y; });
+  }
+  return order;
+}
+
 }  // namespace
 
 LatticeScratch make_lattice_scratch(vk::Context& context, uint32_t lattice_points) {
@@ -251,6 +271,9 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
   }
   offsets_ = device_buffer(context_, offsets.size() * 4, "lattice list offsets");
   vk::upload(context_, offsets_, offsets.data(), offsets.size() * 4);
+  const std::vector<uint32_t> order = splat_order(sizes);
+  splat_order_ = device_buffer(context_, uint64_t(L) * 4, "lattice splat order");
+  vk::upload(context_, splat_order_, order.data(), uint64_t(L) * 4);
   splat_list_ = device_buffer(context_, total * 8, "lattice splat lists");
   neighbors_.clear();
   for (uint32_t j = 0; j <= d; ++j) neighbors_.push_back(device_buffer(context_, uint64_t(L) * 8, "lattice neighbours"));
@@ -308,6 +331,7 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
   for (uint32_t t = 0; t < 3; ++t) in.target_index[t] = texels(target_index_[t].valid() ? target_index_[t] : placeholder_, u4, 16);
   in.target_weight = texels(target_weight_.valid() ? target_weight_ : placeholder_, f4, 16);
   in.offsets = texels(offsets_, u1, 4);
+  in.splat_order = texels(splat_order_, u1, 4);
   in.splat_list = texels(splat_list_, u2, 8);
   in.neighbors.clear();
   for (const vk::Buffer& b : neighbors_) in.neighbors.push_back(texels(b, u2, 8));
@@ -345,7 +369,8 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
   std::vector<vk::BufferRange> b{inputs_.offsets, inputs_.splat_list};
   for (uint32_t i = 0; i < 3; ++i) b.push_back(values.pairs[first / 2 + std::min(i, lattice_groups - 1)]);
   b.push_back(scratch.buffers[0].whole());
-  rec.dispatch(pipelines_.get("crf/lattice_splat", 6, false, sizeof(uint32_t), groups, {0, 1, 2, 3, 4}), b, L,
+  b.push_back(inputs_.splat_order);
+  rec.dispatch(pipelines_.get("crf/lattice_splat", 7, false, sizeof(uint32_t), groups, {0, 1, 2, 3, 4, 6}), b, L,
                per_lattice);
   rec.barrier();
   // Blur, ping-pong between scratch 0 and 1.

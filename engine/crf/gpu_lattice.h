@@ -140,7 +140,7 @@ class GpuLattice {
 
   vk::Buffer slice_index_[2], slice_weight_[2], self_weight_;
   vk::Buffer target_index_[3], target_weight_;
-  vk::Buffer offsets_, splat_list_;
+  vk::Buffer offsets_, splat_list_, splat_order_;
   std::vector<vk::Buffer> neighbors_;  // one per direction
   vk::Buffer placeholder_;
   // The filter's inputs as texels: lavapipe fetches texels faster than it
@@ -149,7 +149,7 @@ class GpuLattice {
   struct FilterInputs {
     vk::BufferRange slice_index[2], slice_weight[2], self_weight;
     vk::BufferRange target_index[3], target_weight;
-    vk::BufferRange offsets, splat_list;
+    vk::BufferRange offsets, splat_list, splat_order;
     std::vector<vk::BufferRange> neighbors;
   } inputs_;
 };

@@ -17,6 +17,10 @@ layout(set = 0, binding = 0) uniform usamplerBuffer offsets;     // R32_UINT
 layout(set = 0, binding = 1) uniform usamplerBuffer splat_list;  // R32G32_UINT: point, weight bits
 DECLARE_LATTICE_TEXELS(q, 2)
 layout(std430, binding = 5) writeonly buffer Lattice { uvec4 v[]; };  // lattice_texel order
+// The lattice points in the order invocations take them: windows sorted by
+// list length, so that the lanes of a SIMD group loop about as long
+// (gpu_lattice.cpp, splat_order).
+layout(set = 0, binding = 6) uniform usamplerBuffer order;
 
 layout(push_constant) uniform Push { uint lattice_points; } pc;
 
@@ -25,8 +29,9 @@ const float FIXED_ONE = 65536.0;
 uvec4 fixed_point(vec4 x, float w) { return uvec4(max(x * w + 0.5, 0.0)); }
 
 void main() {
-  uint l = flat_invocation_index();
-  if (l >= pc.lattice_points) return;
+  uint i = flat_invocation_index();
+  if (i >= pc.lattice_points) return;
+  uint l = texelFetch(order, int(i)).x;
   int begin = int(texelFetch(offsets, int(l)).x), end = int(texelFetch(offsets, int(l) + 1).x);
   uvec4 a0 = uvec4(0), a1 = uvec4(0), a2 = uvec4(0), a3 = uvec4(0), a4 = uvec4(0), a5 = uvec4(0);
   for (int e = begin; e < end; ++e) {
