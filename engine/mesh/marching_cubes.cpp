@@ -35,11 +35,14 @@ struct Chunk {
   uint64_t vertices = 0, triangles = 0;
 };
 
-// The binding list of the mesh passes: voxel pages, then 16 single buffers.
+// The binding list of the mesh passes: voxel pages, 16 single buffers, then
+// the voxel pages again as texels (which the passes fetch from: faster on
+// lavapipe).
 std::vector<vk::BindingDesc> mesh_bindings() {
-  std::vector<vk::BindingDesc> b(17);
+  std::vector<vk::BindingDesc> b(18);
   b[0].count = kMaxVoxelPages;
   b[9].kind = vk::BindingKind::Uniform;
+  b[17] = {vk::BindingKind::UniformTexel, kMaxVoxelPages};
   return b;
 }
 
@@ -140,6 +143,7 @@ std::vector<vk::BufferRange> MarchingCubes::bindings() const {
                               &normals_out_, &triangles_out_, &vertex_edges_, &emit_blocks_, &cube_configs_}) {
     r.push_back(b->whole());
   }
+  r.insert(r.end(), volume_.voxel_page_texel_ranges().begin(), volume_.voxel_page_texel_ranges().end());
   return r;
 }
 

@@ -32,6 +32,7 @@
 #define MESH_VOLUME_GLSL
 
 #define VOXEL_PAGES_BINDING 0
+#define VOXEL_TEXELS_BINDING 17
 #define VOXEL_POOL_READONLY
 #include "common/voxel_pool.glsl"
 

@@ -96,7 +96,11 @@ uint load_voxel_word(uint slot, uint field, uint voxel) {
   uint i = voxel_quad_index(slot, field, voxel >> 2);
   uint c = voxel & 3u;
   uint value = 0u;
+#ifdef VOXEL_TEXELS_BINDING
+#define LOAD_WORD(k) value = texelFetch(voxel_texels[k], int(i))[c];
+#else
 #define LOAD_WORD(k) value = voxel_pages[k].quads[i][c];
+#endif
   VOXEL_PAGE_CHAIN(LOAD_WORD)
 #undef LOAD_WORD
   return value;
