@@ -312,6 +312,8 @@ void Context::pick_physical_device(const std::string& selector) {
   summary_ = summaries[chosen];
 
   VkPhysicalDeviceMaintenance3Properties m3{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
+  VkPhysicalDevicePushDescriptorPropertiesKHR push{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PUSH_DESCRIPTOR_PROPERTIES_KHR};
+  m3.pNext = &push;
   VkPhysicalDeviceSubgroupProperties sub{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
   sub.pNext = &m3;
   VkPhysicalDeviceProperties2 p2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
@@ -327,6 +329,7 @@ void Context::pick_physical_device(const std::string& selector) {
   limits_.max_workgroup_invocations = l.maxComputeWorkGroupInvocations;
   limits_.max_push_constants_size = l.maxPushConstantsSize;
   limits_.max_texel_buffer_elements = l.maxTexelBufferElements;
+  limits_.max_push_descriptors = push.maxPushDescriptors;
   limits_.timestamp_period_ns = l.timestampPeriod;
 
   vkGetPhysicalDeviceMemoryProperties(physical_device_, &memory_properties_);

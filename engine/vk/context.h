@@ -25,6 +25,7 @@ struct DeviceLimits {
   uint32_t max_workgroup_invocations = 0;
   uint32_t max_push_constants_size = 0;
   uint32_t max_texel_buffer_elements = 0;  // texels one texel-buffer view may address
+  uint32_t max_push_descriptors = 0;       // descriptors one pipeline may take (32 on lavapipe and NVIDIA)
   double timestamp_period_ns = 0.0;   // nanoseconds per timestamp tick
   bool timestamps_supported = false;  // on the compute queue
   VkDeviceSize device_local_heap_bytes = 0;  // the largest device-local heap

@@ -31,6 +31,12 @@ ComputePipeline::ComputePipeline(Context& context, const ComputePipelineDesc& de
     bindings[i].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
     descriptor_count_ += desc.bindings[i].count;
   }
+  // Every pass pushes its descriptors (VK_KHR_push_descriptor).
+  if (descriptor_count_ > context.limits().max_push_descriptors) {
+    throw std::runtime_error("pipeline '" + name_ + "' takes " + std::to_string(descriptor_count_) +
+                             " descriptors, over the device's limit of " +
+                             std::to_string(context.limits().max_push_descriptors) + " pushed descriptors");
+  }
   VkDescriptorSetLayoutCreateInfo dsl{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
   dsl.flags = VK_DESCRIPTOR_SET_LAYOUT_CREATE_PUSH_DESCRIPTOR_BIT_KHR;
   dsl.bindingCount = static_cast<uint32_t>(bindings.size());
