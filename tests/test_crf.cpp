@@ -129,9 +129,9 @@ TEST_F(Crf, LatticeMatchesExactGaussian6D) { check_lattice(ctx(), sheet_points(6
 // regions (classes 0, 1, 2 of 5) with their own colours, noisy fused
 // confidences (a fifth of the vertices lean towards a wrong class) and
 // reliabilities between 0.2 and 0.6.
-TriangleMesh labelled_patch(uint32_t seed) {
+TriangleMesh labelled_patch(uint32_t seed, uint32_t classes = 5) {
   TriangleMesh mesh;
-  mesh.class_count = 5;
+  mesh.class_count = classes;
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> u(0.0f, 1.0f);
   for (int j = 0; j < 60; ++j) {
@@ -144,9 +144,9 @@ TriangleMesh labelled_patch(uint32_t seed) {
       const uint32_t truth = folded ? 2 : (y > 0.6f ? 1 : 0);
       const uint8_t base[3][3] = {{200, 60, 60}, {60, 200, 60}, {60, 60, 200}};
       for (int c = 0; c < 3; ++c) mesh.colors.push_back(uint8_t(base[truth][c] + 20 * (u(rng) - 0.5f)));
-      std::vector<float> conf(5);
+      std::vector<float> conf(classes);
       for (float& c : conf) c = 0.1f * u(rng);
-      const uint32_t lean = u(rng) < 0.2f ? uint32_t(u(rng) * 4.99f) : truth;
+      const uint32_t lean = u(rng) < 0.2f ? uint32_t(u(rng) * (classes - 0.01f)) : truth;
       conf[lean] += 0.6f;
       conf[truth] += 0.3f;
       float sum = 0;
@@ -221,6 +221,34 @@ TEST_F(Crf, MeanFieldMatchesBruteForce) {
   // Same input, same bytes.
   const std::vector<float> again = crf.infer(model);
   EXPECT_EQ(0, std::memcmp(gpu.data(), again.data(), gpu.size() * sizeof(float)));
+}
+
+// More classes than one dispatch covers (24): the filters, the logits and
+// the normalisation run in two channel chunks, the softmax state carried
+// from the first to the second. Against the CPU twin of the same algorithm.
+TEST_F(Crf, ManyClassesRunInChunks) {
+  TriangleMesh mesh = labelled_patch(6, 30);
+  // The folded part's class becomes class 27, in the second chunk.
+  for (size_t v = 0; v < mesh.vertex_count(); ++v) std::swap(mesh.class_confidences[30 * v + 2], mesh.class_confidences[30 * v + 27]);
+  // Soft marginals (weights 100x below the paper's), where a chunk's error would show.
+  CrfParams params;
+  params.w_a = 0.1f;
+  params.w_n = 0.1f;
+  params.w_s = 0.03f;
+  const engine::CrfModel model = engine::build_crf_model(mesh, params);
+  engine::DenseCrf crf(ctx());
+  const std::vector<float> gpu = crf.infer(model);
+  const std::vector<float> cpu_lattice = reference::lattice_mean_field(model);
+  const Agreement a = agreement(gpu, cpu_lattice, model.class_count);
+  std::printf("30 classes: GPU vs CPU lattice max marginal difference %.2e, same label %.4f\n", a.max_difference,
+              a.same_label);
+  EXPECT_LT(a.max_difference, 1e-3);
+  EXPECT_GE(a.same_label, 0.999);
+  for (size_t v = 0; v < mesh.vertex_count(); ++v) {
+    double sum = 0;
+    for (uint32_t k = 0; k < 30; ++k) sum += gpu[30 * v + k];
+    ASSERT_NEAR(sum, 1.0, 1e-4) << "vertex " << v;
+  }
 }
 
 // With the paper's weights the marginals of this patch end near 0 and 1;
