@@ -111,7 +111,7 @@ class SemanticFusion {
   // (3..7); the staged pixel records; the band's half-width in metres.
   void ensure_capacity();
   std::vector<vk::SpecializationConstant> integration_constants() const;
-  // The staged records as R32_UINT texels (integration fetches them).
+  // The staged records as R32G32B32A32_UINT texels (integration fetches them).
   vk::BufferRange staged_pixels() const { return pixel_texels_.binding(); }
   float band_metres(const TsdfParams& tsdf) const;
 
