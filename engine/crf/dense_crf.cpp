@@ -134,10 +134,8 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
   };
   const vk::Grid per_point = vk::grid_for(context_, n, 64);
   vk::CommandRecorder rec(context_, 40 * model.iterations + 8);
-  // Logits from messages that are all zero: -U.
+  // The logits of the unary alone: -U.
   auto record_unary_logits = [&] {
-    for (const auto& b : messages) rec.fill(b, 0u);
-    rec.barrier();
     for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
       const uint32_t count = std::min(kGroupsPerPass, G - g);
       std::vector<vk::BufferRange> b = groups_of(unary, g, count);
