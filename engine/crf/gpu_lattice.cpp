@@ -111,7 +111,7 @@ LatticeScratch make_lattice_scratch(vk::Context& context, uint32_t lattice_point
                                 " one buffer binding holds on this device");
   }
   LatticeScratch s;
-  s.buffers.reserve(2);  // the views point at these buffers
+  s.buffers.reserve(2);
   for (int i = 0; i < 2; ++i) {
     s.buffers.push_back(device_buffer(context, bytes, "lattice values"));
     s.texels.emplace_back(context, s.buffers.back(), VK_FORMAT_R32G32B32A32_UINT, 16);
@@ -122,7 +122,7 @@ LatticeScratch make_lattice_scratch(vk::Context& context, uint32_t lattice_point
 ChannelPairs make_channel_pairs(vk::Context& context, uint32_t points, uint32_t groups) {
   ChannelPairs p;
   const uint32_t count = (groups + 1) / 2;
-  p.buffers.reserve(count);  // the views point at these buffers
+  p.buffers.reserve(count);
   for (uint32_t i = 0; i < count; ++i) {
     p.buffers.push_back(device_buffer(context, uint64_t(points) * 16, "channel pairs"));
     p.texels.emplace_back(context, p.buffers.back(), VK_FORMAT_R32G32B32A32_UINT, 16);

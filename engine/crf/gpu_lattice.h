@@ -18,13 +18,15 @@
 // d + 1 blur passes, slice into the caller's message buffers.
 //
 // Per-point values are vec4 channel groups, one buffer per group (N x 16
-// bytes each); lattice values are float16, two groups per uvec4 buffer
-// (L x 16 bytes): lavapipe pays per access, and 8 channels an access halve
-// the blur's accesses; float16's 11 bits are far below the lattice's own
-// approximation error. Each buffer is one
-// binding, so N and L stay below maxStorageBufferRange / 16 (8.4 million on
-// lavapipe's 128 MiB), the hash below 2^24 entries; a scene whose features
-// need more than 63 key bits is refused with a message.
+// bytes each), which the splat gathers as float16 pairs; lattice values are
+// float16, two groups per uvec4 and a lattice point's pairs side by side
+// (L x 48 bytes): lavapipe pays per access, and 8 channels an access halve
+// the accesses; float16's 11 bits are far below the lattice's own
+// approximation error. Every read from an array the pass does not write is
+// a texel fetch, faster on lavapipe. Each buffer is one binding, so N stays
+// below maxStorageBufferRange / 16 (8.4 million on lavapipe's 128 MiB) and
+// L below a third of that, the hash below 2^24 entries; a scene whose
+// features need more than 63 key bits is refused with a message.
 
 #include <cstdint>
 #include <span>
@@ -71,7 +73,7 @@ struct LatticeScratch {
 // The vec4 buffers a filter reads from or writes to: `buffers[g]` holds
 // channel group g of every point. Values to splat also come as float16
 // pairs, `pairs[g / 2]` holding groups g and g + 1 as uvec4 texels
-// (pack_channel_pairs): the splat gathers them, and 8 channels a fetch
+// (record_pack_pairs): the splat gathers them, and 8 channels a fetch
 // halve its fetches.
 struct ChannelGroups {
   std::vector<const vk::Buffer*> buffers;
@@ -94,7 +96,7 @@ void record_pack_pairs(vk::CommandRecorder& rec, CrfPipelines& pipelines, const 
 
 // What the last kernel of a mean-field iteration also does in its slice:
 // turn the messages into the logits -U + M and fold them into the running
-// softmax state (N x vec2), as shaders/crf/mean_field_logits.comp does.
+// softmax state (N x vec2: largest logit, sum of exp(logit - largest)).
 struct SliceLogits {
   const ChannelGroups* unary = nullptr;
   const vk::Buffer* softmax = nullptr;
