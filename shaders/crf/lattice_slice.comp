@@ -51,8 +51,11 @@ layout(push_constant) uniform Push {
 
 vec4 s0 = vec4(0.0), s1 = vec4(0.0), s2 = vec4(0.0), s3 = vec4(0.0), s4 = vec4(0.0), s5 = vec4(0.0);
 
-void gather(uvec4 index, vec4 weight) {
-  for (int r = 0; r < 4; ++r) {
+// The first `slots` simplex vertices of `index` (a constant: the d + 1
+// vertices fill 4 + (d - 3) slots, and a slot past them would still cost
+// its fetches).
+void gather(uvec4 index, vec4 weight, int slots) {
+  for (int r = 0; r < slots; ++r) {
     bool valid = index[r] != LATTICE_NONE;
     uint i = valid ? index[r] : 0u;
     float w = valid ? weight[r] : 0.0;
@@ -114,17 +117,18 @@ void main() {
   int at = int(p);
   vec4 w0 = texelFetch(slice_weight0, at);
   float own = 1.0;
+  const int first_slots = int(min(DIMS + 1u, 4u));
   if (TARGETS == 0u) {
-    gather(texelFetch(slice_index0, at), w0);
-    if (DIMS >= 4u) gather(texelFetch(slice_index1, at), texelFetch(slice_weight1, at));
+    gather(texelFetch(slice_index0, at), w0, first_slots);
+    if (DIMS >= 4u) gather(texelFetch(slice_index1, at), texelFetch(slice_weight1, at), int(DIMS) - 3);
   } else {
     // d + 1 <= 4 here: one index vector per target.
     vec4 t = texelFetch(target_weight, at);
     own = t.x;
-    gather(texelFetch(slice_index0, at), w0 * t.x);
-    if (TARGETS > 1u) gather(texelFetch(target_index1, at), w0 * t.y);
-    if (TARGETS > 2u) gather(texelFetch(target_index2, at), w0 * t.z);
-    if (TARGETS > 3u) gather(texelFetch(target_index3, at), w0 * t.w);
+    gather(texelFetch(slice_index0, at), w0 * t.x, first_slots);
+    if (TARGETS > 1u) gather(texelFetch(target_index1, at), w0 * t.y, first_slots);
+    if (TARGETS > 2u) gather(texelFetch(target_index2, at), w0 * t.z, first_slots);
+    if (TARGETS > 3u) gather(texelFetch(target_index3, at), w0 * t.w, first_slots);
   }
   k = pc.kernel_weight * pc.gain;
   self_k = pc.kernel_weight * texelFetch(self_weight, at).x * own;
