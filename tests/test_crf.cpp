@@ -125,6 +125,25 @@ TEST_F(Crf, LatticeMatchesExactGaussian3D) {
 
 TEST_F(Crf, LatticeMatchesExactGaussian6D) { check_lattice(ctx(), sheet_points(6, 4000, 3), 6, 0.12, 0.6); }
 
+// The hash starts with room for 2N lattice points; a sheet with many lone
+// points far from it (each its own d + 1 lattice points) needs more, and
+// the build starts over with a larger table: same lattice as the CPU twin's,
+// same sums.
+TEST_F(Crf, LatticeOutgrowingItsHashIsRebuilt) {
+  std::vector<float> f = sheet_points(6, 1500, 4);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> far(20.0f, 60.0f);
+  for (int i = 0; i < 1500 * 6; ++i) f.push_back(far(rng));
+  engine::CrfPipelines pipelines(ctx());
+  const engine::GpuLattice gpu(ctx(), pipelines, f, 6);
+  const reference::PermutohedralLatticeCpu cpu(f, 6);
+  EXPECT_GE(gpu.build_stats().rebuilds, 1u);
+  EXPECT_GT(gpu.lattice_points(), 2u * 3000u);
+  EXPECT_EQ(gpu.lattice_points(), cpu.lattice_points());
+  std::printf("%u lattice points for 3000 points, %u rebuilds\n", gpu.lattice_points(), gpu.build_stats().rebuilds);
+  check_lattice(ctx(), f, 6, 1.0, 10.0);  // the twin's 1e-3 is the check here
+}
+
 // A 60 x 60 patch at 2 cm (3,600 vertices) folded along x = 0.6 m: three
 // regions (classes 0, 1, 2 of 5) with their own colours, noisy fused
 // confidences (a fifth of the vertices lean towards a wrong class) and

@@ -164,7 +164,8 @@ int main(int argc, char** argv) {
                           {"gpu_inference_ms", stats.inference_ms},
                           {"gpu_minor_page_faults", gpu_faults},
                           {"lattice_points", {stats.appearance_lattice_points, stats.smoothness_lattice_points,
-                                              stats.semantic_lattice_points}}};
+                                              stats.semantic_lattice_points}},
+                          {"lattice_rebuilds", stats.lattice_rebuilds}};
     nlohmann::json stages;
     for (const auto& s : stats.gpu_stages) stages[s.stage] = s.milliseconds;
     out["gpu_stages_ms"] = stages;
