@@ -19,7 +19,9 @@ namespace {
 // page fault (12-14 us each on the virtual machines measured, as much as
 // the CRF's arithmetic). Asking for transparent huge pages on the 2 MiB
 // pages inside the mapping makes that one fault per 2 MiB. A hint only: the
-// kernel may decline, and where THP is off nothing changes.
+// kernel may decline, and where THP is off nothing changes. (Where THP's
+// defrag is "madvise", a fault may first compact memory to find a huge
+// page; with memory to spare, as on the machines measured, it does not.)
 void prefer_huge_pages(void* mapped, VkDeviceSize bytes) {
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
   constexpr uintptr_t kHuge = uintptr_t(2) << 20;
