@@ -40,6 +40,16 @@ const uint LATTICE_GROUPS = (GROUPS + 1u) / 2u;
 // (gpu_lattice.h, LatticeScratch); pair g of point l is uvec4 `l * LATTICE_GROUPS + g`.
 int lattice_texel(uint l, uint g) { return int(l * LATTICE_GROUPS + g); }
 
+// The running softmax state (largest logit, sum of exp(logit - largest))
+// with four more logits folded in: the state the normalisation divides by,
+// built group by group without a second pass over the logits.
+vec2 softmax_add(vec2 st, vec4 x) {
+  float hi = max(max(x.x, x.y), max(x.z, x.w));
+  float top = max(st.x, hi);
+  vec4 e = exp(x - top);
+  return vec2(top, st.y * exp(st.x - top) + (e.x + e.y) + (e.z + e.w));
+}
+
 uvec4 pack_pair(vec4 a, vec4 b) {
   return uvec4(packHalf2x16(a.xy), packHalf2x16(a.zw), packHalf2x16(b.xy), packHalf2x16(b.zw));
 }

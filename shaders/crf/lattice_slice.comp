@@ -80,14 +80,6 @@ vec2 st;
 
 vec4 message(vec4 s, vec4 q) { return k * s - self_k * q; }
 
-void add_to_softmax(vec4 x) {
-  float hi = max(max(x.x, x.y), max(x.z, x.w));
-  float top = max(st.x, hi);
-  vec4 e = exp(x - top);
-  st.y = st.y * exp(st.x - top) + (e.x + e.y) + (e.z + e.w);
-  st.x = top;
-}
-
 // Message r of channel group `g` at point p, into the messages (or logits).
 void finish(uint g, uint p, vec4 r) {
   vec4 old = vec4(0.0), unary = vec4(0.0);
@@ -100,7 +92,7 @@ void finish(uint g, uint p, vec4 r) {
     default: if (ACCUMULATE) old = m5[p]; if (LOGITS) unary = u5[p]; break;
   }
   vec4 x = old + r - unary;
-  if (LOGITS) add_to_softmax(x);
+  if (LOGITS) st = softmax_add(st, x);
   switch (g) {
     case 0u: m0[p] = x; break;
     case 1u: m1[p] = x; break;

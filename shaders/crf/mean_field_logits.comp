@@ -20,13 +20,7 @@ layout(push_constant) uniform Push { uint points; } pc;
 
 vec2 st;
 
-void add(vec4 x) {
-  float hi = max(max(x.x, x.y), max(x.z, x.w));
-  float top = max(st.x, hi);
-  vec4 e = exp(x - top);
-  st.y = st.y * exp(st.x - top) + (e.x + e.y) + (e.z + e.w);
-  st.x = top;
-}
+void add(vec4 x) { st = softmax_add(st, x); }
 
 void main() {
   uint p = flat_invocation_index();
