@@ -242,6 +242,17 @@ TEST_F(Crf, MeanFieldMatchesBruteForce) {
   EXPECT_EQ(0, std::memcmp(gpu.data(), again.data(), gpu.size() * sizeof(float)));
 }
 
+// The paper's kernel weights 100x smaller: with the paper's, the marginals
+// of labelled_patch end near 0 and 1; these keep them soft, where the
+// lattice's approximation and any error of a pass show.
+CrfParams soft_params() {
+  CrfParams params;
+  params.w_a = 0.1f;
+  params.w_n = 0.1f;
+  params.w_s = 0.03f;
+  return params;
+}
+
 // More classes than one dispatch covers (24): the filters, the logits and
 // the normalisation run in two channel chunks, the softmax state carried
 // from the first to the second. Against the CPU twin of the same algorithm.
@@ -249,12 +260,7 @@ TEST_F(Crf, ManyClassesRunInChunks) {
   TriangleMesh mesh = labelled_patch(6, 30);
   // The folded part's class becomes class 27, in the second chunk.
   for (size_t v = 0; v < mesh.vertex_count(); ++v) std::swap(mesh.class_confidences[30 * v + 2], mesh.class_confidences[30 * v + 27]);
-  // Soft marginals (weights 100x below the paper's), where a chunk's error would show.
-  CrfParams params;
-  params.w_a = 0.1f;
-  params.w_n = 0.1f;
-  params.w_s = 0.03f;
-  const engine::CrfModel model = engine::build_crf_model(mesh, params);
+  const engine::CrfModel model = engine::build_crf_model(mesh, soft_params());
   engine::DenseCrf crf(ctx());
   const std::vector<float> gpu = crf.infer(model);
   const std::vector<float> cpu_lattice = reference::lattice_mean_field(model);
@@ -270,16 +276,9 @@ TEST_F(Crf, ManyClassesRunInChunks) {
   }
 }
 
-// With the paper's weights the marginals of this patch end near 0 and 1;
-// weights 100x smaller keep them soft, where the lattice's approximation
-// shows in the marginals.
 TEST_F(Crf, SoftMeanFieldMatchesBruteForce) {
   const TriangleMesh mesh = labelled_patch(9);
-  CrfParams params;
-  params.w_a = 0.1f;
-  params.w_n = 0.1f;
-  params.w_s = 0.03f;
-  const engine::CrfModel model = engine::build_crf_model(mesh, params);
+  const engine::CrfModel model = engine::build_crf_model(mesh, soft_params());
   engine::DenseCrf crf(ctx());
   const std::vector<float> gpu = crf.infer(model);
   const std::vector<float> exact = reference::brute_force_mean_field(model);
