@@ -155,8 +155,8 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
       for (uint32_t i = 0; i < kGroupsPerPass; ++i) b.push_back(message_texels[g + std::min(i, count - 1)].binding());
       for (const auto& r : groups_of(marginals, g, count)) b.push_back(r);
       b.push_back(softmax_texels.binding());
-      for (uint32_t i = 0; i < 3; ++i) b.push_back(marginal_pairs.buffers[g / 2 + std::min(i, (count - 1) / 2)].whole());
-      rec.dispatch(pipelines_.get("crf/mean_field_normalize", 16, false, sizeof(uint32_t),
+      b.push_back(marginal_pairs.buffers[g / kGroupsPerPass].whole());
+      rec.dispatch(pipelines_.get("crf/mean_field_normalize", 14, false, sizeof(uint32_t),
                                   {{1, count}, {2, floats ? 1u : 0u}}, {0, 1, 2, 3, 4, 5, 12}),
                    b, n, per_point);
     }

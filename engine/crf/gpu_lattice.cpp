@@ -121,10 +121,11 @@ LatticeScratch make_lattice_scratch(vk::Context& context, uint32_t lattice_point
 
 ChannelPairs make_channel_pairs(vk::Context& context, uint32_t points, uint32_t groups) {
   ChannelPairs p;
-  const uint32_t count = (groups + 1) / 2;
-  p.buffers.reserve(count);
-  for (uint32_t i = 0; i < count; ++i) {
-    p.buffers.push_back(device_buffer(context, uint64_t(points) * 16, "channel pairs"));
+  const uint32_t chunks = (groups + kGroupsPerPass - 1) / kGroupsPerPass;
+  p.buffers.reserve(chunks);
+  for (uint32_t c = 0; c < chunks; ++c) {
+    const uint32_t pairs = (std::min(kGroupsPerPass, groups - c * kGroupsPerPass) + 1) / 2;
+    p.buffers.push_back(device_buffer(context, uint64_t(points) * pairs * 16, "channel pairs"));
     p.texels.emplace_back(context, p.buffers.back(), VK_FORMAT_R32G32B32A32_UINT, 16);
   }
   return p;
@@ -139,13 +140,15 @@ std::vector<vk::BufferRange> ChannelPairs::bindings() const {
 void record_pack_pairs(vk::CommandRecorder& rec, CrfPipelines& pipelines, const ChannelGroups& values,
                        const ChannelPairs& pairs, uint32_t points) {
   const uint32_t G = uint32_t(values.buffers.size());
-  if (pairs.buffers.size() != (G + 1) / 2) throw std::invalid_argument("record_pack_pairs: pairs do not match the groups");
+  if (pairs.buffers.size() != (G + kGroupsPerPass - 1) / kGroupsPerPass) {
+    throw std::invalid_argument("record_pack_pairs: pairs do not match the groups");
+  }
   for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
-    const uint32_t count = std::min(kGroupsPerPass, G - g), lattice_groups = (count + 1) / 2;
+    const uint32_t count = std::min(kGroupsPerPass, G - g);
     std::vector<vk::BufferRange> b;
     for (uint32_t i = 0; i < kGroupsPerPass; ++i) b.push_back(values.buffers[g + std::min(i, count - 1)]->whole());
-    for (uint32_t i = 0; i < 3; ++i) b.push_back(pairs.buffers[g / 2 + std::min(i, lattice_groups - 1)].whole());
-    rec.dispatch(pipelines.get("crf/pack_pairs", 9, false, sizeof(uint32_t), {{1, count}}), b, points,
+    b.push_back(pairs.buffers[g / kGroupsPerPass].whole());
+    rec.dispatch(pipelines.get("crf/pack_pairs", 7, false, sizeof(uint32_t), {{1, count}}), b, points,
                  vk::grid_for(rec.context(), points, 64));
   }
 }
@@ -359,7 +362,6 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
     throw std::invalid_argument("record_filter: lattice scratch too small");
   }
   const uint32_t L = stats_.lattice_points;
-  const uint32_t lattice_groups = (count + 1) / 2;
   auto group_ranges = [&](const ChannelGroups& g) {
     std::vector<vk::BufferRange> r;
     for (uint32_t i = 0; i < kGroupsPerPass; ++i) r.push_back(g.buffers[first + std::min(i, count - 1)]->whole());
@@ -370,12 +372,12 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
 
   // Splat into scratch 0.
   rec.mark("crf splat");
-  if (values.pairs.size() < (first + count + 1) / 2) throw std::invalid_argument("record_filter: values lack their pairs");
-  std::vector<vk::BufferRange> b{inputs_.offsets, inputs_.splat_list};
-  for (uint32_t i = 0; i < 3; ++i) b.push_back(values.pairs[first / 2 + std::min(i, lattice_groups - 1)]);
-  b.push_back(scratch.buffers[0].whole());
-  b.push_back(inputs_.splat_order);
-  rec.dispatch(pipelines_.get("crf/lattice_splat", 7, false, sizeof(uint32_t), groups, {0, 1, 2, 3, 4, 6}), b, L,
+  if (first % kGroupsPerPass != 0 || values.pairs.size() <= first / kGroupsPerPass) {
+    throw std::invalid_argument("record_filter: values lack their pairs");
+  }
+  const vk::BufferRange& value_pairs = values.pairs[first / kGroupsPerPass];
+  rec.dispatch(pipelines_.get("crf/lattice_splat", 5, false, sizeof(uint32_t), groups, {0, 1, 2, 4}),
+               {inputs_.offsets, inputs_.splat_list, value_pairs, scratch.buffers[0].whole(), inputs_.splat_order}, L,
                per_lattice);
   rec.barrier();
   // Blur, ping-pong between scratch 0 and 1.
@@ -400,7 +402,7 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
                                  in.slice_weight[1], in.target_index[0], in.target_index[1],
                                  in.target_index[2], in.target_weight,   in.self_weight};
   s.push_back(scratch.texels[from].binding());
-  for (uint32_t i = 0; i < 3; ++i) s.push_back(values.pairs[first / 2 + std::min(i, lattice_groups - 1)]);
+  s.push_back(value_pairs);
   for (const auto& r : group_ranges(messages)) s.push_back(r);
   if (logits) {
     for (const auto& r : group_ranges(*logits->unary)) s.push_back(r);
@@ -410,14 +412,14 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
   }
   // The blur is halved against the CPU twin's [1/2 1 1/2], d + 1 times.
   const float gain = lattice_gain(dims_) * float(1u << (dims_ + 1));
-  rec.dispatch(pipelines_.get("crf/lattice_slice", 26, false, sizeof(SlicePush),
+  rec.dispatch(pipelines_.get("crf/lattice_slice", 24, false, sizeof(SlicePush),
                               {{0, dims_},
                                {1, count},
                                {2, targets_},
                                {3, accumulate ? 1u : 0u},
                                {4, logits ? 1u : 0u},
                                {5, first == 0 ? 1u : 0u}},
-                              {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12}),
+                              {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10}),
                s, SlicePush{points_, kernel_weight, gain}, vk::grid_for(context_, points_, 64));
 }
 

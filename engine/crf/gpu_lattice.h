@@ -72,16 +72,17 @@ struct LatticeScratch {
 
 // The vec4 buffers a filter reads from or writes to: `buffers[g]` holds
 // channel group g of every point. Values to splat also come as float16
-// pairs, `pairs[g / 2]` holding groups g and g + 1 as uvec4 texels
-// (record_pack_pairs): the splat gathers them, and 8 channels a fetch
-// halve its fetches.
+// pairs as uvec4 texels (record_pack_pairs), one binding per chunk of
+// kGroupsPerPass groups, `pairs[c]` holding chunk c's pairs side by side
+// (pair_texel order): the splat gathers them, and 8 channels a fetch halve
+// its fetches.
 struct ChannelGroups {
   std::vector<const vk::Buffer*> buffers;
   std::vector<vk::BufferRange> pairs;
 };
 
-// Float16 pairs of channel groups: `count` buffers of points x 16 bytes and
-// their texel views.
+// Float16 pairs of channel groups: per chunk of kGroupsPerPass groups, one
+// buffer of points x (up to 3 pairs) x 16 bytes and its texel view.
 struct ChannelPairs {
   std::vector<vk::Buffer> buffers;
   std::vector<vk::TexelView> texels;
@@ -89,8 +90,8 @@ struct ChannelPairs {
 };
 ChannelPairs make_channel_pairs(vk::Context& context, uint32_t points, uint32_t groups);
 
-// Records pairs[g / 2] = float16(groups g, g + 1) for every group of
-// `values` (points entries each).
+// Records the float16 pairs of every group of `values` (points entries
+// each) into `pairs` (make_channel_pairs for as many groups).
 void record_pack_pairs(vk::CommandRecorder& rec, CrfPipelines& pipelines, const ChannelGroups& values,
                        const ChannelPairs& pairs, uint32_t points);
 

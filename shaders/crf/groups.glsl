@@ -1,13 +1,13 @@
 // Channel groups: up to six vec4 groups of class channels per dispatch (24
 // classes), one binding per group, named with constant indices and cut at
 // GROUPS by a specialisation constant, since lavapipe runs every case of a
-// dynamic choice of buffer (docs/lavapipe.md). Lattice values pack two
-// groups into one uvec4 of float16 (eight channels an access: lavapipe
-// pays per access, not per byte), so LATTICE_GROUPS = ceil(GROUPS / 2).
+// dynamic choice of buffer (docs/lavapipe.md). Lattice values, and the
+// marginals the splat gathers, pack two groups into one uvec4 of float16
+// (eight channels an access: lavapipe pays per access, not per byte), so
+// LATTICE_GROUPS = ceil(GROUPS / 2), a point's pairs side by side.
 //
 // DECLARE_GROUPS(Name, array, first, qualifier) declares vec4 arrays
-// `array0 .. array5` at six consecutive bindings; DECLARE_LATTICE_GROUPS
-// declares uvec4 arrays `array0 .. array2` at three.
+// `array0 .. array5` at six consecutive bindings.
 
 #ifndef CRF_GROUPS_GLSL
 #define CRF_GROUPS_GLSL
@@ -23,22 +23,10 @@ const uint LATTICE_GROUPS = (GROUPS + 1u) / 2u;
   layout(std430, binding = first + 4) qualifier buffer Name##4 { vec4 array##4[]; }; \
   layout(std430, binding = first + 5) qualifier buffer Name##5 { vec4 array##5[]; };
 
-#define DECLARE_LATTICE_GROUPS(Name, array, first, qualifier)                         \
-  layout(std430, binding = first) qualifier buffer Name##0 { uvec4 array##0[]; };     \
-  layout(std430, binding = first + 1) qualifier buffer Name##1 { uvec4 array##1[]; }; \
-  layout(std430, binding = first + 2) qualifier buffer Name##2 { uvec4 array##2[]; };
-
-// DECLARE_LATTICE_TEXELS(array, first): the same three as uvec4 texel
-// buffers (`array0 .. array2`), for values a pass fetches at scattered
-// lattice points: lavapipe fetches texels faster than it gathers.
-#define DECLARE_LATTICE_TEXELS(array, first)                             \
-  layout(set = 0, binding = first) uniform usamplerBuffer array##0;     \
-  layout(set = 0, binding = first + 1) uniform usamplerBuffer array##1; \
-  layout(set = 0, binding = first + 2) uniform usamplerBuffer array##2;
-
-// A lattice point's values: LATTICE_GROUPS float16 pairs side by side
-// (gpu_lattice.h, LatticeScratch); pair g of point l is uvec4 `l * LATTICE_GROUPS + g`.
-int lattice_texel(uint l, uint g) { return int(l * LATTICE_GROUPS + g); }
+// A point's or lattice point's values as LATTICE_GROUPS float16 pairs side
+// by side (gpu_lattice.h: ChannelPairs, LatticeScratch): pair g of point l
+// is uvec4 `l * LATTICE_GROUPS + g`.
+int pair_texel(uint l, uint g) { return int(l * LATTICE_GROUPS + g); }
 
 // The running softmax state (largest logit, sum of exp(logit - largest))
 // with four more logits folded in: the state the normalisation divides by,

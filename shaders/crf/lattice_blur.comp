@@ -13,7 +13,7 @@ layout(local_size_x = 64) in;
 const uint LATTICE_NONE = 0xFFFFFFFFu;
 
 layout(set = 0, binding = 0) uniform usamplerBuffer neighbors;  // R32G32_UINT
-layout(set = 0, binding = 1) uniform usamplerBuffer a;               // lattice_texel order
+layout(set = 0, binding = 1) uniform usamplerBuffer a;               // pair_texel order
 layout(std430, binding = 2) writeonly buffer Output { uvec4 b[]; };  // the same
 
 layout(push_constant) uniform Push { uint lattice_points; } pc;
@@ -35,7 +35,7 @@ void main() {
   f1 = h1 ? 1.0 : 0.0;
   f2 = h2 ? 1.0 : 0.0;
   for (uint g = 0u; g < LATTICE_GROUPS; ++g) {
-    b[lattice_texel(l, g)] = blur(texelFetch(a, lattice_texel(l, g)), texelFetch(a, lattice_texel(i1, g)),
-                                  texelFetch(a, lattice_texel(i2, g)));
+    b[pair_texel(l, g)] = blur(texelFetch(a, pair_texel(l, g)), texelFetch(a, pair_texel(i1, g)),
+                                  texelFetch(a, pair_texel(i2, g)));
   }
 }

@@ -37,11 +37,11 @@ layout(set = 0, binding = 5) uniform usamplerBuffer target_index2;
 layout(set = 0, binding = 6) uniform usamplerBuffer target_index3;
 layout(set = 0, binding = 7) uniform samplerBuffer target_weight;
 layout(set = 0, binding = 8) uniform samplerBuffer self_weight;
-layout(set = 0, binding = 9) uniform usamplerBuffer v;  // blurred lattice values, lattice_texel order
-DECLARE_LATTICE_TEXELS(q, 10)
-DECLARE_GROUPS(Messages, m, 13, )
-DECLARE_GROUPS(Unary, u, 19, readonly)
-layout(std430, binding = 25) buffer Softmax { vec2 state[]; };
+layout(set = 0, binding = 9) uniform usamplerBuffer v;  // blurred lattice values, pair_texel order
+layout(set = 0, binding = 10) uniform usamplerBuffer q;  // the points' own marginals, pair_texel order
+DECLARE_GROUPS(Messages, m, 11, )
+DECLARE_GROUPS(Unary, u, 17, readonly)
+layout(std430, binding = 23) buffer Softmax { vec2 state[]; };
 
 layout(push_constant) uniform Push {
   uint points;
@@ -59,16 +59,16 @@ void gather(uvec4 index, vec4 weight, int slots) {
     bool valid = index[r] != LATTICE_NONE;
     uint i = valid ? index[r] : 0u;
     float w = valid ? weight[r] : 0.0;
-    uvec4 x0 = texelFetch(v, lattice_texel(i, 0u));
+    uvec4 x0 = texelFetch(v, pair_texel(i, 0u));
     s0 += w * unpack_first(x0);
     if (GROUPS > 1u) s1 += w * unpack_second(x0);
     if (LATTICE_GROUPS > 1u) {
-      uvec4 x1 = texelFetch(v, lattice_texel(i, 1u));
+      uvec4 x1 = texelFetch(v, pair_texel(i, 1u));
       s2 += w * unpack_first(x1);
       if (GROUPS > 3u) s3 += w * unpack_second(x1);
     }
     if (LATTICE_GROUPS > 2u) {
-      uvec4 x2 = texelFetch(v, lattice_texel(i, 2u));
+      uvec4 x2 = texelFetch(v, pair_texel(i, 2u));
       s4 += w * unpack_first(x2);
       if (GROUPS > 5u) s5 += w * unpack_second(x2);
     }
@@ -126,16 +126,16 @@ void main() {
   self_k = pc.kernel_weight * texelFetch(self_weight, at).x * own;
   if (LOGITS) st = FIRST_CHUNK ? vec2(-3.0e38, 0.0) : state[p];
   // The point's own marginals, as the splat saw them (float16 pairs).
-  uvec4 own0 = texelFetch(q0, int(p));
+  uvec4 own0 = texelFetch(q, pair_texel(p, 0u));
   finish(0u, p, message(s0, unpack_first(own0)));
   if (GROUPS > 1u) finish(1u, p, message(s1, unpack_second(own0)));
   if (LATTICE_GROUPS > 1u) {
-    uvec4 own1 = texelFetch(q1, int(p));
+    uvec4 own1 = texelFetch(q, pair_texel(p, 1u));
     finish(2u, p, message(s2, unpack_first(own1)));
     if (GROUPS > 3u) finish(3u, p, message(s3, unpack_second(own1)));
   }
   if (LATTICE_GROUPS > 2u) {
-    uvec4 own2 = texelFetch(q2, int(p));
+    uvec4 own2 = texelFetch(q, pair_texel(p, 2u));
     finish(4u, p, message(s4, unpack_first(own2)));
     if (GROUPS > 5u) finish(5u, p, message(s5, unpack_second(own2)));
   }

@@ -15,12 +15,12 @@ layout(local_size_x = 64) in;
 // loads from storage buffers.
 layout(set = 0, binding = 0) uniform usamplerBuffer offsets;     // R32_UINT
 layout(set = 0, binding = 1) uniform usamplerBuffer splat_list;  // R32G32_UINT: point, weight bits
-DECLARE_LATTICE_TEXELS(q, 2)
-layout(std430, binding = 5) writeonly buffer Lattice { uvec4 v[]; };  // lattice_texel order
+layout(set = 0, binding = 2) uniform usamplerBuffer q;             // the values' pairs, pair_texel order
+layout(std430, binding = 3) writeonly buffer Lattice { uvec4 v[]; };  // pair_texel order
 // The lattice points in the order invocations take them: windows sorted by
 // list length, so that the lanes of a SIMD group loop about as long
 // (gpu_lattice.cpp, splat_order).
-layout(set = 0, binding = 6) uniform usamplerBuffer order;
+layout(set = 0, binding = 4) uniform usamplerBuffer order;
 
 layout(push_constant) uniform Push { uint lattice_points; } pc;
 
@@ -36,24 +36,24 @@ void main() {
   uvec4 a0 = uvec4(0), a1 = uvec4(0), a2 = uvec4(0), a3 = uvec4(0), a4 = uvec4(0), a5 = uvec4(0);
   for (int e = begin; e < end; ++e) {
     uvec2 entry = texelFetch(splat_list, e).xy;
-    int p = int(entry.x);
+    uint p = entry.x;
     float w = uintBitsToFloat(entry.y) * FIXED_ONE;
-    uvec4 x0 = texelFetch(q0, p);
+    uvec4 x0 = texelFetch(q, pair_texel(p, 0u));
     a0 += fixed_point(unpack_first(x0), w);
     if (GROUPS > 1u) a1 += fixed_point(unpack_second(x0), w);
     if (LATTICE_GROUPS > 1u) {
-      uvec4 x1 = texelFetch(q1, p);
+      uvec4 x1 = texelFetch(q, pair_texel(p, 1u));
       a2 += fixed_point(unpack_first(x1), w);
       if (GROUPS > 3u) a3 += fixed_point(unpack_second(x1), w);
     }
     if (LATTICE_GROUPS > 2u) {
-      uvec4 x2 = texelFetch(q2, p);
+      uvec4 x2 = texelFetch(q, pair_texel(p, 2u));
       a4 += fixed_point(unpack_first(x2), w);
       if (GROUPS > 5u) a5 += fixed_point(unpack_second(x2), w);
     }
   }
   const float unit = 1.0 / FIXED_ONE;
-  v[lattice_texel(l, 0u)] = pack_pair(vec4(a0) * unit, vec4(a1) * unit);
-  if (LATTICE_GROUPS > 1u) v[lattice_texel(l, 1u)] = pack_pair(vec4(a2) * unit, vec4(a3) * unit);
-  if (LATTICE_GROUPS > 2u) v[lattice_texel(l, 2u)] = pack_pair(vec4(a4) * unit, vec4(a5) * unit);
+  v[pair_texel(l, 0u)] = pack_pair(vec4(a0) * unit, vec4(a1) * unit);
+  if (LATTICE_GROUPS > 1u) v[pair_texel(l, 1u)] = pack_pair(vec4(a2) * unit, vec4(a3) * unit);
+  if (LATTICE_GROUPS > 2u) v[pair_texel(l, 2u)] = pack_pair(vec4(a4) * unit, vec4(a5) * unit);
 }

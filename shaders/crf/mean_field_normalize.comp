@@ -20,7 +20,7 @@ layout(set = 0, binding = 4) uniform samplerBuffer m4;
 layout(set = 0, binding = 5) uniform samplerBuffer m5;
 DECLARE_GROUPS(Marginals, q, 6, writeonly)
 layout(set = 0, binding = 12) uniform samplerBuffer state;  // R32G32_SFLOAT
-DECLARE_LATTICE_GROUPS(Pairs, h, 13, writeonly)
+layout(std430, binding = 13) writeonly buffer Pairs { uvec4 h[]; };  // pair_texel order
 
 layout(push_constant) uniform Push { uint points; } pc;
 
@@ -39,17 +39,17 @@ void main() {
   vec4 r0 = marginal(texelFetch(m0, at)), r1 = GROUPS > 1u ? marginal(texelFetch(m1, at)) : zero;
   if (WRITE_MARGINALS) q0[p] = r0;
   if (WRITE_MARGINALS && GROUPS > 1u) q1[p] = r1;
-  h0[p] = pack_pair(r0, r1);
+  h[pair_texel(p, 0u)] = pack_pair(r0, r1);
   if (GROUPS > 2u) {
     vec4 r2 = marginal(texelFetch(m2, at)), r3 = GROUPS > 3u ? marginal(texelFetch(m3, at)) : zero;
     if (WRITE_MARGINALS) q2[p] = r2;
     if (WRITE_MARGINALS && GROUPS > 3u) q3[p] = r3;
-    h1[p] = pack_pair(r2, r3);
+    h[pair_texel(p, 1u)] = pack_pair(r2, r3);
   }
   if (GROUPS > 4u) {
     vec4 r4 = marginal(texelFetch(m4, at)), r5 = GROUPS > 5u ? marginal(texelFetch(m5, at)) : zero;
     if (WRITE_MARGINALS) q4[p] = r4;
     if (WRITE_MARGINALS && GROUPS > 5u) q5[p] = r5;
-    h2[p] = pack_pair(r4, r5);
+    h[pair_texel(p, 2u)] = pack_pair(r4, r5);
   }
 }
