@@ -59,9 +59,11 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
     if (stats_out) *stats_out = stats;
     return {};
   }
-  if (uint64_t(n) * 16 > context_.limits().max_storage_buffer_range) {
+  // The largest per-vertex array: a chunk's marginals as float16 pairs.
+  const uint64_t bytes_per_vertex = std::min<uint64_t>(kLatticeValueBytes, (G + 1) / 2 * 16);
+  if (uint64_t(n) * bytes_per_vertex > context_.limits().max_storage_buffer_range) {
     throw std::invalid_argument("the CRF takes at most " +
-                                std::to_string(context_.limits().max_storage_buffer_range / 16) +
+                                std::to_string(context_.limits().max_storage_buffer_range / bytes_per_vertex) +
                                 " vertices on this device");
   }
 

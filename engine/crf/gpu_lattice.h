@@ -18,15 +18,15 @@
 // d + 1 blur passes, slice into the caller's message buffers.
 //
 // Per-point values are vec4 channel groups, one buffer per group (N x 16
-// bytes each), which the splat gathers as float16 pairs; lattice values are
-// float16, two groups per uvec4 and a lattice point's pairs side by side
-// (L x 48 bytes): lavapipe pays per access, and 8 channels an access halve
-// the accesses; float16's 11 bits are far below the lattice's own
-// approximation error. Every read from an array the pass does not write is
-// a texel fetch, faster on lavapipe. Each buffer is one binding, so N stays
-// below maxStorageBufferRange / 16 (8.4 million on lavapipe's 128 MiB) and
-// L below a third of that, the hash below 2^24 entries; a scene whose
-// features need more than 63 key bits is refused with a message.
+// bytes each), which the splat gathers as float16 pairs (N x 48 bytes per
+// chunk of 24 channels); lattice values are float16 pairs too (L x 48
+// bytes), a point's pairs side by side: lavapipe pays per access, and 8
+// channels an access halve the accesses; float16's 11 bits are far below
+// the lattice's own approximation error. Every read from an array the pass
+// does not write is a texel fetch, faster on lavapipe. Each buffer is one
+// binding, so N and L stay below maxStorageBufferRange / 48 (2.8 million on
+// lavapipe's 128 MiB), the hash below 2^24 entries; a scene whose features
+// need more than 63 key bits is refused with a message.
 
 #include <cstdint>
 #include <span>
