@@ -9,9 +9,10 @@
 // upload and the last download: one submission runs every iteration.
 //
 // Memory: per vertex 3 x 16 bytes x ceil(C / 4) (unary, marginals,
-// messages) plus each lattice's per-point tables; per lattice point 6 x 16
-// bytes of scratch (channel chunks of 16 classes) and its lists and
-// neighbours; every array one binding within maxStorageBufferRange.
+// messages) and 8 bytes per 4 classes of float16 marginal pairs, plus each
+// lattice's per-point tables; per lattice point 2 x 48 bytes of scratch
+// (channel chunks of 24 classes) and its lists and neighbours; every array
+// one binding within maxStorageBufferRange.
 
 #include <cstdint>
 #include <vector>
