@@ -91,7 +91,9 @@ std::vector<float> random_values(size_t n, uint32_t channels, uint32_t seed) {
 
 class Crf : public GpuTest {};
 
-void check_lattice(engine::vk::Context& ctx, const std::vector<float>& f, uint32_t dims, double mean_tol, double max_tol) {
+// Returns the GPU lattice's build statistics.
+engine::LatticeBuildStats check_lattice(engine::vk::Context& ctx, const std::vector<float>& f, uint32_t dims,
+                                        double mean_tol, double max_tol) {
   const size_t n = f.size() / dims;
   const uint32_t channels = 6;  // two vec4 groups, the second partly padding
   const std::vector<float> v = random_values(n, channels, 7);
@@ -112,8 +114,10 @@ void check_lattice(engine::vk::Context& ctx, const std::vector<float>& f, uint32
   const FilterError vs_exact = compare(got, exact, channels, mass);
   EXPECT_LT(vs_exact.mean_relative, mean_tol) << dims << "-D lattice vs exact Gaussian";
   EXPECT_LT(vs_exact.max_relative, max_tol) << dims << "-D lattice vs exact Gaussian";
-  std::printf("%u-D, %zu points, %u lattice points: vs exact mean %.4f max %.4f; vs CPU lattice max %.2e\n", dims, n,
-              gpu.lattice_points(), vs_exact.mean_relative, vs_exact.max_relative, vs_twin.max_relative);
+  std::printf("%u-D, %zu points, %u lattice points (%u rebuilds): vs exact mean %.4f max %.4f; vs CPU lattice max %.2e\n",
+              dims, n, gpu.lattice_points(), gpu.build_stats().rebuilds, vs_exact.mean_relative, vs_exact.max_relative,
+              vs_twin.max_relative);
+  return gpu.build_stats();
 }
 
 TEST_F(Crf, LatticeMatchesExactGaussian3D) {
@@ -134,14 +138,12 @@ TEST_F(Crf, LatticeOutgrowingItsHashIsRebuilt) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> far(20.0f, 60.0f);
   for (int i = 0; i < 1500 * 6; ++i) f.push_back(far(rng));
-  engine::CrfPipelines pipelines(ctx());
-  const engine::GpuLattice gpu(ctx(), pipelines, f, 6);
-  const reference::PermutohedralLatticeCpu cpu(f, 6);
-  EXPECT_GE(gpu.build_stats().rebuilds, 1u);
-  EXPECT_GT(gpu.lattice_points(), 2u * 3000u);
-  EXPECT_EQ(gpu.lattice_points(), cpu.lattice_points());
-  std::printf("%u lattice points for 3000 points, %u rebuilds\n", gpu.lattice_points(), gpu.build_stats().rebuilds);
-  check_lattice(ctx(), f, 6, 1.0, 10.0);  // the twin's 1e-3 is the check here
+  // check_lattice compares with the CPU twin (same lattice points, sums
+  // within 1e-3); the exact Gaussian's bounds are left loose here, since
+  // lone points have nothing to filter.
+  const engine::LatticeBuildStats stats = check_lattice(ctx(), f, 6, 1.0, 10.0);
+  EXPECT_GE(stats.rebuilds, 1u);
+  EXPECT_GT(stats.lattice_points, 2u * 3000u);
 }
 
 // A 60 x 60 patch at 2 cm (3,600 vertices) folded along x = 0.6 m: three

@@ -60,7 +60,7 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
     return {};
   }
   // The largest per-vertex array: a chunk's marginals as float16 pairs.
-  const uint64_t bytes_per_vertex = std::min<uint64_t>(kLatticeValueBytes, (G + 1) / 2 * 16);
+  const uint64_t bytes_per_vertex = std::min<uint64_t>(kPairBytesPerPoint, (G + 1) / 2 * 16);
   if (uint64_t(n) * bytes_per_vertex > context_.limits().max_storage_buffer_range) {
     throw std::invalid_argument("the CRF takes at most " +
                                 std::to_string(context_.limits().max_storage_buffer_range / bytes_per_vertex) +
@@ -124,8 +124,6 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
   const vk::TexelView softmax_texels(context_, softmax, VK_FORMAT_R32G32_SFLOAT, 8);
   const LatticeScratch scratch = make_lattice_scratch(context_, max_lattice);
   const ChannelPairs marginal_pairs = make_channel_pairs(context_, n, G);
-  ChannelGroups q = view(marginals);
-  q.pairs = marginal_pairs.bindings();
   const ChannelGroups m = view(messages), u = view(unary);
   const SliceLogits logits{&u, &softmax};
 
@@ -175,7 +173,7 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
     for (size_t k = 0; k < kernels.size(); ++k) {
       const bool last = k + 1 == kernels.size();
       for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
-        kernels[k].lattice->record_filter(rec, q, m, g, std::min(kGroupsPerPass, G - g), kernels[k].weight, k > 0,
+        kernels[k].lattice->record_filter(rec, marginal_pairs, m, g, std::min(kGroupsPerPass, G - g), kernels[k].weight, k > 0,
                                           scratch, last ? &logits : nullptr);
         rec.barrier();
       }

@@ -104,10 +104,10 @@ std::vector<uint32_t> splat_order(const std::vector<uint32_t>& sizes) {
 }  // namespace
 
 LatticeScratch make_lattice_scratch(vk::Context& context, uint32_t lattice_points) {
-  const uint64_t bytes = uint64_t(lattice_points) * kLatticeValueBytes;
+  const uint64_t bytes = uint64_t(lattice_points) * kPairBytesPerPoint;
   if (bytes > context.limits().max_storage_buffer_range) {
     throw std::invalid_argument("the CRF lattice has " + std::to_string(lattice_points) + " points, more than the " +
-                                std::to_string(context.limits().max_storage_buffer_range / kLatticeValueBytes) +
+                                std::to_string(context.limits().max_storage_buffer_range / kPairBytesPerPoint) +
                                 " one buffer binding holds on this device");
   }
   LatticeScratch s;
@@ -129,12 +129,6 @@ ChannelPairs make_channel_pairs(vk::Context& context, uint32_t points, uint32_t 
     p.texels.emplace_back(context, p.buffers.back(), VK_FORMAT_R32G32B32A32_UINT, 16);
   }
   return p;
-}
-
-std::vector<vk::BufferRange> ChannelPairs::bindings() const {
-  std::vector<vk::BufferRange> b;
-  for (const auto& t : texels) b.push_back(t.binding());
-  return b;
 }
 
 void record_pack_pairs(vk::CommandRecorder& rec, CrfPipelines& pipelines, const ChannelGroups& values,
@@ -351,14 +345,14 @@ vk::BufferRange GpuLattice::texels(const vk::Buffer& buffer, VkFormat format, ui
   return views_.back().binding();
 }
 
-void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& values, const ChannelGroups& messages,
+void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelPairs& values, const ChannelGroups& messages,
                                uint32_t first, uint32_t count, float kernel_weight, bool accumulate,
                                const LatticeScratch& scratch, const SliceLogits* logits) const {
-  if (count < 1 || count > kGroupsPerPass || first + count > values.buffers.size() ||
-      first + count > messages.buffers.size()) {
+  if (count < 1 || count > kGroupsPerPass || first % kGroupsPerPass != 0 ||
+      first / kGroupsPerPass >= values.texels.size() || first + count > messages.buffers.size()) {
     throw std::invalid_argument("record_filter: bad channel groups");
   }
-  if (scratch.buffers.size() < 2 || scratch.buffers[0].size() < uint64_t(stats_.lattice_points) * kLatticeValueBytes) {
+  if (scratch.buffers.size() < 2 || scratch.buffers[0].size() < uint64_t(stats_.lattice_points) * kPairBytesPerPoint) {
     throw std::invalid_argument("record_filter: lattice scratch too small");
   }
   const uint32_t L = stats_.lattice_points;
@@ -372,10 +366,7 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelGroups& va
 
   // Splat into scratch 0.
   rec.mark("crf splat");
-  if (first % kGroupsPerPass != 0 || values.pairs.size() <= first / kGroupsPerPass) {
-    throw std::invalid_argument("record_filter: values lack their pairs");
-  }
-  const vk::BufferRange& value_pairs = values.pairs[first / kGroupsPerPass];
+  const vk::BufferRange value_pairs = values.texels[first / kGroupsPerPass].binding();
   rec.dispatch(pipelines_.get("crf/lattice_splat", 5, false, sizeof(uint32_t), groups, {0, 1, 2, 4}),
                {inputs_.offsets, inputs_.splat_list, value_pairs, scratch.buffers[0].whole(), inputs_.splat_order}, L,
                per_lattice);
@@ -443,14 +434,13 @@ std::vector<float> GpuLattice::filter(std::span<const float> values, uint32_t ch
     vout.buffers.push_back(&out[g]);
   }
   const ChannelPairs pairs = make_channel_pairs(context_, points_, G);
-  vin.pairs = pairs.bindings();
   const LatticeScratch scratch = make_lattice_scratch(context_, stats_.lattice_points);
   vk::CommandRecorder rec(context_);
   rec.begin();
   record_pack_pairs(rec, pipelines_, vin, pairs, points_);
   rec.barrier();
   for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
-    record_filter(rec, vin, vout, g, std::min(kGroupsPerPass, G - g), 1.0f, false, scratch);
+    record_filter(rec, pairs, vout, g, std::min(kGroupsPerPass, G - g), 1.0f, false, scratch);
     rec.barrier();
   }
   rec.host_barrier();

@@ -57,9 +57,9 @@ struct LatticeBuildStats {
 
 // Channel groups (vec4s) one filter dispatch covers (shaders/crf/groups.glsl).
 constexpr uint32_t kGroupsPerPass = 6;
-// Bytes of one lattice point's values in a filter pass: kGroupsPerPass
-// groups as float16 pairs.
-constexpr uint32_t kLatticeValueBytes = kGroupsPerPass / 2 * 16;
+// Bytes of one point's (or lattice point's) float16 pairs in a filter pass:
+// kGroupsPerPass groups, two to a uvec4.
+constexpr uint32_t kPairBytesPerPoint = kGroupsPerPass / 2 * 16;
 
 // Lattice-value scratch for record_filter: two buffers (the blur's ping and
 // pong) of lattice points x 48 bytes, a lattice point's (up to) three
@@ -70,23 +70,19 @@ struct LatticeScratch {
   std::vector<vk::TexelView> texels;
 };
 
-// The vec4 buffers a filter reads from or writes to: `buffers[g]` holds
-// channel group g of every point. Values to splat also come as float16
-// pairs as uvec4 texels (record_pack_pairs), one binding per chunk of
-// kGroupsPerPass groups, `pairs[c]` holding chunk c's pairs side by side
-// (pair_texel order): the splat gathers them, and 8 channels a fetch halve
-// its fetches.
+// vec4 buffers of channel groups: `buffers[g]` holds channel group g of
+// every point.
 struct ChannelGroups {
   std::vector<const vk::Buffer*> buffers;
-  std::vector<vk::BufferRange> pairs;
 };
 
-// Float16 pairs of channel groups: per chunk of kGroupsPerPass groups, one
-// buffer of points x (up to 3 pairs) x 16 bytes and its texel view.
+// The same channels as float16 pairs, the form a filter reads its values in
+// (the splat gathers them, 8 channels a fetch): per chunk of kGroupsPerPass
+// groups, one buffer of points x (up to 3 pairs) x 16 bytes, a point's
+// pairs side by side (pair_texel order), and its uvec4 texel view.
 struct ChannelPairs {
   std::vector<vk::Buffer> buffers;
   std::vector<vk::TexelView> texels;
-  std::vector<vk::BufferRange> bindings() const;
 };
 ChannelPairs make_channel_pairs(vk::Context& context, uint32_t points, uint32_t groups);
 
@@ -116,10 +112,11 @@ class GpuLattice {
   const LatticeBuildStats& build_stats() const { return stats_; }
 
   // Records messages[g] (+)= w * (filter of values[g] without the self
-  // term) for groups [first, first + count), count <= kGroupsPerPass, then
-  // with `logits` messages[g] -= unary[g] and the softmax state updated.
-  // `scratch` holds at least lattice_points() values (make_lattice_scratch).
-  void record_filter(vk::CommandRecorder& rec, const ChannelGroups& values, const ChannelGroups& messages,
+  // term) for the chunk of groups [first, first + count), first a multiple
+  // of kGroupsPerPass and count <= kGroupsPerPass, then with `logits`
+  // messages[g] -= unary[g] and the softmax state updated. `scratch` holds
+  // at least lattice_points() values (make_lattice_scratch).
+  void record_filter(vk::CommandRecorder& rec, const ChannelPairs& values, const ChannelGroups& messages,
                      uint32_t first, uint32_t count, float kernel_weight, bool accumulate,
                      const LatticeScratch& scratch, const SliceLogits* logits = nullptr) const;
 

@@ -17,7 +17,8 @@
 // fixed point; words 1 .. ceil(C / 4) hold the confidences as 8-bit fixed
 // point, class c in byte c % 4 of word 1 + c / 4; zero words pad.
 //
-// Before including, define SEMANTIC_PAGES_BINDING and PIXELS_BINDING.
+// Before including, define SEMANTIC_PAGES_BINDING and PIXELS_BINDING (and
+// SEMANTIC_TEXELS_BINDING to read the old state through texel views).
 
 #ifndef SEMANTIC_UPDATE_GLSL
 #define SEMANTIC_UPDATE_GLSL

@@ -7,8 +7,10 @@
 // the binding limit (128 MiB on lavapipe), bound as an array and indexed with
 // constants only (lavapipe has no non-uniform descriptor indexing).
 //
-// Before including, define VOXEL_PAGES_BINDING, and VOXEL_POOL_READONLY for
-// passes that only read. Specialization constant 0 is the blocks per page.
+// Before including, define VOXEL_PAGES_BINDING, VOXEL_POOL_READONLY for
+// passes that only read, and VOXEL_TEXELS_BINDING for passes that fetch
+// quads through the pages' texel views. Specialization constant 0 is the
+// blocks per page.
 
 #ifndef VOXEL_POOL_GLSL
 #define VOXEL_POOL_GLSL
@@ -51,9 +53,9 @@ layout(std430, set = 0, binding = VOXEL_PAGES_BINDING) VOXEL_POOL_ACCESS buffer 
 } voxel_pages[MAX_VOXEL_PAGES];
 
 #ifdef VOXEL_TEXELS_BINDING
-// The pages again as uvec4 texels: a pass that reads a quad before it
-// writes it (and no other invocation touches the quad) fetches it, faster
-// on lavapipe than a storage-buffer gather.
+// The pages again as uvec4 texels, for a pass that only reads the pool or
+// reads a quad before it writes it (no other invocation touching that
+// quad): a fetch is faster on lavapipe than a storage-buffer gather.
 layout(set = 0, binding = VOXEL_TEXELS_BINDING) uniform usamplerBuffer voxel_texels[MAX_VOXEL_PAGES];
 #endif
 

@@ -21,7 +21,7 @@ uvec4 resolve(uvec4 entries) {
   uvec4 dense;
   for (int r = 0; r < 4; ++r) {
     uint e = entries[r];
-    uint l = e == LATTICE_NONE ? LATTICE_NONE : hash_values[e == LATTICE_NONE ? 0u : e];
+    uint l = e == LATTICE_NONE ? LATTICE_NONE : hash_value(e == LATTICE_NONE ? 0u : e);
     dense[r] = l < lattice.info.z ? l : LATTICE_NONE;
     if (dense[r] != LATTICE_NONE) atomicAdd(counts[dense[r]], 1u);
   }

@@ -32,7 +32,7 @@ void main() {
     bool valid = b != LATTICE_NONE && own[r] != LATTICE_NONE;
     uint64_t key = with_group(lattice_keys[valid ? own[r] : 0u], valid ? b : 0u);
     uint e = valid ? lattice_find(key) : LATTICE_NONE;
-    found[r] = e == LATTICE_NONE ? LATTICE_NONE : hash_values[e];
+    found[r] = e == LATTICE_NONE ? LATTICE_NONE : hash_value(e);
   }
   target_index[p] = found;
 }
