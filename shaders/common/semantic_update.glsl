@@ -138,19 +138,14 @@ void update_semantic_row(uint slot, uint generation, uint row, uvec4 pa, uvec4 p
   bool stale = load_semantic_word(slot, SEM_HEADER, row) != generation;
   bool sees_a = any(notEqual(pa, uvec4(NO_PIXEL))), sees_b = any(notEqual(pb, uvec4(NO_PIXEL)));
   uint q = 2u * row;
-  // A stale row that sees nothing (a new block's rows beyond the band, the
-  // common case) only needs its state zeroed.
-  for (bool pending = stale && !sees_a && !sees_b; pending; pending = false) {
-    for (uint f = 0u; f < 3u + CLASS_PAIRS; ++f) {
-      uint field = f < 3u ? SEM_W_OTHER + 128u * f : SEM_CLASSES + 128u * (f - 3u);
-      store_semantic_quad(slot, field + q, uvec4(0u));
-      store_semantic_quad(slot, field + q + 1u, uvec4(0u));
-    }
-  }
-  // A stale row that sees something is updated whole (its other quad zeroed).
+  // A stale row that sees something is updated whole (its other quad
+  // zeroed) and takes the slot's generation. A stale row that sees nothing
+  // is left alone: every reader of the state (meshing, download) checks the
+  // row's generation and reads a stale row as zero, so new blocks' rows
+  // beyond the band cost no stores.
   for (bool pending = sees_a || (stale && sees_b); pending; pending = false) update_semantic_quad(slot, q, pa, stale);
   for (bool pending = sees_b || (stale && sees_a); pending; pending = false) update_semantic_quad(slot, q + 1u, pb, stale);
-  for (bool pending = stale || sees_a || sees_b; pending; pending = false) {
+  for (bool pending = stale && (sees_a || sees_b); pending; pending = false) {
     store_semantic_word(slot, SEM_HEADER, row, generation);
   }
 }

@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cstdio>
 #include <exception>
+#include <map>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -135,6 +136,11 @@ int main(int argc, char** argv) {
     engine::SemanticFusion semantic(context, semantic_volume, semantic_params_for(sem));
 
     std::vector<double> geo_wall, geo_cpu, geo_gpu, sem_wall, sem_cpu, sem_gpu, stage_wall;
+    // Device time per stage (allocate, assign, integrate, ...), per volume.
+    std::map<std::string, std::vector<double>> geo_stages, sem_stages;
+    auto note_stages = [](std::map<std::string, std::vector<double>>& into, const engine::FrameIntegrationStats& stats) {
+      for (const auto& stage : stats.gpu_stages) into[stage.stage].push_back(stage.milliseconds);
+    };
     auto device_ms = [](const engine::FrameIntegrationStats& stats) {
       double ms = 0;
       for (const auto& stage : stats.gpu_stages) ms += stage.milliseconds;
@@ -157,6 +163,8 @@ int main(int argc, char** argv) {
       sem_wall.push_back(s.wall);
       sem_cpu.push_back(s.cpu);
       sem_gpu.push_back(device_ms(s_stats));
+      note_stages(geo_stages, g_stats);
+      note_stages(sem_stages, s_stats);
     }
     const double gw = median(geo_wall), gc = median(geo_cpu), sw = median(sem_wall), sc = median(sem_cpu);
     char band_voxels[16];
@@ -169,6 +177,12 @@ int main(int argc, char** argv) {
     std::printf("  geometry only            %8.2f  %8.2f  %8.2f\n", gw, gc, median(geo_gpu));
     std::printf("  geometry + semantics     %8.2f  %8.2f  %8.2f\n", sw, sc, median(sem_gpu));
     std::printf("  of which staging the records %.2f ms (wall)\n", median(stage_wall));
+    std::printf("device ms per stage (median of the frames that ran it): geometry / geometry + semantics\n");
+    for (const auto& [name, times] : sem_stages) {
+      const auto g_times = geo_stages.find(name);
+      std::printf("  %-24s %8.2f  %8.2f\n", name.c_str(), g_times == geo_stages.end() ? 0.0 : median(g_times->second),
+                  median(times));
+    }
     std::printf("ratio (geometry + semantics) / geometry: wall %.2f, cpu %.2f, device %.2f\n", sw / gw, sc / gc,
                 median(sem_gpu) / median(geo_gpu));
   } catch (const std::exception& e) {
