@@ -35,6 +35,8 @@ engine::FusionFrame fusion_frame(const reference::RgbdFrame& r, const reference:
 }
 
 struct Totals {
+  uint32_t listed_frames = 0;   // frames whose update went through the work list
+  uint32_t in_place_frames = 0; // frames fused inside the integration pass
   size_t compared_voxels = 0;
   size_t observed_voxels = 0;
   uint32_t freed_blocks = 0;
@@ -89,6 +91,10 @@ class SemanticFusion : public GpuTest {
       gpu_sem.stage(sf);
       const auto stats = gpu_tsdf.integrate(f, gpu_sem);
       totals.freed_blocks += stats.freed_blocks;
+      // The first frame finds the work list at its smallest and fuses in
+      // place; later ones list their quads.
+      ++(stats.semantic_quads > 0 ? totals.listed_frames : totals.in_place_frames);
+      if (i == 0) EXPECT_GT(stats.touched_blocks, gpu_sem.work_capacity_blocks());
       cpu_tsdf.integrate(f);
       cpu_sem.integrate(f, engine::quantize_semantic_pixels(sf, sem.class_count), cpu_tsdf);
       compare(gpu_sem.download_blocks(), cpu_sem, sem.class_count, i, totals);
@@ -131,6 +137,8 @@ TEST_F(SemanticFusion, TwentyClassesMatchTheReference) {
   sem.layout_class_b = 1;
   const Totals t = fuse_and_compare(tsdf, sem, 5, 0.0);
   EXPECT_GT(t.observed_voxels, 10000u);
+  EXPECT_EQ(t.in_place_frames, 1u);
+  EXPECT_EQ(t.listed_frames, 4u);
 }
 
 TEST_F(SemanticFusion, OddAndLargeClassCountsAndCollection) {

@@ -183,6 +183,38 @@ void SemanticFusion::stage_packed(const uint32_t* records, uint32_t width, uint3
   staged_height_ = height;
 }
 
+void SemanticFusion::reserve_work(uint32_t blocks) {
+  constexpr uint64_t kQuadsPerBlock = 128;
+  constexpr uint64_t kItemsPerGroup = 64, kMaxGroups = 65535;  // one dimension of update_args
+  const uint64_t by_binding = (context_.limits().max_storage_buffer_range - sizeof(SemanticWorkHeader)) / 4;
+  const uint64_t most = std::min(by_binding, kItemsPerGroup * kMaxGroups) / kQuadsPerBlock;
+  const uint32_t wanted = static_cast<uint32_t>(std::min<uint64_t>(blocks, most));
+  if (wanted <= work_blocks_) return;
+  work_ = vk::Buffer(context_, sizeof(SemanticWorkHeader) + uint64_t(wanted) * kQuadsPerBlock * 4, vk::MemoryUse::Device,
+                     "semantic work list");
+  if (!work_readback_.valid()) {
+    work_readback_ = vk::Buffer(context_, sizeof(SemanticWorkHeader), vk::MemoryUse::Readback, "semantic work readback");
+  }
+  work_blocks_ = wanted;
+}
+
+void SemanticFusion::record_work_readback(vk::CommandRecorder& rec) const {
+  rec.barrier();
+  rec.copy(work_, 0, work_readback_, 0, sizeof(SemanticWorkHeader));
+  rec.host_barrier();
+}
+
+SemanticWorkHeader SemanticFusion::work_header() const {
+  work_readback_.invalidate();
+  SemanticWorkHeader h;
+  std::memcpy(&h, work_readback_.mapped(), sizeof(h));
+  if (h.lost_items != 0) {
+    throw std::logic_error("semantic fusion: " + std::to_string(h.lost_items) + " quads did not fit the work list of " +
+                           std::to_string(work_blocks_) + " blocks");
+  }
+  return h;
+}
+
 std::vector<vk::SpecializationConstant> SemanticFusion::integration_constants() const {
   std::vector<vk::SpecializationConstant> constants = pool_constants();
   constants.push_back({6, params_.layout_class_a < 0 ? 0xFFFFFFFFu : uint32_t(params_.layout_class_a)});

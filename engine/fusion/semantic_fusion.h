@@ -15,10 +15,14 @@
 // confidences to 8 bits, the two pixel weights to 16 bits
 // (quantize_semantic_pixels, which the CPU reference shares).
 //
-// The update itself runs inside the TSDF integration pass
-// (TsdfIntegrator::integrate(frame, semantics), shaders/common/
-// semantic_update.glsl), from the same projection of each voxel: stage()
-// the frame's semantics first, then integrate the frame.
+// The update runs with the TSDF integration of each frame
+// (TsdfIntegrator::integrate(frame, semantics)): stage() the frame's
+// semantics first, then integrate the frame. The integration pass lists the
+// quads of 4 voxels whose class state the frame changes, and a second pass
+// updates just those (shaders/common/semantic_work.glsl,
+// fusion/update_semantics.comp, common/semantic_update.glsl); a frame
+// touching more blocks than the list holds is updated inside the
+// integration pass instead, with the same result.
 
 #include <array>
 #include <cstdint>
@@ -72,6 +76,19 @@ struct SemanticPixel {
 };
 SemanticPixel dequantize_semantic_pixel(const std::vector<uint32_t>& records, uint32_t class_count, size_t pixel);
 
+// The header of the per-frame work list (shaders/common/semantic_work.glsl);
+// the listed quads follow it.
+struct SemanticWorkHeader {
+  uint32_t item_count = 0;
+  uint32_t lost_items = 0;
+  uint32_t pad0 = 0, pad1 = 0;
+  uint32_t list_args[3] = {};
+  uint32_t inplace_args[3] = {};
+  uint32_t update_args[3] = {};
+  uint32_t pad2[3] = {};
+};
+static_assert(sizeof(SemanticWorkHeader) == 64);
+
 // A block's semantic state on the host (tests, exporters).
 struct SemanticBlock {
   BlockCoord coord;
@@ -115,6 +132,19 @@ class SemanticFusion {
   vk::BufferRange staged_pixels() const { return pixel_texels_.binding(); }
   float band_metres(const TsdfParams& tsdf) const;
 
+  // The per-frame work list, sized for `blocks` touched blocks a frame (128
+  // quads each), within what one binding and one indirect dispatch of 64
+  // items a workgroup hold. The integrator reserves ahead, as for the hash
+  // table; a frame that touches more blocks fuses its semantics in place.
+  void reserve_work(uint32_t blocks);
+  uint32_t work_capacity_blocks() const { return work_blocks_; }
+  const vk::Buffer& work() const { return work_; }
+  // Copies the list's header for work_header() after the submission.
+  void record_work_readback(vk::CommandRecorder& rec) const;
+  // The header of the last frame's list (quads listed, none lost: a lost
+  // quad is a bug and throws).
+  SemanticWorkHeader work_header() const;
+
   // Every live block's state (blocks whose state is stale read as zero).
   std::vector<SemanticBlock> download_blocks() const;
 
@@ -135,6 +165,9 @@ class SemanticFusion {
   vk::StagedBuffer pixels_;
   vk::TexelView pixel_texels_;  // pixels_ as uvec4 texels: lavapipe fetches texels faster than it gathers
   uint32_t staged_width_ = 0, staged_height_ = 0;
+  vk::Buffer work_;           // SemanticWorkHeader, then the listed quads
+  vk::Buffer work_readback_;  // the header, for the host
+  uint32_t work_blocks_ = 0;  // touched blocks the list holds
 };
 
 }  // namespace semfuse::engine

@@ -18,12 +18,6 @@ namespace {
 // fusion/allocate_blocks).
 constexpr uint32_t kAllocationRun = 32;
 
-struct WorkPush {
-  uint32_t first;
-  uint32_t count;
-  uint32_t from_counters;
-  float semantic_band;  // metres; read only by the semantic variant
-};
 struct EpochPush {
   uint32_t epoch;
 };
@@ -64,30 +58,43 @@ TsdfIntegrator::TsdfIntegrator(vk::Context& context, SparseVolume& volume, const
   allocate_ = make("fusion/allocate_blocks", {kStorage, kStorage, kUniform, kStorage, kStorage, kStorage}, 0);
   plan_collection_ = make("fusion/plan_collection", {kStorage}, 0);
   release_empty_ = make("fusion/release_empty_blocks", vk::storage_bindings(5), sizeof(ReleasePush));
+  plan_semantics_ = make("fusion/plan_semantics", vk::storage_bindings(2), 0);
   build_voxel_pipelines();
   frame_params_ = vk::Buffer(context, sizeof(GpuFrameParams), vk::MemoryUse::Device, "frame params");
   free_blocks_ = static_cast<int32_t>(volume.block_capacity() - volume.live_blocks());
 }
 
-// The integration pass without and with colour, with the semantic pool's
-// bindings and constants appended for the semantic variant.
-void TsdfIntegrator::build_integration_pipelines(vk::ComputePipeline (&out)[2], const char* shader,
-                                                 const SemanticFusion* semantics) {
+// The integration pass of `form` without and with colour: the geometry
+// bindings, then the voxel pages' texel views (geometry, listing), the
+// semantic pool's bindings and the work list, with their constants.
+void TsdfIntegrator::build_integration_pipelines(vk::ComputePipeline (&out)[2], IntegrationForm form) {
+  static constexpr const char* kShaders[] = {"fusion/integrate_tsdf", "fusion/integrate_tsdf_semantics",
+                                             "fusion/integrate_tsdf_list_semantics"};
+  const BindingDesc voxel_texels{BindingKind::UniformTexel, kMaxVoxelPages};
+  const BindingDesc semantic_pages{BindingKind::Storage, kMaxSemanticPages};
   std::vector<BindingDesc> bindings = {kStorage, kVoxelPages, kUniform, kUniformTexel,
                                        kStorage, kStorage,    kStorage, kStorage};
-  if (semantics) {
-    bindings.insert(bindings.end(), {BindingDesc{BindingKind::Storage, kMaxSemanticPages}, kUniformTexel,
-                                     BindingDesc{BindingKind::UniformTexel, kMaxSemanticPages}});
-  } else {
-    bindings.push_back(BindingDesc{BindingKind::UniformTexel, kMaxVoxelPages});
+  std::vector<vk::SpecializationConstant> semantic_constants;
+  switch (form) {
+    case IntegrationForm::Geometry:
+      bindings.push_back(voxel_texels);
+      break;
+    case IntegrationForm::FuseSemantics:
+      bindings.insert(bindings.end(),
+                      {semantic_pages, kUniformTexel, BindingDesc{BindingKind::UniformTexel, kMaxSemanticPages}});
+      semantic_constants = semantics_->integration_constants();
+      break;
+    case IntegrationForm::ListSemantics:
+      bindings.insert(bindings.end(), {voxel_texels, semantic_pages, kStorage});
+      semantic_constants = semantics_->pool_constants();
+      break;
   }
   for (uint32_t color = 0; color < 2; ++color) {
     std::vector<vk::SpecializationConstant> constants = volume_.voxel_pool_constants();
     constants.push_back({1, color});
-    if (semantics) {
-      for (const vk::SpecializationConstant& c : semantics->integration_constants()) constants.push_back(c);
-    }
-    out[color] = vk::ComputePipeline(context_, {shader, bindings, sizeof(WorkPush), constants});
+    constants.insert(constants.end(), semantic_constants.begin(), semantic_constants.end());
+    out[color] = vk::ComputePipeline(
+        context_, {kShaders[static_cast<int>(form)], bindings, sizeof(WorkPush), constants});
   }
 }
 
@@ -96,14 +103,21 @@ void TsdfIntegrator::build_voxel_pipelines() {
     semantics_->ensure_capacity();
     if (semantic_pipelines_pages_ != semantics_->page_count() ||
         semantic_pipelines_voxel_pages_ != volume_.page_count()) {
-      build_integration_pipelines(integrate_semantic_, "fusion/integrate_tsdf_semantics", semantics_);
+      build_integration_pipelines(integrate_semantic_, IntegrationForm::FuseSemantics);
+      build_integration_pipelines(list_semantic_, IntegrationForm::ListSemantics);
+      const BindingDesc semantic_texels{BindingKind::UniformTexel, kMaxSemanticPages};
+      update_semantics_ = vk::ComputePipeline(
+          context_, {"fusion/update_semantics",
+                     {kUniform, kUniformTexel, kStorage, kStorage, kStorage,
+                      BindingDesc{BindingKind::Storage, kMaxSemanticPages}, kUniformTexel, semantic_texels},
+                     sizeof(float), semantics_->integration_constants()});
       semantic_pipelines_pages_ = semantics_->page_count();
       semantic_pipelines_voxel_pages_ = volume_.page_count();
     }
   }
   if (pipelines_page_count_ == volume_.page_count()) return;
   const std::vector<vk::SpecializationConstant> pool = volume_.voxel_pool_constants();
-  build_integration_pipelines(integrate_, "fusion/integrate_tsdf", nullptr);
+  build_integration_pipelines(integrate_, IntegrationForm::Geometry);
   find_surface_ = vk::ComputePipeline(
       context_, {"fusion/find_surface_blocks", {kVoxelPages, kStorage, kStorage, kStorage}, sizeof(EpochPush), pool});
   free_empty_ = vk::ComputePipeline(
@@ -158,28 +172,71 @@ void TsdfIntegrator::record_allocation(vk::CommandRecorder& rec, const GpuFrameP
   rec.barrier();
 }
 
+std::vector<vk::BufferRange> TsdfIntegrator::integration_buffers(IntegrationForm form, const vk::Buffer& work) const {
+  std::vector<vk::BufferRange> buffers =
+      with_pages({volume_.hash_table().whole()}, volume_.voxel_page_ranges(),
+                 {frame_params_.whole(), pixel_texels_.binding(), work.whole(), volume_.counters().whole(),
+                  volume_.slot_records().whole(), volume_.collection_candidates().whole()});
+  const auto& voxel_texels = volume_.voxel_page_texel_ranges();
+  switch (form) {
+    case IntegrationForm::Geometry:
+      buffers.insert(buffers.end(), voxel_texels.begin(), voxel_texels.end());
+      break;
+    case IntegrationForm::FuseSemantics:
+      buffers.insert(buffers.end(), semantics_->page_ranges().begin(), semantics_->page_ranges().end());
+      buffers.push_back(semantics_->staged_pixels());
+      buffers.insert(buffers.end(), semantics_->page_texel_ranges().begin(), semantics_->page_texel_ranges().end());
+      break;
+    case IntegrationForm::ListSemantics:
+      buffers.insert(buffers.end(), voxel_texels.begin(), voxel_texels.end());
+      buffers.insert(buffers.end(), semantics_->page_ranges().begin(), semantics_->page_ranges().end());
+      buffers.push_back(semantics_->work().whole());
+      break;
+  }
+  return buffers;
+}
+
+TsdfIntegrator::WorkPush TsdfIntegrator::work_push(uint32_t first, uint32_t count, bool from_counters) const {
+  return WorkPush{first, count, from_counters ? 1u : 0u, semantics_ ? semantics_->band_metres(params_) : 0.0f};
+}
+
 void TsdfIntegrator::record_integration(vk::CommandRecorder& rec, const vk::Buffer& work, uint32_t first,
                                         uint32_t count, bool from_counters) {
   rec.mark("integrate");
-  const WorkPush push{first, count, from_counters ? 1u : 0u, semantics_ ? semantics_->band_metres(params_) : 0.0f};
-  std::vector<vk::BufferRange> buffers =
-      with_pages({volume_.hash_table().whole()}, volume_.voxel_page_ranges(),
-                 {frame_params_.whole(), pixel_texels_.binding(), work.whole(),
-                  volume_.counters().whole(), volume_.slot_records().whole(),
-                  volume_.collection_candidates().whole()});
-  if (semantics_) {
-    buffers.insert(buffers.end(), semantics_->page_ranges().begin(), semantics_->page_ranges().end());
-    buffers.push_back(semantics_->staged_pixels());
-    buffers.insert(buffers.end(), semantics_->page_texel_ranges().begin(), semantics_->page_texel_ranges().end());
-  } else {
-    buffers.insert(buffers.end(), volume_.voxel_page_texel_ranges().begin(), volume_.voxel_page_texel_ranges().end());
-  }
+  const IntegrationForm form = semantics_ ? IntegrationForm::FuseSemantics : IntegrationForm::Geometry;
+  const std::vector<vk::BufferRange> buffers = integration_buffers(form, work);
   const vk::ComputePipeline& pipeline = (semantics_ ? integrate_semantic_ : integrate_)[has_color_ ? 1 : 0];
+  const WorkPush push = work_push(first, count, from_counters);
   if (from_counters) {
     rec.dispatch_indirect(pipeline, buffers, push, volume_.counters(), offsetof(MapCounters, integrate_args));
   } else {
     rec.dispatch(pipeline, buffers, push, vk::grid_for(context_, count, 1));
   }
+  rec.barrier();
+}
+
+void TsdfIntegrator::record_semantic_integration(vk::CommandRecorder& rec) {
+  const vk::Buffer& list = semantics_->work();
+  const vk::Buffer& touched = volume_.touched_entries();
+  const WorkPush push = work_push(0, 0, true);
+  rec.mark("integrate");
+  rec.dispatch(plan_semantics_, {volume_.counters().whole(), list.whole()}, nullptr, 0, vk::Grid{1, 1, 1});
+  rec.barrier();
+  // One of the two gets the frame's workgroups, the other none.
+  rec.dispatch_indirect(list_semantic_[has_color_ ? 1 : 0], integration_buffers(IntegrationForm::ListSemantics, touched),
+                        push, list, offsetof(SemanticWorkHeader, list_args));
+  rec.barrier();
+  rec.dispatch_indirect(integrate_semantic_[has_color_ ? 1 : 0],
+                        integration_buffers(IntegrationForm::FuseSemantics, touched), push, list,
+                        offsetof(SemanticWorkHeader, inplace_args));
+  rec.barrier();
+  rec.mark("semantics");
+  std::vector<vk::BufferRange> buffers = {frame_params_.whole(), pixel_texels_.binding(), list.whole(),
+                                          volume_.counters().whole(), volume_.slot_records().whole()};
+  buffers.insert(buffers.end(), semantics_->page_ranges().begin(), semantics_->page_ranges().end());
+  buffers.push_back(semantics_->staged_pixels());
+  buffers.insert(buffers.end(), semantics_->page_texel_ranges().begin(), semantics_->page_texel_ranges().end());
+  rec.dispatch_indirect(update_semantics_, buffers, push.semantic_band, list, offsetof(SemanticWorkHeader, update_args));
   rec.barrier();
 }
 
@@ -238,6 +295,9 @@ FrameIntegrationStats TsdfIntegrator::run(const FusionFrame& frame, SemanticFusi
   // twice as many blocks as any before it.
   volume_.reserve_table_entries(std::max<uint32_t>(2 * max_touched_, 1024));
   free_blocks_ = volume_.reserve_headroom(std::max<uint32_t>(2 * max_new_, 256), free_blocks_);
+  // The semantic work list likewise (from a small one: the first frame of
+  // a volume fuses its semantics in place).
+  if (semantics_) semantics_->reserve_work(std::max<uint32_t>(2 * max_touched_, 64));
   build_voxel_pipelines();
 
   ++frames_;
@@ -251,11 +311,17 @@ FrameIntegrationStats TsdfIntegrator::run(const FusionFrame& frame, SemanticFusi
   record_allocation(recorder_, params);
   recorder_.mark("assign");
   volume_.record_plan_and_assign(recorder_);
-  record_integration(recorder_, volume_.touched_entries(), 0, 0, true);
+  if (semantics_) {
+    record_semantic_integration(recorder_);
+  } else {
+    record_integration(recorder_, volume_.touched_entries(), 0, 0, true);
+  }
   if (collect) record_collection(recorder_);
   volume_.record_counters_readback(recorder_);
+  if (semantics_) semantics_->record_work_readback(recorder_);
   recorder_.submit_and_wait();
   vk::add_stage_times(stats.gpu_stages, recorder_.stage_times());
+  if (semantics_) stats.semantic_quads = semantics_->work_header().item_count;
 
   const MapCounters c = volume_.last_counters();
   if (c.ray_overflows != 0) {

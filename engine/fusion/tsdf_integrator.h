@@ -38,6 +38,7 @@ struct FrameIntegrationStats {
   uint32_t rehashes = 0;                 // table rebuilds inside this frame
   uint32_t out_of_range_blocks = 0;      // blocks beyond the coordinate range, skipped
   double host_ms = 0.0;                  // wall time of integrate(), upload to last wait
+  uint32_t semantic_quads = 0;           // quads of 4 voxels the listed semantic update changed
   std::vector<vk::StageTime> gpu_stages; // device time per stage
 };
 
@@ -72,12 +73,28 @@ class TsdfIntegrator {
   // (and, fusing semantics, on the semantic pool's), after growing the
   // semantic pool to the block pool's capacity.
   void build_voxel_pipelines();
-  void build_integration_pipelines(vk::ComputePipeline (&out)[2], const char* shader, const SemanticFusion* semantics);
+  // The integration pass: geometry only; fusing semantics in place; listing
+  // the quads whose semantics change, for the update pass.
+  enum class IntegrationForm { Geometry, FuseSemantics, ListSemantics };
+  void build_integration_pipelines(vk::ComputePipeline (&out)[2], IntegrationForm form);
+  std::vector<vk::BufferRange> integration_buffers(IntegrationForm form, const vk::Buffer& work) const;
+  // The integration passes' push constants (common/tsdf_integration.glsl).
+  struct WorkPush {
+    uint32_t first;
+    uint32_t count;
+    uint32_t from_counters;
+    float semantic_band;  // metres; read only by the semantic forms
+  };
+  WorkPush work_push(uint32_t first, uint32_t count, bool from_counters) const;
   void prepare_images(const FusionFrame& frame);
   uint64_t allocation_invocations() const;
   void record_allocation(vk::CommandRecorder& rec, const GpuFrameParams& params);
   void record_integration(vk::CommandRecorder& rec, const vk::Buffer& work, uint32_t first, uint32_t count,
                           bool from_counters);
+  // Semantic fusion of the touched blocks: the listing integration pass
+  // (or, for a frame the list cannot hold, the in-place one), then the
+  // update of the listed quads.
+  void record_semantic_integration(vk::CommandRecorder& rec);
   void record_collection(vk::CommandRecorder& rec);
   void repair(const FusionFrame& frame, MapCounters c, FrameIntegrationStats& stats);
 
@@ -90,6 +107,9 @@ class TsdfIntegrator {
   vk::ComputePipeline integrate_[2];  // without, with colour
   // With semantic fusion in the pass: without, with colour.
   vk::ComputePipeline integrate_semantic_[2];
+  vk::ComputePipeline list_semantic_[2];  // listing the quads to update: without, with colour
+  vk::ComputePipeline update_semantics_;
+  vk::ComputePipeline plan_semantics_;
   uint32_t semantic_pipelines_pages_ = 0;  // semantic pages they were built for (0: none)
   uint32_t semantic_pipelines_voxel_pages_ = 0;
   SemanticFusion* semantics_ = nullptr;   // during run() only

@@ -24,6 +24,7 @@
 #define SEMANTIC_UPDATE_GLSL
 
 #include "common/semantic_pool.glsl"
+#include "common/voxel_sampling.glsl"  // NO_PIXEL
 
 // Positions of the two layout classes (wall, floor) in the class set, or
 // 0xFFFFFFFF when the set lacks one.
@@ -31,7 +32,6 @@ layout(constant_id = 6) const uint LAYOUT_CLASS_A = 0xFFFFFFFFu;
 layout(constant_id = 7) const uint LAYOUT_CLASS_B = 0xFFFFFFFFu;
 const uint CLASS_WORDS = (CLASS_COUNT + 3u) / 4u;
 const uint PIXEL_TEXELS = (1u + CLASS_WORDS + 3u) / 4u;
-const uint NO_PIXEL = 0xFFFFFFFFu;  // a voxel outside the band
 // Word 0 of a pixel without information (engine/fusion/semantic_fusion.cpp).
 const uint NO_INFORMATION = 0xFFFF0000u;
 const float INV_65535 = 1.0 / 65535.0;
@@ -129,11 +129,13 @@ void update_semantic_quad(uint slot, uint q, uvec4 p, bool stale) {
 }
 
 // Row `row` of the block in `slot` (generation `generation`), whose voxels
-// x = 0..3 see pixels pa and x = 4..7 pixels pb (NO_PIXEL: outside the band).
-// Work is skipped with loops that run once or never, not with ifs: lavapipe
-// runs an if's body for all lanes, but leaves a loop once no lane is in it.
-// So a quad of 4 voxels outside the band costs nothing when its neighbours'
-// quads are outside too (a wall across the rows, a floor under them).
+// x = 0..3 see pixels pa and x = 4..7 pixels pb (NO_PIXEL: outside the band),
+// updated in place: the form the integration pass takes for a frame that
+// touches more blocks than the work list holds (common/semantic_work.glsl;
+// fusion/update_semantics.comp updates listed quads with
+// update_semantic_quad). Lanes whose quad is skipped leave memory alone, but
+// on lavapipe the SIMD group still runs the code, masked: that is why the
+// listed form exists.
 void update_semantic_row(uint slot, uint generation, uint row, uvec4 pa, uvec4 pb) {
   bool stale = load_semantic_word(slot, SEM_HEADER, row) != generation;
   bool sees_a = any(notEqual(pa, uvec4(NO_PIXEL))), sees_b = any(notEqual(pb, uvec4(NO_PIXEL)));
@@ -143,11 +145,9 @@ void update_semantic_row(uint slot, uint generation, uint row, uvec4 pa, uvec4 p
   // is left alone: every reader of the state (meshing, download) checks the
   // row's generation and reads a stale row as zero, so new blocks' rows
   // beyond the band cost no stores.
-  for (bool pending = sees_a || (stale && sees_b); pending; pending = false) update_semantic_quad(slot, q, pa, stale);
-  for (bool pending = sees_b || (stale && sees_a); pending; pending = false) update_semantic_quad(slot, q + 1u, pb, stale);
-  for (bool pending = stale && (sees_a || sees_b); pending; pending = false) {
-    store_semantic_word(slot, SEM_HEADER, row, generation);
-  }
+  if (sees_a || (stale && sees_b)) update_semantic_quad(slot, q, pa, stale);
+  if (sees_b || (stale && sees_a)) update_semantic_quad(slot, q + 1u, pb, stale);
+  if (stale && (sees_a || sees_b)) store_semantic_word(slot, SEM_HEADER, row, generation);
 }
 
 #endif  // SEMANTIC_UPDATE_GLSL

@@ -1,17 +1,24 @@
-// The body of fusion/integrate_tsdf.comp and fusion/integrate_tsdf_semantics.comp.
+// The body of fusion/integrate_tsdf.comp, fusion/integrate_tsdf_semantics.comp
+// and fusion/integrate_tsdf_list_semantics.comp.
 
 // Projective TSDF integration: one workgroup per block of the work list, one
 // invocation per x-row of 8 voxels, read and written as two quads per field.
-// With FUSE_SEMANTICS defined (integrate_tsdf_semantics.comp) the same
-// invocation then fuses the row's class confidences
-// (shaders/common/semantic_update.glsl) from the pixels this projection
-// found, so semantic fusion costs no second projection of the block.
 // Each voxel projects into the depth image (nearest pixel); where the depth
 // is valid and the voxel lies no deeper than the truncation band behind the
 // surface, the truncated distance and the pixel colour join a running
-// average, weight capped at max_weight. Each block is also listed, once per
-// collection epoch, as a candidate for the garbage collector: only blocks
-// that changed can have lost their surface.
+// average, weight capped at max_weight (common/voxel_sampling.glsl). Each
+// block is also listed, once per collection epoch, as a candidate for the
+// garbage collector: only blocks that changed can have lost their surface.
+//
+// Semantic fusion comes in two forms:
+// - LIST_SEMANTICS (integrate_tsdf_list_semantics.comp): the invocation
+//   lists its row's quads whose class state the frame changes
+//   (common/semantic_work.glsl), and fusion/update_semantics.comp updates
+//   them, recomputing the same projection. The path semfuse takes.
+// - FUSE_SEMANTICS (integrate_tsdf_semantics.comp): the invocation fuses
+//   its row's class confidences itself (common/semantic_update.glsl), from
+//   the pixels this projection found. For frames that touch more blocks
+//   than the list was sized for, and for repairs.
 
 #define BLOCK_HASH_BINDING 0
 #define BLOCK_HASH_READONLY
@@ -21,10 +28,14 @@
 // (The semantic variant has no descriptors left for these: 32 at most.)
 #define VOXEL_TEXELS_BINDING 8
 #endif
+#if defined(FUSE_SEMANTICS) && defined(LIST_SEMANTICS)
+#error "one form of semantic fusion at a time"
+#endif
 #include "common/voxel_pool.glsl"
 #define FRAME_BINDING 2
 #define PIXEL_SAMPLES_BINDING 3
 #include "common/frame.glsl"
+#include "common/voxel_sampling.glsl"
 #define MAP_COUNTERS_BINDING 5
 #include "common/map_state.glsl"
 #ifdef FUSE_SEMANTICS
@@ -32,8 +43,14 @@
 #define PIXELS_BINDING 9
 #define SEMANTIC_TEXELS_BINDING 10
 #include "common/semantic_update.glsl"
-#else
-const uint NO_PIXEL = 0xFFFFFFFFu;
+#endif
+#ifdef LIST_SEMANTICS
+// (The including shader enables the subgroup basic, arithmetic and ballot
+// extensions: they must come before any code.)
+#define SEMANTIC_PAGES_BINDING 9
+#include "common/semantic_pool.glsl"
+#define SEMANTIC_WORK_BINDING 10
+#include "common/semantic_work.glsl"
 #endif
 
 layout(local_size_x = 64) in;
@@ -48,7 +65,7 @@ layout(push_constant) uniform Push {
   uint first;          // offset into work_entries
   uint count;
   uint from_counters;  // 1: count is counters.touched_count
-  float band;          // semantic band half-width, metres (FUSE_SEMANTICS)
+  float band;          // semantic band half-width, metres (FUSE_SEMANTICS, LIST_SEMANTICS)
 } pc;
 
 uint blend_color(uint old_rgba, uint new_rgba, float w, float inv_nw) {
@@ -57,54 +74,6 @@ uint blend_color(uint old_rgba, uint new_rgba, float w, float inv_nw) {
   precise vec3 c = (old_c * w + new_c) * inv_nw;
   uvec3 q = uvec3(clamp(roundEven(c), 0.0, 255.0));
   return q.x | (q.y << 8) | (q.z << 16);
-}
-
-// A voxel's new TSDF sample when the voxel is not updated (any value above 1).
-const float NO_SAMPLE = 2.0;
-
-// What the frame says about four voxels along x: each one's new TSDF sample
-// (NO_SAMPLE: not updated), its pixel's colour, and its pixel when the voxel
-// lies within the semantic band of the pixel's depth (else NO_PIXEL).
-struct QuadSamples {
-  vec4 tsdf;
-  uvec4 rgba;
-  uvec4 pixel;
-};
-
-// Projects the voxel at global coordinate g into the depth image (nearest
-// pixel). Where the depth is valid and the voxel lies no deeper than the
-// truncation band behind it, the voxel gets a sample.
-void sample_voxel(ivec3 g, out float tsdf_sample, out uint rgba, out uint pixel_seen) {
-  tsdf_sample = NO_SAMPLE;
-  rgba = 0u;
-  pixel_seen = NO_PIXEL;
-  precise vec3 p = vec3(g) * frame.voxel_size;
-  vec3 c = transform_point(frame.world_to_camera, p);
-  if (c.z <= 0.0) return;
-  precise float inv_z = 1.0 / c.z;
-  precise float u = frame.fx * (c.x * inv_z) + frame.cx;
-  precise float v = frame.fy * (c.y * inv_z) + frame.cy;
-  precise float ur = floor(u + 0.5);
-  precise float vr = floor(v + 0.5);
-  if (ur < 0.0 || vr < 0.0 || ur >= float(frame.width) || vr >= float(frame.height)) return;
-  uint pixel = uint(vr) * frame.width + uint(ur);
-  uvec2 sample_at = texelFetch(pixel_texels, int(pixel)).xy;
-  precise float d = float(sample_at.x) * frame.depth_unit;
-  if (d < frame.depth_min || d > frame.depth_max) return;
-  precise float sdf = d - c.z;
-  if (sdf < -frame.truncation) return;
-  tsdf_sample = min(1.0, sdf * frame.inv_truncation);
-  rgba = sample_at.y;
-  pixel_seen = abs(sdf) > pc.band ? NO_PIXEL : pixel;
-}
-
-QuadSamples sample_quad(ivec3 g) {
-  QuadSamples s;
-  sample_voxel(g, s.tsdf.x, s.rgba.x, s.pixel.x);
-  sample_voxel(g + ivec3(1, 0, 0), s.tsdf.y, s.rgba.y, s.pixel.y);
-  sample_voxel(g + ivec3(2, 0, 0), s.tsdf.z, s.rgba.z, s.pixel.z);
-  sample_voxel(g + ivec3(3, 0, 0), s.tsdf.w, s.rgba.w, s.pixel.w);
-  return s;
 }
 
 // Folds the samples into quad q of the block in `slot`: the TSDF and the
@@ -124,6 +93,43 @@ void blend_quad(uint slot, uint q, QuadSamples s) {
   }
 }
 
+#ifdef LIST_SEMANTICS
+void list_semantic_item(uint at, uint item) {
+  if (at < semantic_work.items.length()) {
+    semantic_work.items[at] = item;
+  } else {
+    atomicAdd(semantic_work.lost_items, 1u);
+  }
+}
+
+// Lists the quads of row `row` of the block in `slot` (generation
+// `generation`) whose class state this frame changes: those that see a
+// pixel (pa, pb: NO_PIXEL outside the band), and for a row whose state is
+// stale and that sees something, both (the other one starts over from
+// zero), as common/semantic_update.glsl's update_semantic_row would update
+// them. Such a row takes the slot's generation here, since its two quads go
+// to different invocations. One atomic per subgroup reserves the
+// subgroup's items, which keeps them in row order within it.
+void list_semantic_row(uint slot, uint generation, uint row, uvec4 pa, uvec4 pb) {
+  bool stale = load_semantic_word(slot, SEM_HEADER, row) != generation;
+  bool sees_a = any(notEqual(pa, uvec4(NO_PIXEL))), sees_b = any(notEqual(pb, uvec4(NO_PIXEL)));
+  bool list_a = sees_a || (stale && sees_b), list_b = sees_b || (stale && sees_a);
+  uint n = uint(list_a) + uint(list_b);
+  uint offset = subgroupExclusiveAdd(n);
+  uint total = subgroupAdd(n);
+  uint base = 0u;
+  if (subgroupElect() && total > 0u) {
+    base = atomicAdd(semantic_work.item_count, total);
+    atomicMax(semantic_work.update_args[0], (base + total + 63u) / 64u);
+  }
+  base = subgroupBroadcastFirst(base) + offset;
+  uint q = 2u * row;
+  if (list_a) list_semantic_item(base, pack_semantic_item(slot, q, stale));
+  if (list_b) list_semantic_item(base + uint(list_a), pack_semantic_item(slot, q + 1u, stale));
+  if (stale && (sees_a || sees_b)) store_semantic_word(slot, SEM_HEADER, row, generation);
+}
+#endif
+
 void main() {
   uint item = flat_workgroup_index();
   uint count = pc.from_counters != 0u ? counters.touched_count : pc.count;
@@ -141,15 +147,19 @@ void main() {
   }
 
   // The row's samples first, its voxels after, and only for quads that got
-  // a sample: a loop that runs once, or not at all when no lane's quad got
-  // one (lavapipe runs an if's body whatever its lanes say, but leaves a
-  // loop no lane is in). Voxels deep behind the surface are left alone.
+  // a sample: lanes whose quads got none skip their reads and writes
+  // (lavapipe still runs the code for the SIMD group, masked, but a masked
+  // lane's memory access is skipped). Voxels deep behind the surface are
+  // left alone.
   ivec3 g = block * int(BLOCK_SIDE) + ivec3(0, int(row & 7u), int(row >> 3));
   uint q = 2u * row;
-  QuadSamples a = sample_quad(g), b = sample_quad(g + ivec3(4, 0, 0));
-  for (bool pending = any(lessThanEqual(a.tsdf, vec4(1.0))); pending; pending = false) blend_quad(slot, q, a);
-  for (bool pending = any(lessThanEqual(b.tsdf, vec4(1.0))); pending; pending = false) blend_quad(slot, q + 1u, b);
+  QuadSamples a = sample_quad(g, pc.band), b = sample_quad(g + ivec3(4, 0, 0), pc.band);
+  if (any(lessThanEqual(a.tsdf, vec4(1.0)))) blend_quad(slot, q, a);
+  if (any(lessThanEqual(b.tsdf, vec4(1.0)))) blend_quad(slot, q + 1u, b);
 #ifdef FUSE_SEMANTICS
   update_semantic_row(slot, slots[slot].generation, row, a.pixel, b.pixel);
+#endif
+#ifdef LIST_SEMANTICS
+  list_semantic_row(slot, slots[slot].generation, row, a.pixel, b.pixel);
 #endif
 }
