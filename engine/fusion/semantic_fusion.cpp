@@ -13,9 +13,10 @@
 namespace semfuse::engine {
 namespace {
 
-// Quad offsets in a block (shaders/common/semantic_pool.glsl).
-constexpr uint32_t kWeightFieldQuads = 128;
-constexpr uint32_t kWOther = 16, kWLayout = 144, kCount = 272, kClasses = 400;
+// A block's layout (shaders/common/semantic_pool.glsl): 16 header quads,
+// then each quad's fields side by side.
+constexpr uint32_t kHeaderQuads = 16, kQuads = 128;
+constexpr uint32_t kWOther = 0, kWLayout = 1, kCount = 2, kClasses = 3;
 
 uint32_t class_pairs(uint32_t classes) { return (classes + 1) / 2; }
 // A record is whole uvec4 texels (the pass fetches 4 words at a time:
@@ -101,7 +102,7 @@ SemanticPixel dequantize_semantic_pixel(const std::vector<uint32_t>& records, ui
 SemanticFusion::SemanticFusion(vk::Context& context, SparseVolume& volume, const SemanticParams& params)
     : context_(context), volume_(volume), params_(params) {
   params_.validate();
-  block_bytes_ = (kClasses + kWeightFieldQuads * class_pairs(params_.class_count)) * 16;
+  block_bytes_ = (kHeaderQuads + kQuads * (kClasses + class_pairs(params_.class_count))) * 16;
   const uint64_t page_bytes = std::min<uint64_t>({context.limits().max_storage_buffer_range,
                                                   context.limits().max_memory_allocation_size, 1ull << 30});
   blocks_per_page_ = static_cast<uint32_t>(page_bytes / block_bytes_);
@@ -232,6 +233,7 @@ std::vector<SemanticBlock> SemanticFusion::download_blocks() const {
   std::vector<SlotRecord> records(volume_.block_capacity());
   vk::download(context_, volume_.slot_records(), records.data(), records.size() * sizeof(SlotRecord), 0);
   const uint32_t classes = params_.class_count;
+  const uint32_t fields = kClasses + class_pairs(classes);
   std::vector<SemanticBlock> out;
   std::vector<uint32_t> words(block_bytes_ / 4);
   for (const auto& [coord, slot] : slots) {
@@ -245,11 +247,15 @@ std::vector<SemanticBlock> SemanticFusion::download_blocks() const {
     b.observations.assign(kBlockVoxels, 0.0f);
     for (uint32_t v = 0; v < kBlockVoxels; ++v) {
       if (words[v / kBlockSide] != records[slot].generation) continue;  // the row's state is stale
-      std::memcpy(&b.other_weight[v], &words[4 * kWOther + v], 4);
-      std::memcpy(&b.layout_weight[v], &words[4 * kWLayout + v], 4);
-      std::memcpy(&b.observations[v], &words[4 * kCount + v], 4);
+      // Field `field` of voxel v: component v % 4 of that field's quad.
+      auto word_of = [&](uint32_t field) -> const uint32_t& {
+        return words[4 * (kHeaderQuads + (v / 4) * fields + field) + v % 4];
+      };
+      std::memcpy(&b.other_weight[v], &word_of(kWOther), 4);
+      std::memcpy(&b.layout_weight[v], &word_of(kWLayout), 4);
+      std::memcpy(&b.observations[v], &word_of(kCount), 4);
       for (uint32_t c = 0; c < classes; ++c) {
-        const uint32_t word = words[4 * (kClasses + kWeightFieldQuads * (c / 2)) + v];
+        const uint32_t word = word_of(kClasses + c / 2);
         b.confidences[v * classes + c] = static_cast<float>((word >> (16 * (c % 2))) & 0xFFFF) * (1.0f / 65535.0f);
       }
     }

@@ -2,12 +2,16 @@
 // blocks indexed by the block's pool slot, like the voxel pool. A block:
 //   quads 0 .. 15          header: word r = the slot generation the state of
 //                          x-row r (y = r % 8, z = r / 8) belongs to
-//   quads 16 .. 143        W_other: summed reliability weight of the other classes (float)
-//   quads 144 .. 271       W_layout: the same for the layout classes, wall and floor (float)
-//   quads 272 .. 399       n: observations (float)
-//   quads 400 + 128 j ..   classes 2j (low half) and 2j+1 (high half) as 16-bit
+//   then, for each quad q = 0 .. 127 of 4 voxels along x (local voxel
+//   order, x fastest), its fields side by side (SEM_FIELDS quads):
+//     SEM_W_OTHER          summed reliability weight of the other classes (float)
+//     SEM_W_LAYOUT         the same for the layout classes, wall and floor (float)
+//     SEM_COUNT            observations (float)
+//     SEM_CLASSES + j      classes 2j (low half) and 2j+1 (high half) as 16-bit
 //                          fixed point confidences, j = 0 .. ceil(C / 2) - 1
-// each field in local voxel order (x fastest), quads of 4 voxels along x.
+// A quad's fields together, not each field in its own 2 KiB run: an update
+// touches all of a quad's fields, and so touches 3-4 cache lines of one
+// memory page instead of one line in each of 13 pages (20 classes).
 // Only two weights are needed: the reliability W_F = W^D * W^B differs from
 // W^D only for the layout classes (seed 002, eq. 2-4).
 //
@@ -22,12 +26,17 @@ layout(constant_id = 3) const uint CLASS_COUNT = 20u;
 layout(constant_id = 4) const uint SEMANTIC_BLOCKS_PER_PAGE = 1024u;
 layout(constant_id = 5) const uint SEMANTIC_PAGE_COUNT = 1u;
 const uint CLASS_PAIRS = (CLASS_COUNT + 1u) / 2u;
-const uint SEM_HEADER = 0u;
-const uint SEM_W_OTHER = 16u;
-const uint SEM_W_LAYOUT = 144u;
-const uint SEM_COUNT = 272u;
-const uint SEM_CLASSES = 400u;
-const uint SEMANTIC_BLOCK_QUADS = SEM_CLASSES + 128u * CLASS_PAIRS;
+const uint SEM_HEADER_QUADS = 16u;
+// Fields of a quad, in order.
+const uint SEM_W_OTHER = 0u;
+const uint SEM_W_LAYOUT = 1u;
+const uint SEM_COUNT = 2u;
+const uint SEM_CLASSES = 3u;
+const uint SEM_FIELDS = SEM_CLASSES + CLASS_PAIRS;
+const uint SEMANTIC_BLOCK_QUADS = SEM_HEADER_QUADS + 128u * SEM_FIELDS;
+
+// The block's quad holding `field` of quad `quad` (voxels 4 quad .. 4 quad + 3).
+uint semantic_field_quad(uint field, uint quad) { return SEM_HEADER_QUADS + quad * SEM_FIELDS + field; }
 
 #ifdef SEMANTIC_POOL_READONLY
 #define SEMANTIC_POOL_ACCESS readonly
@@ -76,24 +85,28 @@ uvec4 load_semantic_quad(uint slot, uint quad) {
   return value;
 }
 
-// Word `voxel` of the field that starts at `field_quad` (quads of 4 voxels
-// along x; for the header, word r is row r's): a single-word access, not a
-// quad's.
-uint load_semantic_word(uint slot, uint field_quad, uint voxel) {
-  uint i = semantic_quad_index(slot, field_quad + (voxel >> 2));
-  uint c = voxel & 3u;
+// One word of the block: component `component` of quad `quad`.
+uint load_semantic_word(uint slot, uint quad, uint component) {
+  uint i = semantic_quad_index(slot, quad);
   uint value = 0u;
-#define LOAD_SEM_WORD(k) value = semantic_pages[k].quads[i][c];
+#define LOAD_SEM_WORD(k) value = semantic_pages[k].quads[i][component];
   SEMANTIC_PAGE_CHAIN(LOAD_SEM_WORD)
 #undef LOAD_SEM_WORD
   return value;
 }
 
+// The generation of x-row `row`'s state.
+uint load_semantic_generation(uint slot, uint row) { return load_semantic_word(slot, row >> 2, row & 3u); }
+// Field `field` of voxel `voxel` (local index) of the block.
+uint load_semantic_field_word(uint slot, uint field, uint voxel) {
+  return load_semantic_word(slot, semantic_field_quad(field, voxel >> 2), voxel & 3u);
+}
+
 #ifndef SEMANTIC_POOL_READONLY
-void store_semantic_word(uint slot, uint field_quad, uint voxel, uint value) {
-  uint i = semantic_quad_index(slot, field_quad + (voxel >> 2));
-  uint c = voxel & 3u;
-#define STORE_SEM_WORD(k) semantic_pages[k].quads[i][c] = value;
+void store_semantic_generation(uint slot, uint row, uint generation) {
+  uint i = semantic_quad_index(slot, row >> 2);
+  uint c = row & 3u;
+#define STORE_SEM_WORD(k) semantic_pages[k].quads[i][c] = generation;
   SEMANTIC_PAGE_CHAIN(STORE_SEM_WORD)
 #undef STORE_SEM_WORD
 }

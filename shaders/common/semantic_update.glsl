@@ -94,9 +94,9 @@ void update_semantic_quad(uint slot, uint q, uvec4 p, bool stale) {
   // Seen: valid depth within the band, and a pixel that says something.
   bvec4 seen = bvec4(uvec4(notEqual(p, uvec4(NO_PIXEL))) & uvec4(notEqual(w_word, uvec4(NO_INFORMATION))));
   vec4 w_other = unorm16_low(w_word), w_layout = unorm16_high(w_word);
-  vec4 old_other = uintBitsToFloat(load_semantic_quad(slot, SEM_W_OTHER + q));
-  vec4 old_layout = uintBitsToFloat(load_semantic_quad(slot, SEM_W_LAYOUT + q));
-  vec4 count = uintBitsToFloat(load_semantic_quad(slot, SEM_COUNT + q));
+  vec4 old_other = uintBitsToFloat(load_semantic_quad(slot, semantic_field_quad(SEM_W_OTHER, q)));
+  vec4 old_layout = uintBitsToFloat(load_semantic_quad(slot, semantic_field_quad(SEM_W_LAYOUT, q)));
+  vec4 count = uintBitsToFloat(load_semantic_quad(slot, semantic_field_quad(SEM_COUNT, q)));
   if (stale) old_other = old_layout = count = vec4(0.0);
   BlendFactors other_f = blend_factors(old_other, w_other, seen, stale);
   BlendFactors layout_f = blend_factors(old_layout, w_layout, seen, stale);
@@ -114,7 +114,7 @@ void update_semantic_quad(uint slot, uint q, uvec4 p, bool stale) {
       uint pair = 2u * k + half_word;
       if (pair >= CLASS_PAIRS) break;
       uint c0 = 2u * pair, c1 = c0 + 1u;
-      uint field = SEM_CLASSES + 128u * pair + q;
+      uint field = semantic_field_quad(SEM_CLASSES + pair, q);
       uvec4 state = load_semantic_quad(slot, field);
       state = blend_pair(state, in_words >> (16u * half_word), is_layout(c0) ? layout_f : other_f,
                          is_layout(c1) ? layout_f : other_f);
@@ -123,9 +123,9 @@ void update_semantic_quad(uint slot, uint q, uvec4 p, bool stale) {
   }
   precise vec4 new_other = old_other + w_other;
   precise vec4 new_layout = old_layout + w_layout;
-  store_semantic_quad(slot, SEM_W_OTHER + q, floatBitsToUint(mix(old_other, new_other, seen)));
-  store_semantic_quad(slot, SEM_W_LAYOUT + q, floatBitsToUint(mix(old_layout, new_layout, seen)));
-  store_semantic_quad(slot, SEM_COUNT + q, floatBitsToUint(count + vec4(seen)));
+  store_semantic_quad(slot, semantic_field_quad(SEM_W_OTHER, q), floatBitsToUint(mix(old_other, new_other, seen)));
+  store_semantic_quad(slot, semantic_field_quad(SEM_W_LAYOUT, q), floatBitsToUint(mix(old_layout, new_layout, seen)));
+  store_semantic_quad(slot, semantic_field_quad(SEM_COUNT, q), floatBitsToUint(count + vec4(seen)));
 }
 
 // Row `row` of the block in `slot` (generation `generation`), whose voxels
@@ -137,7 +137,7 @@ void update_semantic_quad(uint slot, uint q, uvec4 p, bool stale) {
 // on lavapipe the SIMD group still runs the code, masked: that is why the
 // listed form exists.
 void update_semantic_row(uint slot, uint generation, uint row, uvec4 pa, uvec4 pb) {
-  bool stale = load_semantic_word(slot, SEM_HEADER, row) != generation;
+  bool stale = load_semantic_generation(slot, row) != generation;
   bool sees_a = any(notEqual(pa, uvec4(NO_PIXEL))), sees_b = any(notEqual(pb, uvec4(NO_PIXEL)));
   uint q = 2u * row;
   // A stale row that sees something is updated whole (its other quad
@@ -147,7 +147,7 @@ void update_semantic_row(uint slot, uint generation, uint row, uvec4 pa, uvec4 p
   // beyond the band cost no stores.
   if (sees_a || (stale && sees_b)) update_semantic_quad(slot, q, pa, stale);
   if (sees_b || (stale && sees_a)) update_semantic_quad(slot, q + 1u, pb, stale);
-  if (stale && (sees_a || sees_b)) store_semantic_word(slot, SEM_HEADER, row, generation);
+  if (stale && (sees_a || sees_b)) store_semantic_generation(slot, row, generation);
 }
 
 #endif  // SEMANTIC_UPDATE_GLSL

@@ -111,7 +111,7 @@ void list_semantic_item(uint at, uint item) {
 // to different invocations. One atomic per subgroup reserves the
 // subgroup's items, which keeps them in row order within it.
 void list_semantic_row(uint slot, uint generation, uint row, uvec4 pa, uvec4 pb) {
-  bool stale = load_semantic_word(slot, SEM_HEADER, row) != generation;
+  bool stale = load_semantic_generation(slot, row) != generation;
   bool sees_a = any(notEqual(pa, uvec4(NO_PIXEL))), sees_b = any(notEqual(pb, uvec4(NO_PIXEL)));
   bool list_a = sees_a || (stale && sees_b), list_b = sees_b || (stale && sees_a);
   uint n = uint(list_a) + uint(list_b);
@@ -126,7 +126,7 @@ void list_semantic_row(uint slot, uint generation, uint row, uvec4 pa, uvec4 pb)
   uint q = 2u * row;
   if (list_a) list_semantic_item(base, pack_semantic_item(slot, q, stale));
   if (list_b) list_semantic_item(base + uint(list_a), pack_semantic_item(slot, q + 1u, stale));
-  if (stale && (sees_a || sees_b)) store_semantic_word(slot, SEM_HEADER, row, generation);
+  if (stale && (sees_a || sees_b)) store_semantic_generation(slot, row, generation);
 }
 #endif
 

@@ -23,12 +23,12 @@ layout(push_constant) uniform Push { uint vertex_count; } pc;
 const float INV_65535 = 1.0 / 65535.0;
 
 // Whether the state of `voxel`'s row belongs to the block now in `slot`.
-bool is_current(uint slot, uint voxel) { return load_semantic_word(slot, SEM_HEADER, voxel >> 3) == slots[slot].generation; }
+bool is_current(uint slot, uint voxel) { return load_semantic_generation(slot, voxel >> 3) == slots[slot].generation; }
 
 float mean_reliability(uint slot, uint voxel, bool current) {
   if (!current) return 0.0;
-  float w = uintBitsToFloat(load_semantic_word(slot, SEM_W_OTHER, voxel));
-  float n = uintBitsToFloat(load_semantic_word(slot, SEM_COUNT, voxel));
+  float w = uintBitsToFloat(load_semantic_field_word(slot, SEM_W_OTHER, voxel));
+  float n = uintBitsToFloat(load_semantic_field_word(slot, SEM_COUNT, voxel));
   return n > 0.0 ? w / n : 0.0;
 }
 
@@ -43,9 +43,8 @@ void main() {
   precise float r = (1.0 - t) * mean_reliability(slot_a, ia, current_a) + t * mean_reliability(slot_b, ib, current_b);
   reliability[v] = r;
   for (uint pair = 0u; pair < CLASS_PAIRS; ++pair) {
-    uint quad = SEM_CLASSES + 128u * pair;
-    uint wa = current_a ? load_semantic_word(slot_a, quad, ia) : 0u;
-    uint wb = current_b ? load_semantic_word(slot_b, quad, ib) : 0u;
+    uint wa = current_a ? load_semantic_field_word(slot_a, SEM_CLASSES + pair, ia) : 0u;
+    uint wb = current_b ? load_semantic_field_word(slot_b, SEM_CLASSES + pair, ib) : 0u;
     for (uint h = 0u; h < 2u; ++h) {
       uint c = 2u * pair + h;
       if (c >= CLASS_COUNT) break;
