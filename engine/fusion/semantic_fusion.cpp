@@ -19,9 +19,10 @@ constexpr uint32_t kHeaderQuads = 16, kQuads = 128;
 constexpr uint32_t kWOther = 0, kWLayout = 1, kCount = 2, kClasses = 3;
 
 uint32_t class_pairs(uint32_t classes) { return (classes + 1) / 2; }
-// A record is whole uvec4 texels (the pass fetches 4 words at a time:
-// lavapipe pays per fetch, not per byte), padded with zero words.
-uint32_t pixel_words(uint32_t classes) { return (1 + (classes + 3) / 4 + 3) & ~3u; }
+// A record is whole two-word texels, padded with a zero word where needed:
+// 6 words at 20 classes. (As 16-byte texels it was 8 words, two of them
+// padding, and lavapipe gathers a texel's words one at a time.)
+uint32_t pixel_words(uint32_t classes) { return (1 + (classes + 3) / 4 + 1) & ~1u; }
 
 // Round to nearest (values are non-negative after the clamp); NaN maps to 0.
 uint32_t unorm8(float v) { return static_cast<uint32_t>((v > 0.0f ? std::min(v, 1.0f) : 0.0f) * 255.0f + 0.5f); }
@@ -163,7 +164,7 @@ uint32_t* SemanticFusion::pixel_memory(VkDeviceSize bytes) {
   if (!pixels_.device().valid() || pixels_.size() < bytes) {
     pixel_texels_ = vk::TexelView();  // the view goes before its buffer
     pixels_ = vk::StagedBuffer(context_, bytes, "semantic pixels");
-    pixel_texels_ = vk::TexelView(context_, pixels_.device(), VK_FORMAT_R32G32B32A32_UINT, 4 * sizeof(uint32_t));
+    pixel_texels_ = vk::TexelView(context_, pixels_.device(), VK_FORMAT_R32G32_UINT, 2 * sizeof(uint32_t));
   }
   return static_cast<uint32_t*>(pixels_.host_data());
 }

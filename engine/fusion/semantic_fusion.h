@@ -128,7 +128,7 @@ class SemanticFusion {
   // (3..7); the staged pixel records; the band's half-width in metres.
   void ensure_capacity();
   std::vector<vk::SpecializationConstant> integration_constants() const;
-  // The staged records as R32G32B32A32_UINT texels (integration fetches them).
+  // The staged records as R32G32_UINT texels (the update fetches them).
   vk::BufferRange staged_pixels() const { return pixel_texels_.binding(); }
   float band_metres(const TsdfParams& tsdf) const;
 
@@ -163,7 +163,7 @@ class SemanticFusion {
   std::vector<vk::TexelView> page_texels_;
   std::array<vk::BufferRange, kMaxSemanticPages> page_texel_ranges_{};
   vk::StagedBuffer pixels_;
-  vk::TexelView pixel_texels_;  // pixels_ as uvec4 texels: lavapipe fetches texels faster than it gathers
+  vk::TexelView pixel_texels_;  // pixels_ as uvec2 texels: lavapipe fetches texels faster than it gathers
   uint32_t staged_width_ = 0, staged_height_ = 0;
   vk::Buffer work_;           // SemanticWorkHeader, then the listed quads
   vk::Buffer work_readback_;  // the header, for the host

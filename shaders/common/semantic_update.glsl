@@ -12,7 +12,7 @@
 // zero. Rows need nothing from each other: no barrier, no shared memory
 // (on lavapipe a workgroup barrier costs about 20 us a workgroup).
 //
-// Pixel records (engine/fusion/semantic_fusion.cpp), whole uvec4 texels:
+// Pixel records (engine/fusion/semantic_fusion.cpp), whole two-word texels:
 // word 0 holds W^D (low 16 bits) and W^D * W^B (high 16 bits) as 16-bit
 // fixed point; words 1 .. ceil(C / 4) hold the confidences as 8-bit fixed
 // point, class c in byte c % 4 of word 1 + c / 4; zero words pad.
@@ -31,21 +31,22 @@
 layout(constant_id = 6) const uint LAYOUT_CLASS_A = 0xFFFFFFFFu;
 layout(constant_id = 7) const uint LAYOUT_CLASS_B = 0xFFFFFFFFu;
 const uint CLASS_WORDS = (CLASS_COUNT + 3u) / 4u;
-const uint PIXEL_TEXELS = (1u + CLASS_WORDS + 3u) / 4u;
+const uint PIXEL_TEXELS = (1u + CLASS_WORDS + 1u) / 2u;
 // Word 0 of a pixel without information (engine/fusion/semantic_fusion.cpp).
 const uint NO_INFORMATION = 0xFFFF0000u;
 const float INV_65535 = 1.0 / 65535.0;
 
 
-// The records as R32G32B32A32_UINT texels: lavapipe fetches a texel faster
-// than it gathers from a storage buffer, and four words a fetch.
+// The records as R32G32_UINT texels: lavapipe fetches a texel faster than
+// it gathers from a storage buffer, and a record of 6 words (20 classes)
+// needs no padding as two-word texels.
 layout(set = 0, binding = PIXELS_BINDING) uniform usamplerBuffer pixel_records;
 
-// Texel `t` (words 4t .. 4t + 3) of the record of `pixel`; NO_PIXEL reads
+// Texel `t` (words 2t, 2t + 1) of the record of `pixel`; NO_PIXEL reads
 // pixel 0 instead (its value is then multiplied by zero): a plain load, not
 // one under a condition, which lavapipe runs lane by lane.
-uvec4 record_texel(uint pixel, uint t) {
-  return texelFetch(pixel_records, int((pixel == NO_PIXEL ? 0u : pixel) * PIXEL_TEXELS + t));
+uvec2 record_texel(uint pixel, uint t) {
+  return texelFetch(pixel_records, int((pixel == NO_PIXEL ? 0u : pixel) * PIXEL_TEXELS + t)).xy;
 }
 
 bool is_layout(uint c) { return c == LAYOUT_CLASS_A || c == LAYOUT_CLASS_B; }
@@ -89,7 +90,7 @@ vec4 unorm16_high(uvec4 w) { return vec4(w >> 16) * INV_65535; }
 // (NO_PIXEL: outside the band). A stale quad starts from zero.
 void update_semantic_quad(uint slot, uint q, uvec4 p, bool stale) {
   // The four records' current texels, texel 0 first.
-  uvec4 rx = record_texel(p.x, 0u), ry = record_texel(p.y, 0u), rz = record_texel(p.z, 0u), rw = record_texel(p.w, 0u);
+  uvec2 rx = record_texel(p.x, 0u), ry = record_texel(p.y, 0u), rz = record_texel(p.z, 0u), rw = record_texel(p.w, 0u);
   uvec4 w_word = uvec4(rx.x, ry.x, rz.x, rw.x);
   // Seen: valid depth within the band, and a pixel that says something.
   bvec4 seen = bvec4(uvec4(notEqual(p, uvec4(NO_PIXEL))) & uvec4(notEqual(w_word, uvec4(NO_INFORMATION))));
@@ -102,12 +103,12 @@ void update_semantic_quad(uint slot, uint q, uvec4 p, bool stale) {
   BlendFactors layout_f = blend_factors(old_layout, w_layout, seen, stale);
   // Four classes per input word: pairs 2k (bytes 0, 1) and 2k + 1 (bytes 2, 3).
   for (uint k = 0u; k < CLASS_WORDS; ++k) {
-    uint word = 1u + k, c = word & 3u;
+    uint word = 1u + k, c = word & 1u;
     if (c == 0u) {  // the same for every lane: on to the next texel
-      rx = record_texel(p.x, word >> 2);
-      ry = record_texel(p.y, word >> 2);
-      rz = record_texel(p.z, word >> 2);
-      rw = record_texel(p.w, word >> 2);
+      rx = record_texel(p.x, word >> 1);
+      ry = record_texel(p.y, word >> 1);
+      rz = record_texel(p.z, word >> 1);
+      rw = record_texel(p.w, word >> 1);
     }
     uvec4 in_words = uvec4(rx[c], ry[c], rz[c], rw[c]);
     for (uint half_word = 0u; half_word < 2u; ++half_word) {
