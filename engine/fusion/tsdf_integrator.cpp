@@ -17,6 +17,9 @@ namespace {
 // Pixels per allocation invocation, a run along a row (RUN_LENGTH in
 // fusion/allocate_blocks).
 constexpr uint32_t kAllocationRun = 32;
+// Frames with fewer pixels list their semantic quads (SEMANTIC_ITEM_NO_PIXEL
+// in shaders/common/semantic_work.glsl).
+constexpr uint64_t kMaxListedPixels = 0xFFFFFF;
 
 struct EpochPush {
   uint32_t epoch;
@@ -108,9 +111,8 @@ void TsdfIntegrator::build_voxel_pipelines() {
       const BindingDesc semantic_texels{BindingKind::UniformTexel, kMaxSemanticPages};
       update_semantics_ = vk::ComputePipeline(
           context_, {"fusion/update_semantics",
-                     {kUniform, kUniformTexel, kStorage, kStorage, kStorage,
-                      BindingDesc{BindingKind::Storage, kMaxSemanticPages}, kUniformTexel, semantic_texels},
-                     sizeof(float), semantics_->integration_constants()});
+                     {BindingDesc{BindingKind::Storage, kMaxSemanticPages}, kUniformTexel, semantic_texels, kStorage},
+                     0, semantics_->integration_constants()});
       semantic_pipelines_pages_ = semantics_->page_count();
       semantic_pipelines_voxel_pages_ = volume_.page_count();
     }
@@ -231,12 +233,11 @@ void TsdfIntegrator::record_semantic_integration(vk::CommandRecorder& rec) {
                         offsetof(SemanticWorkHeader, inplace_args));
   rec.barrier();
   rec.mark("semantics");
-  std::vector<vk::BufferRange> buffers = {frame_params_.whole(), pixel_texels_.binding(), list.whole(),
-                                          volume_.counters().whole(), volume_.slot_records().whole()};
-  buffers.insert(buffers.end(), semantics_->page_ranges().begin(), semantics_->page_ranges().end());
+  std::vector<vk::BufferRange> buffers(semantics_->page_ranges().begin(), semantics_->page_ranges().end());
   buffers.push_back(semantics_->staged_pixels());
   buffers.insert(buffers.end(), semantics_->page_texel_ranges().begin(), semantics_->page_texel_ranges().end());
-  rec.dispatch_indirect(update_semantics_, buffers, push.semantic_band, list, offsetof(SemanticWorkHeader, update_args));
+  buffers.push_back(list.whole());
+  rec.dispatch_indirect(update_semantics_, buffers, nullptr, 0, list, offsetof(SemanticWorkHeader, update_args));
   rec.barrier();
 }
 
@@ -311,17 +312,20 @@ FrameIntegrationStats TsdfIntegrator::run(const FusionFrame& frame, SemanticFusi
   record_allocation(recorder_, params);
   recorder_.mark("assign");
   volume_.record_plan_and_assign(recorder_);
-  if (semantics_) {
+  // The listed semantic update keeps pixel indices in 24 bits
+  // (shaders/common/semantic_work.glsl); larger frames fuse in place.
+  const bool listed_semantics = semantics_ && uint64_t(frame.width) * frame.height < kMaxListedPixels;
+  if (listed_semantics) {
     record_semantic_integration(recorder_);
   } else {
     record_integration(recorder_, volume_.touched_entries(), 0, 0, true);
   }
   if (collect) record_collection(recorder_);
   volume_.record_counters_readback(recorder_);
-  if (semantics_) semantics_->record_work_readback(recorder_);
+  if (listed_semantics) semantics_->record_work_readback(recorder_);
   recorder_.submit_and_wait();
   vk::add_stage_times(stats.gpu_stages, recorder_.stage_times());
-  if (semantics_) stats.semantic_quads = semantics_->work_header().item_count;
+  if (listed_semantics) stats.semantic_quads = semantics_->work_header().item_count;
 
   const MapCounters c = volume_.last_counters();
   if (c.ray_overflows != 0) {

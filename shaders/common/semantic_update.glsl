@@ -24,7 +24,7 @@
 #define SEMANTIC_UPDATE_GLSL
 
 #include "common/semantic_pool.glsl"
-#include "common/voxel_sampling.glsl"  // NO_PIXEL
+#include "common/no_pixel.glsl"
 
 // Positions of the two layout classes (wall, floor) in the class set, or
 // 0xFFFFFFFF when the set lacks one.

@@ -94,7 +94,7 @@ void blend_quad(uint slot, uint q, QuadSamples s) {
 }
 
 #ifdef LIST_SEMANTICS
-void list_semantic_item(uint at, uint item) {
+void list_semantic_item(uint at, uvec4 item) {
   if (at < semantic_work.items.length()) {
     semantic_work.items[at] = item;
   } else {
@@ -124,8 +124,8 @@ void list_semantic_row(uint slot, uint generation, uint row, uvec4 pa, uvec4 pb)
   }
   base = subgroupBroadcastFirst(base) + offset;
   uint q = 2u * row;
-  if (list_a) list_semantic_item(base, pack_semantic_item(slot, q, stale));
-  if (list_b) list_semantic_item(base + uint(list_a), pack_semantic_item(slot, q + 1u, stale));
+  if (list_a) list_semantic_item(base, pack_semantic_item(slot, q, stale, pa));
+  if (list_b) list_semantic_item(base + uint(list_a), pack_semantic_item(slot, q + 1u, stale, pb));
   if (stale && (sees_a || sees_b)) store_semantic_generation(slot, row, generation);
 }
 #endif

@@ -13,8 +13,7 @@
 
 // A voxel's new TSDF sample when the voxel is not updated (any value above 1).
 const float NO_SAMPLE = 2.0;
-// A voxel outside the semantic band (or without a sample).
-const uint NO_PIXEL = 0xFFFFFFFFu;
+#include "common/no_pixel.glsl"
 
 // What the frame says about four voxels along x: each one's new TSDF sample
 // (NO_SAMPLE: not updated), its pixel's colour, and its pixel when the voxel

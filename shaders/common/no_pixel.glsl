@@ -1,0 +1,7 @@
+// The pixel index of a voxel that sees no pixel (outside the image or the
+// semantic band), shared by the projection (common/voxel_sampling.glsl) and
+// the semantic update (common/semantic_update.glsl).
+#ifndef NO_PIXEL_GLSL
+#define NO_PIXEL_GLSL
+const uint NO_PIXEL = 0xFFFFFFFFu;
+#endif  // NO_PIXEL_GLSL
