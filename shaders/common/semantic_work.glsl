@@ -20,6 +20,8 @@
 #ifndef SEMANTIC_WORK_GLSL
 #define SEMANTIC_WORK_GLSL
 
+#include "common/no_pixel.glsl"
+
 layout(std430, set = 0, binding = SEMANTIC_WORK_BINDING) coherent buffer SemanticWork {
   uint item_count;        // quads listed this frame
   uint lost_items;        // quads that found the list full (never: it is sized for the frame)
