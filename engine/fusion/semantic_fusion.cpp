@@ -187,10 +187,9 @@ void SemanticFusion::stage_packed(const uint32_t* records, uint32_t width, uint3
 
 void SemanticFusion::reserve_work(uint32_t blocks) {
   constexpr uint64_t kQuadsPerBlock = 128;
-  constexpr uint64_t kItemsPerGroup = 64, kMaxGroups = 65535;  // one dimension of update_args
   constexpr uint64_t kItemBytes = 16;  // a uvec4 (shaders/common/semantic_work.glsl)
   const uint64_t by_binding = (context_.limits().max_storage_buffer_range - sizeof(SemanticWorkHeader)) / kItemBytes;
-  const uint64_t most = std::min(by_binding, kItemsPerGroup * kMaxGroups) / kQuadsPerBlock;
+  const uint64_t most = by_binding / kQuadsPerBlock;
   const uint32_t wanted = static_cast<uint32_t>(std::min<uint64_t>(blocks, most));
   if (wanted <= work_blocks_) return;
   work_ = vk::Buffer(context_, sizeof(SemanticWorkHeader) + uint64_t(wanted) * kQuadsPerBlock * kItemBytes, vk::MemoryUse::Device,

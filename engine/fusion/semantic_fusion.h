@@ -133,8 +133,7 @@ class SemanticFusion {
   float band_metres(const TsdfParams& tsdf) const;
 
   // The per-frame work list, sized for `blocks` touched blocks a frame (128
-  // quads each), within what one binding and one indirect dispatch of 64
-  // items a workgroup hold. The integrator reserves ahead, as for the hash
+  // quads each), within what one binding holds. The integrator reserves ahead, as for the hash
   // table; a frame that touches more blocks fuses its semantics in place.
   void reserve_work(uint32_t blocks);
   uint32_t work_capacity_blocks() const { return work_blocks_; }

@@ -62,6 +62,7 @@ TsdfIntegrator::TsdfIntegrator(vk::Context& context, SparseVolume& volume, const
   plan_collection_ = make("fusion/plan_collection", {kStorage}, 0);
   release_empty_ = make("fusion/release_empty_blocks", vk::storage_bindings(5), sizeof(ReleasePush));
   plan_semantics_ = make("fusion/plan_semantics", vk::storage_bindings(2), 0);
+  plan_semantic_update_ = make("fusion/plan_semantic_update", vk::storage_bindings(1), 0);
   build_voxel_pipelines();
   frame_params_ = vk::Buffer(context, sizeof(GpuFrameParams), vk::MemoryUse::Device, "frame params");
   free_blocks_ = static_cast<int32_t>(volume.block_capacity() - volume.live_blocks());
@@ -233,6 +234,8 @@ void TsdfIntegrator::record_semantic_integration(vk::CommandRecorder& rec) {
                         offsetof(SemanticWorkHeader, inplace_args));
   rec.barrier();
   rec.mark("semantics");
+  rec.dispatch(plan_semantic_update_, {list.whole()}, nullptr, 0, vk::Grid{1, 1, 1});
+  rec.barrier();
   std::vector<vk::BufferRange> buffers(semantics_->page_ranges().begin(), semantics_->page_ranges().end());
   buffers.push_back(semantics_->staged_pixels());
   buffers.insert(buffers.end(), semantics_->page_texel_ranges().begin(), semantics_->page_texel_ranges().end());

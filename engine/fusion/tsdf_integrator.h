@@ -110,6 +110,7 @@ class TsdfIntegrator {
   vk::ComputePipeline list_semantic_[2];  // listing the quads to update: without, with colour
   vk::ComputePipeline update_semantics_;
   vk::ComputePipeline plan_semantics_;
+  vk::ComputePipeline plan_semantic_update_;
   uint32_t semantic_pipelines_pages_ = 0;  // semantic pages they were built for (0: none)
   uint32_t semantic_pipelines_voxel_pages_ = 0;
   SemanticFusion* semantics_ = nullptr;   // during run() only

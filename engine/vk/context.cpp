@@ -95,11 +95,10 @@ std::string missing_requirements(VkPhysicalDevice pd) {
   VkPhysicalDeviceProperties2 p2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
   p2.pNext = &sub;
   vkGetPhysicalDeviceProperties2(pd, &p2);
-  const VkSubgroupFeatureFlags needed_subgroup = VK_SUBGROUP_FEATURE_BASIC_BIT | VK_SUBGROUP_FEATURE_VOTE_BIT |
-                                                 VK_SUBGROUP_FEATURE_ARITHMETIC_BIT | VK_SUBGROUP_FEATURE_BALLOT_BIT;
+  const VkSubgroupFeatureFlags needed_subgroup = VK_SUBGROUP_FEATURE_BASIC_BIT | VK_SUBGROUP_FEATURE_VOTE_BIT;
   if ((sub.supportedOperations & needed_subgroup) != needed_subgroup ||
       !(sub.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT)) {
-    missing.push_back("subgroup basic, vote, arithmetic and ballot operations in compute shaders");
+    missing.push_back("subgroup basic and vote operations in compute shaders");
   }
   if (!has_device_extension(pd, VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME)) {
     missing.push_back(VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME);

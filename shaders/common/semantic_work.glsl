@@ -28,7 +28,7 @@ layout(std430, set = 0, binding = SEMANTIC_WORK_BINDING) coherent buffer Semanti
   uint pad0, pad1;
   uint list_args[3];      // the integration pass that lists quads
   uint inplace_args[3];   // the integration pass that updates them itself
-  uint update_args[3];    // fusion/update_semantics.comp, 64 items a workgroup
+  uint update_args[3];    // fusion/update_semantics.comp, 64 items a workgroup (plan_semantic_update.comp)
   uint pad2, pad3, pad4;
   uvec4 items[];          // from byte 64; its length is the list's capacity
 } semantic_work;

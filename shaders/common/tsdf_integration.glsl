@@ -45,8 +45,6 @@
 #include "common/semantic_update.glsl"
 #endif
 #ifdef LIST_SEMANTICS
-// (The including shader enables the subgroup basic, arithmetic and ballot
-// extensions: they must come before any code.)
 #define SEMANTIC_PAGES_BINDING 9
 #include "common/semantic_pool.glsl"
 #define SEMANTIC_WORK_BINDING 10
@@ -108,21 +106,17 @@ void list_semantic_item(uint at, uvec4 item) {
 // stale and that sees something, both (the other one starts over from
 // zero), as common/semantic_update.glsl's update_semantic_row would update
 // them. Such a row takes the slot's generation here, since its two quads go
-// to different invocations. One atomic per subgroup reserves the
-// subgroup's items, which keeps them in row order within it.
+// to different invocations. One atomic per listing lane reserves its
+// items (cheaper on lavapipe than pooling a subgroup's with subgroup
+// arithmetic: integration 0.1-0.2 ms a frame less); their order does not
+// matter, every quad being updated on its own.
 void list_semantic_row(uint slot, uint generation, uint row, uvec4 pa, uvec4 pb) {
   bool stale = load_semantic_generation(slot, row) != generation;
   bool sees_a = any(notEqual(pa, uvec4(NO_PIXEL))), sees_b = any(notEqual(pb, uvec4(NO_PIXEL)));
   bool list_a = sees_a || (stale && sees_b), list_b = sees_b || (stale && sees_a);
   uint n = uint(list_a) + uint(list_b);
-  uint offset = subgroupExclusiveAdd(n);
-  uint total = subgroupAdd(n);
   uint base = 0u;
-  if (subgroupElect() && total > 0u) {
-    base = atomicAdd(semantic_work.item_count, total);
-    atomicMax(semantic_work.update_args[0], (base + total + 63u) / 64u);
-  }
-  base = subgroupBroadcastFirst(base) + offset;
+  if (n > 0u) base = atomicAdd(semantic_work.item_count, n);
   uint q = 2u * row;
   if (list_a) list_semantic_item(base, pack_semantic_item(slot, q, stale, pa));
   if (list_b) list_semantic_item(base + uint(list_a), pack_semantic_item(slot, q + 1u, stale, pb));

@@ -26,7 +26,4 @@ void main() {
   semantic_work.inplace_args[2] = inplace.z;
   semantic_work.item_count = 0u;
   semantic_work.lost_items = 0u;
-  semantic_work.update_args[0] = 0u;
-  semantic_work.update_args[1] = 1u;
-  semantic_work.update_args[2] = 1u;
 }
