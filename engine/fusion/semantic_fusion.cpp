@@ -217,6 +217,12 @@ SemanticWorkHeader SemanticFusion::work_header() const {
   return h;
 }
 
+void SemanticFusion::record_upload(vk::CommandRecorder& rec) const {
+  const VkDeviceSize bytes = static_cast<VkDeviceSize>(staged_width_) * staged_height_ *
+                             pixel_words(params_.class_count) * sizeof(uint32_t);
+  pixels_.record_upload(rec, bytes);
+}
+
 std::vector<vk::SpecializationConstant> SemanticFusion::integration_constants() const {
   std::vector<vk::SpecializationConstant> constants = pool_constants();
   constants.push_back({6, params_.layout_class_a < 0 ? 0xFFFFFFFFu : uint32_t(params_.layout_class_a)});

@@ -109,6 +109,10 @@ class SemanticFusion {
   // (width * height * semantic_pixel_words(class count) words), so the
   // packing can run on another thread, ahead of the fusion.
   void stage_packed(const uint32_t* records, uint32_t width, uint32_t height);
+  // Records the staged records' move to the device (a copy from the
+  // staging twin where device memory is not host-visible, a flush where it
+  // is not coherent); the integrator calls it before its passes.
+  void record_upload(vk::CommandRecorder& rec) const;
   uint32_t staged_width() const { return staged_width_; }
   uint32_t staged_height() const { return staged_height_; }
 

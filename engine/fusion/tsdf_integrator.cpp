@@ -312,6 +312,7 @@ FrameIntegrationStats TsdfIntegrator::run(const FusionFrame& frame, SemanticFusi
   recorder_.mark("upload");
   depth_.record_upload(recorder_, depth_.size());
   pixel_samples_.record_upload(recorder_, pixel_samples_.size());
+  if (semantics_) semantics_->record_upload(recorder_);
   record_allocation(recorder_, params);
   recorder_.mark("assign");
   volume_.record_plan_and_assign(recorder_);
