@@ -1,10 +1,10 @@
-// What one depth frame says about voxels (shaders/common/tsdf_integration.glsl,
-// fusion/update_semantics.comp): each voxel projects into the depth image
-// (nearest pixel); where the depth is valid and the voxel lies no deeper
-// than the truncation band behind the surface, the voxel gets a TSDF sample,
-// and where it lies within the semantic band of the surface, the pixel's
-// class confidences. Passes that need the same answer for the same voxel
-// (TSDF and semantic updates of one frame) compute it here, bit for bit.
+// What one depth frame says about voxels, for the TSDF integration pass
+// (shaders/common/tsdf_integration.glsl): each voxel projects into the depth
+// image (nearest pixel); where the depth is valid and the voxel lies no
+// deeper than the truncation band behind the surface, the voxel gets a TSDF
+// sample, and where it lies within the semantic band of the surface, the
+// pixel whose class confidences it takes (the semantic forms fuse them in
+// the same pass or list them with the quad: common/semantic_work.glsl).
 //
 // Before including, include common/frame.glsl with PIXEL_SAMPLES_BINDING.
 
