@@ -1,16 +1,19 @@
-// Semantic fusion of one x-row of 8 voxels (seed 002, eq. 1-4), run by the
-// TSDF integration pass (shaders/fusion/integrate_tsdf_semantics.comp) on
-// the pixels its projection found: each voxel within the semantic band of
-// its pixel's depth (|d - z| <= band, at most the truncation band: the
-// voxels at the pixel's surface) folds that pixel's class-confidence vector
-// into its own as a running average weighted by the pixel's reliability
-// W_F = W^D(depth) * W^B (W^B only for the layout classes):
+// Semantic fusion of quads of 4 voxels along x (seed 002, eq. 1-4), from
+// the pixels the TSDF integration pass's projection found: each voxel
+// within the semantic band of its pixel's depth (|d - z| <= band, at most
+// the truncation band: the voxels at the pixel's surface) folds that
+// pixel's class-confidence vector into its own as a running average
+// weighted by the pixel's reliability W_F = W^D(depth) * W^B (W^B only for
+// the layout classes):
 //   C_t = (W_{t-1} C_{t-1} + W_F c) / (W_{t-1} + W_F),  W_t = W_{t-1} + W_F.
-// Two quads of 4 voxels, vector arithmetic. Every row carries the slot
-// generation its state belongs to; a row whose generation is not its
-// slot's (a new block, or a freed slot given to another block) starts from
-// zero. Rows need nothing from each other: no barrier, no shared memory
-// (on lavapipe a workgroup barrier costs about 20 us a workgroup).
+// update_semantic_quad is run by fusion/update_semantics.comp on the quads
+// the integration pass listed; update_semantic_row by the in-place form
+// (fusion/integrate_tsdf_semantics.comp) on an x-row of 8 voxels. Every row
+// carries the slot generation its state belongs to; a row whose generation
+// is not its slot's (a new block, or a freed slot given to another block)
+// starts from zero. Rows need nothing from each other: no barrier, no
+// shared memory (on lavapipe a workgroup barrier costs about 20 us a
+// workgroup).
 //
 // Pixel records (engine/fusion/semantic_fusion.cpp), whole two-word texels:
 // word 0 holds W^D (low 16 bits) and W^D * W^B (high 16 bits) as 16-bit
