@@ -8,7 +8,7 @@
 // fusion/update_semantics.comp then updates just those quads, one
 // invocation each. So the semantic update's code runs for the listed quads
 // only: lavapipe runs all of a shader's code for every SIMD group, whatever
-// its lanes' masks, and nearly half of the rows a frame integrates have no
+// its lanes' masks, and more than half of the rows a frame integrates have no
 // voxel within the semantic band.
 //
 // fusion/plan_semantics.comp picks, per frame, between that path and the
