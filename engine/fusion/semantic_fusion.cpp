@@ -108,6 +108,7 @@ SemanticFusion::SemanticFusion(vk::Context& context, SparseVolume& volume, const
                                                   context.limits().max_memory_allocation_size, 1ull << 30});
   blocks_per_page_ = static_cast<uint32_t>(page_bytes / block_bytes_);
   if (blocks_per_page_ == 0) throw std::runtime_error("semantic fusion: one block's state exceeds a buffer binding");
+  work_readback_ = vk::HostReadback<SemanticWorkHeader>(context_, "semantic work readback");
   ensure_capacity();
 }
 
@@ -186,30 +187,19 @@ void SemanticFusion::stage_packed(const uint32_t* records, uint32_t width, uint3
 }
 
 void SemanticFusion::reserve_work(uint32_t blocks) {
-  constexpr uint64_t kQuadsPerBlock = 128;
   constexpr uint64_t kItemBytes = 16;  // a uvec4 (shaders/common/semantic_work.glsl)
   const uint64_t by_binding = (context_.limits().max_storage_buffer_range - sizeof(SemanticWorkHeader)) / kItemBytes;
-  const uint64_t most = by_binding / kQuadsPerBlock;
-  const uint32_t wanted = static_cast<uint32_t>(std::min<uint64_t>(blocks, most));
+  const uint32_t wanted = static_cast<uint32_t>(std::min<uint64_t>(blocks, by_binding / kQuads));
   if (wanted <= work_blocks_) return;
-  work_ = vk::Buffer(context_, sizeof(SemanticWorkHeader) + uint64_t(wanted) * kQuadsPerBlock * kItemBytes, vk::MemoryUse::Device,
-                     "semantic work list");
-  if (!work_readback_.valid()) {
-    work_readback_ = vk::Buffer(context_, sizeof(SemanticWorkHeader), vk::MemoryUse::Readback, "semantic work readback");
-  }
+  work_ = vk::Buffer(context_, sizeof(SemanticWorkHeader) + uint64_t(wanted) * kQuads * kItemBytes,
+                     vk::MemoryUse::Device, "semantic work list");
   work_blocks_ = wanted;
 }
 
-void SemanticFusion::record_work_readback(vk::CommandRecorder& rec) const {
-  rec.barrier();
-  rec.copy(work_, 0, work_readback_, 0, sizeof(SemanticWorkHeader));
-  rec.host_barrier();
-}
+void SemanticFusion::record_work_readback(vk::CommandRecorder& rec) const { work_readback_.record(rec, work_); }
 
 SemanticWorkHeader SemanticFusion::work_header() const {
-  work_readback_.invalidate();
-  SemanticWorkHeader h;
-  std::memcpy(&h, work_readback_.mapped(), sizeof(h));
+  const SemanticWorkHeader h = work_readback_.read();
   if (h.lost_items != 0) {
     throw std::logic_error("semantic fusion: " + std::to_string(h.lost_items) + " quads did not fit the work list of " +
                            std::to_string(work_blocks_) + " blocks");

@@ -30,6 +30,7 @@
 
 #include "engine/fusion/fusion_types.h"
 #include "engine/map/sparse_volume.h"
+#include "engine/vk/host_readback.h"
 #include "engine/vk/pipeline.h"
 #include "engine/vk/staged_buffer.h"
 
@@ -169,7 +170,7 @@ class SemanticFusion {
   vk::TexelView pixel_texels_;  // pixels_ as uvec2 texels: lavapipe fetches texels faster than it gathers
   uint32_t staged_width_ = 0, staged_height_ = 0;
   vk::Buffer work_;           // SemanticWorkHeader, then the listed quads
-  vk::Buffer work_readback_;  // the header, for the host
+  vk::HostReadback<SemanticWorkHeader> work_readback_;  // the header, for the host
   uint32_t work_blocks_ = 0;  // touched blocks the list holds
 };
 

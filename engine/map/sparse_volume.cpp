@@ -58,7 +58,7 @@ SparseVolume::SparseVolume(vk::Context& context, const SparseVolumeParams& param
   blocks_per_page_ = static_cast<uint32_t>(page_limit / kBlockBytes);
   if (params.blocks_per_page > 0) blocks_per_page_ = std::min(blocks_per_page_, params.blocks_per_page);
   counters_ = vk::Buffer(context, sizeof(MapCounters), vk::MemoryUse::Device, "map counters");
-  counters_readback_ = vk::Buffer(context, sizeof(MapCounters), vk::MemoryUse::Readback, "map counters readback");
+  counters_readback_ = vk::HostReadback<MapCounters>(context, "map counters readback");
   MapCounters zero{};
   vk::upload(context, counters_, &zero, sizeof(zero));
 
@@ -166,18 +166,9 @@ void SparseVolume::record_reset_pass_counters(vk::CommandRecorder& rec) const {
            offsetof(MapCounters, gc_candidates) - offsetof(MapCounters, new_count));
 }
 
-void SparseVolume::record_counters_readback(vk::CommandRecorder& rec) const {
-  rec.barrier();
-  rec.copy(counters_, 0, counters_readback_, 0, sizeof(MapCounters));
-  rec.host_barrier();
-}
+void SparseVolume::record_counters_readback(vk::CommandRecorder& rec) const { counters_readback_.record(rec, counters_); }
 
-MapCounters SparseVolume::last_counters() const {
-  counters_readback_.invalidate();
-  MapCounters c;
-  std::memcpy(&c, counters_readback_.mapped(), sizeof(c));
-  return c;
-}
+MapCounters SparseVolume::last_counters() const { return counters_readback_.read(); }
 
 bool SparseVolume::reserve_table_entries(uint32_t expected_new_entries) {
   const double limit = params_.max_table_load * table_capacity_;

@@ -20,6 +20,7 @@
 #include "engine/map/map_types.h"
 #include "engine/vk/buffer.h"
 #include "engine/vk/commands.h"
+#include "engine/vk/host_readback.h"
 #include "engine/vk/pipeline.h"
 
 namespace semfuse::engine {
@@ -157,7 +158,7 @@ class SparseVolume {
   vk::Buffer candidates_;
 
   vk::Buffer counters_;
-  vk::Buffer counters_readback_;
+  vk::HostReadback<MapCounters> counters_readback_;
 
   vk::ComputePipeline rehash_pipeline_;
   vk::ComputePipeline plan_assign_pipeline_;

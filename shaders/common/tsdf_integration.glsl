@@ -6,15 +6,15 @@
 // Each voxel projects into the depth image (nearest pixel); where the depth
 // is valid and the voxel lies no deeper than the truncation band behind the
 // surface, the truncated distance and the pixel colour join a running
-// average, weight capped at max_weight (common/voxel_sampling.glsl). Each
-// block is also listed, once per collection epoch, as a candidate for the
-// garbage collector: only blocks that changed can have lost their surface.
+// average, weight capped at max_weight. Each block is also listed, once per
+// collection epoch, as a candidate for the garbage collector: only blocks
+// that changed can have lost their surface.
 //
 // Semantic fusion comes in two forms:
 // - LIST_SEMANTICS (integrate_tsdf_list_semantics.comp): the invocation
-//   lists its row's quads whose class state the frame changes
-//   (common/semantic_work.glsl), and fusion/update_semantics.comp updates
-//   them, recomputing the same projection. The path semfuse takes.
+//   lists its row's quads whose class state the frame changes, with the
+//   pixels this projection found (common/semantic_work.glsl), and
+//   fusion/update_semantics.comp updates them. The path semfuse takes.
 // - FUSE_SEMANTICS (integrate_tsdf_semantics.comp): the invocation fuses
 //   its row's class confidences itself (common/semantic_update.glsl), from
 //   the pixels this projection found. For frames that touch more blocks
@@ -35,7 +35,7 @@
 #define FRAME_BINDING 2
 #define PIXEL_SAMPLES_BINDING 3
 #include "common/frame.glsl"
-#include "common/voxel_sampling.glsl"
+#include "common/no_pixel.glsl"
 #define MAP_COUNTERS_BINDING 5
 #include "common/map_state.glsl"
 #ifdef FUSE_SEMANTICS
@@ -72,6 +72,54 @@ uint blend_color(uint old_rgba, uint new_rgba, float w, float inv_nw) {
   precise vec3 c = (old_c * w + new_c) * inv_nw;
   uvec3 q = uvec3(clamp(roundEven(c), 0.0, 255.0));
   return q.x | (q.y << 8) | (q.z << 16);
+}
+
+// A voxel's new TSDF sample when the voxel is not updated (any value above 1).
+const float NO_SAMPLE = 2.0;
+
+// What the frame says about four voxels along x: each one's new TSDF sample
+// (NO_SAMPLE: not updated), its pixel's colour, and its pixel when the voxel
+// lies within the semantic band of the pixel's depth (else NO_PIXEL).
+struct QuadSamples {
+  vec4 tsdf;
+  uvec4 rgba;
+  uvec4 pixel;
+};
+
+// Projects the voxel at global coordinate g into the depth image (nearest
+// pixel). Where the depth is valid and the voxel lies no deeper than the
+// truncation band behind it, the voxel gets a sample.
+void sample_voxel(ivec3 g, out float tsdf_sample, out uint rgba, out uint pixel_seen) {
+  tsdf_sample = NO_SAMPLE;
+  rgba = 0u;
+  pixel_seen = NO_PIXEL;
+  precise vec3 p = vec3(g) * frame.voxel_size;
+  vec3 c = transform_point(frame.world_to_camera, p);
+  if (c.z <= 0.0) return;
+  precise float inv_z = 1.0 / c.z;
+  precise float u = frame.fx * (c.x * inv_z) + frame.cx;
+  precise float v = frame.fy * (c.y * inv_z) + frame.cy;
+  precise float ur = floor(u + 0.5);
+  precise float vr = floor(v + 0.5);
+  if (ur < 0.0 || vr < 0.0 || ur >= float(frame.width) || vr >= float(frame.height)) return;
+  uint pixel = uint(vr) * frame.width + uint(ur);
+  uvec2 sample_at = texelFetch(pixel_texels, int(pixel)).xy;
+  precise float d = float(sample_at.x) * frame.depth_unit;
+  if (d < frame.depth_min || d > frame.depth_max) return;
+  precise float sdf = d - c.z;
+  if (sdf < -frame.truncation) return;
+  tsdf_sample = min(1.0, sdf * frame.inv_truncation);
+  rgba = sample_at.y;
+  pixel_seen = abs(sdf) > pc.band ? NO_PIXEL : pixel;
+}
+
+QuadSamples sample_quad(ivec3 g) {
+  QuadSamples s;
+  sample_voxel(g, s.tsdf.x, s.rgba.x, s.pixel.x);
+  sample_voxel(g + ivec3(1, 0, 0), s.tsdf.y, s.rgba.y, s.pixel.y);
+  sample_voxel(g + ivec3(2, 0, 0), s.tsdf.z, s.rgba.z, s.pixel.z);
+  sample_voxel(g + ivec3(3, 0, 0), s.tsdf.w, s.rgba.w, s.pixel.w);
+  return s;
 }
 
 // Folds the samples into quad q of the block in `slot`: the TSDF and the
@@ -147,7 +195,7 @@ void main() {
   // left alone.
   ivec3 g = block * int(BLOCK_SIDE) + ivec3(0, int(row & 7u), int(row >> 3));
   uint q = 2u * row;
-  QuadSamples a = sample_quad(g, pc.band), b = sample_quad(g + ivec3(4, 0, 0), pc.band);
+  QuadSamples a = sample_quad(g), b = sample_quad(g + ivec3(4, 0, 0));
   if (any(lessThanEqual(a.tsdf, vec4(1.0)))) blend_quad(slot, q, a);
   if (any(lessThanEqual(b.tsdf, vec4(1.0)))) blend_quad(slot, q + 1u, b);
 #ifdef FUSE_SEMANTICS
