@@ -45,6 +45,20 @@ foreach(src IN LISTS test_sources)
   set_tests_properties(${tests_of_${name}} PROPERTIES TIMEOUT ${timeout} ENVIRONMENT "${test_env}")
 endforeach()
 
+# The GPU suites once more with device memory left unmapped, as on a discrete
+# GPU: every upload and readback goes through its staging path, which
+# lavapipe (whose memory is all host-visible) would otherwise never run.
+foreach(name test_vk_smoke test_hash_stress test_tsdf_fusion test_fusion_accuracy test_semantic_fusion
+             test_marching_cubes test_crf test_renderer test_scan_reconstruct)
+  add_test(NAME ${name}.unmapped_device_memory COMMAND ${name} --gtest_brief=1)
+  set(timeout ${default_timeout})
+  if(DEFINED timeout_${name})
+    set(timeout ${timeout_${name}})
+  endif()
+  set_tests_properties(${name}.unmapped_device_memory PROPERTIES TIMEOUT ${timeout}
+                       ENVIRONMENT "${test_env};SEMFUSE_UNMAPPED_DEVICE_MEMORY=1")
+endforeach()
+
 # The command line: help, and one clear error line for bad input.
 add_test(NAME cli.help COMMAND semfuse reconstruct --help)
 set_tests_properties(cli.help PROPERTIES PASS_REGULAR_EXPRESSION "usage: semfuse reconstruct" TIMEOUT 30)
@@ -269,6 +283,16 @@ print('iterations', r['iterations'], 'lattice', r['lattice_points']['total'] > 0
 set_tests_properties(crf.reconstruct_crf PROPERTIES FIXTURES_REQUIRED semantic_scan FIXTURES_SETUP crf_direct
                      TIMEOUT 180 ENVIRONMENT "${test_env}"
                      PASS_REGULAR_EXPRESSION "iterations 5 lattice True ms True floor True")
+# The same reconstruction with device memory unmapped (the discrete-GPU
+# staging paths) writes the same mesh.glb and probabilities to the byte: the
+# glb holds no timings, and no stage reads memory it did not upload.
+add_test(NAME crf.unmapped_device_memory
+         COMMAND sh -c "SEMFUSE_UNMAPPED_DEVICE_MEMORY=1 $<TARGET_FILE:semfuse> reconstruct '${semantic_e2e_dir}/scene0000_00' \
+-o '${crf_e2e_dir}/unmapped' --semantics simulated --voxel-size 0.08 --frames 0:40:2 --export-probs --color rgb --crf --quiet && \
+cmp '${crf_e2e_dir}/unmapped/mesh.glb' '${crf_e2e_dir}/direct/mesh.glb' && \
+cmp '${crf_e2e_dir}/unmapped/mesh.probs.npy' '${crf_e2e_dir}/direct/mesh.probs.npy' && echo same-glb-and-probs")
+set_tests_properties(crf.unmapped_device_memory PROPERTIES FIXTURES_REQUIRED "semantic_scan;crf_direct"
+                     TIMEOUT 180 ENVIRONMENT "${test_env}" PASS_REGULAR_EXPRESSION "same-glb-and-probs")
 add_test(NAME crf.refine_folder
          COMMAND sh -c "$<TARGET_FILE:semfuse> crf '${crf_e2e_dir}/fused' -o '${crf_e2e_dir}/refined' --quiet && \
 cmp '${crf_e2e_dir}/refined/mesh.probs.npy' '${crf_e2e_dir}/direct/mesh.probs.npy' && echo same-probs")

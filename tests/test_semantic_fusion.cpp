@@ -94,7 +94,9 @@ class SemanticFusion : public GpuTest {
       // The first frame finds the work list at its smallest and fuses in
       // place; later ones list their quads.
       ++(stats.semantic_quads > 0 ? totals.listed_frames : totals.in_place_frames);
-      if (i == 0) EXPECT_GT(stats.touched_blocks, gpu_sem.work_capacity_blocks());
+      if (i == 0) {
+        EXPECT_GT(stats.touched_blocks, gpu_sem.work_capacity_blocks());
+      }
       cpu_tsdf.integrate(f);
       cpu_sem.integrate(f, engine::quantize_semantic_pixels(sf, sem.class_count), cpu_tsdf);
       compare(gpu_sem.download_blocks(), cpu_sem, sem.class_count, i, totals);

@@ -3,6 +3,8 @@
 // plain float ops round like the CPU's (the CPU references depend on it).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -10,6 +12,7 @@
 #include "engine/vk/buffer.h"
 #include "engine/vk/commands.h"
 #include "engine/vk/pipeline.h"
+#include "engine/vk/staged_buffer.h"
 #include "tests/support/gpu.h"
 
 namespace semfuse::test {
@@ -93,6 +96,39 @@ TEST_F(VkSmoke, TexelViewRefusesBuffersPastTheTexelLimit) {
   engine::vk::TexelView view(ctx(), small, VK_FORMAT_R32_UINT, 4);
   EXPECT_EQ(view.binding().buffer, small.handle());
   EXPECT_NE(view.binding().view, VkBufferView(VK_NULL_HANDLE));
+}
+
+// SEMFUSE_UNMAPPED_DEVICE_MEMORY=1 (the *.unmapped_device_memory entries of
+// ctest) leaves device buffers unmapped, as a discrete GPU's are: uploads
+// and readbacks then take their staging paths, and a staged buffer gets its
+// staging twin. The bytes come back the same either way.
+TEST_F(VkSmoke, DeviceBuffersFollowTheMappingSetting) {
+  const uint32_t n = 4096;
+  Buffer plain(ctx(), n * sizeof(uint32_t), MemoryUse::Device, "plain");
+  engine::vk::StagedBuffer staged(ctx(), n * sizeof(uint32_t), "staged");
+  if (!ctx().maps_device_memory()) {
+    EXPECT_EQ(plain.mapped(), nullptr);
+    EXPECT_EQ(staged.device().mapped(), nullptr);
+  }
+  EXPECT_NE(staged.host_data(), nullptr);
+  if (ctx().maps_device_memory() && ctx().is_cpu_device()) {
+    EXPECT_EQ(staged.host_data(), staged.device().mapped());
+  }
+
+  std::vector<uint32_t> values(n), back(n, 0);
+  for (uint32_t i = 0; i < n; ++i) values[i] = i * 2654435761u;
+  engine::vk::upload(ctx(), plain, values.data(), n * sizeof(uint32_t));
+  engine::vk::download(ctx(), plain, back.data(), n * sizeof(uint32_t));
+  EXPECT_EQ(back, values);
+
+  std::memcpy(staged.host_data(), values.data(), n * sizeof(uint32_t));
+  CommandRecorder rec(ctx());
+  rec.begin();
+  staged.record_upload(rec, n * sizeof(uint32_t));
+  rec.submit_and_wait();
+  std::fill(back.begin(), back.end(), 0u);
+  engine::vk::download(ctx(), staged.device(), back.data(), n * sizeof(uint32_t));
+  EXPECT_EQ(back, values);
 }
 
 }  // namespace

@@ -100,7 +100,8 @@ Buffer::Buffer(Context& context, VkDeviceSize size, MemoryUse use, std::string n
   context.note_allocation(allocation_size_);
   SEMFUSE_VK_CHECK(vkBindBufferMemory(device, buffer_, memory_, 0));
 
-  if (flags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT) {
+  const bool map = (flags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT) && (use != MemoryUse::Device || context.maps_device_memory());
+  if (map) {
     SEMFUSE_VK_CHECK(vkMapMemory(device, memory_, 0, VK_WHOLE_SIZE, 0, &mapped_));
     coherent_ = (flags & VK_MEMORY_PROPERTY_HOST_COHERENT_BIT) != 0;
     if (context.is_cpu_device()) prefer_huge_pages(mapped_, allocation_size_);

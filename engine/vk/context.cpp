@@ -161,7 +161,10 @@ std::vector<PhysicalDeviceSummary> list_physical_devices() {
   return out;
 }
 
-Context::Context(const ContextOptions& options) : log_device_(options.log_device) {
+Context::Context(const ContextOptions& options)
+    : log_device_(options.log_device),
+      map_device_memory_(options.map_device_memory &&
+                         !(options.map_device_memory_from_environment && env_flag("SEMFUSE_UNMAPPED_DEVICE_MEMORY"))) {
   bool want_validation = options.validation;
   if (options.validation_from_environment && env_flag("SEMFUSE_VALIDATION")) want_validation = true;
   std::string selector = options.device_selector;
@@ -341,8 +344,9 @@ void Context::pick_physical_device(const std::string& selector) {
   }
 
   if (log_device_) {
-    std::fprintf(stderr, "semfuse: Vulkan device %u: %s (%s)%s\n", summary_.index, summary_.name.c_str(),
-                 device_type_name(summary_.type), validation_enabled_ ? ", validation on" : "");
+    std::fprintf(stderr, "semfuse: Vulkan device %u: %s (%s)%s%s\n", summary_.index, summary_.name.c_str(),
+                 device_type_name(summary_.type), validation_enabled_ ? ", validation on" : "",
+                 map_device_memory_ ? "" : ", device memory unmapped");
   }
 }
 

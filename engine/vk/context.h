@@ -54,6 +54,14 @@ struct ContextOptions {
   bool validation_from_environment = true;
   // Print the chosen device on stderr.
   bool log_device = true;
+  // Map device memory where it is host-visible (lavapipe, integrated GPUs,
+  // resizable BAR), so uploads and readbacks skip the staging copies. Off,
+  // every device buffer is left unmapped, as on a discrete GPU without
+  // host-visible device memory: this runs the staging paths on any device,
+  // which is how the tests check them on lavapipe. Default: on, off when
+  // SEMFUSE_UNMAPPED_DEVICE_MEMORY=1.
+  bool map_device_memory = true;
+  bool map_device_memory_from_environment = true;
 };
 
 const char* device_type_name(VkPhysicalDeviceType type);
@@ -78,6 +86,9 @@ class Context {
   const PhysicalDeviceSummary& device_summary() const { return summary_; }
   const std::string& device_name() const { return summary_.name; }
   bool is_cpu_device() const { return summary_.type == VK_PHYSICAL_DEVICE_TYPE_CPU; }
+  // Whether buffers of MemoryUse::Device are mapped where the memory allows
+  // (ContextOptions::map_device_memory).
+  bool maps_device_memory() const { return map_device_memory_; }
 
   // Memory type index with all of `required` flags (and, preferably, all of
   // `preferred`); throws when none exists.
@@ -120,6 +131,7 @@ class Context {
   VkPhysicalDeviceMemoryProperties memory_properties_{};
   bool validation_enabled_ = false;
   bool log_device_ = true;
+  bool map_device_memory_ = true;
 
   std::atomic<VkDeviceSize> allocated_bytes_{0};
   std::atomic<VkDeviceSize> peak_allocated_bytes_{0};

@@ -106,7 +106,7 @@ int crf_command(int argc, char** argv) {
   report["device"] = context.device_name();
   report["reliability"] = folder.had_reliability ? "mesh.reliability.npy" : "none (W = 1 / lambda_r)";
   report["mesh"] = {{"vertices", folder.mesh.vertex_count()}, {"triangles", folder.mesh.triangle_count()}};
-  report["crf"] = report_crf;
+  report["crf"] = crf_report_with_timings(params, stats, confusion.empty() ? "identity" : confusion);
   report["timings_ms"] = {{"read", read_ms}, {"crf", stats.total_ms}, {"write", write_ms}};
   write_file_atomically(out / "report.json", report.dump(2) + "\n");
   if (!quiet) {

@@ -285,7 +285,10 @@ int reconstruct_command(int argc, char** argv) {
   report["device_type"] = engine::vk::device_type_name(context.device_summary().type);
   report["parameters"] = parameters;
   if (options.semantics) report["semantics"] = semantic_report;
-  if (result.crf_stats) report["crf"] = semantic_report["crf"];
+  if (result.crf_stats) {
+    report["crf"] = crf_report_with_timings(*options.crf, *result.crf_stats, crf_confusion.empty() ? "identity" : crf_confusion);
+    report["semantics"]["crf"] = report["crf"];
+  }
   report["frames"] = {{"total", result.frames_total},
                       {"integrated", result.frames_integrated},
                       {"skipped", result.frames_skipped}};

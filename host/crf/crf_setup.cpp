@@ -140,8 +140,6 @@ nlohmann::json crf_report(const engine::CrfParams& p, const engine::CrfStats& s,
                           {"suppressed_vertices", s.floor.suppressed},
                           {"max_distance", p.floor.max_distance}};
   if (s.floor.plane_found) floor["plane"] = s.floor.plane;
-  nlohmann::json stages;
-  for (const auto& st : s.gpu_stages) stages[st.stage] = st.milliseconds;
   return {{"iterations", s.iterations},
           {"vertices", s.vertices},
           {"parameters",
@@ -153,9 +151,17 @@ nlohmann::json crf_report(const engine::CrfParams& p, const engine::CrfStats& s,
             {"smoothness", s.smoothness_lattice_points},
             {"semantic", s.semantic_lattice_points},
             {"total", s.lattice_points()}}},
-          {"time_ms", {{"total", s.total_ms}, {"model", s.model_ms}, {"lattice_build", s.build_ms}, {"inference", s.inference_ms}}},
-          {"gpu_ms", stages},
           {"floor_prior", floor}};
+}
+
+nlohmann::json crf_report_with_timings(const engine::CrfParams& p, const engine::CrfStats& s,
+                                       const std::string& confusion_source) {
+  nlohmann::json report = crf_report(p, s, confusion_source);
+  nlohmann::json stages = nlohmann::json::object();
+  for (const auto& st : s.gpu_stages) stages[st.stage] = st.milliseconds;
+  report["time_ms"] = {{"total", s.total_ms}, {"model", s.model_ms}, {"lattice_build", s.build_ms}, {"inference", s.inference_ms}};
+  report["gpu_ms"] = stages;
+  return report;
 }
 
 LabelledFolder read_labelled_folder(const std::filesystem::path& dir, float lambda_r) {

@@ -49,9 +49,15 @@ void apply_crf_setting(engine::CrfParams& params, const std::string& setting);
 engine::CrfParams crf_params_from_options(const ClassSet& classes, const std::string& confusion_file,
                                           const std::string& settings, bool no_floor_prior);
 
-// report.json's "crf" object.
+// What a CRF run did: parameters, sizes and the floor prior, the same for
+// the same input. This is the "crf" object of a mesh.glb's extras, which
+// stay byte-identical from run to run.
 nlohmann::json crf_report(const engine::CrfParams& params, const engine::CrfStats& stats,
                           const std::string& confusion_source);
+
+// crf_report plus how long it took (time_ms, gpu_ms): report.json's "crf".
+nlohmann::json crf_report_with_timings(const engine::CrfParams& params, const engine::CrfStats& stats,
+                                       const std::string& confusion_source);
 
 struct LabelledFolder {
   engine::TriangleMesh mesh;  // with class confidences and reliability
