@@ -305,6 +305,14 @@ python3 -c \"import json; a = json.load(open('${crf_e2e_dir}/fused/eval.json'))[
 b = json.load(open('${crf_e2e_dir}/refined/eval.json'))['voxel']['miou']; print('voxel mIoU', a, '->', b, \
 'not-worse' if b >= a - 1e-9 else 'worse')\"")
 set_tests_properties(crf.not_worse PROPERTIES FIXTURES_REQUIRED crf_refined TIMEOUT 120 PASS_REGULAR_EXPRESSION "not-worse")
+# The CRF benchmark on a real labelled mesh (--input): both mean fields run
+# on the fused folder and agree on the labels.
+add_test(NAME crf.bench_input
+         COMMAND sh -c "$<TARGET_FILE:semfuse-crf-bench> --input '${crf_e2e_dir}/fused' --iterations 2 | \
+python3 -c \"import json, sys; r = json.loads(sys.stdin.read()); \
+print('vertices', r['vertices'] > 0, 'same', r['same_label'] >= 0.99)\"")
+set_tests_properties(crf.bench_input PROPERTIES FIXTURES_REQUIRED crf_fused TIMEOUT 120 ENVIRONMENT "${test_env}"
+                     PASS_REGULAR_EXPRESSION "vertices True same True")
 add_test(NAME cli.crf_help COMMAND semfuse crf --help)
 set_tests_properties(cli.crf_help PROPERTIES PASS_REGULAR_EXPRESSION "usage: semfuse crf IN -o OUT" TIMEOUT 30)
 add_test(NAME cli.crf_missing_input COMMAND sh -c "$<TARGET_FILE:semfuse> crf /nonexistent/out -o x 2>&1; echo exit=$?")

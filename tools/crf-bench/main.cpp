@@ -6,7 +6,12 @@
 // single-threaded CPU permutohedral mean field of tests/reference (the
 // densecrf stand-in). Prints one JSON object per size.
 //
-// usage: semfuse-crf-bench [--vertices N[,N...]] [--iterations K] [--skip-cpu]
+// usage: semfuse-crf-bench [--vertices N[,N...] | --input FOLDER] [--iterations K] [--skip-cpu]
+//
+// --input takes a real labelled mesh instead: an output folder of
+// `semfuse reconstruct --semantics SPEC --export-probs --color rgb`, read as
+// `semfuse crf` reads it, with the default parameters (floor prior on the
+// class named floor).
 #include <sys/resource.h>
 
 #include <chrono>
@@ -15,12 +20,14 @@
 #include <cstring>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <optional>
 #include <sstream>
 #include <string>
 
 #include "engine/crf/crf_model.h"
 #include "engine/crf/dense_crf.h"
 #include "engine/vk/context.h"
+#include "host/crf/crf_setup.h"
 #include "host/runtime/memory_reuse.h"
 #include "tests/reference/crf_reference.h"
 
@@ -116,6 +123,7 @@ int main(int argc, char** argv) {
   semfuse::host::keep_freed_memory_for_reuse();
   std::vector<size_t> sizes = {300000, 1000000};
   uint32_t iterations = 5;
+  std::string input;
   bool skip_cpu = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--vertices") && i + 1 < argc) {
@@ -124,20 +132,36 @@ int main(int argc, char** argv) {
       for (std::string item; std::getline(ss, item, ',');) sizes.push_back(std::stoull(item));
     } else if (!std::strcmp(argv[i], "--iterations") && i + 1 < argc) {
       iterations = uint32_t(std::stoul(argv[++i]));
+    } else if (!std::strcmp(argv[i], "--input") && i + 1 < argc) {
+      input = argv[++i];
     } else if (!std::strcmp(argv[i], "--skip-cpu")) {
       skip_cpu = true;
     } else {
-      std::fprintf(stderr, "usage: semfuse-crf-bench [--vertices N[,N...]] [--iterations K] [--skip-cpu]\n");
+      std::fprintf(stderr,
+                   "usage: semfuse-crf-bench [--vertices N[,N...] | --input FOLDER] [--iterations K] [--skip-cpu]\n");
       return 2;
     }
+  }
+  // A real mesh replaces the synthetic sizes.
+  std::optional<host::LabelledFolder> folder;
+  engine::CrfParams folder_params;
+  if (!input.empty()) {
+    try {
+      folder = host::read_labelled_folder(input, folder_params.lambda_r);
+      folder_params.floor.floor_class = host::floor_class_index(folder->classes);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "semfuse-crf-bench: %s\n", e.what());
+      return 1;
+    }
+    sizes = {folder->mesh.vertex_count()};
   }
   engine::vk::Context context;
   engine::DenseCrf crf(context);
   for (size_t target : sizes) {
-    const engine::TriangleMesh mesh = synthetic_room(target, 1);
-    engine::CrfParams params;
+    const engine::TriangleMesh mesh = folder ? folder->mesh : synthetic_room(target, 1);
+    engine::CrfParams params = folder ? folder_params : engine::CrfParams{};
     params.iterations = iterations;
-    params.floor.floor_class = 1;
+    if (!folder) params.floor.floor_class = 1;
     const auto model_start = std::chrono::steady_clock::now();
     const engine::CrfModel model = engine::build_crf_model(mesh, params);
     const double model_ms = ms_since(model_start);
@@ -154,7 +178,8 @@ int main(int argc, char** argv) {
     const std::vector<float> gpu = crf.infer(model, &stats);
     const double gpu_ms = ms_since(gpu_start);
     const long gpu_faults = minor_faults() - gpu_faults_before;
-    nlohmann::json out = {{"vertices", model.vertex_count},
+    nlohmann::json out = {{"mesh", folder ? input : std::string("synthetic room")},
+                          {"vertices", model.vertex_count},
                           {"classes", model.class_count},
                           {"iterations", iterations},
                           {"device", context.device_name()},
