@@ -278,6 +278,48 @@ TEST_F(Crf, ManyClassesRunInChunks) {
   }
 }
 
+// A lattice too large for 24 classes in one binding is filtered in passes
+// of 16 or 8 classes: the same marginals to the bit, since each channel's
+// filter is the same and the softmax state is carried between passes as it
+// is between the chunks of more than 24 classes.
+TEST_F(Crf, NarrowPassesGiveTheSameMarginals) {
+  const TriangleMesh mesh = labelled_patch(4, 20);
+  const engine::CrfModel model = engine::build_crf_model(mesh, soft_params());
+  engine::DenseCrf crf(ctx());
+  engine::CrfStats wide_stats;
+  const std::vector<float> wide = crf.infer(model, &wide_stats);
+  EXPECT_EQ(wide_stats.pass_groups, 5u);  // 20 classes, one pass
+  for (uint32_t groups : {4u, 2u, 1u}) {
+    crf.limit_pass_groups(groups);
+    engine::CrfStats stats;
+    const std::vector<float> narrow = crf.infer(model, &stats);
+    EXPECT_EQ(stats.pass_groups, groups);
+    ASSERT_EQ(narrow.size(), wide.size());
+    size_t differ = 0;
+    for (size_t i = 0; i < wide.size(); ++i) differ += narrow[i] != wide[i];
+    EXPECT_EQ(differ, 0u) << groups << " groups a pass";
+  }
+  EXPECT_THROW(crf.limit_pass_groups(0), std::invalid_argument);
+  EXPECT_THROW(crf.limit_pass_groups(7), std::invalid_argument);
+}
+
+// How many channel groups a filter pass takes: 6 while 48 bytes a point fit
+// one binding, then 4 and 2; past that, one clear error.
+TEST(CrfPassGroups, NarrowerForLargerLattices) {
+  const uint64_t binding = 128ull << 20;  // lavapipe's maxStorageBufferRange
+  EXPECT_EQ(engine::filter_pass_groups(1000000, 330000, binding), 6u);
+  EXPECT_EQ(engine::filter_pass_groups(1000000, 2796202, binding), 6u);
+  EXPECT_EQ(engine::filter_pass_groups(1000000, 2796203, binding), 4u);
+  EXPECT_EQ(engine::filter_pass_groups(1958349, 4622099, binding), 2u);  // a real 1 cm mesh's smoothness lattice
+  EXPECT_EQ(engine::filter_pass_groups(3000000, 100000, binding), 4u);   // the vertices bound it too
+  try {
+    engine::filter_pass_groups(1000000, 9000000, binding);
+    FAIL() << "no error for 9 million lattice points";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("9000000"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(Crf, SoftMeanFieldMatchesBruteForce) {
   const TriangleMesh mesh = labelled_patch(9);
   const engine::CrfModel model = engine::build_crf_model(mesh, soft_params());

@@ -59,11 +59,11 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
     if (stats_out) *stats_out = stats;
     return {};
   }
-  // The largest per-vertex array: a chunk's marginals as float16 pairs.
-  const uint64_t bytes_per_vertex = std::min<uint64_t>(kPairBytesPerPoint, (G + 1) / 2 * 16);
-  if (uint64_t(n) * bytes_per_vertex > context_.limits().max_storage_buffer_range) {
-    throw std::invalid_argument("the CRF takes at most " +
-                                std::to_string(context_.limits().max_storage_buffer_range / bytes_per_vertex) +
+  // The largest per-vertex array: a chunk's marginals as float16 pairs, at
+  // least one pair (filter_pass_groups narrows the chunks when needed).
+  const uint64_t max_binding = context_.limits().max_storage_buffer_range;
+  if (uint64_t(n) * pair_bytes_per_point(1) > max_binding) {
+    throw std::invalid_argument("the CRF takes at most " + std::to_string(max_binding / pair_bytes_per_point(1)) +
                                 " vertices on this device");
   }
 
@@ -122,8 +122,13 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
   std::vector<vk::TexelView> message_texels;
   for (const auto& b : messages) message_texels.emplace_back(context_, b, VK_FORMAT_R32G32B32A32_SFLOAT, 16);
   const vk::TexelView softmax_texels(context_, softmax, VK_FORMAT_R32G32_SFLOAT, 8);
-  const LatticeScratch scratch = make_lattice_scratch(context_, max_lattice);
-  const ChannelPairs marginal_pairs = make_channel_pairs(context_, n, G);
+  // Channel groups a filter pass takes: 6 (24 classes) unless a lattice or
+  // the mesh is too large for that in one binding.
+  const uint32_t pass_groups =
+      std::min({filter_pass_groups(n, max_lattice, max_binding), max_pass_groups_, std::max(G, 1u)});
+  stats.pass_groups = pass_groups;
+  const LatticeScratch scratch = make_lattice_scratch(context_, max_lattice, pass_groups);
+  const ChannelPairs marginal_pairs = make_channel_pairs(context_, n, G, pass_groups);
   const ChannelGroups m = view(messages), u = view(unary);
   const SliceLogits logits{&u, &softmax};
 
@@ -133,11 +138,14 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
     return r;
   };
   const vk::Grid per_point = vk::grid_for(context_, n, 64);
-  vk::CommandRecorder rec(context_, 40 * model.iterations + 8);
+  // Timestamp marks: per iteration, each kernel's splat, blur and slice per
+  // channel chunk, and the update.
+  const uint32_t chunks = (G + pass_groups - 1) / pass_groups;
+  vk::CommandRecorder rec(context_, (3 * uint32_t(kernels.size()) * chunks + 2) * model.iterations + 8);
   // The logits of the unary alone: -U.
   auto record_unary_logits = [&] {
-    for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
-      const uint32_t count = std::min(kGroupsPerPass, G - g);
+    for (uint32_t g = 0; g < G; g += pass_groups) {
+      const uint32_t count = std::min(pass_groups, G - g);
       std::vector<vk::BufferRange> b = groups_of(unary, g, count);
       for (const auto& r : groups_of(messages, g, count)) b.push_back(r);
       b.push_back(softmax.whole());
@@ -149,13 +157,13 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
   // The marginals from the logits, as float16 pairs for the splats and
   // slices, and as floats when `floats` (the result).
   auto record_marginals = [&](bool floats) {
-    for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
-      const uint32_t count = std::min(kGroupsPerPass, G - g);
+    for (uint32_t g = 0; g < G; g += pass_groups) {
+      const uint32_t count = std::min(pass_groups, G - g);
       std::vector<vk::BufferRange> b;
       for (uint32_t i = 0; i < kGroupsPerPass; ++i) b.push_back(message_texels[g + std::min(i, count - 1)].binding());
       for (const auto& r : groups_of(marginals, g, count)) b.push_back(r);
       b.push_back(softmax_texels.binding());
-      b.push_back(marginal_pairs.buffers[g / kGroupsPerPass].whole());
+      b.push_back(marginal_pairs.buffers[g / pass_groups].whole());
       rec.dispatch(pipelines_.get("crf/mean_field_normalize", 14, false, sizeof(uint32_t),
                                   {{1, count}, {2, floats ? 1u : 0u}}, {0, 1, 2, 3, 4, 5, 12}),
                    b, n, per_point);
@@ -172,8 +180,8 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
     // logits and builds the softmax state.
     for (size_t k = 0; k < kernels.size(); ++k) {
       const bool last = k + 1 == kernels.size();
-      for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
-        kernels[k].lattice->record_filter(rec, marginal_pairs, m, g, std::min(kGroupsPerPass, G - g), kernels[k].weight, k > 0,
+      for (uint32_t g = 0; g < G; g += pass_groups) {
+        kernels[k].lattice->record_filter(rec, marginal_pairs, m, g, std::min(pass_groups, G - g), kernels[k].weight, k > 0,
                                           scratch, last ? &logits : nullptr);
         rec.barrier();
       }
@@ -197,6 +205,13 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
   stats.total_ms = ms_since(start);
   if (stats_out) *stats_out = stats;
   return result;
+}
+
+void DenseCrf::limit_pass_groups(uint32_t groups) {
+  if (groups < 1 || groups > kGroupsPerPass) {
+    throw std::invalid_argument("CRF filter passes take 1 .. " + std::to_string(kGroupsPerPass) + " channel groups");
+  }
+  max_pass_groups_ = groups;
 }
 
 CrfStats DenseCrf::refine(TriangleMesh& mesh, const CrfParams& params) {

@@ -11,14 +11,16 @@
 // Memory: per vertex 3 x 16 bytes x ceil(C / 4) (unary, marginals,
 // messages) and 8 bytes per 4 classes of float16 marginal pairs, plus each
 // lattice's per-point tables; per lattice point 2 x 48 bytes of scratch
-// (channel chunks of 24 classes) and its lists and neighbours; every array
-// one binding within maxStorageBufferRange.
+// (channel chunks of 24 classes; 16 or 8 for lattices too large for that)
+// and its lists and neighbours; every array one binding within
+// maxStorageBufferRange.
 
 #include <cstdint>
 #include <vector>
 
 #include "engine/crf/crf_model.h"
 #include "engine/crf/crf_pipelines.h"
+#include "engine/crf/gpu_lattice.h"
 #include "engine/mesh/triangle_mesh.h"
 #include "engine/vk/commands.h"
 
@@ -32,6 +34,7 @@ struct CrfStats {
   uint32_t smoothness_lattice_points = 0;
   uint32_t semantic_lattice_points = 0;
   uint32_t lattice_rebuilds = 0;
+  uint32_t pass_groups = 0;   // channel groups (of 4 classes) per filter pass
   double model_ms = 0.0;      // unary, floor prior, features (host)
   double build_ms = 0.0;      // the three lattices
   double inference_ms = 0.0;  // upload, every iteration, download
@@ -55,9 +58,15 @@ class DenseCrf {
   // without class confidences or bad parameters.
   CrfStats refine(TriangleMesh& mesh, const CrfParams& params);
 
+  // At most this many channel groups (of 4 classes) per filter pass, 1 ..
+  // 6 (default 6). The CRF narrows its passes by itself for lattices too
+  // large for one binding; tests force narrow passes with this.
+  void limit_pass_groups(uint32_t groups);
+
  private:
   vk::Context& context_;
   CrfPipelines pipelines_;
+  uint32_t max_pass_groups_ = kGroupsPerPass;
 };
 
 }  // namespace semfuse::engine

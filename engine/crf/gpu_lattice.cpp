@@ -103,28 +103,42 @@ std::vector<uint32_t> splat_order(const std::vector<uint32_t>& sizes) {
 
 }  // namespace
 
-LatticeScratch make_lattice_scratch(vk::Context& context, uint32_t lattice_points) {
-  const uint64_t bytes = uint64_t(lattice_points) * kPairBytesPerPoint;
+uint32_t filter_pass_groups(uint64_t points, uint64_t lattice_points, uint64_t max_binding_bytes) {
+  const uint64_t most = std::max(points, lattice_points);
+  for (uint32_t groups : {kGroupsPerPass, 4u, 2u}) {
+    if (most * pair_bytes_per_point(groups) <= max_binding_bytes) return groups;
+  }
+  throw std::invalid_argument("the CRF takes at most " + std::to_string(max_binding_bytes / pair_bytes_per_point(2)) +
+                              " vertices and lattice points on this device (got " + std::to_string(points) +
+                              " vertices and a lattice of " + std::to_string(lattice_points) + " points)");
+}
+
+LatticeScratch make_lattice_scratch(vk::Context& context, uint32_t lattice_points, uint32_t groups) {
+  if (groups < 1 || groups > kGroupsPerPass) throw std::invalid_argument("lattice scratch: 1 .. 6 channel groups a pass");
+  const uint64_t bytes = uint64_t(lattice_points) * pair_bytes_per_point(groups);
   if (bytes > context.limits().max_storage_buffer_range) {
     throw std::invalid_argument("the CRF lattice has " + std::to_string(lattice_points) + " points, more than the " +
-                                std::to_string(context.limits().max_storage_buffer_range / kPairBytesPerPoint) +
+                                std::to_string(context.limits().max_storage_buffer_range / pair_bytes_per_point(groups)) +
                                 " one buffer binding holds on this device");
   }
   LatticeScratch s;
+  s.groups = groups;
   s.buffers.reserve(2);
   for (int i = 0; i < 2; ++i) {
-    s.buffers.push_back(device_buffer(context, bytes, "lattice values"));
+    s.buffers.push_back(device_buffer(context, std::max<uint64_t>(bytes, 16), "lattice values"));
     s.texels.emplace_back(context, s.buffers.back(), VK_FORMAT_R32G32B32A32_UINT, 16);
   }
   return s;
 }
 
-ChannelPairs make_channel_pairs(vk::Context& context, uint32_t points, uint32_t groups) {
+ChannelPairs make_channel_pairs(vk::Context& context, uint32_t points, uint32_t groups, uint32_t groups_per_chunk) {
+  if (groups_per_chunk < 1 || groups_per_chunk > kGroupsPerPass) throw std::invalid_argument("channel pairs: 1 .. 6 groups a chunk");
   ChannelPairs p;
-  const uint32_t chunks = (groups + kGroupsPerPass - 1) / kGroupsPerPass;
+  p.groups_per_chunk = groups_per_chunk;
+  const uint32_t chunks = (groups + groups_per_chunk - 1) / groups_per_chunk;
   p.buffers.reserve(chunks);
   for (uint32_t c = 0; c < chunks; ++c) {
-    const uint32_t pairs = (std::min(kGroupsPerPass, groups - c * kGroupsPerPass) + 1) / 2;
+    const uint32_t pairs = (std::min(groups_per_chunk, groups - c * groups_per_chunk) + 1) / 2;
     p.buffers.push_back(device_buffer(context, uint64_t(points) * pairs * 16, "channel pairs"));
     p.texels.emplace_back(context, p.buffers.back(), VK_FORMAT_R32G32B32A32_UINT, 16);
   }
@@ -133,15 +147,15 @@ ChannelPairs make_channel_pairs(vk::Context& context, uint32_t points, uint32_t 
 
 void record_pack_pairs(vk::CommandRecorder& rec, CrfPipelines& pipelines, const ChannelGroups& values,
                        const ChannelPairs& pairs, uint32_t points) {
-  const uint32_t G = uint32_t(values.buffers.size());
-  if (pairs.buffers.size() != (G + kGroupsPerPass - 1) / kGroupsPerPass) {
+  const uint32_t G = uint32_t(values.buffers.size()), chunk = pairs.groups_per_chunk;
+  if (chunk < 1 || pairs.buffers.size() != (G + chunk - 1) / chunk) {
     throw std::invalid_argument("record_pack_pairs: pairs do not match the groups");
   }
-  for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
-    const uint32_t count = std::min(kGroupsPerPass, G - g);
+  for (uint32_t g = 0; g < G; g += chunk) {
+    const uint32_t count = std::min(chunk, G - g);
     std::vector<vk::BufferRange> b;
     for (uint32_t i = 0; i < kGroupsPerPass; ++i) b.push_back(values.buffers[g + std::min(i, count - 1)]->whole());
-    b.push_back(pairs.buffers[g / kGroupsPerPass].whole());
+    b.push_back(pairs.buffers[g / chunk].whole());
     rec.dispatch(pipelines.get("crf/pack_pairs", 7, false, sizeof(uint32_t), {{1, count}}), b, points,
                  vk::grid_for(rec.context(), points, 64));
   }
@@ -348,11 +362,13 @@ vk::BufferRange GpuLattice::texels(const vk::Buffer& buffer, VkFormat format, ui
 void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelPairs& values, const ChannelGroups& messages,
                                uint32_t first, uint32_t count, float kernel_weight, bool accumulate,
                                const LatticeScratch& scratch, const SliceLogits* logits) const {
-  if (count < 1 || count > kGroupsPerPass || first % kGroupsPerPass != 0 ||
-      first / kGroupsPerPass >= values.texels.size() || first + count > messages.buffers.size()) {
+  const uint32_t chunk = values.groups_per_chunk;
+  if (count < 1 || chunk < 1 || count > chunk || first % chunk != 0 || first / chunk >= values.texels.size() ||
+      first + count > messages.buffers.size()) {
     throw std::invalid_argument("record_filter: bad channel groups");
   }
-  if (scratch.buffers.size() < 2 || scratch.buffers[0].size() < uint64_t(stats_.lattice_points) * kPairBytesPerPoint) {
+  if (scratch.buffers.size() < 2 || count > scratch.groups ||
+      scratch.buffers[0].size() < uint64_t(stats_.lattice_points) * pair_bytes_per_point(count)) {
     throw std::invalid_argument("record_filter: lattice scratch too small");
   }
   const uint32_t L = stats_.lattice_points;
@@ -366,7 +382,7 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelPairs& val
 
   // Splat into scratch 0.
   rec.mark("crf splat");
-  const vk::BufferRange value_pairs = values.texels[first / kGroupsPerPass].binding();
+  const vk::BufferRange value_pairs = values.texels[first / chunk].binding();
   rec.dispatch(pipelines_.get("crf/lattice_splat", 5, false, sizeof(uint32_t), groups, {0, 1, 2, 4}),
                {inputs_.offsets, inputs_.splat_list, value_pairs, scratch.buffers[0].whole(), inputs_.splat_order}, L,
                per_lattice);
@@ -433,14 +449,15 @@ std::vector<float> GpuLattice::filter(std::span<const float> values, uint32_t ch
     vin.buffers.push_back(&in[g]);
     vout.buffers.push_back(&out[g]);
   }
-  const ChannelPairs pairs = make_channel_pairs(context_, points_, G);
-  const LatticeScratch scratch = make_lattice_scratch(context_, stats_.lattice_points);
+  const uint32_t chunk = filter_pass_groups(points_, stats_.lattice_points, context_.limits().max_storage_buffer_range);
+  const ChannelPairs pairs = make_channel_pairs(context_, points_, G, chunk);
+  const LatticeScratch scratch = make_lattice_scratch(context_, stats_.lattice_points, chunk);
   vk::CommandRecorder rec(context_);
   rec.begin();
   record_pack_pairs(rec, pipelines_, vin, pairs, points_);
   rec.barrier();
-  for (uint32_t g = 0; g < G; g += kGroupsPerPass) {
-    record_filter(rec, pairs, vout, g, std::min(kGroupsPerPass, G - g), 1.0f, false, scratch);
+  for (uint32_t g = 0; g < G; g += chunk) {
+    record_filter(rec, pairs, vout, g, std::min(chunk, G - g), 1.0f, false, scratch);
     rec.barrier();
   }
   rec.host_barrier();

@@ -24,9 +24,11 @@
 // channels an access halve the accesses; float16's 11 bits are far below
 // the lattice's own approximation error. Every read from an array the pass
 // does not write is a texel fetch, faster on lavapipe. Each buffer is one
-// binding, so N and L stay below maxStorageBufferRange / 48 (2.8 million on
-// lavapipe's 128 MiB), the hash below 2^24 entries; a scene whose features
-// need more than 63 key bits is refused with a message.
+// binding: past maxStorageBufferRange / 48 points or lattice points (2.8
+// million on lavapipe's 128 MiB) the filter takes 16 or 8 channels a pass
+// instead (filter_pass_groups), up to 8.4 million; the hash stays below
+// 2^24 entries; a scene whose features need more than 63 key bits is
+// refused with a message.
 
 #include <cstdint>
 #include <span>
@@ -55,19 +57,28 @@ struct LatticeBuildStats {
   std::vector<vk::StageTime> gpu_stages;
 };
 
-// Channel groups (vec4s) one filter dispatch covers (shaders/crf/groups.glsl).
+// Channel groups (vec4s) one filter dispatch covers at most
+// (shaders/crf/groups.glsl declares this many bindings).
 constexpr uint32_t kGroupsPerPass = 6;
-// Bytes of one point's (or lattice point's) float16 pairs in a filter pass:
-// kGroupsPerPass groups, two to a uvec4.
-constexpr uint32_t kPairBytesPerPoint = kGroupsPerPass / 2 * 16;
+// Bytes of one point's (or lattice point's) float16 pairs in a filter pass
+// of `groups` channel groups, two to a uvec4.
+constexpr uint64_t pair_bytes_per_point(uint32_t groups) { return uint64_t(groups + 1) / 2 * 16; }
+// The channel groups a filter pass takes for `points` vertices and lattices
+// of up to `lattice_points` points: kGroupsPerPass (24 classes) where one
+// binding of `max_binding_bytes` holds them, else 4 or 2, so that a large
+// lattice (a real mesh's smoothness kernel has 2-3 lattice points per
+// vertex) is filtered in more, narrower passes instead of refused. Throws
+// std::invalid_argument when even 2 do not fit.
+uint32_t filter_pass_groups(uint64_t points, uint64_t lattice_points, uint64_t max_binding_bytes);
 
 // Lattice-value scratch for record_filter: two buffers (the blur's ping and
-// pong) of lattice points x 48 bytes, a lattice point's (up to) three
+// pong) of lattice points x pair_bytes_per_point(groups), a lattice point's
 // float16 pairs side by side, so that a gather of a point touches one place;
 // each also seen as uvec4 texels, which the blur and the slice fetch.
 struct LatticeScratch {
   std::vector<vk::Buffer> buffers;
   std::vector<vk::TexelView> texels;
+  uint32_t groups = 0;  // channel groups a pass may take
 };
 
 // vec4 buffers of channel groups: `buffers[g]` holds channel group g of
@@ -77,14 +88,16 @@ struct ChannelGroups {
 };
 
 // The same channels as float16 pairs, the form a filter reads its values in
-// (the splat gathers them, 8 channels a fetch): per chunk of kGroupsPerPass
-// groups, one buffer of points x (up to 3 pairs) x 16 bytes, a point's
-// pairs side by side (pair_texel order), and its uvec4 texel view.
+// (the splat gathers them, 8 channels a fetch): per chunk of
+// `groups_per_chunk` groups (a filter pass's), one buffer of points x (up to
+// 3 pairs) x 16 bytes, a point's pairs side by side (pair_texel order), and
+// its uvec4 texel view.
 struct ChannelPairs {
   std::vector<vk::Buffer> buffers;
   std::vector<vk::TexelView> texels;
+  uint32_t groups_per_chunk = 0;
 };
-ChannelPairs make_channel_pairs(vk::Context& context, uint32_t points, uint32_t groups);
+ChannelPairs make_channel_pairs(vk::Context& context, uint32_t points, uint32_t groups, uint32_t groups_per_chunk);
 
 // Records the float16 pairs of every group of `values` (points entries
 // each) into `pairs` (make_channel_pairs for as many groups).
@@ -113,9 +126,9 @@ class GpuLattice {
 
   // Records messages[g] (+)= w * (filter of values[g] without the self
   // term) for the chunk of groups [first, first + count), first a multiple
-  // of kGroupsPerPass and count <= kGroupsPerPass, then with `logits`
+  // of values.groups_per_chunk and count at most that, then with `logits`
   // messages[g] -= unary[g] and the softmax state updated. `scratch` holds
-  // at least lattice_points() values (make_lattice_scratch).
+  // at least lattice_points() values of as many groups (make_lattice_scratch).
   void record_filter(vk::CommandRecorder& rec, const ChannelPairs& values, const ChannelGroups& messages,
                      uint32_t first, uint32_t count, float kernel_weight, bool accumulate,
                      const LatticeScratch& scratch, const SliceLogits* logits = nullptr) const;
@@ -154,6 +167,6 @@ class GpuLattice {
   } inputs_;
 };
 
-LatticeScratch make_lattice_scratch(vk::Context& context, uint32_t lattice_points);
+LatticeScratch make_lattice_scratch(vk::Context& context, uint32_t lattice_points, uint32_t groups);
 
 }  // namespace semfuse::engine
