@@ -129,6 +129,26 @@ TEST_F(Crf, LatticeMatchesExactGaussian3D) {
 
 TEST_F(Crf, LatticeMatchesExactGaussian6D) { check_lattice(ctx(), sheet_points(6, 4000, 3), 6, 0.12, 0.6); }
 
+// Splat lists longer than one binding (N (d + 1) entries of 8 bytes: 2.4
+// million vertices of a 6-D lattice fill lavapipe's 128 MiB) are written
+// window by window. With 4 KiB windows the lists take dozens of them, and
+// the filter gives the same sums to the bit.
+TEST_F(Crf, SplatListsWrittenInWindowsFilterTheSame) {
+  const std::vector<float> f = sheet_points(6, 3000, 8);
+  const std::vector<float> v = random_values(3000, 8, 9);
+  engine::CrfPipelines pipelines(ctx());
+  engine::GpuLattice whole(ctx(), pipelines, f, 6);
+  engine::GpuLattice windowed(ctx(), pipelines, f, 6, {}, 1, nullptr, 4096);
+  EXPECT_EQ(whole.build_stats().list_windows, 1u);
+  EXPECT_GE(windowed.build_stats().list_windows, 3000u * 7 * 8 / 4096);
+  EXPECT_EQ(windowed.lattice_points(), whole.lattice_points());
+  const std::vector<float> a = whole.filter(v, 8), b = windowed.filter(v, 8);
+  ASSERT_EQ(a.size(), b.size());
+  size_t differ = 0;
+  for (size_t i = 0; i < a.size(); ++i) differ += a[i] != b[i];
+  EXPECT_EQ(differ, 0u);
+}
+
 // The hash starts with room for 2N lattice points; a sheet with many lone
 // points far from it (each its own d + 1 lattice points) needs more, and
 // the build starts over with a larger table: same lattice as the CPU twin's,

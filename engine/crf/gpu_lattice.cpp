@@ -162,8 +162,13 @@ void record_pack_pairs(vk::CommandRecorder& rec, CrfPipelines& pipelines, const 
 }
 
 GpuLattice::GpuLattice(vk::Context& context, CrfPipelines& pipelines, std::span<const float> features, uint32_t dims,
-                       std::span<const uint32_t> groups, uint32_t group_count, const LatticeTargets* targets)
-    : context_(context), pipelines_(pipelines), dims_(dims) {
+                       std::span<const uint32_t> groups, uint32_t group_count, const LatticeTargets* targets,
+                       uint64_t list_window_bytes)
+    : context_(context),
+      pipelines_(pipelines),
+      dims_(dims),
+      list_window_bytes_(list_window_bytes ? std::min(list_window_bytes, context.limits().max_storage_buffer_range)
+                                           : context.limits().max_storage_buffer_range) {
   const auto start = std::chrono::steady_clock::now();
   if (dims < kMinLatticeDims || dims > kMaxLatticeDims) {
     throw std::invalid_argument("the permutohedral lattice takes 3 .. 7 feature dimensions, not " + std::to_string(dims));
@@ -172,9 +177,12 @@ GpuLattice::GpuLattice(vk::Context& context, CrfPipelines& pipelines, std::span<
   const uint64_t n = features.size() / dims;
   const uint64_t max_points = context.limits().max_storage_buffer_range / 16;
   if (n == 0) throw std::invalid_argument("a lattice needs at least one point");
-  if (n > max_points || n * (dims + 1) * 8 > context.limits().max_storage_buffer_range) {
-    throw std::invalid_argument("the CRF lattice takes at most " +
-                                std::to_string(context.limits().max_storage_buffer_range / (8 * (dims + 1))) +
+  // Per-point tables are N x 16 bytes in one binding; the splat lists
+  // N (d + 1) texels of one view.
+  const uint64_t by_lists = std::min<uint64_t>(context.limits().max_texel_buffer_elements,
+                                               context.limits().max_buffer_size / 8) / (dims + 1);
+  if (n > max_points || n > by_lists) {
+    throw std::invalid_argument("the CRF lattice takes at most " + std::to_string(std::min(max_points, by_lists)) +
                                 " points in " + std::to_string(dims) + "-D on this device (got " + std::to_string(n) + ")");
   }
   points_ = uint32_t(n);
@@ -290,7 +298,7 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
   const std::vector<uint32_t> order = splat_order(sizes);
   splat_order_ = device_buffer(context_, uint64_t(L) * 4, "lattice splat order");
   vk::upload(context_, splat_order_, order.data(), uint64_t(L) * 4);
-  splat_list_ = device_buffer(context_, total * 8, "lattice splat lists");
+  splat_list_ = device_buffer(context_, std::max<uint64_t>(total, 1) * 8, "lattice splat lists");
   neighbors_.clear();
   for (uint32_t j = 0; j <= d; ++j) neighbors_.push_back(device_buffer(context_, uint64_t(L) * 8, "lattice neighbours"));
 
@@ -298,10 +306,30 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
   rec.mark("crf lattice fill");
   rec.fill(counts, 0u);
   rec.barrier();
-  rec.dispatch(pipelines_.get("crf/lattice_fill", 8, true, 0, dim_constant),
-               {uniform.whole(), slice_index_[0].whole(), slice_index_[1].whole(), slice_weight_[0].whole(),
-                slice_weight_[1].whole(), offsets_.whole(), counts.whole(), splat_list_.whole()},
-               nullptr, 0, per_point);
+  // The lists window by window of lattice points, each window's lists
+  // within one binding (starting on a 256-byte boundary, the largest
+  // storage-buffer offset alignment a device may ask for). Every lattice
+  // point is in one window, so each list entry is written once.
+  struct FillPush {
+    uint32_t first_lattice_point, end_lattice_point, first_entry;
+  };
+  const uint64_t window_entries = list_window_bytes_ / 8;
+  constexpr uint32_t kEntryAlignment = 256 / 8;
+  stats_.list_windows = 0;
+  for (uint32_t l0 = 0; l0 < L;) {
+    const uint32_t base = offsets[l0] / kEntryAlignment * kEntryAlignment;
+    uint32_t l1 = l0;
+    while (l1 < L && offsets[l1 + 1] - base <= window_entries) ++l1;
+    if (l1 == l0) throw std::logic_error("lattice fill: a splat list larger than one binding window");
+    const uint64_t entries = offsets[l1] - base;
+    rec.dispatch(pipelines_.get("crf/lattice_fill", 8, true, sizeof(FillPush), dim_constant),
+                 {uniform.whole(), slice_index_[0].whole(), slice_index_[1].whole(), slice_weight_[0].whole(),
+                  slice_weight_[1].whole(), offsets_.whole(), counts.whole(),
+                  splat_list_.range(uint64_t(base) * 8, std::max<uint64_t>(entries, 1) * 8)},
+                 FillPush{l0, l1, base}, per_point);
+    ++stats_.list_windows;
+    l0 = l1;
+  }
   rec.mark("crf lattice neighbors");
   struct NeighborPush {
     uint32_t lattice_points, direction;

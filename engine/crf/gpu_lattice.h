@@ -26,9 +26,12 @@
 // does not write is a texel fetch, faster on lavapipe. Each buffer is one
 // binding: past maxStorageBufferRange / 48 points or lattice points (2.8
 // million on lavapipe's 128 MiB) the filter takes 16 or 8 channels a pass
-// instead (filter_pass_groups), up to 8.4 million; the hash stays below
-// 2^24 entries; a scene whose features need more than 63 key bits is
-// refused with a message.
+// instead (filter_pass_groups), up to 8.4 million. The splat lists, N (d +
+// 1) entries of 8 bytes, are one buffer the splat reads through one texel
+// view (up to maxTexelBufferElements entries) and the fill writes window
+// by window of lattice points, each window's lists within one binding. The
+// hash stays below 2^24 entries; a scene whose features need more than 63
+// key bits is refused with a message.
 
 #include <cstdint>
 #include <span>
@@ -53,6 +56,7 @@ struct LatticeBuildStats {
   uint32_t hash_capacity = 0;
   uint32_t rebuilds = 0;              // builds repeated with a larger hash
   uint32_t longest_list = 0;
+  uint32_t list_windows = 0;          // fill dispatches, one per binding window of the splat lists
   double host_ms = 0.0;
   std::vector<vk::StageTime> gpu_stages;
 };
@@ -116,8 +120,11 @@ class GpuLattice {
  public:
   // `features`: N x dims; `groups`: N entries below group_count (or empty);
   // `targets`: with groups, whom each group's points slice.
+  // `list_window_bytes`: the most bytes of splat lists the fill writes
+  // through one binding (0: maxStorageBufferRange); tests make it small.
   GpuLattice(vk::Context& context, CrfPipelines& pipelines, std::span<const float> features, uint32_t dims,
-             std::span<const uint32_t> groups = {}, uint32_t group_count = 1, const LatticeTargets* targets = nullptr);
+             std::span<const uint32_t> groups = {}, uint32_t group_count = 1, const LatticeTargets* targets = nullptr,
+             uint64_t list_window_bytes = 0);
 
   uint32_t dims() const { return dims_; }
   uint32_t points() const { return points_; }
@@ -146,6 +153,7 @@ class GpuLattice {
   uint32_t dims_ = 0;
   uint32_t points_ = 0;
   uint32_t targets_ = 0;  // 0: an ordinary kernel
+  uint64_t list_window_bytes_ = 0;
   LatticeBuildStats stats_;
   // A texel view of `buffer`, kept in views_ (declared after the buffers,
   // so destroyed first), as a binding.

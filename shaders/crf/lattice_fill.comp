@@ -6,6 +6,10 @@
 // list, at the list's offset (the host's exclusive scan of the counts) plus
 // a slot taken with an atomic. The slot order varies from run to run; the
 // splat sums in fixed point, so the sums do not.
+//
+// One dispatch per window of lattice points [first, end), whose lists lie
+// in the binding, which starts at entry `first_entry` of the lists: the
+// lists of a large lattice span more than one binding may.
 
 #define LATTICE_PARAMS_BINDING 0
 #include "crf/lattice.glsl"
@@ -20,11 +24,18 @@ layout(std430, binding = 5) readonly buffer Offsets { uint offsets[]; };
 layout(std430, binding = 6) buffer Cursors { uint cursors[]; };
 layout(std430, binding = 7) writeonly buffer SplatList { uvec2 splat_list[]; };
 
+layout(push_constant) uniform Push {
+  uint first_lattice_point;
+  uint end_lattice_point;
+  uint first_entry;
+} pc;
+
 void place(uint p, uvec4 dense, vec4 weight) {
   for (int r = 0; r < 4; ++r) {
-    if (dense[r] == LATTICE_NONE) continue;
+    // LATTICE_NONE falls outside every window.
+    if (dense[r] < pc.first_lattice_point || dense[r] >= pc.end_lattice_point) continue;
     uint at = offsets[dense[r]] + atomicAdd(cursors[dense[r]], 1u);
-    splat_list[at] = uvec2(p, floatBitsToUint(weight[r]));
+    splat_list[at - pc.first_entry] = uvec2(p, floatBitsToUint(weight[r]));
   }
 }
 

@@ -119,8 +119,7 @@ long minor_faults() {
   return usage.ru_minflt;
 }
 
-int main(int argc, char** argv) {
-  semfuse::host::keep_freed_memory_for_reuse();
+int run(int argc, char** argv) {
   std::vector<size_t> sizes = {300000, 1000000};
   uint32_t iterations = 5;
   std::string input;
@@ -216,4 +215,14 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
   }
   return 0;
+}
+
+int main(int argc, char** argv) {
+  semfuse::host::keep_freed_memory_for_reuse();
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "semfuse-crf-bench: %s\n", e.what());
+    return 1;
+  }
 }
