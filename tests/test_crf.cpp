@@ -298,10 +298,10 @@ TEST_F(Crf, ManyClassesRunInChunks) {
   }
 }
 
-// A lattice too large for 24 classes in one binding is filtered in passes
-// of 16 or 8 classes: the same marginals to the bit, since each channel's
-// filter is the same and the softmax state is carried between passes as it
-// is between the chunks of more than 24 classes.
+// A mesh too large for 24 classes of marginals in one binding is filtered
+// in passes of 16 or 8 classes: the same marginals to the bit, since each
+// channel's filter is the same and the softmax state is carried between
+// passes as it is between the chunks of more than 24 classes.
 TEST_F(Crf, NarrowPassesGiveTheSameMarginals) {
   const TriangleMesh mesh = labelled_patch(4, 20);
   const engine::CrfModel model = engine::build_crf_model(mesh, soft_params());
@@ -323,20 +323,40 @@ TEST_F(Crf, NarrowPassesGiveTheSameMarginals) {
   EXPECT_THROW(crf.limit_pass_groups(7), std::invalid_argument);
 }
 
-// How many channel groups a filter pass takes: 6 while 48 bytes a point fit
-// one binding, then 4 and 2; past that, one clear error.
-TEST(CrfPassGroups, NarrowerForLargerLattices) {
+// How many channel groups a filter pass takes: 6 while the marginals' 48
+// bytes a vertex fit one binding, then 4 and 2; past that, one clear error.
+TEST(CrfPassGroups, NarrowerForLargerMeshes) {
   const uint64_t binding = 128ull << 20;  // lavapipe's maxStorageBufferRange
-  EXPECT_EQ(engine::filter_pass_groups(1000000, 330000, binding), 6u);
-  EXPECT_EQ(engine::filter_pass_groups(1000000, 2796202, binding), 6u);
-  EXPECT_EQ(engine::filter_pass_groups(1000000, 2796203, binding), 4u);
-  EXPECT_EQ(engine::filter_pass_groups(1958349, 4622099, binding), 2u);  // a real 1 cm mesh's smoothness lattice
-  EXPECT_EQ(engine::filter_pass_groups(3000000, 100000, binding), 4u);   // the vertices bound it too
+  EXPECT_EQ(engine::filter_pass_groups(1000000, binding), 6u);
+  EXPECT_EQ(engine::filter_pass_groups(2796202, binding), 6u);
+  EXPECT_EQ(engine::filter_pass_groups(2796203, binding), 4u);
+  EXPECT_EQ(engine::filter_pass_groups(5000000, binding), 2u);
   try {
-    engine::filter_pass_groups(1000000, 9000000, binding);
-    FAIL() << "no error for 9 million lattice points";
+    engine::filter_pass_groups(9000000, binding);
+    FAIL() << "no error for 9 million vertices";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("9000000"), std::string::npos) << e.what();
+  }
+}
+
+// Lattice values past one binding (a real mesh's smoothness lattice has 2-3
+// points per vertex: 128 MiB of 48-byte values at about a million
+// vertices) are written window by window of lattice points and read
+// through one texel view. With 4 KiB windows a small lattice takes many,
+// and the filter gives the same sums to the bit.
+TEST_F(Crf, LatticeValuesWrittenInWindowsFilterTheSame) {
+  for (uint32_t dims : {3u, 6u}) {
+    const std::vector<float> f = dims == 3 ? volume_points(4000, 10) : sheet_points(dims, 4000, 11);
+    const std::vector<float> v = random_values(4000, 20, 12);
+    engine::CrfPipelines pipelines(ctx());
+    engine::GpuLattice lattice(ctx(), pipelines, f, dims);
+    // Windows hold whole runs of 256 lattice points.
+    ASSERT_GT(lattice.lattice_points(), 2u * 256) << "too few lattice points for three windows";
+    const std::vector<float> whole = lattice.filter(v, 20), windowed = lattice.filter(v, 20, 4096);
+    ASSERT_EQ(whole.size(), windowed.size());
+    size_t differ = 0;
+    for (size_t i = 0; i < whole.size(); ++i) differ += whole[i] != windowed[i];
+    EXPECT_EQ(differ, 0u) << dims << "-D";
   }
 }
 

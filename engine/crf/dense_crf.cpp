@@ -122,10 +122,9 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
   std::vector<vk::TexelView> message_texels;
   for (const auto& b : messages) message_texels.emplace_back(context_, b, VK_FORMAT_R32G32B32A32_SFLOAT, 16);
   const vk::TexelView softmax_texels(context_, softmax, VK_FORMAT_R32G32_SFLOAT, 8);
-  // Channel groups a filter pass takes: 6 (24 classes) unless a lattice or
-  // the mesh is too large for that in one binding.
-  const uint32_t pass_groups =
-      std::min({filter_pass_groups(n, max_lattice, max_binding), max_pass_groups_, std::max(G, 1u)});
+  // Channel groups a filter pass takes: 6 (24 classes) unless the mesh is
+  // too large for that in one binding.
+  const uint32_t pass_groups = std::min({filter_pass_groups(n, max_binding), max_pass_groups_, std::max(G, 1u)});
   stats.pass_groups = pass_groups;
   const LatticeScratch scratch = make_lattice_scratch(context_, max_lattice, pass_groups);
   const ChannelPairs marginal_pairs = make_channel_pairs(context_, n, G, pass_groups);

@@ -11,9 +11,10 @@
 // Memory: per vertex 3 x 16 bytes x ceil(C / 4) (unary, marginals,
 // messages) and 8 bytes per 4 classes of float16 marginal pairs, plus each
 // lattice's per-point tables; per lattice point 2 x 48 bytes of scratch
-// (channel chunks of 24 classes; 16 or 8 for lattices too large for that)
-// and its lists and neighbours; every array one binding within
-// maxStorageBufferRange.
+// (channel chunks of 24 classes; 16 or 8 for meshes whose marginals are too
+// large for that) and its lists and neighbours; every array one binding
+// within maxStorageBufferRange or written window by window and read
+// through one texel view (gpu_lattice.h).
 
 #include <cstdint>
 #include <vector>
@@ -59,8 +60,9 @@ class DenseCrf {
   CrfStats refine(TriangleMesh& mesh, const CrfParams& params);
 
   // At most this many channel groups (of 4 classes) per filter pass, 1 ..
-  // 6 (default 6). The CRF narrows its passes by itself for lattices too
-  // large for one binding; tests force narrow passes with this.
+  // 6 (default 6). The CRF narrows its passes by itself for meshes whose
+  // marginals are too large for one binding; tests force narrow passes with
+  // this.
   void limit_pass_groups(uint32_t groups);
 
  private:

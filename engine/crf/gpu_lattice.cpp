@@ -103,26 +103,33 @@ std::vector<uint32_t> splat_order(const std::vector<uint32_t>& sizes) {
 
 }  // namespace
 
-uint32_t filter_pass_groups(uint64_t points, uint64_t lattice_points, uint64_t max_binding_bytes) {
-  const uint64_t most = std::max(points, lattice_points);
+uint32_t filter_pass_groups(uint64_t points, uint64_t max_binding_bytes) {
   for (uint32_t groups : {kGroupsPerPass, 4u, 2u}) {
-    if (most * pair_bytes_per_point(groups) <= max_binding_bytes) return groups;
+    if (points * pair_bytes_per_point(groups) <= max_binding_bytes) return groups;
   }
   throw std::invalid_argument("the CRF takes at most " + std::to_string(max_binding_bytes / pair_bytes_per_point(2)) +
-                              " vertices and lattice points on this device (got " + std::to_string(points) +
-                              " vertices and a lattice of " + std::to_string(lattice_points) + " points)");
+                              " vertices on this device (got " + std::to_string(points) + ")");
 }
 
-LatticeScratch make_lattice_scratch(vk::Context& context, uint32_t lattice_points, uint32_t groups) {
+LatticeScratch make_lattice_scratch(vk::Context& context, uint32_t lattice_points, uint32_t groups,
+                                    uint64_t window_bytes) {
   if (groups < 1 || groups > kGroupsPerPass) throw std::invalid_argument("lattice scratch: 1 .. 6 channel groups a pass");
-  const uint64_t bytes = uint64_t(lattice_points) * pair_bytes_per_point(groups);
-  if (bytes > context.limits().max_storage_buffer_range) {
+  const auto& limits = context.limits();
+  const uint64_t point_bytes = pair_bytes_per_point(groups);
+  const uint64_t bytes = uint64_t(lattice_points) * point_bytes;
+  const uint64_t most_points =
+      std::min<uint64_t>(uint64_t(limits.max_texel_buffer_elements) * 16, limits.max_buffer_size) / point_bytes;
+  if (lattice_points > most_points) {
     throw std::invalid_argument("the CRF lattice has " + std::to_string(lattice_points) + " points, more than the " +
-                                std::to_string(context.limits().max_storage_buffer_range / pair_bytes_per_point(groups)) +
-                                " one buffer binding holds on this device");
+                                std::to_string(most_points) + " one texel view holds on this device");
   }
+  const uint64_t window = window_bytes ? std::min(window_bytes, limits.max_storage_buffer_range)
+                                       : limits.max_storage_buffer_range;
   LatticeScratch s;
   s.groups = groups;
+  // Whole windows of the splat order, which permutes lattice points only
+  // within them.
+  s.window_points = uint32_t(std::max<uint64_t>(window / point_bytes / kSplatWindow, 1) * kSplatWindow);
   s.buffers.reserve(2);
   for (int i = 0; i < 2; ++i) {
     s.buffers.push_back(device_buffer(context, std::max<uint64_t>(bytes, 16), "lattice values"));
@@ -406,22 +413,38 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelPairs& val
     return r;
   };
   const std::vector<vk::SpecializationConstant> groups{{1, count}};
-  const vk::Grid per_lattice = vk::grid_for(context_, std::max(L, 1u), 64);
 
+  // The splat and the blur write lattice values window by window of
+  // lattice points (each window one binding, 4 KiB-aligned: whole windows
+  // of 256 points) and read them through the whole buffer's texel view.
+  struct WindowPush {
+    uint32_t end, first;  // lattice points [first, end)
+  };
+  const uint64_t point_bytes = pair_bytes_per_point(count);
+  auto for_each_window = [&](const vk::Buffer& out, auto&& dispatch) {
+    for (uint32_t l0 = 0; l0 < std::max(L, 1u); l0 += scratch.window_points) {
+      const uint32_t n = std::min(scratch.window_points, std::max(L, 1u) - l0);
+      dispatch(out.range(uint64_t(l0) * point_bytes, std::min(uint64_t(n) * point_bytes, out.size() - uint64_t(l0) * point_bytes)),
+               WindowPush{std::min(l0 + n, L), l0}, vk::grid_for(context_, n, 64));
+    }
+  };
   // Splat into scratch 0.
   rec.mark("crf splat");
   const vk::BufferRange value_pairs = values.texels[first / chunk].binding();
-  rec.dispatch(pipelines_.get("crf/lattice_splat", 5, false, sizeof(uint32_t), groups, {0, 1, 2, 4}),
-               {inputs_.offsets, inputs_.splat_list, value_pairs, scratch.buffers[0].whole(), inputs_.splat_order}, L,
-               per_lattice);
+  for_each_window(scratch.buffers[0], [&](const vk::BufferRange& window, const WindowPush& push, const vk::Grid& grid) {
+    rec.dispatch(pipelines_.get("crf/lattice_splat", 5, false, sizeof(WindowPush), groups, {0, 1, 2, 4}),
+                 {inputs_.offsets, inputs_.splat_list, value_pairs, window, inputs_.splat_order}, push, grid);
+  });
   rec.barrier();
   // Blur, ping-pong between scratch 0 and 1.
   rec.mark("crf blur");
   uint32_t from = 0;
   for (uint32_t j = 0; j <= dims_; ++j) {
-    rec.dispatch(pipelines_.get("crf/lattice_blur", 3, false, sizeof(uint32_t), groups, {0, 1}),
-                 {inputs_.neighbors[j], scratch.texels[from].binding(), scratch.buffers[1 - from].whole()}, L,
-                 per_lattice);
+    for_each_window(scratch.buffers[1 - from], [&](const vk::BufferRange& window, const WindowPush& push,
+                                                   const vk::Grid& grid) {
+      rec.dispatch(pipelines_.get("crf/lattice_blur", 3, false, sizeof(WindowPush), groups, {0, 1}),
+                   {inputs_.neighbors[j], scratch.texels[from].binding(), window}, push, grid);
+    });
     rec.barrier();
     from = 1 - from;
   }
@@ -458,7 +481,7 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelPairs& val
                s, SlicePush{points_, kernel_weight, gain}, vk::grid_for(context_, points_, 64));
 }
 
-std::vector<float> GpuLattice::filter(std::span<const float> values, uint32_t channels) {
+std::vector<float> GpuLattice::filter(std::span<const float> values, uint32_t channels, uint64_t window_bytes) {
   if (channels == 0 || values.size() != size_t(points_) * channels) throw std::invalid_argument("filter: values are not N x channels");
   const uint32_t G = (channels + 3) / 4;
   std::vector<vk::Buffer> in, out;
@@ -477,9 +500,9 @@ std::vector<float> GpuLattice::filter(std::span<const float> values, uint32_t ch
     vin.buffers.push_back(&in[g]);
     vout.buffers.push_back(&out[g]);
   }
-  const uint32_t chunk = filter_pass_groups(points_, stats_.lattice_points, context_.limits().max_storage_buffer_range);
+  const uint32_t chunk = filter_pass_groups(points_, context_.limits().max_storage_buffer_range);
   const ChannelPairs pairs = make_channel_pairs(context_, points_, G, chunk);
-  const LatticeScratch scratch = make_lattice_scratch(context_, stats_.lattice_points, chunk);
+  const LatticeScratch scratch = make_lattice_scratch(context_, stats_.lattice_points, chunk, window_bytes);
   vk::CommandRecorder rec(context_);
   rec.begin();
   record_pack_pairs(rec, pipelines_, vin, pairs, points_);

@@ -24,9 +24,11 @@
 // channels an access halve the accesses; float16's 11 bits are far below
 // the lattice's own approximation error. Every read from an array the pass
 // does not write is a texel fetch, faster on lavapipe. Each buffer is one
-// binding: past maxStorageBufferRange / 48 points or lattice points (2.8
-// million on lavapipe's 128 MiB) the filter takes 16 or 8 channels a pass
-// instead (filter_pass_groups), up to 8.4 million. The splat lists, N (d +
+// binding: past maxStorageBufferRange / 48 points (2.8 million on
+// lavapipe's 128 MiB) the filter takes 16 or 8 channels a pass instead
+// (filter_pass_groups), up to 8.4 million. Lattice values are written
+// window by window of lattice points and read through one texel view
+// (LatticeScratch), up to maxTexelBufferElements texels. The splat lists, N (d +
 // 1) entries of 8 bytes, are one buffer the splat reads through one texel
 // view (up to maxTexelBufferElements entries) and the fill writes window
 // by window of lattice points, each window's lists within one binding. The
@@ -67,22 +69,27 @@ constexpr uint32_t kGroupsPerPass = 6;
 // Bytes of one point's (or lattice point's) float16 pairs in a filter pass
 // of `groups` channel groups, two to a uvec4.
 constexpr uint64_t pair_bytes_per_point(uint32_t groups) { return uint64_t(groups + 1) / 2 * 16; }
-// The channel groups a filter pass takes for `points` vertices and lattices
-// of up to `lattice_points` points: kGroupsPerPass (24 classes) where one
-// binding of `max_binding_bytes` holds them, else 4 or 2, so that a large
-// lattice (a real mesh's smoothness kernel has 2-3 lattice points per
-// vertex) is filtered in more, narrower passes instead of refused. Throws
-// std::invalid_argument when even 2 do not fit.
-uint32_t filter_pass_groups(uint64_t points, uint64_t lattice_points, uint64_t max_binding_bytes);
+// The channel groups a filter pass takes for `points` vertices: 6 (24
+// classes) where one binding of `max_binding_bytes` holds their marginals'
+// float16 pairs (2.8 million vertices on lavapipe's 128 MiB), else 4 or 2,
+// the marginals then in narrower chunks. Throws std::invalid_argument when
+// even 2 do not fit.
+uint32_t filter_pass_groups(uint64_t points, uint64_t max_binding_bytes);
 
 // Lattice-value scratch for record_filter: two buffers (the blur's ping and
 // pong) of lattice points x pair_bytes_per_point(groups), a lattice point's
 // float16 pairs side by side, so that a gather of a point touches one place;
-// each also seen as uvec4 texels, which the blur and the slice fetch.
+// each also seen as uvec4 texels, which the blur and the slice fetch. The
+// passes read a buffer through its one texel view, which may address more
+// than one storage binding, and write it window by window of
+// `window_points` lattice points, each window one binding: a real mesh's
+// smoothness lattice (2-3 lattice points per vertex) passes 128 MiB at
+// about a million vertices.
 struct LatticeScratch {
   std::vector<vk::Buffer> buffers;
   std::vector<vk::TexelView> texels;
-  uint32_t groups = 0;  // channel groups a pass may take
+  uint32_t groups = 0;         // channel groups a pass may take
+  uint32_t window_points = 0;  // lattice points a pass writes through one binding
 };
 
 // vec4 buffers of channel groups: `buffers[g]` holds channel group g of
@@ -141,8 +148,8 @@ class GpuLattice {
                      const LatticeScratch& scratch, const SliceLogits* logits = nullptr) const;
 
   // Test and tool helper: the filter of `values` (N x channels, host) without
-  // the self term, through the GPU.
-  std::vector<float> filter(std::span<const float> values, uint32_t channels);
+  // the self term, through the GPU (`window_bytes`: as make_lattice_scratch).
+  std::vector<float> filter(std::span<const float> values, uint32_t channels, uint64_t window_bytes = 0);
 
  private:
   bool build(std::span<const float> features, std::span<const uint32_t> groups, uint32_t group_count,
@@ -175,6 +182,9 @@ class GpuLattice {
   } inputs_;
 };
 
-LatticeScratch make_lattice_scratch(vk::Context& context, uint32_t lattice_points, uint32_t groups);
+// `window_bytes`: the most bytes a pass writes through one binding (0:
+// maxStorageBufferRange); tests make it small.
+LatticeScratch make_lattice_scratch(vk::Context& context, uint32_t lattice_points, uint32_t groups,
+                                    uint64_t window_bytes = 0);
 
 }  // namespace semfuse::engine

@@ -147,7 +147,7 @@ nlohmann::json crf_report(const engine::CrfParams& p, const engine::CrfStats& s,
            {{"theta_p", p.theta_p}, {"theta_c", p.theta_c}, {"theta_n", p.theta_n}, {"theta_s", p.theta_s},
             {"w_a", p.w_a}, {"w_n", p.w_n}, {"w_s", p.w_s}, {"lambda_r", p.lambda_r}}},
           {"confusion", confusion_source},
-          // 24 unless a lattice is too large for that in one binding.
+          // 24 unless the mesh is too large for that in one binding.
           {"classes_per_pass", std::min(4 * s.pass_groups, s.classes)},
           {"lattice_points",
            {{"appearance", s.appearance_lattice_points},

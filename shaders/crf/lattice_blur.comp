@@ -14,9 +14,13 @@ const uint LATTICE_NONE = 0xFFFFFFFFu;
 
 layout(set = 0, binding = 0) uniform usamplerBuffer neighbors;  // R32G32_UINT
 layout(set = 0, binding = 1) uniform usamplerBuffer a;               // pair_texel order
-layout(std430, binding = 2) writeonly buffer Output { uvec4 b[]; };  // the same
+// Lattice points [first, end): a window of the output, one binding.
+layout(std430, binding = 2) writeonly buffer Output { uvec4 b[]; };  // the same, from point `first`
 
-layout(push_constant) uniform Push { uint lattice_points; } pc;
+layout(push_constant) uniform Push {
+  uint end;
+  uint first;
+} pc;
 
 float f1, f2;
 
@@ -27,15 +31,15 @@ uvec4 blur(uvec4 self, uvec4 x1, uvec4 x2) {
 }
 
 void main() {
-  uint l = flat_invocation_index();
-  if (l >= pc.lattice_points) return;
+  uint l = pc.first + flat_invocation_index();
+  if (l >= pc.end) return;
   uvec2 n = texelFetch(neighbors, int(l)).xy;
   bool h1 = n.x != LATTICE_NONE, h2 = n.y != LATTICE_NONE;
   uint i1 = h1 ? n.x : l, i2 = h2 ? n.y : l;
   f1 = h1 ? 1.0 : 0.0;
   f2 = h2 ? 1.0 : 0.0;
   for (uint g = 0u; g < LATTICE_GROUPS; ++g) {
-    b[pair_texel(l, g)] = blur(texelFetch(a, pair_texel(l, g)), texelFetch(a, pair_texel(i1, g)),
+    b[pair_texel(l - pc.first, g)] = blur(texelFetch(a, pair_texel(l, g)), texelFetch(a, pair_texel(i1, g)),
                                   texelFetch(a, pair_texel(i2, g)));
   }
 }

@@ -16,22 +16,28 @@ layout(local_size_x = 64) in;
 layout(set = 0, binding = 0) uniform usamplerBuffer offsets;     // R32_UINT
 layout(set = 0, binding = 1) uniform usamplerBuffer splat_list;  // R32G32_UINT: point, weight bits
 layout(set = 0, binding = 2) uniform usamplerBuffer q;             // the values' pairs, pair_texel order
-layout(std430, binding = 3) writeonly buffer Lattice { uvec4 v[]; };  // pair_texel order
+// Lattice points [first, end), a window of the lattice values (whole
+// windows of the splat order, which permutes points only within them).
+layout(std430, binding = 3) writeonly buffer Lattice { uvec4 v[]; };  // pair_texel order, from point `first`
 // The lattice points in the order invocations take them: windows sorted by
 // list length, so that the lanes of a SIMD group loop about as long
 // (gpu_lattice.cpp, splat_order).
 layout(set = 0, binding = 4) uniform usamplerBuffer order;
 
-layout(push_constant) uniform Push { uint lattice_points; } pc;
+layout(push_constant) uniform Push {
+  uint end;
+  uint first;
+} pc;
 
 const float FIXED_ONE = 65536.0;
 
 uvec4 fixed_point(vec4 x, float w) { return uvec4(max(x * w + 0.5, 0.0)); }
 
 void main() {
-  uint i = flat_invocation_index();
-  if (i >= pc.lattice_points) return;
+  uint i = pc.first + flat_invocation_index();
+  if (i >= pc.end) return;
   uint l = texelFetch(order, int(i)).x;
+  uint w = l - pc.first;  // in the window
   int begin = int(texelFetch(offsets, int(l)).x), end = int(texelFetch(offsets, int(l) + 1).x);
   uvec4 a0 = uvec4(0), a1 = uvec4(0), a2 = uvec4(0), a3 = uvec4(0), a4 = uvec4(0), a5 = uvec4(0);
   for (int e = begin; e < end; ++e) {
@@ -53,7 +59,7 @@ void main() {
     }
   }
   const float unit = 1.0 / FIXED_ONE;
-  v[pair_texel(l, 0u)] = pack_pair(vec4(a0) * unit, vec4(a1) * unit);
-  if (LATTICE_GROUPS > 1u) v[pair_texel(l, 1u)] = pack_pair(vec4(a2) * unit, vec4(a3) * unit);
-  if (LATTICE_GROUPS > 2u) v[pair_texel(l, 2u)] = pack_pair(vec4(a4) * unit, vec4(a5) * unit);
+  v[pair_texel(w, 0u)] = pack_pair(vec4(a0) * unit, vec4(a1) * unit);
+  if (LATTICE_GROUPS > 1u) v[pair_texel(w, 1u)] = pack_pair(vec4(a2) * unit, vec4(a3) * unit);
+  if (LATTICE_GROUPS > 2u) v[pair_texel(w, 2u)] = pack_pair(vec4(a4) * unit, vec4(a5) * unit);
 }
