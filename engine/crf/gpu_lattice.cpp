@@ -422,10 +422,12 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelPairs& val
   };
   const uint64_t point_bytes = pair_bytes_per_point(count);
   auto for_each_window = [&](const vk::Buffer& out, auto&& dispatch) {
-    for (uint32_t l0 = 0; l0 < std::max(L, 1u); l0 += scratch.window_points) {
-      const uint32_t n = std::min(scratch.window_points, std::max(L, 1u) - l0);
-      dispatch(out.range(uint64_t(l0) * point_bytes, std::min(uint64_t(n) * point_bytes, out.size() - uint64_t(l0) * point_bytes)),
-               WindowPush{std::min(l0 + n, L), l0}, vk::grid_for(context_, n, 64));
+    const uint32_t points = std::max(L, 1u);
+    for (uint32_t l0 = 0; l0 < points; l0 += scratch.window_points) {
+      const uint32_t n = std::min(scratch.window_points, points - l0);
+      const uint64_t offset = uint64_t(l0) * point_bytes;
+      const vk::BufferRange window = out.range(offset, std::min(uint64_t(n) * point_bytes, out.size() - offset));
+      dispatch(window, WindowPush{std::min(l0 + n, L), l0}, vk::grid_for(context_, n, 64));
     }
   };
   // Splat into scratch 0.
