@@ -344,6 +344,8 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
   const vk::TexelView key_texels(context_, hash_keys, VK_FORMAT_R32G32_UINT, 8);
   const vk::TexelView value_texels(context_, hash_values, VK_FORMAT_R32_UINT, 4);
   const vk::TexelView lattice_key_texels(context_, lattice_keys, VK_FORMAT_R32G32_UINT, 8);
+  for (uint32_t j = 0; j <= d; ++j) rec.fill(neighbors_[j], 0xFFFFFFFFu);  // LATTICE_NONE
+  rec.barrier();
   for (uint32_t j = 0; j <= d; ++j) {
     rec.dispatch(pipelines_.get("crf/lattice_neighbors", 5, true, sizeof(NeighborPush), dim_constant, {1, 2, 3}),
                  {uniform.whole(), key_texels.binding(), value_texels.binding(), lattice_key_texels.binding(),

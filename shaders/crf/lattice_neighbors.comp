@@ -5,6 +5,11 @@
 // per direction j = 0 .. d: the lattice indices of the point's two
 // neighbours along j (x -/+ ((d + 1) e_j - 1)), LATTICE_NONE where absent.
 // The blur reads them every iteration; the hash is not probed again.
+//
+// Only the + neighbour is looked up: y = x + step exactly when x = y - step,
+// so the point that finds y also writes itself as y's - neighbour (the
+// only writer of that word). Half the hash probes, most of them for absent
+// neighbours; the buffer starts filled with LATTICE_NONE.
 
 #define LATTICE_PARAMS_BINDING 0
 #define LATTICE_KEYS_BINDING 1
@@ -15,7 +20,7 @@
 layout(local_size_x = 64) in;
 
 layout(set = 0, binding = 3) uniform usamplerBuffer lattice_keys;  // R32G32_UINT
-layout(std430, binding = 4) writeonly buffer Neighbors { uvec2 neighbors[]; };
+layout(std430, binding = 4) writeonly buffer Neighbors { uint neighbors[]; };  // per point: -, + neighbour
 
 layout(push_constant) uniform Push {
   uint lattice_points;
@@ -39,5 +44,7 @@ void main() {
   uint l = flat_invocation_index();
   if (l >= pc.lattice_points) return;
   uint64_t key = packUint2x32(texelFetch(lattice_keys, int(l)).xy);
-  neighbors[l] = uvec2(neighbor(key, -1), neighbor(key, 1));
+  uint up = neighbor(key, 1);
+  neighbors[2u * l + 1u] = up;
+  if (up != LATTICE_NONE) neighbors[2u * up] = l;
 }
