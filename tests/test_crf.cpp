@@ -149,15 +149,15 @@ TEST_F(Crf, SplatListsWrittenInWindowsFilterTheSame) {
   EXPECT_EQ(differ, 0u);
 }
 
-// The hash starts with room for 2N lattice points; a sheet with many lone
+// The hash starts with room for 3N lattice points; a sheet with many lone
 // points far from it (each its own d + 1 lattice points) needs more, and
 // the build starts over with a larger table: same lattice as the CPU twin's,
 // same sums.
 TEST_F(Crf, LatticeOutgrowingItsHashIsRebuilt) {
-  std::vector<float> f = sheet_points(6, 1500, 4);
+  std::vector<float> f = sheet_points(6, 1000, 4);
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> far(20.0f, 60.0f);
-  for (int i = 0; i < 1500 * 6; ++i) f.push_back(far(rng));
+  for (int i = 0; i < 2000 * 6; ++i) f.push_back(far(rng));
   // check_lattice compares with the CPU twin (same lattice points, sums
   // within 1e-3); the exact Gaussian's bounds are left loose here, since
   // lone points have nothing to filter.

@@ -206,11 +206,14 @@ GpuLattice::GpuLattice(vk::Context& context, CrfPipelines& pipelines, std::span<
     targets_ = targets->count;
   }
   placeholder_ = device_buffer(context, 256, "unused binding");
-  // Room for 2N lattice points at half load or less. A lattice may have up
-  // to N (d + 1) points, but meshes at the paper's kernel widths give 0.1-0.9
-  // N (0.08-0.39 N on a 1M-vertex room), and a fuller table is rebuilt
-  // twice as large. A table sized for the worst case was 3.5x larger on
-  // that room, and filling and first touching it cost the build 0.2-0.4 s.
+  // Room for 3N lattice points at a load of 3/4 or less. A lattice may have
+  // up to N (d + 1) points; the paper's kernel widths give 0.08-0.39 N on a
+  // 1M-vertex synthetic room, but 2.3-2.6 N for the smoothness kernel of a
+  // real marching-cubes mesh, whose normals are noisy. A fuller table is
+  // rebuilt twice as large. A table sized for the worst case was 3.5x
+  // larger on the room, and filling and first touching it cost the build
+  // 0.2-0.4 s; at half load, real meshes of 0.8-2M vertices built their
+  // smoothness lattice twice (build 2.7-3.2 -> 2.3-2.5 s at 844k vertices).
   uint64_t capacity = std::bit_ceil(std::max<uint64_t>(1024, 4 * n));
   capacity = std::min<uint64_t>(capacity, kMaxHashCapacity);
   while (!build(features, groups, group_count, targets, uint32_t(capacity))) {
@@ -227,7 +230,7 @@ GpuLattice::GpuLattice(vk::Context& context, CrfPipelines& pipelines, std::span<
 bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t> groups, uint32_t group_count,
                        const LatticeTargets* targets, uint32_t capacity) {
   const uint32_t d = dims_, n = points_;
-  const uint32_t max_lattice = capacity / 2;
+  const uint32_t max_lattice = capacity / 4 * 3;
   LatticeParamsGpu params{};
   params.info[0] = n;
   params.info[1] = capacity;
