@@ -8,6 +8,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -78,6 +79,15 @@ FilterError compare(const std::vector<float>& got, const std::vector<float>& wan
   return e;
 }
 
+// How many entries of two equally long results differ at all (0: the same
+// to the bit).
+size_t differing(const std::vector<float>& a, const std::vector<float>& b) {
+  EXPECT_EQ(a.size(), b.size());
+  size_t n = 0;
+  for (size_t i = 0; i < std::min(a.size(), b.size()); ++i) n += a[i] != b[i];
+  return n;
+}
+
 std::vector<float> random_values(size_t n, uint32_t channels, uint32_t seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> u(0.0f, 1.0f);
@@ -142,11 +152,7 @@ TEST_F(Crf, SplatListsWrittenInWindowsFilterTheSame) {
   EXPECT_EQ(whole.build_stats().list_windows, 1u);
   EXPECT_GE(windowed.build_stats().list_windows, 3000u * 7 * 8 / 4096);
   EXPECT_EQ(windowed.lattice_points(), whole.lattice_points());
-  const std::vector<float> a = whole.filter(v, 8), b = windowed.filter(v, 8);
-  ASSERT_EQ(a.size(), b.size());
-  size_t differ = 0;
-  for (size_t i = 0; i < a.size(); ++i) differ += a[i] != b[i];
-  EXPECT_EQ(differ, 0u);
+  EXPECT_EQ(differing(whole.filter(v, 8), windowed.filter(v, 8)), 0u);
 }
 
 // The hash starts with room for 3N lattice points; a sheet with many lone
@@ -314,10 +320,7 @@ TEST_F(Crf, NarrowPassesGiveTheSameMarginals) {
     engine::CrfStats stats;
     const std::vector<float> narrow = crf.infer(model, &stats);
     EXPECT_EQ(stats.pass_groups, groups);
-    ASSERT_EQ(narrow.size(), wide.size());
-    size_t differ = 0;
-    for (size_t i = 0; i < wide.size(); ++i) differ += narrow[i] != wide[i];
-    EXPECT_EQ(differ, 0u) << groups << " groups a pass";
+    EXPECT_EQ(differing(narrow, wide), 0u) << groups << " groups a pass";
   }
   EXPECT_THROW(crf.limit_pass_groups(0), std::invalid_argument);
   EXPECT_THROW(crf.limit_pass_groups(7), std::invalid_argument);
@@ -350,13 +353,11 @@ TEST_F(Crf, LatticeValuesWrittenInWindowsFilterTheSame) {
     const std::vector<float> v = random_values(4000, 20, 12);
     engine::CrfPipelines pipelines(ctx());
     engine::GpuLattice lattice(ctx(), pipelines, f, dims);
-    // Windows hold whole runs of 256 lattice points.
+    // Windows hold whole runs of 256 lattice points: 4 KiB of 48-byte
+    // values (24 classes a pass) makes one such run a window.
+    EXPECT_EQ(engine::make_lattice_scratch(ctx(), lattice.lattice_points(), 6, 4096).window_points, 256u);
     ASSERT_GT(lattice.lattice_points(), 2u * 256) << "too few lattice points for three windows";
-    const std::vector<float> whole = lattice.filter(v, 20), windowed = lattice.filter(v, 20, 4096);
-    ASSERT_EQ(whole.size(), windowed.size());
-    size_t differ = 0;
-    for (size_t i = 0; i < whole.size(); ++i) differ += whole[i] != windowed[i];
-    EXPECT_EQ(differ, 0u) << dims << "-D";
+    EXPECT_EQ(differing(lattice.filter(v, 20), lattice.filter(v, 20, 4096)), 0u) << dims << "-D";
   }
 }
 

@@ -123,8 +123,7 @@ LatticeScratch make_lattice_scratch(vk::Context& context, uint32_t lattice_point
     throw std::invalid_argument("the CRF lattice has " + std::to_string(lattice_points) + " points, more than the " +
                                 std::to_string(most_points) + " one texel view holds on this device");
   }
-  const uint64_t window = window_bytes ? std::min(window_bytes, limits.max_storage_buffer_range)
-                                       : limits.max_storage_buffer_range;
+  const uint64_t window = vk::max_binding_bytes(context, window_bytes);
   LatticeScratch s;
   s.groups = groups;
   // Whole windows of the splat order, which permutes lattice points only
@@ -174,8 +173,7 @@ GpuLattice::GpuLattice(vk::Context& context, CrfPipelines& pipelines, std::span<
     : context_(context),
       pipelines_(pipelines),
       dims_(dims),
-      list_window_bytes_(list_window_bytes ? std::min(list_window_bytes, context.limits().max_storage_buffer_range)
-                                           : context.limits().max_storage_buffer_range) {
+      list_window_bytes_(vk::max_binding_bytes(context, list_window_bytes)) {
   const auto start = std::chrono::steady_clock::now();
   if (dims < kMinLatticeDims || dims > kMaxLatticeDims) {
     throw std::invalid_argument("the permutohedral lattice takes 3 .. 7 feature dimensions, not " + std::to_string(dims));

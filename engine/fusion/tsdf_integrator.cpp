@@ -36,6 +36,10 @@ const BindingDesc kStorage{BindingKind::Storage, 1};
 const BindingDesc kUniform{BindingKind::Uniform, 1};
 const BindingDesc kUniformTexel{BindingKind::UniformTexel, 1};
 const BindingDesc kVoxelPages{BindingKind::Storage, kMaxVoxelPages};
+const BindingDesc kSemanticPages{BindingKind::Storage, kMaxSemanticPages};
+const BindingDesc kSemanticTexels{BindingKind::UniformTexel, kMaxSemanticPages};
+// The bindings of common/semantic_update.glsl (TsdfIntegrator::semantic_update_buffers).
+const std::array<BindingDesc, 3> kSemanticUpdateBindings = {kSemanticPages, kUniformTexel, kSemanticTexels};
 
 // Binding ranges in order, the voxel pages spliced in where `pages` is.
 std::vector<vk::BufferRange> with_pages(std::initializer_list<vk::BufferRange> before,
@@ -75,7 +79,6 @@ void TsdfIntegrator::build_integration_pipelines(vk::ComputePipeline (&out)[2], 
   static constexpr const char* kShaders[] = {"fusion/integrate_tsdf", "fusion/integrate_tsdf_semantics",
                                              "fusion/integrate_tsdf_list_semantics"};
   const BindingDesc voxel_texels{BindingKind::UniformTexel, kMaxVoxelPages};
-  const BindingDesc semantic_pages{BindingKind::Storage, kMaxSemanticPages};
   std::vector<BindingDesc> bindings = {kStorage, kVoxelPages, kUniform, kUniformTexel,
                                        kStorage, kStorage,    kStorage, kStorage};
   std::vector<vk::SpecializationConstant> semantic_constants;
@@ -84,12 +87,11 @@ void TsdfIntegrator::build_integration_pipelines(vk::ComputePipeline (&out)[2], 
       bindings.push_back(voxel_texels);
       break;
     case IntegrationForm::FuseSemantics:
-      bindings.insert(bindings.end(),
-                      {semantic_pages, kUniformTexel, BindingDesc{BindingKind::UniformTexel, kMaxSemanticPages}});
+      bindings.insert(bindings.end(), kSemanticUpdateBindings.begin(), kSemanticUpdateBindings.end());
       semantic_constants = semantics_->integration_constants();
       break;
     case IntegrationForm::ListSemantics:
-      bindings.insert(bindings.end(), {voxel_texels, semantic_pages, kStorage});
+      bindings.insert(bindings.end(), {voxel_texels, kSemanticPages, kStorage});
       semantic_constants = semantics_->pool_constants();
       break;
   }
@@ -109,11 +111,10 @@ void TsdfIntegrator::build_voxel_pipelines() {
         semantic_pipelines_voxel_pages_ != volume_.page_count()) {
       build_integration_pipelines(integrate_semantic_, IntegrationForm::FuseSemantics);
       build_integration_pipelines(list_semantic_, IntegrationForm::ListSemantics);
-      const BindingDesc semantic_texels{BindingKind::UniformTexel, kMaxSemanticPages};
+      std::vector<BindingDesc> update_bindings(kSemanticUpdateBindings.begin(), kSemanticUpdateBindings.end());
+      update_bindings.push_back(kStorage);  // the work list
       update_semantics_ = vk::ComputePipeline(
-          context_, {"fusion/update_semantics",
-                     {BindingDesc{BindingKind::Storage, kMaxSemanticPages}, kUniformTexel, semantic_texels, kStorage},
-                     0, semantics_->integration_constants()});
+          context_, {"fusion/update_semantics", update_bindings, 0, semantics_->integration_constants()});
       semantic_pipelines_pages_ = semantics_->page_count();
       semantic_pipelines_voxel_pages_ = volume_.page_count();
     }
@@ -185,17 +186,24 @@ std::vector<vk::BufferRange> TsdfIntegrator::integration_buffers(IntegrationForm
     case IntegrationForm::Geometry:
       buffers.insert(buffers.end(), voxel_texels.begin(), voxel_texels.end());
       break;
-    case IntegrationForm::FuseSemantics:
-      buffers.insert(buffers.end(), semantics_->page_ranges().begin(), semantics_->page_ranges().end());
-      buffers.push_back(semantics_->staged_pixels());
-      buffers.insert(buffers.end(), semantics_->page_texel_ranges().begin(), semantics_->page_texel_ranges().end());
+    case IntegrationForm::FuseSemantics: {
+      const std::vector<vk::BufferRange> update = semantic_update_buffers();
+      buffers.insert(buffers.end(), update.begin(), update.end());
       break;
+    }
     case IntegrationForm::ListSemantics:
       buffers.insert(buffers.end(), voxel_texels.begin(), voxel_texels.end());
       buffers.insert(buffers.end(), semantics_->page_ranges().begin(), semantics_->page_ranges().end());
       buffers.push_back(semantics_->work().whole());
       break;
   }
+  return buffers;
+}
+
+std::vector<vk::BufferRange> TsdfIntegrator::semantic_update_buffers() const {
+  std::vector<vk::BufferRange> buffers(semantics_->page_ranges().begin(), semantics_->page_ranges().end());
+  buffers.push_back(semantics_->staged_pixels());
+  buffers.insert(buffers.end(), semantics_->page_texel_ranges().begin(), semantics_->page_texel_ranges().end());
   return buffers;
 }
 
@@ -236,9 +244,7 @@ void TsdfIntegrator::record_semantic_integration(vk::CommandRecorder& rec) {
   rec.mark("semantics");
   rec.dispatch(plan_semantic_update_, {list.whole()}, nullptr, 0, vk::Grid{1, 1, 1});
   rec.barrier();
-  std::vector<vk::BufferRange> buffers(semantics_->page_ranges().begin(), semantics_->page_ranges().end());
-  buffers.push_back(semantics_->staged_pixels());
-  buffers.insert(buffers.end(), semantics_->page_texel_ranges().begin(), semantics_->page_texel_ranges().end());
+  std::vector<vk::BufferRange> buffers = semantic_update_buffers();
   buffers.push_back(list.whole());
   rec.dispatch_indirect(update_semantics_, buffers, nullptr, 0, list, offsetof(SemanticWorkHeader, update_args));
   rec.barrier();

@@ -78,6 +78,10 @@ class TsdfIntegrator {
   enum class IntegrationForm { Geometry, FuseSemantics, ListSemantics };
   void build_integration_pipelines(vk::ComputePipeline (&out)[2], IntegrationForm form);
   std::vector<vk::BufferRange> integration_buffers(IntegrationForm form, const vk::Buffer& work) const;
+  // The bindings of common/semantic_update.glsl, shared by the in-place
+  // integration pass and fusion/update_semantics: the semantic pages, the
+  // staged pixel records, the pages' texel views.
+  std::vector<vk::BufferRange> semantic_update_buffers() const;
   // The integration passes' push constants (common/tsdf_integration.glsl).
   struct WorkPush {
     uint32_t first;

@@ -100,8 +100,7 @@ MarchingCubes::MarchingCubes(vk::Context& context, const SparseVolume& volume, u
     : context_(context),
       volume_(volume),
       max_chunk_bytes_(max_chunk_bytes),
-      max_samples_bytes_(max_samples_bytes ? std::min(max_samples_bytes, context.limits().max_storage_buffer_range)
-                                           : context.limits().max_storage_buffer_range) {
+      max_samples_bytes_(vk::max_binding_bytes(context, max_samples_bytes)) {
   cubes_ = vk::ComputePipeline(context, {"mesh/cubes", mesh_bindings(), sizeof(MeshPush), {}});
   vertices_ = vk::ComputePipeline(context, {"mesh/vertices", mesh_bindings(), sizeof(MeshPush), {}});
   emit_ = vk::ComputePipeline(context, {"mesh/emit", mesh_bindings(), sizeof(MeshPush), {}});

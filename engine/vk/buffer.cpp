@@ -1,5 +1,6 @@
 #include "engine/vk/buffer.h"
 
+#include <algorithm>
 #include <stdexcept>
 #include <utility>
 
@@ -106,6 +107,11 @@ Buffer::Buffer(Context& context, VkDeviceSize size, MemoryUse use, std::string n
     coherent_ = (flags & VK_MEMORY_PROPERTY_HOST_COHERENT_BIT) != 0;
     if (context.is_cpu_device()) prefer_huge_pages(mapped_, allocation_size_);
   }
+}
+
+VkDeviceSize max_binding_bytes(const Context& context, VkDeviceSize cap) {
+  const VkDeviceSize range = context.limits().max_storage_buffer_range;
+  return cap ? std::min(cap, range) : range;
 }
 
 Buffer::~Buffer() { release(); }

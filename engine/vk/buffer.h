@@ -34,6 +34,12 @@ struct BufferRange {
   VkBufferView view = VK_NULL_HANDLE;  // texel-buffer bindings only: the view to bind
 };
 
+// The most bytes one storage-buffer binding may span on `context`'s
+// device (maxStorageBufferRange), or `cap` where that is smaller and not 0:
+// tests shrink the bindings of paged and windowed arrays to run their
+// paging on small inputs.
+VkDeviceSize max_binding_bytes(const Context& context, VkDeviceSize cap = 0);
+
 class Buffer {
  public:
   Buffer() = default;

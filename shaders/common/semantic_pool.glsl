@@ -21,6 +21,8 @@
 #ifndef SEMANTIC_POOL_GLSL
 #define SEMANTIC_POOL_GLSL
 
+#include "common/no_pixel.glsl"
+
 const uint MAX_SEMANTIC_PAGES = 8u;
 layout(constant_id = 3) const uint CLASS_COUNT = 20u;
 layout(constant_id = 4) const uint SEMANTIC_BLOCKS_PER_PAGE = 1024u;
@@ -100,6 +102,31 @@ uint load_semantic_generation(uint slot, uint row) { return load_semantic_word(s
 // Field `field` of voxel `voxel` (local index) of the block.
 uint load_semantic_field_word(uint slot, uint field, uint voxel) {
   return load_semantic_word(slot, semantic_field_quad(field, voxel >> 2), voxel & 3u);
+}
+
+// What a frame changes in x-row `row` of the block in `slot` (generation
+// `generation`), whose voxels x = 0..3 see pixels pa and x = 4..7 pixels pb
+// (NO_PIXEL: outside the band). A quad that sees a pixel is updated. A
+// stale row that sees something is updated whole (its other quad starting
+// from zero) and takes the slot's generation. A stale row that sees
+// nothing is left alone: every reader of the state (meshing, download)
+// checks the row's generation and reads a stale row as zero, so new
+// blocks' rows beyond the band cost no stores. The in-place update
+// (common/semantic_update.glsl) and the listing pass
+// (common/tsdf_integration.glsl) both follow it.
+struct SemanticRowChange {
+  bool stale;             // the quads' state starts from zero
+  bool quad_a, quad_b;    // quads 2 row and 2 row + 1 change
+  bool takes_generation;  // the row's header word becomes `generation`
+};
+SemanticRowChange semantic_row_change(uint slot, uint generation, uint row, uvec4 pa, uvec4 pb) {
+  SemanticRowChange c;
+  c.stale = load_semantic_generation(slot, row) != generation;
+  bool sees_a = any(notEqual(pa, uvec4(NO_PIXEL))), sees_b = any(notEqual(pb, uvec4(NO_PIXEL)));
+  c.quad_a = sees_a || (c.stale && sees_b);
+  c.quad_b = sees_b || (c.stale && sees_a);
+  c.takes_generation = c.stale && (sees_a || sees_b);
+  return c;
 }
 
 #ifndef SEMANTIC_POOL_READONLY

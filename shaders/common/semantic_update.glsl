@@ -134,24 +134,18 @@ void update_semantic_quad(uint slot, uint q, uvec4 p, bool stale) {
 
 // Row `row` of the block in `slot` (generation `generation`), whose voxels
 // x = 0..3 see pixels pa and x = 4..7 pixels pb (NO_PIXEL: outside the band),
-// updated in place: the form the integration pass takes for a frame that
-// touches more blocks than the work list holds (common/semantic_work.glsl;
-// fusion/update_semantics.comp updates listed quads with
-// update_semantic_quad). Lanes whose quad is skipped leave memory alone, but
-// on lavapipe the SIMD group still runs the code, masked: that is why the
-// listed form exists.
+// updated in place as semantic_row_change says: the form the integration
+// pass takes for a frame that touches more blocks than the work list holds
+// (common/semantic_work.glsl; fusion/update_semantics.comp updates listed
+// quads with update_semantic_quad). Lanes whose quad is skipped leave
+// memory alone, but on lavapipe the SIMD group still runs the code, masked:
+// that is why the listed form exists.
 void update_semantic_row(uint slot, uint generation, uint row, uvec4 pa, uvec4 pb) {
-  bool stale = load_semantic_generation(slot, row) != generation;
-  bool sees_a = any(notEqual(pa, uvec4(NO_PIXEL))), sees_b = any(notEqual(pb, uvec4(NO_PIXEL)));
+  SemanticRowChange change = semantic_row_change(slot, generation, row, pa, pb);
   uint q = 2u * row;
-  // A stale row that sees something is updated whole (its other quad
-  // zeroed) and takes the slot's generation. A stale row that sees nothing
-  // is left alone: every reader of the state (meshing, download) checks the
-  // row's generation and reads a stale row as zero, so new blocks' rows
-  // beyond the band cost no stores.
-  if (sees_a || (stale && sees_b)) update_semantic_quad(slot, q, pa, stale);
-  if (sees_b || (stale && sees_a)) update_semantic_quad(slot, q + 1u, pb, stale);
-  if (stale && (sees_a || sees_b)) store_semantic_generation(slot, row, generation);
+  if (change.quad_a) update_semantic_quad(slot, q, pa, change.stale);
+  if (change.quad_b) update_semantic_quad(slot, q + 1u, pb, change.stale);
+  if (change.takes_generation) store_semantic_generation(slot, row, generation);
 }
 
 #endif  // SEMANTIC_UPDATE_GLSL

@@ -149,26 +149,22 @@ void list_semantic_item(uint at, uvec4 item) {
 }
 
 // Lists the quads of row `row` of the block in `slot` (generation
-// `generation`) whose class state this frame changes: those that see a
-// pixel (pa, pb: NO_PIXEL outside the band), and for a row whose state is
-// stale and that sees something, both (the other one starts over from
-// zero), as common/semantic_update.glsl's update_semantic_row would update
-// them. Such a row takes the slot's generation here, since its two quads go
-// to different invocations. One atomic per listing lane reserves its
+// `generation`) whose class state this frame changes, as
+// semantic_row_change says (pa, pb: the quads' pixels, NO_PIXEL outside the
+// band). Such a row takes the slot's generation here, since its two quads
+// go to different invocations. One atomic per listing lane reserves its
 // items (cheaper on lavapipe than pooling a subgroup's with subgroup
 // arithmetic: integration 0.1-0.2 ms a frame less); their order does not
 // matter, every quad being updated on its own.
 void list_semantic_row(uint slot, uint generation, uint row, uvec4 pa, uvec4 pb) {
-  bool stale = load_semantic_generation(slot, row) != generation;
-  bool sees_a = any(notEqual(pa, uvec4(NO_PIXEL))), sees_b = any(notEqual(pb, uvec4(NO_PIXEL)));
-  bool list_a = sees_a || (stale && sees_b), list_b = sees_b || (stale && sees_a);
-  uint n = uint(list_a) + uint(list_b);
+  SemanticRowChange change = semantic_row_change(slot, generation, row, pa, pb);
+  uint n = uint(change.quad_a) + uint(change.quad_b);
   uint base = 0u;
   if (n > 0u) base = atomicAdd(semantic_work.item_count, n);
   uint q = 2u * row;
-  if (list_a) list_semantic_item(base, pack_semantic_item(slot, q, stale, pa));
-  if (list_b) list_semantic_item(base + uint(list_a), pack_semantic_item(slot, q + 1u, stale, pb));
-  if (stale && (sees_a || sees_b)) store_semantic_generation(slot, row, generation);
+  if (change.quad_a) list_semantic_item(base, pack_semantic_item(slot, q, change.stale, pa));
+  if (change.quad_b) list_semantic_item(base + uint(change.quad_a), pack_semantic_item(slot, q + 1u, change.stale, pb));
+  if (change.takes_generation) store_semantic_generation(slot, row, generation);
 }
 #endif
 

@@ -39,7 +39,7 @@ void main() {
   f1 = h1 ? 1.0 : 0.0;
   f2 = h2 ? 1.0 : 0.0;
   for (uint g = 0u; g < LATTICE_GROUPS; ++g) {
-    b[pair_texel(l - pc.first, g)] = blur(texelFetch(a, pair_texel(l, g)), texelFetch(a, pair_texel(i1, g)),
-                                  texelFetch(a, pair_texel(i2, g)));
+    b[pair_texel(l - pc.first, g)] =
+        blur(texelFetch(a, pair_texel(l, g)), texelFetch(a, pair_texel(i1, g)), texelFetch(a, pair_texel(i2, g)));
   }
 }

@@ -135,7 +135,7 @@ int main(int argc, char** argv) {
     semantic_geometry.set_timing_every(1);
     engine::SemanticFusion semantic(context, semantic_volume, semantic_params_for(sem));
 
-    std::vector<double> geo_wall, geo_cpu, geo_gpu, sem_wall, sem_cpu, sem_gpu, stage_wall, quads, rows;
+    std::vector<double> geo_wall, geo_cpu, geo_gpu, sem_wall, sem_cpu, sem_gpu, stage_wall, quads, touched_quads;
     // Device time per stage (allocate, assign, integrate, ...), per volume.
     std::map<std::string, std::vector<double>> geo_stages, sem_stages;
     auto note_stages = [](std::map<std::string, std::vector<double>>& into, const engine::FrameIntegrationStats& stats) {
@@ -166,7 +166,7 @@ int main(int argc, char** argv) {
       note_stages(geo_stages, g_stats);
       note_stages(sem_stages, s_stats);
       quads.push_back(s_stats.semantic_quads);
-      rows.push_back(64.0 * s_stats.touched_blocks);
+      touched_quads.push_back(128.0 * s_stats.touched_blocks);  // 128 quads of 4 voxels a block
     }
     const double gw = median(geo_wall), gc = median(geo_cpu), sw = median(sem_wall), sc = median(sem_cpu);
     char band_voxels[16];
@@ -180,7 +180,7 @@ int main(int argc, char** argv) {
     std::printf("  geometry + semantics     %8.2f  %8.2f  %8.2f\n", sw, sc, median(sem_gpu));
     std::printf("  of which staging the records %.2f ms (wall)\n", median(stage_wall));
     std::printf("quads of 4 voxels whose class state a frame changes: %.0f of %.0f (median)\n", median(quads),
-                2 * median(rows));
+                median(touched_quads));
     std::printf("device ms per stage (median of the frames that ran it): geometry / geometry + semantics\n");
     for (const auto& [name, times] : sem_stages) {
       const auto g_times = geo_stages.find(name);
