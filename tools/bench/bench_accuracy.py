@@ -10,7 +10,11 @@ against geometry-only integration, measured in the same run. The CRF
 columns: each labelled output (written with --export-probs --color rgb, so
 `semfuse crf` can read it back) refined by `semfuse crf` with its defaults
 (seed 002's kernels, 5 iterations, the floor prior, identity confusion) and
-scored the same way; the CRF's own time is reported beside it.
+scored the same way; the CRF's own time is reported beside it. The last
+CRF column gives the semantic kernel a confusion matrix measured on a
+held-out scan (`--confusion-seed`, never one of the scored scans): that
+scan fused with adaptive weights and scored by `semfuse eval`, whose
+eval.json `semfuse crf --crf-confusion` reads.
 """
 import argparse
 import json
@@ -31,6 +35,40 @@ def median(report, key):
     return t["median"] if t else 0.0
 
 
+def synth(args, name, seed):
+    scan = os.path.join(args.out, name)
+    if not os.path.exists(os.path.join(scan, name + ".sens")):
+        run([args.semfuse, "synth", "--out", args.out, "--name", name, "--frames", str(args.frames),
+             "--size", args.size, "--seed", str(seed), "--force", "--quiet"])
+    return scan
+
+
+def held_out_confusion(args):
+    """eval.json of the held-out scan fused with adaptive weights: what the
+    2D source confuses, measured where no scored scan's ground truth is."""
+    name = "heldout_00"
+    print(f"== {name}: the confusion matrix's scan, synth seed {args.confusion_seed}", flush=True)
+    scan = synth(args, name, args.confusion_seed)
+    out = os.path.join(args.out, name + "-adaptive")
+    run([args.semfuse, "reconstruct", scan, "-o", out, "--quiet", "--semantics", f"simulated:{args.segmenter_seed}"])
+    run([args.semfuse, "eval", out, "--gt", scan, "--quiet"])
+    return os.path.join(out, "eval.json")
+
+
+def refine_and_score(args, out, refined, scan, extra=()):
+    run([args.semfuse, "crf", out, "-o", refined, "--quiet", *extra])
+    run([args.semfuse, "eval", refined, "--gt", scan, "--quiet"])
+    c = json.load(open(os.path.join(refined, "report.json")))
+    ec = json.load(open(os.path.join(refined, "eval.json")))
+    return {
+        "scannet_miou": ec["scannet"]["miou"],
+        "voxel_miou": ec["voxel"]["miou"],
+        "voxel_accuracy": ec["voxel"].get("global_accuracy"),
+        "crf_ms": c["crf"]["time_ms"]["total"],
+        "lattice_points": c["crf"]["lattice_points"]["total"],
+    }
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--semfuse", default="build/semfuse")
@@ -39,16 +77,18 @@ def main():
     ap.add_argument("--frames", type=int, default=1000)
     ap.add_argument("--size", default="640x480")
     ap.add_argument("--segmenter-seed", type=int, default=1)
+    ap.add_argument("--confusion-seed", type=int, default=1000,
+                    help="synth seed of the held-out scan whose eval.json is the CRF's confusion matrix (default 1000)")
     args = ap.parse_args()
+    if 1 <= args.confusion_seed <= args.scans:
+        ap.error(f"--confusion-seed {args.confusion_seed} is one of the scored scans' seeds (1..{args.scans})")
     os.makedirs(args.out, exist_ok=True)
+    confusion = held_out_confusion(args)
     rows = []
     for k in range(args.scans):
         name = f"scene{k:04d}_00"
-        scan = os.path.join(args.out, name)
         print(f"== {name}: {args.frames} frames, {args.size}, synth seed {k + 1}", flush=True)
-        if not os.path.exists(os.path.join(scan, name + ".sens")):
-            run([args.semfuse, "synth", "--out", args.out, "--name", name, "--frames", str(args.frames),
-                 "--size", args.size, "--seed", str(k + 1), "--force", "--quiet"])
+        scan = synth(args, name, k + 1)
         row = {"scan": name}
         geometry = os.path.join(args.out, name + "-geometry")
         run([args.semfuse, "reconstruct", scan, "-o", geometry, "--quiet", "--decode-threads", "2"])
@@ -68,18 +108,9 @@ def main():
                 "integrate_ms": median(r, "integrate") + median(r, "semantics"),
                 "vertices": r["mesh"]["vertices"],
             }
-            refined = out + "-crf"
-            run([args.semfuse, "crf", out, "-o", refined, "--quiet"])
-            run([args.semfuse, "eval", refined, "--gt", scan, "--quiet"])
-            c = json.load(open(os.path.join(refined, "report.json")))
-            ec = json.load(open(os.path.join(refined, "eval.json")))
-            row[weights + "_crf"] = {
-                "scannet_miou": ec["scannet"]["miou"],
-                "voxel_miou": ec["voxel"]["miou"],
-                "voxel_accuracy": ec["voxel"].get("global_accuracy"),
-                "crf_ms": c["crf"]["time_ms"]["total"],
-                "lattice_points": c["crf"]["lattice_points"]["total"],
-            }
+            row[weights + "_crf"] = refine_and_score(args, out, out + "-crf", scan)
+            row[weights + "_crf_confusion"] = refine_and_score(args, out, out + "-crf-confusion", scan,
+                                                               ("--crf-confusion", confusion))
             row["miou_2d"] = r["semantics"]["source_2d"]["mean_iou"]
             row["bytes_per_voxel"] = r["semantics"]["bytes_per_voxel"]
         rows.append(row)
@@ -99,20 +130,24 @@ def main():
           f" {100 * mean(lambda r: r['naive']['voxel_miou']):.1f} | {100 * mean(lambda r: r['adaptive']['scannet_miou']):.1f} |"
           f" {100 * mean(lambda r: r['adaptive']['voxel_miou']):.1f} | | | |")
     print()
-    print("| scan | vertices | naive: ScanNet mIoU | naive + CRF | naive: voxel mIoU | naive + CRF |"
-          " adaptive: ScanNet mIoU | adaptive + CRF | adaptive: voxel mIoU | adaptive + CRF | CRF s | lattice points |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("CRF (identity: the default confusion; held-out: the held-out scan's eval.json)")
+    print("| scan | weights | vertices | ScanNet mIoU | + CRF, identity | + CRF, held-out |"
+          " voxel mIoU | + CRF, identity | + CRF, held-out | CRF s | lattice points |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    settings = lambda r, w: (r[w], r[w + "_crf"], r[w + "_crf_confusion"])
     for r in rows:
-        n, nc, a, ac = r["naive"], r["naive_crf"], r["adaptive"], r["adaptive_crf"]
-        print(f"| {r['scan']} | {a['vertices']} | {100 * n['scannet_miou']:.1f} | {100 * nc['scannet_miou']:.1f} |"
-              f" {100 * n['voxel_miou']:.1f} | {100 * nc['voxel_miou']:.1f} | {100 * a['scannet_miou']:.1f} |"
-              f" {100 * ac['scannet_miou']:.1f} | {100 * a['voxel_miou']:.1f} | {100 * ac['voxel_miou']:.1f} |"
-              f" {ac['crf_ms'] / 1000:.1f} | {ac['lattice_points']} |")
-    print(f"| mean | | {100 * mean(lambda r: r['naive']['scannet_miou']):.1f} | {100 * mean(lambda r: r['naive_crf']['scannet_miou']):.1f} |"
-          f" {100 * mean(lambda r: r['naive']['voxel_miou']):.1f} | {100 * mean(lambda r: r['naive_crf']['voxel_miou']):.1f} |"
-          f" {100 * mean(lambda r: r['adaptive']['scannet_miou']):.1f} | {100 * mean(lambda r: r['adaptive_crf']['scannet_miou']):.1f} |"
-          f" {100 * mean(lambda r: r['adaptive']['voxel_miou']):.1f} | {100 * mean(lambda r: r['adaptive_crf']['voxel_miou']):.1f} | | |")
-    json.dump({"command": " ".join(sys.argv), "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "rows": rows},
+        for w in ("naive", "adaptive"):
+            fused, crf, held = settings(r, w)
+            print(f"| {r['scan']} | {w} | {fused['vertices']} |"
+                  f" {100 * fused['scannet_miou']:.1f} | {100 * crf['scannet_miou']:.1f} | {100 * held['scannet_miou']:.1f} |"
+                  f" {100 * fused['voxel_miou']:.1f} | {100 * crf['voxel_miou']:.1f} | {100 * held['voxel_miou']:.1f} |"
+                  f" {crf['crf_ms'] / 1000:.1f} | {crf['lattice_points']} |")
+    for w in ("naive", "adaptive"):
+        m = lambda i, key: 100 * mean(lambda r: settings(r, w)[i][key])
+        print(f"| mean | {w} | | {m(0, 'scannet_miou'):.1f} | {m(1, 'scannet_miou'):.1f} | {m(2, 'scannet_miou'):.1f} |"
+              f" {m(0, 'voxel_miou'):.1f} | {m(1, 'voxel_miou'):.1f} | {m(2, 'voxel_miou'):.1f} | | |")
+    json.dump({"command": " ".join(sys.argv), "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+               "confusion": confusion, "rows": rows},
               open(os.path.join(args.out, "results.json"), "w"), indent=2)
     print(f"\nwrote {os.path.join(args.out, 'results.json')}")
 
