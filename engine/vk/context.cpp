@@ -120,6 +120,21 @@ VKAPI_ATTR VkBool32 VKAPI_CALL debug_callback(VkDebugUtilsMessageSeverityFlagBit
   return VK_FALSE;
 }
 
+// Device `index` of the enumeration, as list_physical_devices and the
+// device choice describe it.
+PhysicalDeviceSummary summarize(VkPhysicalDevice pd, uint32_t index) {
+  VkPhysicalDeviceProperties props;
+  vkGetPhysicalDeviceProperties(pd, &props);
+  PhysicalDeviceSummary s;
+  s.index = index;
+  s.name = props.deviceName;
+  s.type = props.deviceType;
+  s.api_version = props.apiVersion;
+  s.missing = missing_requirements(pd);
+  s.usable = s.missing.empty();
+  return s;
+}
+
 }  // namespace
 
 const char* device_type_name(VkPhysicalDeviceType type) {
@@ -145,18 +160,7 @@ std::vector<PhysicalDeviceSummary> list_physical_devices() {
   std::vector<VkPhysicalDevice> devices(count);
   vkEnumeratePhysicalDevices(instance, &count, devices.data());
   std::vector<PhysicalDeviceSummary> out;
-  for (uint32_t i = 0; i < count; ++i) {
-    VkPhysicalDeviceProperties props;
-    vkGetPhysicalDeviceProperties(devices[i], &props);
-    PhysicalDeviceSummary s;
-    s.index = i;
-    s.name = props.deviceName;
-    s.type = props.deviceType;
-    s.api_version = props.apiVersion;
-    s.missing = missing_requirements(devices[i]);
-    s.usable = s.missing.empty();
-    out.push_back(s);
-  }
+  for (uint32_t i = 0; i < count; ++i) out.push_back(summarize(devices[i], i));
   vkDestroyInstance(instance, nullptr);
   return out;
 }
@@ -263,18 +267,7 @@ void Context::pick_physical_device(const std::string& selector) {
   }
 
   std::vector<PhysicalDeviceSummary> summaries;
-  for (uint32_t i = 0; i < count; ++i) {
-    VkPhysicalDeviceProperties props;
-    vkGetPhysicalDeviceProperties(devices[i], &props);
-    PhysicalDeviceSummary s;
-    s.index = i;
-    s.name = props.deviceName;
-    s.type = props.deviceType;
-    s.api_version = props.apiVersion;
-    s.missing = missing_requirements(devices[i]);
-    s.usable = s.missing.empty();
-    summaries.push_back(s);
-  }
+  for (uint32_t i = 0; i < count; ++i) summaries.push_back(summarize(devices[i], i));
 
   int chosen = -1;
   if (!selector.empty()) {
