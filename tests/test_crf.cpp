@@ -326,6 +326,53 @@ TEST_F(Crf, NarrowPassesGiveTheSameMarginals) {
   EXPECT_THROW(crf.limit_pass_groups(7), std::invalid_argument);
 }
 
+// Progress comes before the first step and after each lattice build and
+// each iteration, in order, and leaves the marginals as they were (each
+// iteration is its own submission either way). A callback that says stop
+// ends the run at that step: no marginals, and refine() leaves the mesh's
+// confidences as they were.
+TEST_F(Crf, ProgressIsReportedAndStopsTheRun) {
+  TriangleMesh mesh = labelled_patch(4);
+  const CrfParams params = soft_params();
+  const engine::CrfModel model = engine::build_crf_model(mesh, params);
+  ASSERT_EQ(model.iterations, 5u);
+  engine::DenseCrf crf(ctx());
+  const std::vector<float> unreported = crf.infer(model);
+
+  std::vector<std::pair<uint32_t, uint32_t>> calls;
+  crf.set_progress([&](uint32_t done, uint32_t total) {
+    calls.emplace_back(done, total);
+    return true;
+  });
+  engine::CrfStats stats;
+  EXPECT_EQ(differing(crf.infer(model, &stats), unreported), 0u);
+  EXPECT_FALSE(stats.interrupted);
+  const uint32_t steps = 3 + model.iterations;  // three lattices, five iterations
+  ASSERT_EQ(calls.size(), steps + 1);
+  for (uint32_t i = 0; i <= steps; ++i) EXPECT_EQ(calls[i], std::make_pair(i, steps)) << "call " << i;
+
+  // Before the builds, between them, after them, between iterations, after the last.
+  for (uint32_t stop_at : {0u, 2u, 3u, 4u, steps - 1, steps}) {
+    uint32_t last = 0;
+    crf.set_progress([&](uint32_t done, uint32_t) {
+      last = done;
+      return done != stop_at;
+    });
+    engine::CrfStats stopped;
+    EXPECT_TRUE(crf.infer(model, &stopped).empty()) << "stopped at " << stop_at;
+    EXPECT_TRUE(stopped.interrupted);
+    EXPECT_EQ(last, stop_at) << "the run went on after being told to stop";
+  }
+
+  const std::vector<float> before = mesh.class_confidences;
+  crf.set_progress([](uint32_t done, uint32_t) { return done < 5; });
+  EXPECT_TRUE(crf.refine(mesh, params).interrupted);
+  EXPECT_EQ(mesh.class_confidences, before);
+  crf.set_progress(nullptr);
+  EXPECT_FALSE(crf.refine(mesh, params).interrupted);
+  EXPECT_EQ(differing(mesh.class_confidences, unreported), 0u);
+}
+
 // How many channel groups a filter pass takes: 6 while the marginals' 48
 // bytes a vertex fit one binding, then 4 and 2; past that, one clear error.
 TEST(CrfPassGroups, NarrowerForLargerMeshes) {

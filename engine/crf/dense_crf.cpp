@@ -73,14 +73,27 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
     float weight;
   };
   std::vector<Kernel> kernels;
+  // Steps: one a lattice build, one a mean-field iteration.
+  const uint32_t steps = uint32_t(model.w_a > 0) + uint32_t(model.w_n > 0) + uint32_t(model.w_s > 0) + model.iterations;
+  uint32_t steps_done = 0;
+  auto step_done = [&] { return !progress_ || progress_(++steps_done, steps); };
+  auto stopped = [&] {
+    stats.interrupted = true;
+    stats.total_ms = ms_since(start);
+    if (stats_out) *stats_out = stats;
+    return std::vector<float>{};
+  };
+  if (progress_ && !progress_(0, steps)) return stopped();
   const auto build_start = std::chrono::steady_clock::now();
   if (model.w_a > 0) {
     kernels.push_back({std::make_unique<GpuLattice>(context_, pipelines_, model.appearance, 6), model.w_a});
     stats.appearance_lattice_points = kernels.back().lattice->lattice_points();
+    if (!step_done()) return stopped();
   }
   if (model.w_n > 0) {
     kernels.push_back({std::make_unique<GpuLattice>(context_, pipelines_, model.smoothness, 6), model.w_n});
     stats.smoothness_lattice_points = kernels.back().lattice->lattice_points();
+    if (!step_done()) return stopped();
   }
   if (model.w_s > 0) {
     const uint32_t groups = C + 1;
@@ -100,7 +113,7 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
     }
     kernels.push_back({std::make_unique<GpuLattice>(context_, pipelines_, model.spatial, 3, model.group, groups, &targets),
                        model.w_s});
-    stats.semantic_lattice_points = kernels.back().lattice->lattice_points();
+    stats.semantic_lattice_points = kernels.back().lattice->lattice_points();    if (!step_done()) return stopped();
   }
   uint32_t max_lattice = 1;
   for (const auto& k : kernels) {
@@ -187,11 +200,20 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
     }
     rec.mark("crf update");
     if (kernels.empty()) record_unary_logits();
-    record_marginals(it + 1 == model.iterations);
+    const bool last = it + 1 == model.iterations;
+    record_marginals(last);
+    if (last) break;
+    // The iteration's submission; its closing barrier orders it before the
+    // next one's commands.
+    rec.submit_and_wait();
+    vk::add_stage_times(stats.gpu_stages, rec.stage_times());
+    if (!step_done()) return stopped();
+    rec.begin();
   }
   rec.host_barrier();
   rec.submit_and_wait();
   vk::add_stage_times(stats.gpu_stages, rec.stage_times());
+  if (model.iterations > 0 && !step_done()) return stopped();
 
   std::vector<float> result(size_t(n) * C), packed(size_t(n) * 4);
   for (uint32_t g = 0; g < G; ++g) {
@@ -218,7 +240,8 @@ CrfStats DenseCrf::refine(TriangleMesh& mesh, const CrfParams& params) {
   const CrfModel model = build_crf_model(mesh, params);
   const double model_ms = ms_since(start);
   CrfStats stats;
-  mesh.class_confidences = infer(model, &stats);
+  std::vector<float> marginals = infer(model, &stats);
+  if (!stats.interrupted) mesh.class_confidences = std::move(marginals);
   stats.model_ms = model_ms;
   stats.total_ms = ms_since(start);
   return stats;

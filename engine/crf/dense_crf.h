@@ -6,7 +6,8 @@
 // marginals Q with the lattice into the messages M (Potts compatibility:
 // a kernel's message for label l is w_k sum_{j != i} k(i, j) Q_j(l)), then
 // Q <- softmax(-U + M). Everything stays on the device between the first
-// upload and the last download: one submission runs every iteration.
+// upload and the last download: one submission an iteration, so progress
+// can be reported and an interruption honoured between iterations.
 //
 // Memory: per vertex 3 x 16 bytes x ceil(C / 4) (unary, marginals,
 // messages) and 8 bytes per 4 classes of float16 marginal pairs, plus each
@@ -17,6 +18,7 @@
 // through one texel view (gpu_lattice.h).
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "engine/crf/crf_model.h"
@@ -36,6 +38,7 @@ struct CrfStats {
   uint32_t semantic_lattice_points = 0;
   uint32_t lattice_rebuilds = 0;
   uint32_t pass_groups = 0;   // channel groups (of 4 classes) per filter pass
+  bool interrupted = false;   // the progress callback asked to stop
   double model_ms = 0.0;      // unary, floor prior, features (host)
   double build_ms = 0.0;      // the three lattices
   double inference_ms = 0.0;  // upload, every iteration, download
@@ -47,17 +50,27 @@ struct CrfStats {
   }
 };
 
+// Called with (steps done, steps in all) before the first step and after
+// each lattice build and each mean-field iteration; returning false stops
+// the inference there.
+using CrfProgress = std::function<bool(uint32_t done, uint32_t total)>;
+
 class DenseCrf {
  public:
   explicit DenseCrf(vk::Context& context);
 
-  // The marginals after model.iterations iterations, N x C.
+  // The marginals after model.iterations iterations, N x C; none, with
+  // stats->interrupted set, when the progress callback stopped it.
   std::vector<float> infer(const CrfModel& model, CrfStats* stats = nullptr);
 
   // The CRF on a semantic mesh: its class_confidences become the marginals
-  // (the labels their argmax). Throws std::invalid_argument for a mesh
-  // without class confidences or bad parameters.
+  // (the labels their argmax); an interrupted run leaves them as they were.
+  // Throws std::invalid_argument for a mesh without class confidences or
+  // bad parameters.
   CrfStats refine(TriangleMesh& mesh, const CrfParams& params);
+
+  // Progress of the next runs (none by default).
+  void set_progress(CrfProgress progress) { progress_ = std::move(progress); }
 
   // At most this many channel groups (of 4 classes) per filter pass, 1 ..
   // 6 (default 6). The CRF narrows its passes by itself for meshes whose
@@ -69,6 +82,7 @@ class DenseCrf {
   vk::Context& context_;
   CrfPipelines pipelines_;
   uint32_t max_pass_groups_ = kGroupsPerPass;
+  CrfProgress progress_;
 };
 
 }  // namespace semfuse::engine

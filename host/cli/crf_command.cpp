@@ -3,6 +3,7 @@
 // written to OUT as `reconstruct` writes a labelled mesh, probabilities
 // included, plus OUT/report.json with the CRF's time, iterations and
 // lattice sizes.
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -12,6 +13,8 @@
 #include "engine/vk/context.h"
 #include "host/cli/args.h"
 #include "host/cli/commands.h"
+#include "host/cli/interrupt.h"
+#include "host/cli/progress.h"
 #include "host/crf/crf_setup.h"
 #include "host/io/atomic_file.h"
 #include "host/io/labelled_outputs.h"
@@ -81,11 +84,22 @@ int crf_command(int argc, char** argv) {
   }
   const auto read_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 
+  const std::atomic<bool>& stop = install_interrupt_handler();
   engine::vk::ContextOptions context_options;
   context_options.log_device = !quiet;
   engine::vk::Context context(context_options);
   engine::DenseCrf crf(context);
+  Progress progress("CRF", quiet, "steps", "steps/s");
+  crf.set_progress([&](uint32_t done, uint32_t total) {
+    progress.update(done, total);
+    return !stop.load();
+  });
   const engine::CrfStats stats = crf.refine(folder.mesh, params);
+  progress.finish();
+  if (stats.interrupted) {
+    std::fprintf(stderr, "semfuse crf: interrupted; nothing written to %s\n", out.string().c_str());
+    return 130;
+  }
 
   const nlohmann::json report_crf = crf_report(params, stats, confusion.empty() ? "identity" : confusion);
   nlohmann::json extras = folder.extras.is_object() ? folder.extras : nlohmann::json::object();

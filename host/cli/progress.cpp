@@ -3,12 +3,15 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <utility>
 
 namespace semfuse::host {
 
-Progress::Progress(std::string what, bool quiet)
+Progress::Progress(std::string what, bool quiet, std::string unit, std::string rate)
     : what_(std::move(what)),
       quiet_(quiet),
+      unit_(std::move(unit)),
+      rate_(std::move(rate)),
       terminal_(isatty(STDERR_FILENO) != 0),
       start_(std::chrono::steady_clock::now()),
       last_print_(start_) {}
@@ -21,13 +24,15 @@ void Progress::update(size_t done, size_t total) {
   const double eta = rate > 0 ? (total - done) / rate : 0.0;
   if (terminal_) {
     if (done != total && now - last_print_ < std::chrono::milliseconds(200)) return;
-    std::fprintf(stderr, "\r%s %zu/%zu frames  %.1f fps  ETA %.0f s   ", what_.c_str(), done, total, rate, eta);
+    std::fprintf(stderr, "\r%s %zu/%zu %s  %.1f %s  ETA %.0f s   ", what_.c_str(), done, total, unit_.c_str(), rate,
+                 rate_.c_str(), eta);
     printed_ = true;
   } else {
     const size_t decile = done * 10 / total;
     if (decile == last_decile_ && done != total) return;
     if (decile == last_decile_ && printed_) return;
-    std::fprintf(stderr, "%s %zu/%zu frames (%.1f fps, ETA %.0f s)\n", what_.c_str(), done, total, rate, eta);
+    std::fprintf(stderr, "%s %zu/%zu %s (%.1f %s, ETA %.0f s)\n", what_.c_str(), done, total, unit_.c_str(), rate,
+                 rate_.c_str(), eta);
     last_decile_ = decile;
     printed_ = true;
   }

@@ -1,6 +1,7 @@
 #pragma once
 // Progress of long work on stderr: a live line (done/total, rate, ETA) on a
-// terminal, a plain line every 10% otherwise, nothing with --quiet.
+// terminal, a plain line every 10% otherwise, nothing with --quiet. Counts
+// frames unless told another unit.
 
 #include <chrono>
 #include <string>
@@ -9,13 +10,15 @@ namespace semfuse::host {
 
 class Progress {
  public:
-  Progress(std::string what, bool quiet);
+  // `unit` names what is counted, `rate` its rate ("frames", "fps").
+  Progress(std::string what, bool quiet, std::string unit = "frames", std::string rate = "fps");
   void update(size_t done, size_t total);
   void finish();
 
  private:
   std::string what_;
   bool quiet_;
+  std::string unit_, rate_;
   bool terminal_;
   std::chrono::steady_clock::time_point start_;
   std::chrono::steady_clock::time_point last_print_;

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "engine/vk/context.h"
@@ -206,9 +207,22 @@ int reconstruct_command(int argc, char** argv) {
 
   Reconstruction reconstruction(context, options);
   Progress progress("fusing", quiet);
+  // The CRF's line starts once fusion's is finished.
+  std::optional<Progress> crf_progress;
+  reconstruction.set_crf_progress([&](size_t done, size_t total) {
+    if (!crf_progress) {
+      progress.finish();
+      crf_progress.emplace("CRF", quiet, "steps", "steps/s");
+    }
+    crf_progress->update(done, total);
+  });
   ReconstructResult result =
       reconstruction.run(*scan, [&](size_t done, size_t total) { progress.update(done, total); }, stop);
-  progress.finish();
+  if (crf_progress) {
+    crf_progress->finish();
+  } else {
+    progress.finish();
+  }
   if (result.interrupted) {
     std::fprintf(stderr, "semfuse reconstruct: interrupted; nothing written to %s\n", out_dir.string().c_str());
     return 130;

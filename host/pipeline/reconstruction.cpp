@@ -145,10 +145,22 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
   if (sem) result.segmenter_stats = sem->segmenter->stats();
   result.timings.add("mesh", since_ms(mesh_start));
   for (const auto& s : mesh_stats.gpu_stages) result.timings.add("gpu_" + s.stage, s.milliseconds);
+  if (stop.load()) {
+    result.interrupted = true;
+    return result;
+  }
   if (sem && options_.crf && result.mesh.vertex_count() > 0) {
     const auto crf_start = std::chrono::steady_clock::now();
     engine::DenseCrf crf(context_);
+    crf.set_progress([&](uint32_t done, uint32_t total) {
+      if (crf_progress_) crf_progress_(done, total);
+      return !stop.load();
+    });
     result.crf_stats = crf.refine(result.mesh, *options_.crf);
+    if (result.crf_stats->interrupted) {
+      result.interrupted = true;
+      return result;
+    }
     result.timings.add("crf", since_ms(crf_start));
     for (const auto& s : result.crf_stats->gpu_stages) result.timings.add("gpu_" + s.stage, s.milliseconds);
   }

@@ -85,13 +85,19 @@ class Reconstruction {
  public:
   Reconstruction(engine::vk::Context& context, ReconstructOptions options);
 
-  // Stops early (result.interrupted) when `stop` becomes true.
+  // Stops early (result.interrupted, no mesh) when `stop` becomes true:
+  // between frames, after meshing, or between the CRF's steps.
   ReconstructResult run(const ScanSource& source, const ProgressCallback& progress,
                         const std::atomic<bool>& stop);
+
+  // Called after each of the CRF's steps (lattice builds, iterations) with
+  // (steps done, steps in all).
+  void set_crf_progress(ProgressCallback progress) { crf_progress_ = std::move(progress); }
 
  private:
   engine::vk::Context& context_;
   ReconstructOptions options_;
+  ProgressCallback crf_progress_;
 };
 
 }  // namespace semfuse::host
