@@ -1,6 +1,7 @@
 // `semfuse synth` end to end: a tiny scan is complete, ScanNet-shaped and
 // byte-for-byte reproducible, an interrupted one leaves nothing, and fusing
-// it gives a mesh within a voxel of its ground truth.
+// it gives a mesh within a voxel of its ground truth. Reconstructing scans
+// in turn in one process gives each the mesh a fresh process would.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -13,10 +14,13 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "engine/vk/context.h"
+#include "host/crf/crf_setup.h"
 #include "host/pipeline/reconstruction.h"
 #include "host/scan/scan_source.h"
 #include "host/scan/scannet_annotations.h"
 #include "host/scan/sens_file.h"
+#include "host/segmenters/segmenter_factory.h"
 #include "host/synth/synthetic_scan.h"
 #include "tests/reference/mesh_distance.h"
 #include "tests/support/gpu.h"
@@ -164,6 +168,54 @@ TEST_F(SynthScan, FusedMeshIsWithinAVoxelOfTheGroundTruth) {
   RecordProperty("mean_distance_voxels", std::to_string(mean_voxels));
   std::printf("fused %zu vertices: mean distance to the ground-truth mesh %.3f voxels\n", n, mean_voxels);
   EXPECT_LT(mean_voxels, 1.0);
+}
+
+// The brief's batch use: one process reconstructs many scans in turn, and
+// every scan's state lives in its Reconstruction, so a scan's labelled,
+// CRF-refined mesh is the same to the bit whether it comes first, after
+// another scan, or from a context of its own.
+engine::TriangleMesh labelled_reconstruction(engine::vk::Context& context, const fs::path& scene) {
+  const auto scan = host::open_scan(scene);
+  const auto label_map = host::find_scannet_label_map(scene);
+  auto semantics = std::make_shared<host::SemanticOptions>();
+  semantics->segmenter = host::make_segmenter("simulated:1", scan->info(), semantics->classes, &*label_map);
+  host::ReconstructOptions options;
+  options.tsdf.voxel_size = 0.04f;
+  options.crf = host::crf_params_from_options(semantics->classes, "", "", false);
+  options.semantics = semantics;
+  host::Reconstruction reconstruction(context, options);
+  std::atomic<bool> stop{false};
+  host::ReconstructResult result = reconstruction.run(*scan, nullptr, stop);
+  EXPECT_TRUE(result.crf_stats.has_value());
+  return std::move(result.mesh);
+}
+
+void expect_same_mesh(const engine::TriangleMesh& a, const engine::TriangleMesh& b, const char* what) {
+  EXPECT_EQ(a.positions, b.positions) << what;
+  EXPECT_EQ(a.normals, b.normals) << what;
+  EXPECT_EQ(a.colors, b.colors) << what;
+  EXPECT_EQ(a.indices, b.indices) << what;
+  EXPECT_EQ(a.class_confidences, b.class_confidences) << what;
+}
+
+TEST_F(SynthScan, ScansInTurnGiveTheMeshesOfFreshRuns) {
+  const fs::path first_out = fresh_dir("turn-a"), second_out = fresh_dir("turn-b");
+  host::synth::write_synthetic_scan(ctx(), tiny(first_out, 5, 8));
+  host::synth::write_synthetic_scan(ctx(), tiny(second_out, 6, 8));
+  const fs::path first = first_out / "scene0000_00", second = second_out / "scene0000_00";
+
+  const engine::TriangleMesh a = labelled_reconstruction(ctx(), first);
+  const engine::TriangleMesh b = labelled_reconstruction(ctx(), second);
+  const engine::TriangleMesh a_again = labelled_reconstruction(ctx(), first);
+  ASSERT_GT(a.vertex_count(), 500u);
+  ASSERT_EQ(a.class_confidences.size(), a.vertex_count() * 20);
+  EXPECT_NE(a.positions, b.positions) << "the two scans should differ";
+  expect_same_mesh(a_again, a, "the first scan again, after the second");
+
+  engine::vk::Context own_context;
+  expect_same_mesh(labelled_reconstruction(own_context, second), b, "the second scan in a context of its own");
+  fs::remove_all(first_out);
+  fs::remove_all(second_out);
 }
 
 }  // namespace
