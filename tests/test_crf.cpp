@@ -281,6 +281,54 @@ CrfParams soft_params() {
   return params;
 }
 
+// The smallest meshes, where a lattice has a few points and every window
+// and list is nearly empty: 1, 2 and 7 vertices 2.8 cm apart, 1, 2 and 5
+// classes. The GPU gives the CPU twin's marginals and labels. Against the
+// brute-force mean field the lattice is a coarser approximation on so
+// sparse a set than on a surface (0.06 at most here, and a near tie can
+// flip), so the 0.05 / 99% criterion is the large meshes' test above; a
+// lone vertex, whose exact marginals are softmax(-U), stays within 0.01.
+TEST_F(Crf, TinyMeshesMatchBruteForce) {
+  engine::DenseCrf crf(ctx());
+  for (uint32_t classes : {1u, 2u, 5u}) {
+    for (size_t vertices : {1u, 2u, 7u}) {
+      TriangleMesh patch = labelled_patch(9, std::max(classes, 2u));
+      TriangleMesh mesh;
+      mesh.class_count = classes;
+      for (size_t v = 0; v < vertices; ++v) {
+        const size_t from = 61 * v;  // along the patch's diagonal, 2.8 cm apart
+        mesh.positions.insert(mesh.positions.end(), &patch.positions[3 * from], &patch.positions[3 * from + 3]);
+        mesh.normals.insert(mesh.normals.end(), &patch.normals[3 * from], &patch.normals[3 * from + 3]);
+        mesh.colors.insert(mesh.colors.end(), &patch.colors[3 * from], &patch.colors[3 * from + 3]);
+        float sum = 0;
+        for (uint32_t k = 0; k < classes; ++k) sum += patch.class_confidences[patch.class_count * from + k];
+        for (uint32_t k = 0; k < classes; ++k) {
+          mesh.class_confidences.push_back(patch.class_confidences[patch.class_count * from + k] / sum);
+        }
+        mesh.reliability.push_back(patch.reliability[from]);
+      }
+      const engine::CrfModel model = engine::build_crf_model(mesh, soft_params());
+      const std::vector<float> gpu = crf.infer(model);
+      const std::vector<float> exact = reference::brute_force_mean_field(model);
+      const std::vector<float> twin = reference::lattice_mean_field(model);
+      ASSERT_EQ(gpu.size(), vertices * classes);
+      const Agreement vs_twin = agreement(gpu, twin, classes), vs_exact = agreement(gpu, exact, classes);
+      const std::string what = std::to_string(vertices) + " vertices, " + std::to_string(classes) + " classes";
+      EXPECT_LT(vs_twin.max_difference, 1e-3) << what;
+      EXPECT_EQ(vs_twin.same_label, 1.0) << what;
+      EXPECT_LT(vs_exact.max_difference, vertices == 1 ? 0.01 : 0.1) << what;
+      for (size_t v = 0; v < vertices; ++v) {
+        double sum = 0;
+        for (uint32_t k = 0; k < classes; ++k) {
+          EXPECT_TRUE(std::isfinite(gpu[v * classes + k])) << what;
+          sum += gpu[v * classes + k];
+        }
+        EXPECT_NEAR(sum, 1.0, 1e-4) << what;
+      }
+    }
+  }
+}
+
 // More classes than one dispatch covers (24): the filters, the logits and
 // the normalisation run in two channel chunks, the softmax state carried
 // from the first to the second. Against the CPU twin of the same algorithm.
