@@ -360,6 +360,52 @@ TEST_F(SemanticFusion, MeshVerticesInterpolateTheirEdgesVoxels) {
   EXPECT_GT(labelled, checked / 2) << "most surface vertices should carry observed semantics";
 }
 
+// --max-memory bounds the volume with its semantics: the class state of
+// every pool block counts against the budget, which at 20 classes is 6.5
+// times the voxels' own memory.
+TEST_F(SemanticFusion, ClassStateCountsAgainstTheMemoryBudget) {
+  engine::SparseVolumeParams vp;
+  vp.voxel_size = 0.02f;
+  vp.initial_blocks = 128;
+  vp.initial_table_entries = 256;
+  vp.max_memory_bytes = 3u << 20;  // 128 blocks' voxels fit; their 20-class state does not
+  SemanticParams sp;
+  sp.class_count = 20;
+  const uint64_t per_block = engine::SemanticFusion::block_bytes_for(sp);
+  EXPECT_GT(per_block * 128, vp.max_memory_bytes);
+
+  engine::SparseVolume geometry_sized(ctx(), vp);
+  ASSERT_EQ(geometry_sized.block_capacity(), 128u);
+  try {
+    engine::SemanticFusion semantics(ctx(), geometry_sized, sp);
+    FAIL() << "128 blocks with their class state should be over the budget";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("--max-memory"), std::string::npos) << e.what();
+  }
+
+  // Told of the state up front (as a reconstruction is), the pool starts
+  // smaller, and it grows only while voxels and class state fit.
+  vp.attached_bytes_per_block = per_block;
+  engine::SparseVolume volume(ctx(), vp);
+  engine::SemanticFusion semantics(ctx(), volume, sp);
+  const auto within_budget = [&] {
+    return volume.device_bytes() + uint64_t(volume.block_capacity()) * per_block <= vp.max_memory_bytes;
+  };
+  const uint32_t start = volume.block_capacity();
+  EXPECT_LT(start, 128u);
+  EXPECT_TRUE(within_budget());
+  volume.reserve_headroom(1000, int32_t(start));
+  EXPECT_GT(volume.block_capacity(), start) << "room left in the budget should be used";
+  EXPECT_TRUE(within_budget());
+  try {
+    volume.reserve_free_blocks(1000, int32_t(volume.block_capacity()));
+    FAIL() << "1000 blocks with their class state should be over the budget";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("--max-memory"), std::string::npos) << e.what();
+  }
+  EXPECT_TRUE(within_budget());
+}
+
 TEST(SemanticParams, RejectsBadClassCounts) {
   SemanticParams p;
   p.class_count = 0;

@@ -100,10 +100,15 @@ SemanticPixel dequantize_semantic_pixel(const std::vector<uint32_t>& records, ui
   return out;
 }
 
+uint32_t SemanticFusion::block_bytes_for(const SemanticParams& params) {
+  return (kHeaderQuads + kQuads * (kClasses + class_pairs(params.class_count))) * 16;
+}
+
 SemanticFusion::SemanticFusion(vk::Context& context, SparseVolume& volume, const SemanticParams& params)
     : context_(context), volume_(volume), params_(params) {
   params_.validate();
-  block_bytes_ = (kHeaderQuads + kQuads * (kClasses + class_pairs(params_.class_count))) * 16;
+  block_bytes_ = block_bytes_for(params_);
+  volume_.attach_block_state(block_bytes_);
   const uint64_t page_bytes = std::min<uint64_t>({context.limits().max_storage_buffer_range,
                                                   context.limits().max_memory_allocation_size, 1ull << 30});
   blocks_per_page_ = static_cast<uint32_t>(page_bytes / block_bytes_);

@@ -101,7 +101,12 @@ struct SemanticBlock {
 
 class SemanticFusion {
  public:
+  // Attaches its per-block state to `volume`'s memory budget
+  // (SparseVolume::attach_block_state), so a run stays within --max-memory
+  // with its semantics.
   SemanticFusion(vk::Context& context, SparseVolume& volume, const SemanticParams& params);
+  // Device bytes of one block's semantic state for `params`' class count.
+  static uint32_t block_bytes_for(const SemanticParams& params);
 
   // Makes `frame` the semantics the next TsdfIntegrator::integrate(frame,
   // *this) fuses (quantised straight into the staging memory).

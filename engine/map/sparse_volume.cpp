@@ -52,6 +52,7 @@ SparseVolume::SparseVolume(vk::Context& context, const SparseVolumeParams& param
   if (!(params.voxel_size > 0.0f)) throw std::invalid_argument("voxel size must be positive");
   budget_ = params.max_memory_bytes;
   if (budget_ == 0) budget_ = context.limits().device_local_heap_bytes / 4 * 3;
+  attached_bytes_per_block_ = params.attached_bytes_per_block;
 
   const uint64_t page_limit = std::min({context.limits().max_storage_buffer_range,
                                         context.limits().max_buffer_size, kMaxPageBytes});
@@ -92,7 +93,25 @@ std::vector<vk::SpecializationConstant> SparseVolume::voxel_pool_constants() con
 }
 
 uint64_t SparseVolume::bytes_for(uint64_t blocks, uint64_t table_entries) const {
-  return blocks * kBytesPerBlock + table_entries * kBytesPerEntry;
+  return blocks * (kBytesPerBlock + attached_bytes_per_block_) + table_entries * kBytesPerEntry;
+}
+
+std::string SparseVolume::in_all(uint64_t bytes) const {
+  std::string s = mib(bytes) + " in all";
+  if (attached_bytes_per_block_ > 0) {
+    s += ", with " + std::to_string(attached_bytes_per_block_) + " bytes a block of semantic or other attached state";
+  }
+  return s;
+}
+
+void SparseVolume::attach_block_state(uint64_t bytes_per_block) {
+  attached_bytes_per_block_ = std::max(attached_bytes_per_block_, bytes_per_block);
+  const uint64_t bytes = bytes_for(block_capacity_, table_capacity_);
+  if (bytes > budget_) {
+    throw std::runtime_error("the sparse volume's " + std::to_string(block_capacity_) + " blocks with " +
+                             std::to_string(attached_bytes_per_block_) + " bytes of other state each need " +
+                             mib(bytes) + ", over the memory budget of " + mib(budget_) + " (--max-memory)");
+  }
 }
 
 void SparseVolume::grow_pages(uint32_t new_capacity) {
@@ -157,7 +176,9 @@ void SparseVolume::write_voxels(uint32_t slot, const GpuVoxel* in) {
              uint64_t(slot % blocks_per_page_) * kBlockBytes);
 }
 
-uint64_t SparseVolume::device_bytes() const { return bytes_for(block_capacity_, table_capacity_); }
+uint64_t SparseVolume::device_bytes() const {
+  return uint64_t(block_capacity_) * kBytesPerBlock + uint64_t(table_capacity_) * kBytesPerEntry;
+}
 
 void SparseVolume::record_reset_pass_counters(vk::CommandRecorder& rec) const {
   // new_count .. free_before. free_count and gc_candidates persist across
@@ -187,7 +208,7 @@ void SparseVolume::rehash(uint32_t new_capacity) {
   const uint64_t bytes = bytes_for(block_capacity_, new_capacity);
   if (table_capacity_ != 0 && bytes > budget_) {
     throw std::runtime_error("the block hash table must grow to " + std::to_string(new_capacity) +
-                             " entries (" + mib(bytes) + " in all), over the memory budget of " + mib(budget_) +
+                             " entries (" + in_all(bytes) + "), over the memory budget of " + mib(budget_) +
                              "; raise --max-memory or use a larger voxel size");
   }
   if (new_capacity * sizeof(HashEntry) > context_->limits().max_storage_buffer_range) {
@@ -231,7 +252,7 @@ int32_t SparseVolume::grow_pool(uint32_t new_capacity, int32_t free_now) {
   const uint64_t bytes = bytes_for(new_capacity, table_capacity_);
   if (bytes > budget_) {
     throw std::runtime_error("the block pool must grow to " + std::to_string(new_capacity) + " blocks (" +
-                             mib(bytes) + " in all), over the memory budget of " + mib(budget_) +
+                             in_all(bytes) + "), over the memory budget of " + mib(budget_) +
                              "; raise --max-memory or use a larger voxel size");
   }
   const uint32_t old_capacity = block_capacity_;

@@ -15,6 +15,7 @@
 
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "engine/map/map_types.h"
@@ -31,6 +32,10 @@ struct SparseVolumeParams {
   uint32_t initial_table_entries = 1u << 15;  // rounded up to a power of two
   uint32_t blocks_per_page = 0;      // blocks per voxel page; 0: as many as one binding holds
   uint64_t max_memory_bytes = 0;     // 0: 75% of the largest device-local heap
+  // Bytes that other state keeps per pool block and that grow with the pool
+  // (semantic fusion's class confidences), counted against the budget with
+  // the map's own; attach_block_state raises it.
+  uint64_t attached_bytes_per_block = 0;
   double max_table_load = 0.5;       // rehash before live + tombstones pass this
 };
 
@@ -109,8 +114,14 @@ class SparseVolume {
   uint32_t live_blocks() const { return live_blocks_; }
   uint32_t occupied_entries() const { return occupied_entries_; }
 
+  // The map's own device memory (table, pool and their lists).
   uint64_t device_bytes() const;
   uint64_t memory_budget() const { return budget_; }
+  // Counts at least `bytes_per_block` of other state per pool block against
+  // the budget from now on (SemanticFusion attaches its own). Throws, naming
+  // --max-memory, when the pool as it stands is then over the budget.
+  void attach_block_state(uint64_t bytes_per_block);
+  uint64_t attached_bytes_per_block() const { return attached_bytes_per_block_; }
 
   // Allocates the given blocks (where new) and overwrites their voxels: how
   // tests and tools build a volume from known TSDF values. Device must be idle.
@@ -132,7 +143,11 @@ class SparseVolume {
   void record_erase_keys(vk::CommandRecorder& rec, const vk::Buffer& keys, uint32_t count) const;
 
  private:
+  // What a pool of `blocks` and a table of `table_entries` cost against the
+  // budget, the attached state included.
   uint64_t bytes_for(uint64_t blocks, uint64_t table_entries) const;
+  // "N MiB in all", naming the attached state when there is some.
+  std::string in_all(uint64_t bytes) const;
   void grow_pages(uint32_t new_capacity);
   void read_voxels(uint32_t slot, GpuVoxel* out) const;
   void write_voxels(uint32_t slot, const GpuVoxel* in);
@@ -141,6 +156,7 @@ class SparseVolume {
   vk::Context* context_;
   SparseVolumeParams params_;
   uint64_t budget_ = 0;
+  uint64_t attached_bytes_per_block_ = 0;
 
   uint32_t table_capacity_ = 0;
   vk::Buffer table_;

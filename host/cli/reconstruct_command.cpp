@@ -48,7 +48,8 @@ options:
   --depth-max M          ignore depth above M metres (default 4.0)
   --max-weight W         cap on a voxel's running-average weight, a whole number 1 .. 65535 (default 128)
   --gc-every N           free blocks without surface every N frames, 0 = never (default 32)
-  --max-memory SIZE      GPU memory budget for the volume, e.g. 2G or 512M
+  --max-memory SIZE      GPU memory budget for the volume (with --semantics, its class
+                         state too), e.g. 2G or 512M
                          (default: 3/4 of the device's memory)
   --frames START:END:STEP  which frames to use (default: all)
   --decode-threads N     threads decoding frames ahead of fusion (default 2);

@@ -56,6 +56,10 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
   engine::SparseVolumeParams vp;
   vp.voxel_size = options_.tsdf.voxel_size;
   vp.max_memory_bytes = options_.max_memory_bytes;
+  // The budget covers the blocks' semantic state too, from the first pool on.
+  if (options_.semantics) {
+    vp.attached_bytes_per_block = engine::SemanticFusion::block_bytes_for(semantic_params_for(*options_.semantics));
+  }
   engine::SparseVolume volume(context_, vp);
   engine::TsdfIntegrator fusion(context_, volume, options_.tsdf);
   // Built before the first frame: creating pipelines compiles shaders (on
