@@ -50,6 +50,32 @@ Reconstruction::Reconstruction(engine::vk::Context& context, ReconstructOptions 
 ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCallback& progress,
                                       const std::atomic<bool>& stop) {
   ReconstructResult result;
+  // The volume, with its semantic state, is gone before the CRF starts, so
+  // the two never hold device memory at once.
+  if (!fuse_and_mesh(source, progress, stop, result) || stop.load()) {
+    result.interrupted = true;
+    return result;
+  }
+  if (options_.semantics && options_.crf && result.mesh.vertex_count() > 0) {
+    const auto crf_start = std::chrono::steady_clock::now();
+    engine::DenseCrf crf(context_);
+    crf.set_progress([&](uint32_t done, uint32_t total) {
+      if (crf_progress_) crf_progress_(done, total);
+      return !stop.load();
+    });
+    result.crf_stats = crf.refine(result.mesh, *options_.crf);
+    if (result.crf_stats->interrupted) {
+      result.interrupted = true;
+      return result;
+    }
+    result.timings.add("crf", since_ms(crf_start));
+    for (const auto& s : result.crf_stats->gpu_stages) result.timings.add("gpu_" + s.stage, s.milliseconds);
+  }
+  return result;
+}
+
+bool Reconstruction::fuse_and_mesh(const ScanSource& source, const ProgressCallback& progress,
+                                   const std::atomic<bool>& stop, ReconstructResult& result) {
   const std::vector<size_t> positions = options_.frames.positions(source.info().frame_count);
   result.frames_total = positions.size();
 
@@ -141,7 +167,7 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
     ++done;
     if (progress) progress(done, positions.size());
   }
-  if (result.interrupted) return result;
+  if (result.interrupted) return false;
 
   const auto mesh_start = std::chrono::steady_clock::now();
   engine::MeshExtractionStats mesh_stats;
@@ -149,28 +175,9 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
   if (sem) result.segmenter_stats = sem->segmenter->stats();
   result.timings.add("mesh", since_ms(mesh_start));
   for (const auto& s : mesh_stats.gpu_stages) result.timings.add("gpu_" + s.stage, s.milliseconds);
-  if (stop.load()) {
-    result.interrupted = true;
-    return result;
-  }
-  if (sem && options_.crf && result.mesh.vertex_count() > 0) {
-    const auto crf_start = std::chrono::steady_clock::now();
-    engine::DenseCrf crf(context_);
-    crf.set_progress([&](uint32_t done, uint32_t total) {
-      if (crf_progress_) crf_progress_(done, total);
-      return !stop.load();
-    });
-    result.crf_stats = crf.refine(result.mesh, *options_.crf);
-    if (result.crf_stats->interrupted) {
-      result.interrupted = true;
-      return result;
-    }
-    result.timings.add("crf", since_ms(crf_start));
-    for (const auto& s : result.crf_stats->gpu_stages) result.timings.add("gpu_" + s.stage, s.milliseconds);
-  }
   result.live_blocks = volume.live_blocks();
   result.volume_bytes = volume.device_bytes();
-  return result;
+  return true;
 }
 
 }  // namespace semfuse::host

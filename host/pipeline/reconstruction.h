@@ -95,6 +95,11 @@ class Reconstruction {
   void set_crf_progress(ProgressCallback progress) { crf_progress_ = std::move(progress); }
 
  private:
+  // Fusion and meshing into result; false when stopped. The volume and the
+  // decoding threads end with it.
+  bool fuse_and_mesh(const ScanSource& source, const ProgressCallback& progress, const std::atomic<bool>& stop,
+                     ReconstructResult& result);
+
   engine::vk::Context& context_;
   ReconstructOptions options_;
   ProgressCallback crf_progress_;
