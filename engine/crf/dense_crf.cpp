@@ -113,7 +113,8 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
     }
     kernels.push_back({std::make_unique<GpuLattice>(context_, pipelines_, model.spatial, 3, model.group, groups, &targets),
                        model.w_s});
-    stats.semantic_lattice_points = kernels.back().lattice->lattice_points();    if (!step_done()) return stopped();
+    stats.semantic_lattice_points = kernels.back().lattice->lattice_points();
+    if (!step_done()) return stopped();
   }
   uint32_t max_lattice = 1;
   for (const auto& k : kernels) {

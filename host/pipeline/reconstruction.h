@@ -1,6 +1,7 @@
 #pragma once
 // One scan's reconstruction: frames from a ScanSource, decoded ahead on
-// worker threads, fused into a fresh sparse volume, meshed. All state lives
+// worker threads, fused into a fresh sparse volume, meshed; with a CRF, the
+// mesh refined once the volume is freed. All state lives
 // in the object, so one process can reconstruct many scans in turn.
 
 #include <atomic>
@@ -85,8 +86,9 @@ class Reconstruction {
  public:
   Reconstruction(engine::vk::Context& context, ReconstructOptions options);
 
-  // Stops early (result.interrupted, no mesh) when `stop` becomes true:
-  // between frames, after meshing, or between the CRF's steps.
+  // Stops early (result.interrupted, the result then not to be written)
+  // when `stop` becomes true: between frames, after meshing, or between
+  // the CRF's steps.
   ReconstructResult run(const ScanSource& source, const ProgressCallback& progress,
                         const std::atomic<bool>& stop);
 
