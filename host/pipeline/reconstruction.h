@@ -1,8 +1,8 @@
 #pragma once
 // One scan's reconstruction: frames from a ScanSource, decoded ahead on
 // worker threads, fused into a fresh sparse volume, meshed; with a CRF, the
-// mesh refined once the volume is freed. All state lives
-// in the object, so one process can reconstruct many scans in turn.
+// mesh refined once the volume is freed. All state lives in the object, so
+// one process can reconstruct many scans in turn.
 
 #include <atomic>
 #include <chrono>
