@@ -126,11 +126,10 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
 
   const auto inference_start = std::chrono::steady_clock::now();
   const std::vector<vk::Buffer> unary = upload_groups(context_, model.unary, n, C, kPaddingUnary, "crf unary");
-  std::vector<vk::Buffer> marginals, messages;
-  for (uint32_t g = 0; g < G; ++g) {
-    marginals.emplace_back(context_, uint64_t(n) * 16, vk::MemoryUse::Device, "crf marginals");
-    messages.emplace_back(context_, uint64_t(n) * 16, vk::MemoryUse::Device, "crf messages");
-  }
+  // The messages, then the logits; after the last iteration the float
+  // marginals, which the normalisation writes over each point's logits.
+  std::vector<vk::Buffer> messages;
+  for (uint32_t g = 0; g < G; ++g) messages.emplace_back(context_, uint64_t(n) * 16, vk::MemoryUse::Device, "crf messages");
   vk::Buffer softmax(context_, uint64_t(n) * 8, vk::MemoryUse::Device, "crf softmax state");
   // What the normalisation reads, as texels (faster to fetch on lavapipe).
   std::vector<vk::TexelView> message_texels;
@@ -168,13 +167,14 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
     }
   };
   // The marginals from the logits, as float16 pairs for the splats and
-  // slices, and as floats when `floats` (the result).
+  // slices, and as floats when `floats` (the result, in place of the
+  // logits: each invocation reads its point's before writing them).
   auto record_marginals = [&](bool floats) {
     for (uint32_t g = 0; g < G; g += pass_groups) {
       const uint32_t count = std::min(pass_groups, G - g);
       std::vector<vk::BufferRange> b;
       for (uint32_t i = 0; i < kGroupsPerPass; ++i) b.push_back(message_texels[g + std::min(i, count - 1)].binding());
-      for (const auto& r : groups_of(marginals, g, count)) b.push_back(r);
+      for (const auto& r : groups_of(messages, g, count)) b.push_back(r);
       b.push_back(softmax_texels.binding());
       b.push_back(marginal_pairs.buffers[g / pass_groups].whole());
       rec.dispatch(pipelines_.get("crf/mean_field_normalize", 14, false, sizeof(uint32_t),
@@ -218,7 +218,7 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
 
   std::vector<float> result(size_t(n) * C), packed(size_t(n) * 4);
   for (uint32_t g = 0; g < G; ++g) {
-    vk::download(context_, marginals[g], packed.data(), packed.size() * 4);
+    vk::download(context_, messages[g], packed.data(), packed.size() * 4);
     for (uint32_t p = 0; p < n; ++p) {
       for (uint32_t c = 0; c < 4 && 4 * g + c < C; ++c) result[size_t(p) * C + 4 * g + c] = packed[4 * size_t(p) + c];
     }

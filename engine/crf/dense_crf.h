@@ -9,8 +9,9 @@
 // upload and the last download: one submission an iteration, so progress
 // can be reported and an interruption honoured between iterations.
 //
-// Memory: per vertex 3 x 16 bytes x ceil(C / 4) (unary, marginals,
-// messages) and 8 bytes per 4 classes of float16 marginal pairs, plus each
+// Memory: per vertex 2 x 16 bytes x ceil(C / 4) (unary; messages, then
+// logits, then the final marginals) and 8 bytes per 4 classes of float16
+// marginal pairs, plus each
 // lattice's per-point tables; per lattice point 2 x 48 bytes of scratch
 // (channel chunks of 24 classes; 16 or 8 for meshes whose marginals are too
 // large for that) and its lists and neighbours; every array one binding

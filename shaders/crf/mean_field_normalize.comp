@@ -4,7 +4,9 @@
 // Mean field, step 2 of the update, one invocation per point: the new
 // marginals Q = exp(logit - largest) / sum from the softmax state, as
 // float16 pairs, which the next iteration's splats and slices fetch, and
-// (WRITE_MARGINALS, after the last iteration) as floats.
+// (WRITE_MARGINALS, after the last iteration) as floats. The host binds
+// the float marginals to the logits' own buffers: each invocation fetches
+// its point's logits before it writes them over.
 #include "crf/groups.glsl"
 
 layout(constant_id = 2) const bool WRITE_MARGINALS = true;
