@@ -313,6 +313,37 @@ python3 -c \"import json, sys; r = json.loads(sys.stdin.read()); \
 print('vertices', r['vertices'] > 0, 'same', r['same_label'] >= 0.99)\"")
 set_tests_properties(crf.bench_input PROPERTIES FIXTURES_REQUIRED crf_fused TIMEOUT 120 ENVIRONMENT "${test_env}"
                      PASS_REGULAR_EXPRESSION "vertices True same True")
+# Ctrl-C between the CRF's steps (SIGINT once the first step is reported):
+# `semfuse crf` and `reconstruct --crf` exit 130 and write nothing. A mesh
+# of about 140k vertices, so that the CRF runs for a second or two. Each
+# test has its own log, removed first: a stale line would send the signal
+# before semfuse's handler is in place, and a background job of sh ignores
+# SIGINT until then.
+macro(crf_interrupt_wait log)
+  set(crf_interrupt_wait "i=0; while [ $i -lt 600 ] && ! grep -q 'CRF 1/' '${log}' 2>/dev/null; do sleep 0.05; i=$((i+1)); done")
+endmacro()
+add_test(NAME crf.interrupt_input
+         COMMAND semfuse reconstruct "${semantic_e2e_dir}/scene0000_00" -o "${crf_e2e_dir}/interrupt-input"
+                 --semantics simulated --voxel-size 0.03 --frames 0:40:2 --export-probs --color rgb --quiet)
+set_tests_properties(crf.interrupt_input PROPERTIES FIXTURES_REQUIRED semantic_scan FIXTURES_SETUP crf_interrupt_input
+                     TIMEOUT 120 ENVIRONMENT "${test_env}")
+crf_interrupt_wait("${crf_e2e_dir}/interrupt-crf.log")
+add_test(NAME crf.interrupt
+         COMMAND sh -c "rm -rf '${crf_e2e_dir}/interrupted' '${crf_e2e_dir}/interrupt-crf.log'; \
+$<TARGET_FILE:semfuse> crf '${crf_e2e_dir}/interrupt-input' -o '${crf_e2e_dir}/interrupted' \
+2> '${crf_e2e_dir}/interrupt-crf.log' & pid=$!; ${crf_interrupt_wait}; kill -INT $pid; wait $pid; echo exit=$?; \
+ls -A '${crf_e2e_dir}/interrupted' 2>/dev/null | wc -l | sed 's/^/left=/'")
+set_tests_properties(crf.interrupt PROPERTIES FIXTURES_REQUIRED crf_interrupt_input
+                     PASS_REGULAR_EXPRESSION "exit=130[^0-9]*left=0" TIMEOUT 120 ENVIRONMENT "${test_env}")
+crf_interrupt_wait("${crf_e2e_dir}/interrupt-reconstruct.log")
+add_test(NAME crf.reconstruct_interrupt
+         COMMAND sh -c "rm -rf '${crf_e2e_dir}/interrupted-reconstruct' '${crf_e2e_dir}/interrupt-reconstruct.log'; \
+$<TARGET_FILE:semfuse> reconstruct '${semantic_e2e_dir}/scene0000_00' -o '${crf_e2e_dir}/interrupted-reconstruct' \
+--semantics simulated --voxel-size 0.03 --frames 0:40:2 --crf 2> '${crf_e2e_dir}/interrupt-reconstruct.log' & \
+pid=$!; ${crf_interrupt_wait}; kill -INT $pid; wait $pid; echo exit=$?; \
+ls -A '${crf_e2e_dir}/interrupted-reconstruct' 2>/dev/null | wc -l | sed 's/^/left=/'")
+set_tests_properties(crf.reconstruct_interrupt PROPERTIES FIXTURES_REQUIRED semantic_scan
+                     PASS_REGULAR_EXPRESSION "exit=130[^0-9]*left=0" TIMEOUT 120 ENVIRONMENT "${test_env}")
 add_test(NAME cli.crf_help COMMAND semfuse crf --help)
 set_tests_properties(cli.crf_help PROPERTIES PASS_REGULAR_EXPRESSION "usage: semfuse crf IN -o OUT" TIMEOUT 30)
 add_test(NAME cli.crf_missing_input COMMAND sh -c "$<TARGET_FILE:semfuse> crf /nonexistent/out -o x 2>&1; echo exit=$?")
