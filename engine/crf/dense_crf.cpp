@@ -183,12 +183,21 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
     }
     rec.barrier();
   };
+  // One submission an iteration; each ends with a barrier, which orders it
+  // before the next one's commands, and the last with the host's.
+  auto submit = [&](bool last) {
+    if (last) rec.host_barrier();
+    rec.submit_and_wait();
+    vk::add_stage_times(stats.gpu_stages, rec.stage_times());
+  };
   rec.begin();
   rec.mark("crf update");
   // Q_0 = softmax(-U), on the device.
   record_unary_logits();
   record_marginals(model.iterations == 0);
+  if (model.iterations == 0) submit(true);
   for (uint32_t it = 0; it < model.iterations; ++it) {
+    if (it > 0) rec.begin();
     // The kernels' messages; the last kernel's slice also makes them the
     // logits and builds the softmax state.
     for (size_t k = 0; k < kernels.size(); ++k) {
@@ -203,18 +212,9 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
     if (kernels.empty()) record_unary_logits();
     const bool last = it + 1 == model.iterations;
     record_marginals(last);
-    if (last) break;
-    // The iteration's submission; its closing barrier orders it before the
-    // next one's commands.
-    rec.submit_and_wait();
-    vk::add_stage_times(stats.gpu_stages, rec.stage_times());
+    submit(last);
     if (!step_done()) return stopped();
-    rec.begin();
   }
-  rec.host_barrier();
-  rec.submit_and_wait();
-  vk::add_stage_times(stats.gpu_stages, rec.stage_times());
-  if (model.iterations > 0 && !step_done()) return stopped();
 
   std::vector<float> result(size_t(n) * C), packed(size_t(n) * 4);
   for (uint32_t g = 0; g < G; ++g) {

@@ -121,7 +121,6 @@ class SparseVolume {
   // the budget from now on (SemanticFusion attaches its own). Throws, naming
   // --max-memory, when the pool as it stands is then over the budget.
   void attach_block_state(uint64_t bytes_per_block);
-  uint64_t attached_bytes_per_block() const { return attached_bytes_per_block_; }
 
   // Allocates the given blocks (where new) and overwrites their voxels: how
   // tests and tools build a volume from known TSDF values. Device must be idle.

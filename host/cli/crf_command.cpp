@@ -101,7 +101,8 @@ int crf_command(int argc, char** argv) {
     return 130;
   }
 
-  const nlohmann::json report_crf = crf_report(params, stats, confusion.empty() ? "identity" : confusion);
+  const std::string confusion_source = confusion.empty() ? "identity" : confusion;
+  const nlohmann::json report_crf = crf_report(params, stats, confusion_source);
   nlohmann::json extras = folder.extras.is_object() ? folder.extras : nlohmann::json::object();
   if (extras.contains("semantics") && extras["semantics"].is_object()) extras["semantics"]["crf"] = report_crf;
   extras.erase("classes");  // write_labelled_glb adds the class table again
@@ -120,7 +121,7 @@ int crf_command(int argc, char** argv) {
   report["device"] = context.device_name();
   report["reliability"] = folder.had_reliability ? "mesh.reliability.npy" : "none (W = 1 / lambda_r)";
   report["mesh"] = {{"vertices", folder.mesh.vertex_count()}, {"triangles", folder.mesh.triangle_count()}};
-  report["crf"] = crf_report_with_timings(params, stats, confusion.empty() ? "identity" : confusion);
+  report["crf"] = crf_report_with_timings(params, stats, confusion_source);
   report["timings_ms"] = {{"read", read_ms}, {"crf", stats.total_ms}, {"write", write_ms}};
   write_file_atomically(out / "report.json", report.dump(2) + "\n");
   if (!quiet) {

@@ -238,6 +238,7 @@ int reconstruct_command(int argc, char** argv) {
                                      {"gc_every_frames", options.tsdf.gc_every_frames},
                                      {"frames", frames.empty() ? "all" : frames}};
   nlohmann::json semantic_report;
+  const std::string crf_confusion_source = crf_confusion.empty() ? "identity" : crf_confusion;
   const auto write_start = std::chrono::steady_clock::now();
   if (options.semantics) {
     const SemanticOptions& sem = *options.semantics;
@@ -251,7 +252,7 @@ int reconstruct_command(int argc, char** argv) {
                        {"bytes_per_voxel", result.semantic_bytes_per_voxel},
                        {"color", color_mode_name(color_mode)}};
     if (result.crf_stats) {
-      semantic_report["crf"] = crf_report(*options.crf, *result.crf_stats, crf_confusion.empty() ? "identity" : crf_confusion);
+      semantic_report["crf"] = crf_report(*options.crf, *result.crf_stats, crf_confusion_source);
     }
     if (result.segmenter_stats) {
       semantic_report["source_2d"] = {{"frames", result.segmenter_stats->frames},
@@ -301,7 +302,7 @@ int reconstruct_command(int argc, char** argv) {
   report["parameters"] = parameters;
   if (options.semantics) report["semantics"] = semantic_report;
   if (result.crf_stats) {
-    report["crf"] = crf_report_with_timings(*options.crf, *result.crf_stats, crf_confusion.empty() ? "identity" : crf_confusion);
+    report["crf"] = crf_report_with_timings(*options.crf, *result.crf_stats, crf_confusion_source);
     report["semantics"]["crf"] = report["crf"];
   }
   report["frames"] = {{"total", result.frames_total},

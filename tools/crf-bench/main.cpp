@@ -145,13 +145,8 @@ int run(int argc, char** argv) {
   std::optional<host::LabelledFolder> folder;
   engine::CrfParams folder_params;
   if (!input.empty()) {
-    try {
-      folder = host::read_labelled_folder(input, folder_params.lambda_r);
-      folder_params.floor.floor_class = host::floor_class_index(folder->classes);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "semfuse-crf-bench: %s\n", e.what());
-      return 1;
-    }
+    folder = host::read_labelled_folder(input, folder_params.lambda_r);
+    folder_params.floor.floor_class = host::floor_class_index(folder->classes);
     sizes = {folder->mesh.vertex_count()};
   }
   engine::vk::Context context;
