@@ -306,13 +306,14 @@ b = json.load(open('${crf_e2e_dir}/refined/eval.json'))['voxel']['miou']; print(
 'not-worse' if b >= a - 1e-9 else 'worse')\"")
 set_tests_properties(crf.not_worse PROPERTIES FIXTURES_REQUIRED crf_refined TIMEOUT 120 PASS_REGULAR_EXPRESSION "not-worse")
 # The CRF benchmark on a real labelled mesh (--input): both mean fields run
-# on the fused folder and agree on the labels.
+# on the fused folder, each in both rounds, and agree on the labels.
 add_test(NAME crf.bench_input
          COMMAND sh -c "$<TARGET_FILE:semfuse-crf-bench> --input '${crf_e2e_dir}/fused' --iterations 2 | \
 python3 -c \"import json, sys; r = json.loads(sys.stdin.read()); \
-print('vertices', r['vertices'] > 0, 'same', r['same_label'] >= 0.99)\"")
+print('vertices', r['vertices'] > 0, 'same', r['same_label'] >= 0.99, \
+'rounds', [sorted(t) for t in r['rounds']] == [['cpu_ms', 'gpu_ms']] * 2)\"")
 set_tests_properties(crf.bench_input PROPERTIES FIXTURES_REQUIRED crf_fused TIMEOUT 120 ENVIRONMENT "${test_env}"
-                     PASS_REGULAR_EXPRESSION "vertices True same True")
+                     PASS_REGULAR_EXPRESSION "vertices True same True rounds True")
 # Ctrl-C between the CRF's steps (SIGINT once the first step is reported):
 # `semfuse crf` and `reconstruct --crf` exit 130 and write nothing. A mesh
 # of about 140k vertices, so that the CRF runs for a second or two. Each

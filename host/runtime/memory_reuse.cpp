@@ -10,10 +10,13 @@ namespace semfuse::host {
 
 void keep_freed_memory_for_reuse() {
 #if defined(__GLIBC__)
-  // Blocks up to glibc's largest allowed threshold (32 MiB on 64-bit
-  // systems) come from the heap, where a freed block is reused; larger ones
-  // (whole meshes, volume downloads) are rare and still get their own
-  // mapping. Setting the threshold also turns off its adaptive growth.
+  // Every block comes from the heap, where a freed block is reused, split
+  // or merged with its neighbours. Blocks past glibc's largest threshold
+  // (32 MiB on 64-bit systems) would otherwise each get a fresh mapping:
+  // whole meshes, volume downloads and, on a CPU device (lavapipe), every
+  // large buffer of device memory, which the CRF frees and allocates again
+  // within one run. (If the heap cannot grow, glibc still maps.)
+  mallopt(M_MMAP_MAX, 0);
   mallopt(M_MMAP_THRESHOLD, 32 << 20);
   // Never trim the heap top: the next frame would fault it in again.
   mallopt(M_TRIM_THRESHOLD, -1);

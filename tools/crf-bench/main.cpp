@@ -6,7 +6,14 @@
 // single-threaded CPU permutohedral mean field of tests/reference (the
 // densecrf stand-in). Prints one JSON object per size.
 //
-// usage: semfuse-crf-bench [--vertices N[,N...] | --input FOLDER] [--iterations K] [--skip-cpu]
+// usage: semfuse-crf-bench [--vertices N[,N...] | --input FOLDER] [--iterations K] [--rounds R]
+//                          [--skip-cpu]
+//
+// Each side runs R times (default 2), alternately, GPU first; the figures of
+// the last round give the ratio, every round's times are under "rounds". The
+// first GPU run pays for fresh memory (page faults and the kernel's zeroing,
+// costly on virtual machines) while every later run, of either side, reuses
+// memory an earlier run freed: in the last round neither side is favoured.
 //
 // --input takes a real labelled mesh instead: an output folder of
 // `semfuse reconstruct --semantics SPEC --export-probs --color rgb`, read as
@@ -123,6 +130,7 @@ int run(int argc, char** argv) {
   std::vector<size_t> sizes = {300000, 1000000};
   uint32_t iterations = 5;
   std::string input;
+  uint32_t rounds = 2;
   bool skip_cpu = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--vertices") && i + 1 < argc) {
@@ -133,11 +141,17 @@ int run(int argc, char** argv) {
       iterations = uint32_t(std::stoul(argv[++i]));
     } else if (!std::strcmp(argv[i], "--input") && i + 1 < argc) {
       input = argv[++i];
+    } else if (!std::strcmp(argv[i], "--rounds") && i + 1 < argc) {
+      rounds = uint32_t(std::stoul(argv[++i]));
+      if (rounds == 0) {
+        std::fprintf(stderr, "semfuse-crf-bench: --rounds must be at least 1\n");
+        return 2;
+      }
     } else if (!std::strcmp(argv[i], "--skip-cpu")) {
       skip_cpu = true;
     } else {
       std::fprintf(stderr,
-                   "usage: semfuse-crf-bench [--vertices N[,N...] | --input FOLDER] [--iterations K] [--skip-cpu]\n");
+                   "usage: semfuse-crf-bench [--vertices N[,N...] | --input FOLDER] [--iterations K] [--rounds R] [--skip-cpu]\n");
       return 2;
     }
   }
@@ -166,18 +180,46 @@ int run(int argc, char** argv) {
       engine::TriangleMesh warm = synthetic_room(5000, 2);
       crf.refine(warm, small);
     }
+    // Each side runs `rounds` times, alternately. The first GPU run finds
+    // fresh memory, and every later run (the CPU side's first too) finds
+    // memory an earlier one freed, kept by keep_freed_memory_for_reuse; the
+    // last round, both sides warm, gives the ratio.
     engine::CrfStats stats;
-    const long gpu_faults_before = minor_faults();
-    const auto gpu_start = std::chrono::steady_clock::now();
-    const std::vector<float> gpu = crf.infer(model, &stats);
-    const double gpu_ms = ms_since(gpu_start);
-    const long gpu_faults = minor_faults() - gpu_faults_before;
+    std::vector<float> gpu;
+    nlohmann::json round_times = nlohmann::json::array();
+    double gpu_ms = 0, cpu_ms = 0, cpu_build_ms = 0;
+    long gpu_faults = 0, cpu_faults = 0;
+    size_t same = 0;
+    for (uint32_t round = 0; round < rounds; ++round) {
+      const long gpu_faults_before = minor_faults();
+      const auto gpu_start = std::chrono::steady_clock::now();
+      gpu = crf.infer(model, &stats);
+      gpu_ms = ms_since(gpu_start);
+      gpu_faults = minor_faults() - gpu_faults_before;
+      nlohmann::json times = {{"gpu_ms", gpu_ms}};
+      if (!skip_cpu) {
+        const long cpu_faults_before = minor_faults();
+        const auto cpu_start = std::chrono::steady_clock::now();
+        const std::vector<float> cpu = reference::lattice_mean_field(model, nullptr, &cpu_build_ms);
+        cpu_ms = ms_since(cpu_start);
+        cpu_faults = minor_faults() - cpu_faults_before;
+        times["cpu_ms"] = cpu_ms;
+        same = 0;
+        const uint32_t C = model.class_count;
+        for (size_t v = 0; v < model.vertex_count; ++v) {
+          same += std::max_element(&gpu[v * C], &gpu[v * C] + C) - &gpu[v * C] ==
+                  std::max_element(&cpu[v * C], &cpu[v * C] + C) - &cpu[v * C];
+        }
+      }
+      round_times.push_back(times);
+    }
     nlohmann::json out = {{"mesh", folder ? input : std::string("synthetic room")},
                           {"vertices", model.vertex_count},
                           {"classes", model.class_count},
                           {"iterations", iterations},
                           {"device", context.device_name()},
                           {"model_ms", model_ms},
+                          {"rounds", round_times},
                           {"gpu_ms", gpu_ms},
                           {"gpu_build_ms", stats.build_ms},
                           {"gpu_inference_ms", stats.inference_ms},
@@ -189,20 +231,9 @@ int run(int argc, char** argv) {
     for (const auto& s : stats.gpu_stages) stages[s.stage] = s.milliseconds;
     out["gpu_stages_ms"] = stages;
     if (!skip_cpu) {
-      const long cpu_faults_before = minor_faults();
-      const auto cpu_start = std::chrono::steady_clock::now();
-      double cpu_build_ms = 0;
-      const std::vector<float> cpu = reference::lattice_mean_field(model, nullptr, &cpu_build_ms);
-      out["cpu_build_ms"] = cpu_build_ms;
-      const double cpu_ms = ms_since(cpu_start);
-      out["cpu_minor_page_faults"] = minor_faults() - cpu_faults_before;
-      size_t same = 0;
-      const uint32_t C = model.class_count;
-      for (size_t v = 0; v < model.vertex_count; ++v) {
-        same += std::max_element(&gpu[v * C], &gpu[v * C] + C) - &gpu[v * C] ==
-                std::max_element(&cpu[v * C], &cpu[v * C] + C) - &cpu[v * C];
-      }
       out["cpu_ms"] = cpu_ms;
+      out["cpu_build_ms"] = cpu_build_ms;
+      out["cpu_minor_page_faults"] = cpu_faults;
       out["speedup"] = cpu_ms / gpu_ms;
       out["same_label"] = double(same) / model.vertex_count;
     }
