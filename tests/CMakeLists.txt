@@ -295,9 +295,11 @@ set_tests_properties(crf.unmapped_device_memory PROPERTIES FIXTURES_REQUIRED "se
                      TIMEOUT 180 ENVIRONMENT "${test_env}" PASS_REGULAR_EXPRESSION "same-glb-and-probs")
 add_test(NAME crf.refine_folder
          COMMAND sh -c "$<TARGET_FILE:semfuse> crf '${crf_e2e_dir}/fused' -o '${crf_e2e_dir}/refined' --quiet && \
-cmp '${crf_e2e_dir}/refined/mesh.probs.npy' '${crf_e2e_dir}/direct/mesh.probs.npy' && echo same-probs")
+cmp '${crf_e2e_dir}/refined/mesh.probs.npy' '${crf_e2e_dir}/direct/mesh.probs.npy' && echo same-probs && \
+python3 -c \"import json; m = json.load(open('${crf_e2e_dir}/refined/report.json'))['memory']; \
+print('memory', m['peak_host_bytes'] > 0 and m['peak_device_bytes'] > 0)\"")
 set_tests_properties(crf.refine_folder PROPERTIES FIXTURES_REQUIRED "crf_fused;crf_direct" FIXTURES_SETUP crf_refined
-                     TIMEOUT 180 ENVIRONMENT "${test_env}" PASS_REGULAR_EXPRESSION "same-probs")
+                     TIMEOUT 180 ENVIRONMENT "${test_env}" PASS_REGULAR_EXPRESSION "same-probs[\r\n]+memory True")
 add_test(NAME crf.not_worse
          COMMAND sh -c "$<TARGET_FILE:semfuse> eval '${crf_e2e_dir}/fused' --gt '${semantic_e2e_dir}/scene0000_00' --quiet && \
 $<TARGET_FILE:semfuse> eval '${crf_e2e_dir}/refined' --gt '${semantic_e2e_dir}/scene0000_00' --quiet && \

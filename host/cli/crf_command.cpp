@@ -18,6 +18,7 @@
 #include "host/crf/crf_setup.h"
 #include "host/io/atomic_file.h"
 #include "host/io/labelled_outputs.h"
+#include "host/runtime/peak_memory.h"
 #include "host/version.h"
 
 namespace semfuse::host {
@@ -123,6 +124,7 @@ int crf_command(int argc, char** argv) {
   report["mesh"] = {{"vertices", folder.mesh.vertex_count()}, {"triangles", folder.mesh.triangle_count()}};
   report["crf"] = crf_report_with_timings(params, stats, confusion_source);
   report["timings_ms"] = {{"read", read_ms}, {"crf", stats.total_ms}, {"write", write_ms}};
+  report["memory"] = peak_memory_report(context);
   write_file_atomically(out / "report.json", report.dump(2) + "\n");
   if (!quiet) {
     std::fprintf(stderr, "semfuse crf: %zu vertices, %u iterations, %llu lattice points, %.0f ms -> %s\n",

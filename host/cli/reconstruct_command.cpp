@@ -1,8 +1,6 @@
 // semfuse reconstruct SCAN -o OUT: fuse a scan's RGB-D frames into a TSDF
 // volume on the GPU, mesh it, write OUT/mesh.ply, OUT/mesh.glb and
 // OUT/report.json.
-#include <sys/resource.h>
-
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -23,6 +21,7 @@
 #include "host/pipeline/mesh_preview.h"
 #include "host/segmenters/segmenter_factory.h"
 #include "host/pipeline/reconstruction.h"
+#include "host/runtime/peak_memory.h"
 #include "host/version.h"
 
 namespace semfuse::host {
@@ -83,12 +82,6 @@ per class):
 
 Environment: SEMFUSE_DEVICE=<index|name> picks the Vulkan device.
 )";
-
-uint64_t peak_host_bytes() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<uint64_t>(usage.ru_maxrss) * 1024;
-}
 
 }  // namespace
 
@@ -313,7 +306,7 @@ int reconstruct_command(int argc, char** argv) {
   report["volume"] = {{"blocks", result.live_blocks},
                       {"bytes", result.volume_bytes},
                       {"out_of_range_blocks", result.out_of_range_blocks}};
-  report["memory"] = {{"peak_host_bytes", peak_host_bytes()}, {"peak_device_bytes", context.peak_allocated_bytes()}};
+  report["memory"] = peak_memory_report(context);
   write_file_atomically(out_dir / "report.json", report.dump(2) + "\n");
 
   if (result.out_of_range_blocks > 0) {
