@@ -180,10 +180,7 @@ int run(int argc, char** argv) {
       engine::TriangleMesh warm = synthetic_room(5000, 2);
       crf.refine(warm, small);
     }
-    // Each side runs `rounds` times, alternately. The first GPU run finds
-    // fresh memory, and every later run (the CPU side's first too) finds
-    // memory an earlier one freed, kept by keep_freed_memory_for_reuse; the
-    // last round, both sides warm, gives the ratio.
+    // The rounds of the header comment; the last one's figures are reported.
     engine::CrfStats stats;
     std::vector<float> gpu;
     nlohmann::json round_times = nlohmann::json::array();
