@@ -106,6 +106,13 @@ PermutohedralLatticeCpu::PermutohedralLatticeCpu(const std::vector<float>& featu
   std::vector<int> rem0(d + 1), rank(d + 1);
   for (int i = 0; i < d; ++i) scale[i] = engine::lattice_scale(dims, i);
   std::vector<int16_t> key(len);
+  // The blur's response between simplex vertices k = |r - s| apart is
+  // 2^-k + 2^-(d+1-k), 1 + 2^-d at k = 0 (the d + 1 directions sum to zero,
+  // so an offset has two paths): one value per k, computed once.
+  std::vector<double> response(len);
+  for (int k = 0; k <= d; ++k) {
+    response[k] = k == 0 ? 1.0 + std::pow(2.0, -d) : std::pow(2.0, -k) + std::pow(2.0, -(d + 1 - k));
+  }
   for (size_t p = 0; p < n_; ++p) {
     const float* f = &features[p * dims];
     // Elevate onto the hyperplane sum(x) = 0 of R^(d+1).
@@ -166,16 +173,10 @@ PermutohedralLatticeCpu::PermutohedralLatticeCpu(const std::vector<float>& featu
       offsets_[p * len + r] = insert(key.data());
       barycentric_[p * len + r] = bary[r];
     }
-    // Splat, blur and slice of the point alone: the blur's response between
-    // simplex vertices k = |r - s| apart is 2^-k + 2^-(d+1-k), 1 + 2^-d at k = 0
-    // (the d + 1 directions sum to zero, so an offset has two paths).
+    // Splat, blur and slice of the point alone.
     double self = 0;
     for (int r = 0; r <= d; ++r) {
-      for (int s = 0; s <= d; ++s) {
-        const int k = std::abs(r - s);
-        const double b = k == 0 ? 1.0 + std::pow(2.0, -d) : std::pow(2.0, -k) + std::pow(2.0, -(d + 1 - k));
-        self += double(bary[r]) * bary[s] * b;
-      }
+      for (int s = 0; s <= d; ++s) self += double(bary[r]) * bary[s] * response[std::abs(r - s)];
     }
     self_.push_back(float(self * engine::lattice_gain(dims)));
   }
