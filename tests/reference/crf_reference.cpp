@@ -27,8 +27,13 @@ void softmax_rows(const std::vector<float>& unary, const std::vector<float>& mes
   for (size_t v = 0; v < n; ++v) {
     double hi = -1e300;
     for (uint32_t k = 0; k < C; ++k) hi = std::max(hi, double(messages[v * C + k]) - unary[v * C + k]);
+    // Exponents below -80 are clamped there: exp(-80) is 1.8e-35 next to the
+    // largest term's 1, and glibc's exp takes a slow path where it would
+    // underflow (a tenth of the CPU mean field's time before the clamp).
     double sum = 0;
-    for (uint32_t k = 0; k < C; ++k) sum += e[k] = std::exp(double(messages[v * C + k]) - unary[v * C + k] - hi);
+    for (uint32_t k = 0; k < C; ++k) {
+      sum += e[k] = std::exp(std::max(double(messages[v * C + k]) - unary[v * C + k] - hi, -80.0));
+    }
     for (uint32_t k = 0; k < C; ++k) q[v * C + k] = float(e[k] / sum);
   }
 }
