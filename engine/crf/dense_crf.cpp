@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
 #include <memory>
 #include <stdexcept>
 
@@ -37,6 +38,28 @@ std::vector<vk::Buffer> upload_groups(vk::Context& context, const std::vector<fl
   return out;
 }
 
+// The semantic kernel's factored form (DESIGN.md): for each argmax group a,
+// the groups b its spatial filter reaches (at most 4), and each point's
+// table weights T(a, b) toward them.
+LatticeTargets semantic_targets(const CrfModel& model) {
+  const uint32_t n = model.vertex_count, groups = model.class_count + 1;
+  LatticeTargets targets;
+  for (const auto& t : model.semantic_targets) targets.count = std::max<uint32_t>(targets.count, uint32_t(t.size()));
+  targets.count = std::max(targets.count, 1u);
+  targets.table.assign(size_t(groups) * 4, kNone);
+  for (uint32_t a = 0; a < groups; ++a) {
+    for (size_t t = 0; t < model.semantic_targets[a].size(); ++t) targets.table[a * 4 + t] = model.semantic_targets[a][t];
+  }
+  targets.point_weights.assign(size_t(n) * 4, 0.0f);
+  for (uint32_t p = 0; p < n; ++p) {
+    const uint32_t a = model.group[p];
+    for (size_t t = 0; t < model.semantic_targets[a].size(); ++t) {
+      targets.point_weights[4 * size_t(p) + t] = model.semantic_table[size_t(a) * groups + model.semantic_targets[a][t]];
+    }
+  }
+  return targets;
+}
+
 ChannelGroups view(const std::vector<vk::Buffer>& b) {
   ChannelGroups g;
   for (const auto& x : b) g.buffers.push_back(&x);
@@ -67,14 +90,35 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
                                 " vertices on this device");
   }
 
-  // The lattices, one per kernel with a weight.
+  // The lattices, one per kernel with a weight, each built as one step.
   struct Kernel {
     std::unique_ptr<GpuLattice> lattice;
     float weight;
   };
   std::vector<Kernel> kernels;
+  std::vector<std::function<void()>> builds;
+  if (model.w_a > 0) {
+    builds.push_back([&] {
+      kernels.push_back({std::make_unique<GpuLattice>(context_, pipelines_, model.appearance, 6), model.w_a});
+      stats.appearance_lattice_points = kernels.back().lattice->lattice_points();
+    });
+  }
+  if (model.w_n > 0) {
+    builds.push_back([&] {
+      kernels.push_back({std::make_unique<GpuLattice>(context_, pipelines_, model.smoothness, 6), model.w_n});
+      stats.smoothness_lattice_points = kernels.back().lattice->lattice_points();
+    });
+  }
+  if (model.w_s > 0) {
+    builds.push_back([&] {
+      const LatticeTargets targets = semantic_targets(model);
+      kernels.push_back(
+          {std::make_unique<GpuLattice>(context_, pipelines_, model.spatial, 3, model.group, C + 1, &targets), model.w_s});
+      stats.semantic_lattice_points = kernels.back().lattice->lattice_points();
+    });
+  }
   // Steps: one a lattice build, one a mean-field iteration.
-  const uint32_t steps = uint32_t(model.w_a > 0) + uint32_t(model.w_n > 0) + uint32_t(model.w_s > 0) + model.iterations;
+  const uint32_t steps = uint32_t(builds.size()) + model.iterations;
   uint32_t steps_done = 0;
   auto step_done = [&] { return !progress_ || progress_(++steps_done, steps); };
   auto stopped = [&] {
@@ -85,35 +129,8 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
   };
   if (progress_ && !progress_(0, steps)) return stopped();
   const auto build_start = std::chrono::steady_clock::now();
-  if (model.w_a > 0) {
-    kernels.push_back({std::make_unique<GpuLattice>(context_, pipelines_, model.appearance, 6), model.w_a});
-    stats.appearance_lattice_points = kernels.back().lattice->lattice_points();
-    if (!step_done()) return stopped();
-  }
-  if (model.w_n > 0) {
-    kernels.push_back({std::make_unique<GpuLattice>(context_, pipelines_, model.smoothness, 6), model.w_n});
-    stats.smoothness_lattice_points = kernels.back().lattice->lattice_points();
-    if (!step_done()) return stopped();
-  }
-  if (model.w_s > 0) {
-    const uint32_t groups = C + 1;
-    LatticeTargets targets;
-    for (const auto& t : model.semantic_targets) targets.count = std::max<uint32_t>(targets.count, uint32_t(t.size()));
-    targets.count = std::max(targets.count, 1u);
-    targets.table.assign(size_t(groups) * 4, kNone);
-    for (uint32_t a = 0; a < groups; ++a) {
-      for (size_t t = 0; t < model.semantic_targets[a].size(); ++t) targets.table[a * 4 + t] = model.semantic_targets[a][t];
-    }
-    targets.point_weights.assign(size_t(n) * 4, 0.0f);
-    for (uint32_t p = 0; p < n; ++p) {
-      const uint32_t a = model.group[p];
-      for (size_t t = 0; t < model.semantic_targets[a].size(); ++t) {
-        targets.point_weights[4 * size_t(p) + t] = model.semantic_table[size_t(a) * groups + model.semantic_targets[a][t]];
-      }
-    }
-    kernels.push_back({std::make_unique<GpuLattice>(context_, pipelines_, model.spatial, 3, model.group, groups, &targets),
-                       model.w_s});
-    stats.semantic_lattice_points = kernels.back().lattice->lattice_points();
+  for (const auto& build : builds) {
+    build();
     if (!step_done()) return stopped();
   }
   uint32_t max_lattice = 1;
