@@ -19,6 +19,10 @@
 // `semfuse reconstruct --semantics SPEC --export-probs --color rgb`, read as
 // `semfuse crf` reads it, with the default parameters (floor prior on the
 // class named floor).
+//
+// semfuse-crf-bench-portable (`make device-check`) is this program built to
+// need nothing but the C library and the Vulkan loader, for a machine with a
+// GPU and none of the Debian packages; it has no --input.
 #include <sys/resource.h>
 
 #include <chrono>
@@ -29,12 +33,15 @@
 #include <random>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include "engine/crf/crf_model.h"
 #include "engine/crf/dense_crf.h"
 #include "engine/vk/context.h"
+#if !SEMFUSE_CRF_BENCH_PORTABLE
 #include "host/crf/crf_setup.h"
+#endif
 #include "host/runtime/memory_reuse.h"
 #include "tests/reference/crf_reference.h"
 
@@ -112,6 +119,26 @@ engine::TriangleMesh synthetic_room(size_t target, uint32_t seed) {
   return mesh;
 }
 
+// A labelled mesh read from a folder, with the parameters `semfuse crf`
+// would give it.
+struct RealMesh {
+  engine::TriangleMesh mesh;
+  engine::CrfParams params;
+};
+
+RealMesh read_real_mesh(const std::string& folder) {
+#if SEMFUSE_CRF_BENCH_PORTABLE
+  throw std::runtime_error("--input " + folder +
+                           ": this portable build reads no files (it links no host library); use semfuse-crf-bench");
+#else
+  RealMesh real;
+  host::LabelledFolder read = host::read_labelled_folder(folder, real.params.lambda_r);
+  real.params.floor.floor_class = host::floor_class_index(read.classes);
+  real.mesh = std::move(read.mesh);
+  return real;
+#endif
+}
+
 double ms_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
 }
@@ -156,18 +183,16 @@ int run(int argc, char** argv) {
     }
   }
   // A real mesh replaces the synthetic sizes.
-  std::optional<host::LabelledFolder> folder;
-  engine::CrfParams folder_params;
+  std::optional<RealMesh> folder;
   if (!input.empty()) {
-    folder = host::read_labelled_folder(input, folder_params.lambda_r);
-    folder_params.floor.floor_class = host::floor_class_index(folder->classes);
+    folder = read_real_mesh(input);
     sizes = {folder->mesh.vertex_count()};
   }
   engine::vk::Context context;
   engine::DenseCrf crf(context);
   for (size_t target : sizes) {
     const engine::TriangleMesh mesh = folder ? folder->mesh : synthetic_room(target, 1);
-    engine::CrfParams params = folder ? folder_params : engine::CrfParams{};
+    engine::CrfParams params = folder ? folder->params : engine::CrfParams{};
     params.iterations = iterations;
     if (!folder) params.floor.floor_class = 1;
     const auto model_start = std::chrono::steady_clock::now();
