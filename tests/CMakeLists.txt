@@ -316,13 +316,20 @@ print('vertices', r['vertices'] > 0, 'same', r['same_label'] >= 0.99, \
 'rounds', [sorted(t) for t in r['rounds']] == [['cpu_ms', 'gpu_ms']] * 2)\"")
 set_tests_properties(crf.bench_input PROPERTIES FIXTURES_REQUIRED crf_fused TIMEOUT 120 ENVIRONMENT "${test_env}"
                      PASS_REGULAR_EXPRESSION "vertices True same True rounds True")
-# The portable CRF benchmark (scripts/device-check.sh, for a GPU machine
-# without the Debian packages) needs only the C library and the Vulkan
-# loader, and runs.
+# The portable benchmarks (scripts/device-check.sh, for a GPU machine
+# without the Debian packages) need only the C library and the Vulkan
+# loader, and run: the CRF's agrees with its CPU twin on the labels, the
+# fusion one's mesh of a few frames lies within 0.5 voxel of the surface.
 add_test(NAME crf.bench_portable
-         COMMAND sh "${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_portable_bench.sh" $<TARGET_FILE:semfuse-crf-bench-portable>)
+         COMMAND sh "${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_portable.sh" $<TARGET_FILE:semfuse-crf-bench-portable>
+                 --vertices 5000 --iterations 1 --rounds 1)
 set_tests_properties(crf.bench_portable PROPERTIES TIMEOUT 60 ENVIRONMENT "${test_env}"
-                     PASS_REGULAR_EXPRESSION "portable same")
+                     PASS_REGULAR_EXPRESSION "libraries ok.*\"same_label\":(1|0\\.99)")
+add_test(NAME fusion.bench_portable
+         COMMAND sh "${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_portable.sh" $<TARGET_FILE:semfuse-fusion-bench>
+                 --frames 8 --size 160x120 --rounds 1)
+set_tests_properties(fusion.bench_portable PROPERTIES TIMEOUT 60 ENVIRONMENT "${test_env}"
+                     PASS_REGULAR_EXPRESSION "libraries ok.*\"mean_distance_voxels\":0\\.[0-4][0-9e.-]*,.*\"vertices\":[1-9]")
 # Ctrl-C between the CRF's steps (SIGINT once the first step is reported):
 # `semfuse crf` and `reconstruct --crf` exit 130 and write nothing. A mesh
 # of about 140k vertices, so that the CRF runs for a second or two. Each

@@ -19,6 +19,7 @@
 
 #include "tests/reference/analytic_scene.h"
 #include "tests/reference/rgbd_renderer.h"
+#include "tests/reference/rgbd_scan_writer.h"
 
 namespace semfuse::reference {
 namespace {

@@ -30,6 +30,7 @@
 #include "host/scan/sens_file.h"
 #include "tests/reference/analytic_scene.h"
 #include "tests/reference/rgbd_renderer.h"
+#include "tests/reference/rgbd_scan_writer.h"
 #include "tests/support/gpu.h"
 
 namespace semfuse::test {

@@ -18,6 +18,7 @@
 #include "host/scan/scan_source.h"
 #include "tests/reference/analytic_scene.h"
 #include "tests/reference/rgbd_renderer.h"
+#include "tests/reference/rgbd_scan_writer.h"
 #include "tests/support/gpu.h"
 
 namespace semfuse::test {

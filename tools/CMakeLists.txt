@@ -18,3 +18,11 @@ add_executable(semfuse-crf-bench-portable crf-bench/main.cpp
 target_compile_definitions(semfuse-crf-bench-portable PRIVATE SEMFUSE_CRF_BENCH_PORTABLE=1)
 target_link_libraries(semfuse-crf-bench-portable PRIVATE semfuse_crf_reference nlohmann_json::nlohmann_json
                       -static-libstdc++ -static-libgcc)
+
+# TSDF fusion and meshing on frames rendered in memory, needing only the C
+# library and the Vulkan loader, like the CRF one above (no main.cpp, so the
+# loop at the top does not build it a second time against the host library).
+add_executable(semfuse-fusion-bench fusion-bench/fusion_bench.cpp
+               "${PROJECT_SOURCE_DIR}/host/runtime/memory_reuse.cpp")
+target_link_libraries(semfuse-fusion-bench PRIVATE semfuse_scene_reference nlohmann_json::nlohmann_json
+                      -static-libstdc++ -static-libgcc)

@@ -3,9 +3,8 @@
 // depth plus an optional structured-light sensor model (Kinect-style axial
 // noise growing with depth and incidence angle, grazing-angle and depth-edge
 // holes, random dropouts, a working range), Lambertian colour from a fixed
-// light, handheld camera trajectories, and the scan-folder writer whose
-// output semfuse reads (frame-NNNNNN.{color,depth}.png, .pose.txt,
-// intrinsics.K.txt).
+// light and handheld camera trajectories (rgbd_scan_writer.h writes the
+// frames as a scan folder). No OpenCV here: semfuse_scene_reference.
 //
 // Depth is uint16 millimetres along the optical axis (z, not ray length),
 // 0 = no measurement. Poses are camera-to-world; the camera frame is
@@ -14,7 +13,6 @@
 
 #include <Eigen/Core>
 #include <cstdint>
-#include <filesystem>
 #include <vector>
 
 #include "tests/reference/analytic_scene.h"
@@ -77,16 +75,5 @@ Eigen::Matrix4d look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& targe
 // least 0.5 m from every surface. Without a room: an orbit around the scene's
 // bounds at 2.5 times their radius.
 std::vector<Eigen::Matrix4d> handheld_trajectory(const AnalyticScene& scene, int frames, uint64_t seed);
-
-// The scan folder, file by file (each written to "<name>.partial" and
-// renamed): intrinsics.K.txt (3x3), and per frame frame-NNNNNN.color.png
-// (8-bit RGB), frame-NNNNNN.depth.png (16-bit mm), frame-NNNNNN.pose.txt
-// (4x4 camera-to-world, full precision). Throws std::runtime_error with the
-// path on failure.
-void write_intrinsics(const std::filesystem::path& dir, const PinholeCamera& camera);
-void write_frame(const std::filesystem::path& dir, int index, const RgbdFrame& frame);
-void write_frame_folder(const std::filesystem::path& dir, const PinholeCamera& camera,
-                        const std::vector<RgbdFrame>& frames);
-std::filesystem::path frame_path(const std::filesystem::path& dir, int index, const char* suffix);  // "color.png"
 
 }  // namespace semfuse::reference

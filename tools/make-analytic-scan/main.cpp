@@ -16,6 +16,7 @@
 #include "host/io/atomic_file.h"
 #include "tests/reference/analytic_scene.h"
 #include "tests/reference/rgbd_renderer.h"
+#include "tests/reference/rgbd_scan_writer.h"
 
 namespace fs = std::filesystem;
 using namespace semfuse::reference;
