@@ -10,7 +10,7 @@
 # It runs `make bench-crf`'s sizes, plus 4M vertices (CRF_SIZES), in one
 # process: the GPU mean field against the single-threaded CPU one on that
 # machine's CPU. Then `make bench`'s room (300 frames, 640x480), rendered in
-# memory, fused and meshed three times. Writes gpu.txt, crf.jsonl and
+# memory, fused and meshed three times (FUSION_FRAMES). Writes gpu.txt, crf.jsonl and
 # fusion.json to $OUT (out/device-check/ without $OUT).
 set -eu
 out=${OUT:-out/device-check}
