@@ -220,18 +220,18 @@ LabelledFolder read_labelled_folder(const std::filesystem::path& dir, float lamb
   } catch (const std::invalid_argument& e) {
     throw ScanError(table.string() + ": " + e.what());
   }
-  const NpyArray probs = read_npy(npy);
+  NpyArray probs = read_npy(npy);
   const size_t C = out.classes.size();
   if (probs.shape.size() != 2 || probs.shape[0] != n || probs.shape[1] != C) {
     throw ScanError(npy.string() + ": shape is not (" + std::to_string(n) + ", " + std::to_string(C) +
                     "), the vertices of mesh.glb by the classes of mesh.probs.json");
   }
   out.mesh.class_count = uint32_t(C);
-  out.mesh.class_confidences = probs.values;
+  out.mesh.class_confidences = std::move(probs.values);
   if (std::filesystem::is_regular_file(rel)) {
-    const NpyArray r = read_npy(rel);
+    NpyArray r = read_npy(rel);
     if (r.values.size() != n) throw ScanError(rel.string() + ": not one value per vertex of mesh.glb");
-    out.mesh.reliability = r.values;
+    out.mesh.reliability = std::move(r.values);
     out.had_reliability = true;
   } else {
     out.mesh.reliability.assign(n, lambda_r > 0 ? 1.0f / lambda_r : 1.0f);

@@ -1,5 +1,6 @@
 #include "host/segmenters/npy_file.h"
 
+#include <algorithm>
 #include <bit>
 #include <cstring>
 #include <fstream>
@@ -147,6 +148,9 @@ class HeaderParser {
   size_t i_ = 0;
 };
 
+// The largest header accepted (numpy writes a few hundred bytes).
+constexpr size_t kMaxHeaderBytes = size_t(1) << 20;
+
 uint32_t read_le(const uint8_t* p, int bytes) {
   uint32_t v = 0;
   for (int i = bytes - 1; i >= 0; --i) v = (v << 8) | p[i];
@@ -155,9 +159,23 @@ uint32_t read_le(const uint8_t* p, int bytes) {
 
 }  // namespace
 
-NpyArray parse_npy(const std::vector<uint8_t>& bytes, const std::string& name) {
+namespace {
+
+// What an .npy header says: the dtype and shape, where the data starts and
+// how many bytes it takes.
+struct NpyLayout {
+  std::string descr;
+  std::vector<uint64_t> shape;
+  int item = 0;  // bytes per element: 2, 4 or 8
+  size_t data_offset = 0;
+  uint64_t count = 0;  // elements
+};
+
+// Parses the header at the start of `bytes` (at least the magic string and
+// the header; the data may follow or not).
+NpyLayout parse_layout(const uint8_t* bytes, size_t size, const std::string& name) {
   static const uint8_t kMagic[6] = {0x93, 'N', 'U', 'M', 'P', 'Y'};
-  if (bytes.size() < 10 || std::memcmp(bytes.data(), kMagic, 6) != 0) {
+  if (size < 10 || std::memcmp(bytes, kMagic, 6) != 0) {
     throw ScanError(name + ": not a NumPy .npy file (no \\x93NUMPY magic)");
   }
   const int major = bytes[6], minor = bytes[7];
@@ -168,12 +186,12 @@ NpyArray parse_npy(const std::vector<uint8_t>& bytes, const std::string& name) {
   // Version 1 has a 2-byte header length; 2 and 3 a 4-byte one.
   const int length_bytes = major == 1 ? 2 : 4;
   const size_t prefix = 8 + static_cast<size_t>(length_bytes);
-  if (bytes.size() < prefix) throw ScanError(name + ": truncated .npy header");
-  const size_t header_length = read_le(bytes.data() + 8, length_bytes);
-  if (header_length > (1u << 20) || bytes.size() < prefix + header_length) {
+  if (size < prefix) throw ScanError(name + ": truncated .npy header");
+  const size_t header_length = read_le(bytes + 8, length_bytes);
+  if (header_length > kMaxHeaderBytes || size < prefix + header_length) {
     throw ScanError(name + ": truncated .npy header (it declares " + std::to_string(header_length) + " bytes)");
   }
-  std::string header(reinterpret_cast<const char*>(bytes.data() + prefix), header_length);
+  std::string header(reinterpret_cast<const char*>(bytes + prefix), header_length);
   const auto fields = HeaderParser(header, name).dict();
 
   auto field = [&](const char* key) -> const HeaderValue& {
@@ -186,65 +204,107 @@ NpyArray parse_npy(const std::vector<uint8_t>& bytes, const std::string& name) {
   const auto* shape = std::get_if<std::vector<uint64_t>>(&field("shape"));
   if (!descr || !fortran || !shape) throw ScanError(name + ": malformed .npy header: " + header);
 
-  NpyArray array;
-  array.descr = *descr;
-  array.shape = *shape;
+  NpyLayout layout;
+  layout.descr = *descr;
+  layout.shape = *shape;
   if (descr->size() == 3 && descr->front() == '>' && (*descr)[1] == 'f') {
     throw ScanError(name + ": big-endian data (" + *descr + "); save it little endian (e.g. astype('<f4'))");
   }
-  int item = 0;
-  if (*descr == "<f2" || *descr == "=f2") item = 2;
-  if (*descr == "<f4" || *descr == "=f4") item = 4;
-  if (*descr == "<f8" || *descr == "=f8") item = 8;
-  if (item == 0) throw ScanError(name + ": dtype " + *descr + " is not supported (float16, float32 or float64)");
+  if (*descr == "<f2" || *descr == "=f2") layout.item = 2;
+  if (*descr == "<f4" || *descr == "=f4") layout.item = 4;
+  if (*descr == "<f8" || *descr == "=f8") layout.item = 8;
+  if (layout.item == 0) throw ScanError(name + ": dtype " + *descr + " is not supported (float16, float32 or float64)");
   if (*fortran) {
     throw ScanError(name + ": Fortran-order data; save it in C order (np.ascontiguousarray)");
   }
-
-  uint64_t count = 1;
-  for (uint64_t d : array.shape) {
-    if (d != 0 && count > std::numeric_limits<uint64_t>::max() / 8 / d) {
+  layout.count = 1;
+  for (uint64_t d : layout.shape) {
+    if (d != 0 && layout.count > std::numeric_limits<uint64_t>::max() / 8 / d) {
       throw ScanError(name + ": the shape's element count overflows");
     }
-    count *= d;
+    layout.count *= d;
   }
-  const size_t data_offset = prefix + header_length;
-  const uint64_t expected = count * static_cast<uint64_t>(item);
-  const uint64_t found = bytes.size() - data_offset;
+  layout.data_offset = prefix + header_length;
+  return layout;
+}
+
+// The data must hold exactly what the shape needs.
+void check_data_size(const NpyLayout& layout, uint64_t found, const std::string& name) {
+  const uint64_t expected = layout.count * static_cast<uint64_t>(layout.item);
   if (found != expected) {
     throw ScanError(name + ": " + (found < expected ? "truncated" : "trailing bytes") + ": the shape needs " +
                     std::to_string(expected) + " bytes of data, the file holds " + std::to_string(found));
   }
+}
 
-  array.values.resize(count);
-  const uint8_t* data = bytes.data() + data_offset;
-  for (uint64_t i = 0; i < count; ++i) {
-    const uint8_t* p = data + i * item;
-    if (item == 2) {
+// float16 or float64 elements to float32 (float32 is copied as it is).
+void convert(const uint8_t* data, int item, uint64_t count, float* values) {
+  if (item == 4) {
+    std::memcpy(values, data, count * 4);
+  } else if (item == 2) {
+    for (uint64_t i = 0; i < count; ++i) {
       uint16_t h;
-      std::memcpy(&h, p, 2);
-      array.values[i] = half_to_float(h);
-    } else if (item == 4) {
-      std::memcpy(&array.values[i], p, 4);
-    } else {
+      std::memcpy(&h, data + 2 * i, 2);
+      values[i] = half_to_float(h);
+    }
+  } else {
+    for (uint64_t i = 0; i < count; ++i) {
       double d;
-      std::memcpy(&d, p, 8);
-      array.values[i] = static_cast<float>(d);
+      std::memcpy(&d, data + 8 * i, 8);
+      values[i] = static_cast<float>(d);
     }
   }
+}
+
+}  // namespace
+
+NpyArray parse_npy(const std::vector<uint8_t>& bytes, const std::string& name) {
+  const NpyLayout layout = parse_layout(bytes.data(), bytes.size(), name);
+  check_data_size(layout, bytes.size() - layout.data_offset, name);
+  NpyArray array;
+  array.descr = layout.descr;
+  array.shape = layout.shape;
+  array.values.resize(layout.count);
+  convert(bytes.data() + layout.data_offset, layout.item, layout.count, array.values.data());
   return array;
 }
 
+// Reads the header first, then the data straight into the values (float32)
+// or through one buffer of the file's element type: a mesh's probabilities
+// are hundreds of megabytes, and every fresh page costs a fault.
 NpyArray read_npy(const std::filesystem::path& path) {
+  const std::string name = path.string();
   std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw ScanError(path.string() + ": cannot open");
+  if (!in) throw ScanError(name + ": cannot open");
   const std::streamoff size = in.tellg();
-  std::vector<uint8_t> bytes(size > 0 ? static_cast<size_t>(size) : 0);
+  if (size < 0) throw ScanError(name + ": cannot tell its size");
   in.seekg(0);
-  if (!bytes.empty() && !in.read(reinterpret_cast<char*>(bytes.data()), size)) {
-    throw ScanError(path.string() + ": read error");
+  std::vector<uint8_t> head(static_cast<size_t>(std::min<std::streamoff>(size, 12 + kMaxHeaderBytes)));
+  if (!head.empty() && !in.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()))) {
+    throw ScanError(name + ": read error");
   }
-  return parse_npy(bytes, path.string());
+  const NpyLayout layout = parse_layout(head.data(), head.size(), name);
+  check_data_size(layout, uint64_t(size) - layout.data_offset, name);
+  NpyArray array;
+  array.descr = layout.descr;
+  array.shape = layout.shape;
+  array.values.resize(layout.count);
+  const uint64_t data_bytes = layout.count * uint64_t(layout.item);
+  in.clear();
+  in.seekg(std::streamoff(layout.data_offset));
+  auto read = [&](void* into) {
+    if (data_bytes && !in.read(static_cast<char*>(into), std::streamsize(data_bytes))) {
+      throw ScanError(name + ": read error");
+    }
+  };
+  if (layout.item == 4) {
+    read(array.values.data());
+  } else {
+    std::vector<uint8_t> data(data_bytes);
+    read(data.data());
+    convert(data.data(), layout.item, layout.count, array.values.data());
+  }
+  return array;
 }
 
 }  // namespace semfuse::host
