@@ -12,7 +12,7 @@ endforeach()
 # semfuse-crf-bench again, needing nothing but the C library and the Vulkan
 # loader at run time (the C++ runtime linked in, no host library, so no
 # --input), for a machine with a GPU but none of the Debian packages:
-# `make device-check` builds it, scripts/device-check.sh runs it there.
+# scripts/device-check.sh runs it there (`make device-check`).
 add_executable(semfuse-crf-bench-portable crf-bench/main.cpp
                "${PROJECT_SOURCE_DIR}/host/runtime/memory_reuse.cpp")
 target_compile_definitions(semfuse-crf-bench-portable PRIVATE SEMFUSE_CRF_BENCH_PORTABLE=1)

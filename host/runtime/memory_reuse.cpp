@@ -15,9 +15,9 @@ void keep_freed_memory_for_reuse() {
   // (32 MiB on 64-bit systems) would otherwise each get a fresh mapping:
   // whole meshes, volume downloads and, on a CPU device (lavapipe), every
   // large buffer of device memory, which the CRF frees and allocates again
-  // within one run. (If the heap cannot grow, glibc still maps.)
+  // within one run. (If the heap cannot grow, glibc still maps.) With no
+  // mappings allowed, the mmap threshold no longer matters.
   mallopt(M_MMAP_MAX, 0);
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);
   // Never trim the heap top: the next frame would fault it in again.
   mallopt(M_TRIM_THRESHOLD, -1);
 #endif

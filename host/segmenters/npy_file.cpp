@@ -171,6 +171,16 @@ struct NpyLayout {
   uint64_t count = 0;  // elements
 };
 
+// Where the header at the start of `bytes` ends, read from the fixed
+// prefix (magic string, version, header length); 0 when `size` is too
+// short to say. parse_layout checks what this does not.
+size_t header_end(const uint8_t* bytes, size_t size) {
+  if (size < 10) return 0;
+  const int length_bytes = bytes[6] == 1 ? 2 : 4;  // version 1: 2 bytes; 2 and 3: 4
+  const size_t prefix = 8 + static_cast<size_t>(length_bytes);
+  return size < prefix ? 0 : prefix + read_le(bytes + 8, length_bytes);
+}
+
 // Parses the header at the start of `bytes` (at least the magic string and
 // the header; the data may follow or not).
 NpyLayout parse_layout(const uint8_t* bytes, size_t size, const std::string& name) {
@@ -279,9 +289,18 @@ NpyArray read_npy(const std::filesystem::path& path) {
   const std::streamoff size = in.tellg();
   if (size < 0) throw ScanError(name + ": cannot tell its size");
   in.seekg(0);
-  std::vector<uint8_t> head(static_cast<size_t>(std::min<std::streamoff>(size, 12 + kMaxHeaderBytes)));
-  if (!head.empty() && !in.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()))) {
-    throw ScanError(name + ": read error");
+  auto read = [&](void* into, uint64_t bytes) {
+    if (bytes && !in.read(static_cast<char*>(into), std::streamsize(bytes))) throw ScanError(name + ": read error");
+  };
+  // The prefix, then the header as long as the prefix says it is (numpy
+  // writes a few hundred bytes): nothing of the data is read twice.
+  std::vector<uint8_t> head(static_cast<size_t>(std::min<std::streamoff>(size, 12)));
+  read(head.data(), head.size());
+  const size_t end = header_end(head.data(), head.size());
+  if (end > head.size() && end <= 12 + kMaxHeaderBytes && std::streamoff(end) <= size) {
+    const size_t from = head.size();
+    head.resize(end);
+    read(head.data() + from, end - from);
   }
   const NpyLayout layout = parse_layout(head.data(), head.size(), name);
   check_data_size(layout, uint64_t(size) - layout.data_offset, name);
@@ -290,18 +309,12 @@ NpyArray read_npy(const std::filesystem::path& path) {
   array.shape = layout.shape;
   array.values.resize(layout.count);
   const uint64_t data_bytes = layout.count * uint64_t(layout.item);
-  in.clear();
   in.seekg(std::streamoff(layout.data_offset));
-  auto read = [&](void* into) {
-    if (data_bytes && !in.read(static_cast<char*>(into), std::streamsize(data_bytes))) {
-      throw ScanError(name + ": read error");
-    }
-  };
   if (layout.item == 4) {
-    read(array.values.data());
+    read(array.values.data(), data_bytes);
   } else {
     std::vector<uint8_t> data(data_bytes);
-    read(data.data());
+    read(data.data(), data_bytes);
     convert(data.data(), layout.item, layout.count, array.values.data());
   }
   return array;

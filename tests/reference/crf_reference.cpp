@@ -29,7 +29,8 @@ void softmax_rows(const std::vector<float>& unary, const std::vector<float>& mes
     for (uint32_t k = 0; k < C; ++k) hi = std::max(hi, double(messages[v * C + k]) - unary[v * C + k]);
     // Exponents below -80 are clamped there: exp(-80) is 1.8e-35 next to the
     // largest term's 1, and glibc's exp takes a slow path where it would
-    // underflow (a tenth of the CPU mean field's time before the clamp).
+    // underflow (the CPU mean field at 1M vertices took 3.8-3.9 s before
+    // the clamp, 3.1-3.2 s after).
     double sum = 0;
     for (uint32_t k = 0; k < C; ++k) {
       sum += e[k] = std::exp(std::max(double(messages[v * C + k]) - unary[v * C + k] - hi, -80.0));

@@ -20,9 +20,9 @@
 // `semfuse crf` reads it, with the default parameters (floor prior on the
 // class named floor).
 //
-// semfuse-crf-bench-portable (`make device-check`) is this program built to
-// need nothing but the C library and the Vulkan loader, for a machine with a
-// GPU and none of the Debian packages; it has no --input.
+// semfuse-crf-bench-portable is this program built to need nothing but the C
+// library and the Vulkan loader, for a machine with a GPU and none of the
+// Debian packages (scripts/device-check.sh); it has no --input.
 #include <sys/resource.h>
 
 #include <chrono>
