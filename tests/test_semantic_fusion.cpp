@@ -40,16 +40,23 @@ struct Totals {
   size_t compared_voxels = 0;
   size_t observed_voxels = 0;
   uint32_t freed_blocks = 0;
+  uint32_t semantic_pages = 0;  // at the end
+  uint32_t voxel_pages = 0;
 };
 
 class SemanticFusion : public GpuTest {
  protected:
-  Totals fuse_and_compare(const TsdfParams& tsdf, const SemanticParams& sem, int frames, double noise) {
+  Totals fuse_and_compare(const TsdfParams& tsdf, const SemanticParams& sem, int frames, double noise,
+                          uint32_t voxel_blocks_per_page = 0) {
     const auto scene = reference::AnalyticScene::box_room();
     const auto camera = reference::PinholeCamera::with_fov(160, 120, 60.0);
     const auto poses = reference::handheld_trajectory(scene, frames, 11);
     engine::SparseVolumeParams vp;
     vp.voxel_size = tsdf.voxel_size;
+    if (voxel_blocks_per_page > 0) {  // a pool that starts small and grows over several pages
+      vp.blocks_per_page = voxel_blocks_per_page;
+      vp.initial_blocks = voxel_blocks_per_page / 2;
+    }
     engine::SparseVolume volume(ctx(), vp);
     engine::TsdfIntegrator gpu_tsdf(ctx(), volume, tsdf);
     engine::SemanticFusion gpu_sem(ctx(), volume, sem);
@@ -102,6 +109,8 @@ class SemanticFusion : public GpuTest {
       compare(gpu_sem.download_blocks(), cpu_sem, sem.class_count, i, totals);
       if (HasFailure()) break;
     }
+    totals.semantic_pages = gpu_sem.page_count();
+    totals.voxel_pages = volume.page_count();
     return totals;
   }
 
@@ -156,6 +165,28 @@ TEST_F(SemanticFusion, OddAndLargeClassCountsAndCollection) {
   SemanticParams many;
   many.class_count = 64;
   fuse_and_compare(tsdf, many, 3, 0.0);
+}
+
+// Class state spread over several pages, as a large scan's is (4,993
+// blocks a page at 20 classes on lavapipe): each pass picks the page of a
+// slot by its chain of constant indices, and the pool's growth moves the
+// last page's state into a larger one. Small pages on both pools make a
+// small scene use several, with blocks freed and their slots reused.
+TEST_F(SemanticFusion, StateAcrossPagesMatchesTheReference) {
+  TsdfParams tsdf;
+  tsdf.voxel_size = 0.04f;
+  tsdf.gc_every_frames = 2;
+  SemanticParams sem;
+  sem.class_count = 20;
+  sem.layout_class_a = 0;
+  sem.layout_class_b = 1;
+  sem.blocks_per_page = 200;
+  const Totals t = fuse_and_compare(tsdf, sem, 6, 1.0, /*voxel_blocks_per_page=*/128);
+  EXPECT_GE(t.semantic_pages, 3u);
+  EXPECT_LE(t.semantic_pages, engine::kMaxSemanticPages);
+  EXPECT_GE(t.voxel_pages, 2u);
+  EXPECT_GT(t.freed_blocks, 0u);
+  EXPECT_GT(t.observed_voxels, 10000u);
 }
 
 // A slot freed and given to a new block must not carry the old block's
@@ -273,17 +304,23 @@ TEST_F(SemanticFusion, IntegrationChecksTheStagedSemantics) {
 // values are its edge's two voxels' interpolated like its position (checked
 // against the downloaded voxel state), and the geometry is that of the plain
 // extraction.
-TEST_F(SemanticFusion, MeshVerticesInterpolateTheirEdgesVoxels) {
+// Marching cubes carries each vertex's class confidences and reliability
+// from the two voxels of its edge, read from the class state's pages.
+class SemanticMesh : public SemanticFusion, public ::testing::WithParamInterface<uint32_t> {};
+
+TEST_P(SemanticMesh, VerticesInterpolateTheirEdgesVoxels) {
   TsdfParams tsdf;
   tsdf.voxel_size = 0.05f;
   tsdf.gc_every_frames = 0;
   SemanticParams sem;
   sem.class_count = 7;
+  sem.blocks_per_page = GetParam();
   const auto scene = reference::AnalyticScene::box_room();
   const auto camera = reference::PinholeCamera::with_fov(160, 120, 60.0);
   const auto poses = reference::handheld_trajectory(scene, 3, 4);
   engine::SparseVolumeParams vp;
   vp.voxel_size = tsdf.voxel_size;
+  if (GetParam() > 0) vp.initial_blocks = GetParam();  // the pool grows over the pages
   engine::SparseVolume volume(ctx(), vp);
   engine::TsdfIntegrator gpu_tsdf(ctx(), volume, tsdf);
   engine::SemanticFusion gpu_sem(ctx(), volume, sem);
@@ -310,6 +347,11 @@ TEST_F(SemanticFusion, MeshVerticesInterpolateTheirEdgesVoxels) {
   engine::MeshExtractionStats stats;
   const engine::TriangleMesh mesh = mc.extract(gpu_sem, &stats);
   EXPECT_GT(stats.chunks, 1u);
+  if (GetParam() > 0) {
+    EXPECT_GE(gpu_sem.page_count(), 3u);
+  } else {
+    EXPECT_EQ(gpu_sem.page_count(), 1u);
+  }
   ASSERT_GT(mesh.vertex_count(), 1000u);
   EXPECT_EQ(mesh.positions, plain.positions);
   EXPECT_EQ(mesh.indices, plain.indices);
@@ -359,6 +401,11 @@ TEST_F(SemanticFusion, MeshVerticesInterpolateTheirEdgesVoxels) {
   EXPECT_GT(checked, 300u);
   EXPECT_GT(labelled, checked / 2) << "most surface vertices should carry observed semantics";
 }
+
+INSTANTIATE_TEST_SUITE_P(Pages, SemanticMesh, ::testing::Values(0u, 150u),
+                         [](const ::testing::TestParamInfo<uint32_t>& info) {
+                           return info.param == 0 ? std::string("OnePage") : std::string("SeveralPages");
+                         });
 
 // --max-memory bounds the volume with its semantics: the class state of
 // every pool block counts against the budget, which at 20 classes is 6.5

@@ -112,6 +112,7 @@ SemanticFusion::SemanticFusion(vk::Context& context, SparseVolume& volume, const
   const uint64_t page_bytes = std::min<uint64_t>({context.limits().max_storage_buffer_range,
                                                   context.limits().max_memory_allocation_size, 1ull << 30});
   blocks_per_page_ = static_cast<uint32_t>(page_bytes / block_bytes_);
+  if (params_.blocks_per_page > 0) blocks_per_page_ = std::min(blocks_per_page_, params_.blocks_per_page);
   if (blocks_per_page_ == 0) throw std::runtime_error("semantic fusion: one block's state exceeds a buffer binding");
   work_readback_ = vk::HostReadback<SemanticWorkHeader>(context_, "semantic work readback");
   ensure_capacity();

@@ -52,6 +52,9 @@ struct SemanticParams {
   // band is cheaper and keeps labels to the voxels at the surface, but
   // scores lower (docs/benchmarks.md).
   float band_voxels = 0.0f;
+  // Blocks of class state per page; 0: as many as one buffer binding holds
+  // (4,993 at 20 classes on lavapipe). Smaller only to test the pages.
+  uint32_t blocks_per_page = 0;
   void validate() const;
 };
 
