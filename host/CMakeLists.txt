@@ -1,10 +1,16 @@
 # semfuse_host: scan sources, exporters, reports and the command line, on top
 # of the engine. The semfuse binary is host/cli plus this library.
+#
+# Writing files atomically is a library of its own, needing only the C++
+# library, so that the test-data writers in tests/reference use it too.
+add_library(semfuse_atomic_file STATIC "${CMAKE_CURRENT_SOURCE_DIR}/io/atomic_file.cpp")
+target_include_directories(semfuse_atomic_file PUBLIC "${PROJECT_SOURCE_DIR}")
+
 file(GLOB_RECURSE host_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
-list(FILTER host_sources EXCLUDE REGEX ".*/cli/main\\.cpp$")
+list(FILTER host_sources EXCLUDE REGEX ".*/cli/main\\.cpp$|.*/io/atomic_file\\.cpp$")
 add_library(semfuse_host STATIC ${host_sources})
 target_include_directories(semfuse_host PUBLIC "${PROJECT_SOURCE_DIR}")
-target_link_libraries(semfuse_host PUBLIC semfuse_engine nlohmann_json::nlohmann_json
+target_link_libraries(semfuse_host PUBLIC semfuse_engine semfuse_atomic_file nlohmann_json::nlohmann_json
                       ${OpenCV_LIBS} ZLIB::ZLIB PkgConfig::MINIZIP)
 target_include_directories(semfuse_host SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 # Debian ships tinygltf as a shared library (libtinygltf.so, built with its

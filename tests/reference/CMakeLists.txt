@@ -18,5 +18,5 @@ list(REMOVE_ITEM reference_sources "${CMAKE_CURRENT_SOURCE_DIR}/crf_reference.cp
 add_library(semfuse_reference STATIC ${reference_sources})
 target_include_directories(semfuse_reference PUBLIC "${PROJECT_SOURCE_DIR}")
 target_link_libraries(semfuse_reference PUBLIC semfuse_engine semfuse_crf_reference semfuse_scene_reference
-                      ${OpenCV_LIBS})
+                      semfuse_atomic_file ${OpenCV_LIBS})
 target_include_directories(semfuse_reference SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

@@ -1,7 +1,8 @@
 #include "tests/reference/rgbd_scan_writer.h"
 
+#include "host/io/atomic_file.h"
+
 #include <cstdio>
-#include <fstream>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -13,29 +14,9 @@ namespace semfuse::reference {
 namespace {
 
 void write_bytes_atomically(const std::filesystem::path& path, const void* data, size_t size) {
-  const std::filesystem::path partial = path.string() + ".partial";
-  {
-    std::ofstream out(partial, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(path.string() + ": cannot open for writing");
-    out.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
-    out.flush();
-    if (!out) {
-      out.close();
-      std::error_code ec;
-      std::filesystem::remove(partial, ec);
-      throw std::runtime_error(path.string() + ": write failed (disk full?)");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(partial, path, ec);
-  if (ec) {
-    std::filesystem::remove(partial, ec);
-    throw std::runtime_error(path.string() + ": cannot move into place: " + ec.message());
-  }
-}
-
-void write_text_atomically(const std::filesystem::path& path, const std::string& text) {
-  write_bytes_atomically(path, text.data(), text.size());
+  host::AtomicFile file(path);
+  file.stream().write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
+  file.commit();
 }
 
 std::string number(double v) {
@@ -61,8 +42,8 @@ std::filesystem::path frame_path(const std::filesystem::path& dir, int index, co
 }
 
 void write_intrinsics(const std::filesystem::path& dir, const PinholeCamera& c) {
-  write_text_atomically(dir / "intrinsics.K.txt", number(c.fx) + " 0 " + number(c.cx) + "\n0 " + number(c.fy) + " " +
-                                                      number(c.cy) + "\n0 0 1\n");
+  host::write_file_atomically(dir / "intrinsics.K.txt", number(c.fx) + " 0 " + number(c.cx) + "\n0 " +
+                                                            number(c.fy) + " " + number(c.cy) + "\n0 0 1\n");
 }
 
 void write_frame(const std::filesystem::path& dir, int index, const RgbdFrame& f) {
@@ -79,7 +60,7 @@ void write_frame(const std::filesystem::path& dir, int index, const RgbdFrame& f
   std::string pose;
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) pose += number(f.camera_to_world(r, c)) + (c == 3 ? "\n" : " ");
-  write_text_atomically(frame_path(dir, index, "pose.txt"), pose);
+  host::write_file_atomically(frame_path(dir, index, "pose.txt"), pose);
 }
 
 void write_frame_folder(const std::filesystem::path& dir, const PinholeCamera& camera,
