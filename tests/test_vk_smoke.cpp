@@ -131,5 +131,28 @@ TEST_F(VkSmoke, DeviceBuffersFollowTheMappingSetting) {
   EXPECT_EQ(back, values);
 }
 
+// The validation layer checks synchronization too (SEMFUSE_VALIDATION=1, as
+// under ctest): a buffer cleared and then written by a pass with no barrier
+// between them must be reported, since lavapipe, which runs the commands in
+// turn, would give the right bytes all the same.
+TEST_F(VkSmoke, ValidationReportsAMissingBarrier) {
+  if (!ctx().sync_validation_enabled()) GTEST_SKIP() << "no synchronization validation (SEMFUSE_VALIDATION unset?)";
+  ComputePipeline pipeline(ctx(), {"vk/fill_sequence", engine::vk::storage_bindings(1), sizeof(FillPush), {}});
+  const uint32_t n = 1024;
+  Buffer out(ctx(), n * sizeof(float), MemoryUse::Device, "out");
+  CommandRecorder rec(ctx());
+  const FillPush push{1.0f, 1.0f, 0.0f, n};
+  rec.begin();
+  rec.fill(out, 0);
+  rec.dispatch(pipeline, {out.whole()}, push, engine::vk::grid_for(ctx(), n, 64));
+  rec.submit_and_wait();
+  const std::vector<std::string> messages = ctx().validation_messages();
+  const bool reported = std::any_of(messages.begin(), messages.end(), [](const std::string& m) {
+    return m.find("SYNC-HAZARD-WRITE-AFTER-WRITE") != std::string::npos;
+  });
+  EXPECT_TRUE(reported) << messages.size() << " validation messages, none a write-after-write hazard";
+  ctx().clear_validation_messages();  // the expected ones
+}
+
 }  // namespace
 }  // namespace semfuse::test

@@ -131,6 +131,7 @@ void MarchingCubes::warm_up() {
   rec.begin();
   for (const vk::ComputePipeline* p : {&occupancy_, &cubes_, &vertices_, &emit_, &emit_vertices_, &emit_vertices_edges_}) {
     rec.dispatch(*p, r, nothing, vk::Grid{});
+    rec.barrier();  // the passes share their buffers, as in extract()
   }
   rec.submit_and_wait();
 }

@@ -45,6 +45,17 @@ bool has_layer(const char* name) {
   return false;
 }
 
+bool layer_has_extension(const char* layer, const char* name) {
+  uint32_t count = 0;
+  vkEnumerateInstanceExtensionProperties(layer, &count, nullptr);
+  std::vector<VkExtensionProperties> extensions(count);
+  vkEnumerateInstanceExtensionProperties(layer, &count, extensions.data());
+  for (const auto& e : extensions) {
+    if (std::strcmp(e.extensionName, name) == 0) return true;
+  }
+  return false;
+}
+
 bool has_device_extension(VkPhysicalDevice pd, const char* name) {
   uint32_t count = 0;
   vkEnumerateDeviceExtensionProperties(pd, nullptr, &count, nullptr);
@@ -219,6 +230,11 @@ void Context::create_instance(bool want_validation) {
       layers.push_back(kValidationLayer);
       extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
       validation_enabled_ = true;
+      // Synchronization validation too: lavapipe runs a command buffer's
+      // passes one after another, so a missing barrier shows nowhere else
+      // before it reaches a GPU.
+      sync_validation_enabled_ = layer_has_extension(kValidationLayer, VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME);
+      if (sync_validation_enabled_) extensions.push_back(VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME);
     } else {
       std::fprintf(stderr,
                    "semfuse: SEMFUSE_VALIDATION is set but %s is not installed "
@@ -241,7 +257,13 @@ void Context::create_instance(bool want_validation) {
   ici.ppEnabledLayerNames = layers.data();
   ici.enabledExtensionCount = static_cast<uint32_t>(extensions.size());
   ici.ppEnabledExtensionNames = extensions.data();
-  if (validation_enabled_) ici.pNext = &dci;  // also catches create/destroy-instance messages
+  const VkValidationFeatureEnableEXT enables[] = {VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT};
+  VkValidationFeaturesEXT features{VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT};
+  features.enabledValidationFeatureCount = 1;
+  features.pEnabledValidationFeatures = enables;
+  features.pNext = &dci;
+  // The messenger in the chain also catches create/destroy-instance messages.
+  if (validation_enabled_) ici.pNext = sync_validation_enabled_ ? static_cast<const void*>(&features) : &dci;
   VkResult r = vkCreateInstance(&ici, nullptr, &instance_);
   if (r == VK_ERROR_INCOMPATIBLE_DRIVER) {
     throw VulkanError(
@@ -338,7 +360,10 @@ void Context::pick_physical_device(const std::string& selector) {
 
   if (log_device_) {
     std::fprintf(stderr, "semfuse: Vulkan device %u: %s (%s)%s%s\n", summary_.index, summary_.name.c_str(),
-                 device_type_name(summary_.type), validation_enabled_ ? ", validation on" : "",
+                 device_type_name(summary_.type),
+                 !validation_enabled_        ? ""
+                 : sync_validation_enabled_ ? ", validation on (synchronization too)"
+                                            : ", validation on",
                  map_device_memory_ ? "" : ", device memory unmapped");
   }
 }

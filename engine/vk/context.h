@@ -104,6 +104,7 @@ class Context {
 
   // Validation: warnings and errors the layer reported so far.
   bool validation_enabled() const { return validation_enabled_; }
+  bool sync_validation_enabled() const { return sync_validation_enabled_; }
   std::vector<std::string> validation_messages() const;
   void clear_validation_messages();
 
@@ -130,6 +131,7 @@ class Context {
   PhysicalDeviceSummary summary_;
   VkPhysicalDeviceMemoryProperties memory_properties_{};
   bool validation_enabled_ = false;
+  bool sync_validation_enabled_ = false;  // the layer's synchronization checks too
   bool log_device_ = true;
   bool map_device_memory_ = true;
 
