@@ -13,6 +13,7 @@
 #include "engine/vk/commands.h"
 #include "engine/vk/pipeline.h"
 #include "engine/vk/staged_buffer.h"
+#include "host/cli/validation_status.h"
 #include "tests/support/gpu.h"
 
 namespace semfuse::test {
@@ -151,7 +152,11 @@ TEST_F(VkSmoke, ValidationReportsAMissingBarrier) {
     return m.find("SYNC-HAZARD-WRITE-AFTER-WRITE") != std::string::npos;
   });
   EXPECT_TRUE(reported) << messages.size() << " validation messages, none a write-after-write hazard";
+  // A command that drew such a report fails, its outputs written or not.
+  EXPECT_EQ(host::exit_status_after_validation(ctx(), 0), 1);
+  EXPECT_EQ(host::exit_status_after_validation(ctx(), 130), 130);
   ctx().clear_validation_messages();  // the expected ones
+  EXPECT_EQ(host::exit_status_after_validation(ctx(), 0), 0);
 }
 
 }  // namespace

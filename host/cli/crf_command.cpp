@@ -15,6 +15,7 @@
 #include "host/cli/commands.h"
 #include "host/cli/interrupt.h"
 #include "host/cli/progress.h"
+#include "host/cli/validation_status.h"
 #include "host/crf/crf_setup.h"
 #include "host/io/atomic_file.h"
 #include "host/io/labelled_outputs.h"
@@ -131,7 +132,7 @@ int crf_command(int argc, char** argv) {
                  folder.mesh.vertex_count(), stats.iterations, static_cast<unsigned long long>(stats.lattice_points()),
                  stats.total_ms, (out / "mesh.glb").string().c_str());
   }
-  return 0;
+  return exit_status_after_validation(context, 0);
 }
 
 }  // namespace semfuse::host

@@ -12,6 +12,7 @@
 #include "host/cli/commands.h"
 #include "host/cli/interrupt.h"
 #include "host/cli/progress.h"
+#include "host/cli/validation_status.h"
 #include "host/crf/crf_setup.h"
 #include "host/io/atomic_file.h"
 #include "host/io/gltf_writer.h"
@@ -321,7 +322,7 @@ int reconstruct_command(int argc, char** argv) {
                  result.mesh.triangle_count(), (out_dir / "mesh.ply").string().c_str(),
                  (out_dir / "mesh.glb").string().c_str());
   }
-  return 0;
+  return exit_status_after_validation(context, 0);
 }
 
 }  // namespace semfuse::host

@@ -16,6 +16,7 @@
 #include "host/cli/commands.h"
 #include "host/cli/interrupt.h"
 #include "host/cli/progress.h"
+#include "host/cli/validation_status.h"
 #include "host/io/atomic_file.h"
 #include "host/io/ply_writer.h"
 #include "host/io/vertex_labels.h"
@@ -242,7 +243,7 @@ int render_labels_command(int argc, char** argv) {
   }
   write_file_atomically(dir / "render_labels.json", result.dump(2) + "\n");
   if (!quiet) std::fprintf(stderr, "semfuse render-labels: %zu frames -> %s\n", rendered, dir.string().c_str());
-  return 0;
+  return exit_status_after_validation(context, 0);
 }
 
 }  // namespace semfuse::host

@@ -8,6 +8,7 @@
 #include "host/cli/commands.h"
 #include "host/cli/interrupt.h"
 #include "host/cli/progress.h"
+#include "host/cli/validation_status.h"
 #include "host/synth/synthetic_scan.h"
 
 namespace semfuse::host {
@@ -107,7 +108,7 @@ int synth_command(int argc, char** argv) {
     std::fprintf(stderr, "semfuse synth: %zu frames of a room with %zu objects (%zu vertices) -> %s\n", summary.frames,
                  summary.objects, summary.vertices, summary.scene_dir.string().c_str());
   }
-  return 0;
+  return exit_status_after_validation(context, 0);
 }
 
 }  // namespace semfuse::host
