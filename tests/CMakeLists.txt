@@ -42,6 +42,7 @@ foreach(src IN LISTS test_sources)
   # gtest_add_tests reads the TEST/TEST_F names from the source at configure
   # time, so the properties below are set with proper CMake lists.
   gtest_add_tests(TARGET ${name} SOURCES "${src}" TEST_LIST tests_of_${name})
+  list(APPEND gtest_entries ${tests_of_${name}})
   set_tests_properties(${tests_of_${name}} PROPERTIES TIMEOUT ${timeout} ENVIRONMENT "${test_env}")
 endforeach()
 
@@ -51,6 +52,7 @@ endforeach()
 foreach(name test_vk_smoke test_hash_stress test_tsdf_fusion test_fusion_accuracy test_semantic_fusion
              test_marching_cubes test_crf test_renderer test_scan_reconstruct)
   add_test(NAME ${name}.unmapped_device_memory COMMAND ${name} --gtest_brief=1)
+  list(APPEND gtest_entries ${name}.unmapped_device_memory)
   set(timeout ${default_timeout})
   if(DEFINED timeout_${name})
     set(timeout ${timeout_${name}})
@@ -446,3 +448,14 @@ sleep 2; kill -INT $pid; wait $pid; rc=$?; \
 echo exit=$rc; ls -A '${reconstruct_interrupt_dir}/onnx-out' 2>/dev/null | wc -l | sed 's/^/left=/'")
 set_tests_properties(semantic.onnx_interrupt PROPERTIES FIXTURES_REQUIRED interrupt_scan
                      PASS_REGULAR_EXPRESSION "exit=130[^0-9]*left=0" TIMEOUT 120 ENVIRONMENT "${test_env}")
+
+# The command-line entries fail on any report of the Vulkan validation
+# layer (their programs print "Vulkan validation: ..."), also those judged by
+# their output alone, whose exit status ctest does not look at. The
+# GoogleTest suites fail such a test themselves, and VkSmoke provokes one.
+get_property(all_tests DIRECTORY PROPERTY TESTS)
+foreach(name IN LISTS all_tests)
+  if(NOT name IN_LIST gtest_entries)
+    set_tests_properties(${name} PROPERTIES FAIL_REGULAR_EXPRESSION "Vulkan validation: ")
+  endif()
+endforeach()
