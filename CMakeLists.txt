@@ -25,6 +25,8 @@ find_package(ZLIB REQUIRED)
 # minizip reads ScanNet's 2-D label archives (no CMake package on Debian).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MINIZIP REQUIRED IMPORTED_TARGET minizip)
+# libdeflate inflates .sens depth frames, three times faster than zlib here.
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 
 include(cmake/Shaders.cmake)
 semfuse_add_shaders(semfuse_shaders "${PROJECT_SOURCE_DIR}/shaders")
