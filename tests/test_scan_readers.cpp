@@ -506,10 +506,28 @@ TEST(ScanNetExport, ReadsBack) {
   fs::remove_all(dir.parent_path());
 }
 
+// Without annotations (what a reconstruction without semantics asks for)
+// a frame is the same but for its label and instance images.
+void expect_annotations_skipped(host::ScanSource& scan, size_t i) {
+  const host::Frame with = scan.read_frame(i);
+  ASSERT_FALSE(with.labels.empty());
+  scan.set_read_annotations(false);
+  const host::Frame without = scan.read_frame(i);
+  scan.set_read_annotations(true);
+  EXPECT_TRUE(without.labels.empty());
+  EXPECT_TRUE(without.instances.empty());
+  EXPECT_EQ(without.label_width, 0u);
+  EXPECT_EQ(without.depth, with.depth);
+  EXPECT_EQ(without.rgba, with.rgba);
+  EXPECT_TRUE(scan.info().has_labels);  // the scan still says it has them
+}
+
 TEST(ScanNetExport, LabelFolders) {
   const fs::path dir = write_export("labelfolders");
   write_label_folders(dir);
-  expect_labels_read_back(*host::open_scan(dir));
+  const auto scan = host::open_scan(dir);
+  expect_labels_read_back(*scan);
+  expect_annotations_skipped(*scan, 0);
   fs::remove_all(dir.parent_path());
 }
 
@@ -567,6 +585,7 @@ TEST(ScanLayout, DetectsEachLayout) {
     EXPECT_FALSE(scan->info().has_instances);
     EXPECT_EQ(scan->read_frame(1).labels, labels);
     EXPECT_TRUE(scan->read_frame(0).labels.empty());
+    expect_annotations_skipped(*scan, 1);
     // The file itself, given directly, finds the same labels beside it.
     const auto file = host::open_scan(root / "scene0001_00" / "scene0001_00.sens");
     EXPECT_EQ(file->info().layout, "sens file");

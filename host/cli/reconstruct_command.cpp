@@ -166,6 +166,9 @@ int reconstruct_command(int argc, char** argv) {
 
   const std::atomic<bool>& stop = install_interrupt_handler();
   const std::unique_ptr<ScanSource> scan = open_scan(scan_path);
+  // The 2-D annotations serve semantic runs only (as input, or to score the
+  // segmenter against).
+  scan->set_read_annotations(!semantics.empty());
   if (!semantics.empty()) {
     auto sem = std::make_shared<SemanticOptions>();
     sem->classes = ClassSet::parse(classes);

@@ -69,6 +69,14 @@ class ScanSource {
   virtual const ScanInfo& info() const = 0;
   // Decodes frame `i` (0-based position in the scan, not its number).
   virtual Frame read_frame(size_t i) const = 0;
+  // Whether read_frame decodes the frame's 2-D annotations (on by default):
+  // a reconstruction without semantics has no use for them, and a label and
+  // an instance PNG a frame cost about as much as the frame's own depth.
+  void set_read_annotations(bool on) { read_annotations_ = on; }
+  bool reads_annotations() const { return read_annotations_; }
+
+ private:
+  bool read_annotations_ = true;
 };
 
 // Detects the layout of `path` and opens it; throws ScanError when it is
