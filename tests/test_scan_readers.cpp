@@ -506,14 +506,20 @@ TEST(ScanNetExport, ReadsBack) {
   fs::remove_all(dir.parent_path());
 }
 
-// Without annotations (what a reconstruction without semantics asks for)
-// a frame is the same but for its label and instance images.
+// A frame read without its annotations, or with the labels alone (what a
+// reconstruction asks for when its segmenter reads no more), is the same
+// but for the images left out.
 void expect_annotations_skipped(host::ScanSource& scan, size_t i) {
   const host::Frame with = scan.read_frame(i);
   ASSERT_FALSE(with.labels.empty());
-  scan.set_read_annotations(false);
+  scan.set_read_annotations(true, false);
+  const host::Frame labels_only = scan.read_frame(i);
+  EXPECT_EQ(labels_only.labels, with.labels);
+  EXPECT_EQ(labels_only.label_width, with.label_width);
+  EXPECT_TRUE(labels_only.instances.empty());
+  scan.set_read_annotations(false, false);
   const host::Frame without = scan.read_frame(i);
-  scan.set_read_annotations(true);
+  scan.set_read_annotations(true, true);
   EXPECT_TRUE(without.labels.empty());
   EXPECT_TRUE(without.instances.empty());
   EXPECT_EQ(without.label_width, 0u);

@@ -719,6 +719,35 @@ TEST_F(SyntheticScan, SimulatedMiouIsThatOfARealNetwork) {
   EXPECT_DOUBLE_EQ(score.stats().mean_iou, 1.0);
 }
 
+// A reconstruction decodes only the annotations its segmenter says it
+// reads: each source gives the same confidences on frames read that way as
+// on frames read whole.
+TEST_F(SyntheticScan, SegmentersDeclareTheAnnotationsTheyRead) {
+  const auto scan = host::open_scan(scene());
+  const auto map = host::find_scannet_label_map(scene());
+  ASSERT_TRUE(map);
+  const ClassSet classes = ClassSet::scannet20();
+  for (const std::string spec : {"simulated:5", "labels"}) {
+    const auto declared = host::make_segmenter(spec, scan->info(), classes, &*map)->annotations_read();
+    EXPECT_TRUE(declared.labels) << spec;
+    for (size_t position : {size_t(0), size_t(3)}) {
+      scan->set_read_annotations(true, true);
+      const host::Frame whole = scan->read_frame(position);
+      scan->set_read_annotations(declared.labels, declared.instances);
+      const host::Frame trimmed = scan->read_frame(position);
+      scan->set_read_annotations(true, true);
+      const auto a = host::make_segmenter(spec, scan->info(), classes, &*map)->segment(whole, position);
+      const auto b = host::make_segmenter(spec, scan->info(), classes, &*map)->segment(trimmed, position);
+      EXPECT_EQ(a.values, b.values) << spec << " at position " << position;
+    }
+  }
+  const fs::path dir = fresh_dir("annotations");
+  for (const std::string spec : {"npy:", "npy-logits:", "png:"}) {
+    const auto declared = host::make_segmenter(spec + dir.string(), scan->info(), classes, nullptr)->annotations_read();
+    EXPECT_FALSE(declared.labels || declared.instances) << spec;
+  }
+}
+
 TEST_F(SyntheticScan, FactoryMakesEverySource) {
   const auto scan = host::open_scan(scene());
   const auto map = host::find_scannet_label_map(scene());

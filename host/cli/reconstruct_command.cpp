@@ -166,9 +166,10 @@ int reconstruct_command(int argc, char** argv) {
 
   const std::atomic<bool>& stop = install_interrupt_handler();
   const std::unique_ptr<ScanSource> scan = open_scan(scan_path);
-  // The 2-D annotations serve semantic runs only (as input, or to score the
-  // segmenter against).
-  scan->set_read_annotations(!semantics.empty());
+  // The frames' 2-D annotations are decoded only where the segmenter reads
+  // them (below): a run without semantics, or with a network's, has no use
+  // for them.
+  scan->set_read_annotations(false, false);
   if (!semantics.empty()) {
     auto sem = std::make_shared<SemanticOptions>();
     sem->classes = ClassSet::parse(classes);
@@ -186,6 +187,8 @@ int reconstruct_command(int argc, char** argv) {
       }
       const std::optional<ScanNetLabelMap> label_map = find_scannet_label_map(scan_path);
       sem->segmenter = make_segmenter(semantics, scan->info(), sem->classes, label_map ? &*label_map : nullptr);
+      const Segmenter::Annotations read = sem->segmenter->annotations_read();
+      scan->set_read_annotations(read.labels, read.instances);
     } catch (const std::invalid_argument& e) {
       throw UsageError(std::string("semfuse reconstruct: ") + e.what());
     }

@@ -88,10 +88,10 @@ FrameLabels::FrameLabels(const fs::path& dir, const std::string& scene)
     : labels_(LabelImageSet::find(dir, scene, "label-filt")),
       instances_(LabelImageSet::find(dir, scene, "instance-filt")) {}
 
-void FrameLabels::read_into(uint32_t frame_number, Frame& frame) const {
+void FrameLabels::read_into(uint32_t frame_number, Frame& frame, bool labels, bool instances) const {
   uint32_t w = 0, h = 0, iw = 0, ih = 0;
-  const bool has_labels = labels_ && labels_->read(frame_number, &frame.labels, &w, &h);
-  const bool has_instances = instances_ && instances_->read(frame_number, &frame.instances, &iw, &ih);
+  const bool has_labels = labels && labels_ && labels_->read(frame_number, &frame.labels, &w, &h);
+  const bool has_instances = instances && instances_ && instances_->read(frame_number, &frame.instances, &iw, &ih);
   if (has_labels && has_instances && (w != iw || h != ih)) {
     throw ScanError(instances_->path().string() + ": frame " + std::to_string(frame_number) + ": instance image " +
                     std::to_string(iw) + "x" + std::to_string(ih) + " differs from the label image's " +

@@ -60,8 +60,9 @@ class FrameLabels {
   FrameLabels(const std::filesystem::path& dir, const std::string& scene);
 
   // Fills frame.labels / instances / label_width / label_height for
-  // `frame_number`; the two images, when both exist, must have one size.
-  void read_into(uint32_t frame_number, Frame& frame) const;
+  // `frame_number`, of the kinds asked for; the two images, when both are
+  // read, must have one size.
+  void read_into(uint32_t frame_number, Frame& frame, bool labels, bool instances) const;
   // Sets has_labels, has_instances and labelled_frame_count.
   void describe(ScanInfo& info) const;
 

@@ -69,14 +69,19 @@ class ScanSource {
   virtual const ScanInfo& info() const = 0;
   // Decodes frame `i` (0-based position in the scan, not its number).
   virtual Frame read_frame(size_t i) const = 0;
-  // Whether read_frame decodes the frame's 2-D annotations (on by default):
-  // a reconstruction without semantics has no use for them, and a label and
-  // an instance PNG a frame cost about as much as the frame's own depth.
-  void set_read_annotations(bool on) { read_annotations_ = on; }
-  bool reads_annotations() const { return read_annotations_; }
+  // Which of the frame's 2-D annotations read_frame decodes (both by
+  // default): a reconstruction uses them only where its segmenter does, and
+  // a label and an instance PNG a frame cost as much to decode as the
+  // frame's own depth and colour.
+  void set_read_annotations(bool labels, bool instances) {
+    read_labels_ = labels;
+    read_instances_ = instances;
+  }
+  bool reads_labels() const { return read_labels_; }
+  bool reads_instances() const { return read_instances_; }
 
  private:
-  bool read_annotations_ = true;
+  bool read_labels_ = true, read_instances_ = true;
 };
 
 // Detects the layout of `path` and opens it; throws ScanError when it is

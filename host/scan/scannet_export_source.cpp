@@ -142,7 +142,7 @@ Frame ScanNetExportSource::read_frame(size_t i) const {
 
   f.camera_to_world = e.camera_to_world;
   f.pose_valid = f.camera_to_world.allFinite();
-  if (reads_annotations()) labels_.read_into(f.index, f);
+  labels_.read_into(f.index, f, reads_labels(), reads_instances());
   f.decode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return f;
 }

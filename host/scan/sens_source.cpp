@@ -57,7 +57,7 @@ Frame SensSource::read_frame(size_t i) const {
   f.depth = std::move(images.depth);
   f.camera_to_world = reader_.frame(i).camera_to_world.cast<double>();
   f.pose_valid = f.camera_to_world.allFinite();
-  if (reads_annotations()) labels_.read_into(f.index, f);
+  labels_.read_into(f.index, f, reads_labels(), reads_instances());
   f.decode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return f;
 }

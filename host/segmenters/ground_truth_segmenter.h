@@ -16,6 +16,7 @@ class GroundTruthSegmenter : public Segmenter {
   GroundTruthSegmenter(const ScanNetLabelMap& map, const ClassSet& classes);
   std::string describe() const override { return "labels (2D ground truth, one-hot)"; }
   ClassConfidences segment(const Frame& frame, size_t position) override;
+  Annotations annotations_read() const override { return {.labels = true, .instances = false}; }
 
  private:
   uint32_t classes_;

@@ -86,6 +86,12 @@ class Segmenter {
   // the scan, as ScanSource::read_frame takes it). Called by one thread at a
   // time, in frame order. Throws ScanError naming the file and frame.
   virtual ClassConfidences segment(const Frame& frame, size_t position) = 0;
+  // Which of the scan's 2-D annotations segment() reads from its frames
+  // (ScanSource::set_read_annotations): a network's output needs neither.
+  struct Annotations {
+    bool labels = false, instances = false;
+  };
+  virtual Annotations annotations_read() const { return {}; }
   // The source's own 2D scores against ground truth, where it keeps them
   // (the simulated segmenter does). Safe to call while segment() runs.
   virtual std::optional<SegmentationStats> stats() const { return std::nullopt; }

@@ -66,6 +66,9 @@ class SimulatedSegmenter : public Segmenter {
   SimulatedSegmenter(const ScanNetLabelMap& map, const ClassSet& classes, SimulatedSegmenterOptions options = {});
   std::string describe() const override;
   ClassConfidences segment(const Frame& frame, size_t position) override;
+  // The labels as the truth it corrupts and scores against, the instances
+  // for its per-object errors.
+  Annotations annotations_read() const override { return {.labels = true, .instances = true}; }
   std::optional<SegmentationStats> stats() const override { return score_.stats(); }
 
   // The chance that a cell at `depth_m` metres is mislabelled (0: no depth).
