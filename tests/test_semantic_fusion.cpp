@@ -138,14 +138,20 @@ class SemanticFusion : public GpuTest {
   }
 };
 
-TEST_F(SemanticFusion, TwentyClassesMatchTheReference) {
-  TsdfParams tsdf;
-  tsdf.voxel_size = 0.04f;
-  tsdf.gc_every_frames = 0;
+// ScanNet's 20 classes with wall and floor first, as the layout classes.
+SemanticParams twenty_classes() {
   SemanticParams sem;
   sem.class_count = 20;
   sem.layout_class_a = 0;
   sem.layout_class_b = 1;
+  return sem;
+}
+
+TEST_F(SemanticFusion, TwentyClassesMatchTheReference) {
+  TsdfParams tsdf;
+  tsdf.voxel_size = 0.04f;
+  tsdf.gc_every_frames = 0;
+  const SemanticParams sem = twenty_classes();
   const Totals t = fuse_and_compare(tsdf, sem, 5, 0.0);
   EXPECT_GT(t.observed_voxels, 10000u);
   EXPECT_EQ(t.in_place_frames, 1u);
@@ -176,10 +182,7 @@ TEST_F(SemanticFusion, StateAcrossPagesMatchesTheReference) {
   TsdfParams tsdf;
   tsdf.voxel_size = 0.04f;
   tsdf.gc_every_frames = 2;
-  SemanticParams sem;
-  sem.class_count = 20;
-  sem.layout_class_a = 0;
-  sem.layout_class_b = 1;
+  SemanticParams sem = twenty_classes();
   sem.blocks_per_page = 200;
   const Totals t = fuse_and_compare(tsdf, sem, 6, 1.0, /*voxel_blocks_per_page=*/128);
   EXPECT_GE(t.semantic_pages, 3u);
