@@ -43,7 +43,10 @@ foreach(src IN LISTS test_sources)
   # time, so the properties below are set with proper CMake lists.
   gtest_add_tests(TARGET ${name} SOURCES "${src}" TEST_LIST tests_of_${name})
   list(APPEND gtest_entries ${tests_of_${name}})
-  set_tests_properties(${tests_of_${name}} PROPERTIES TIMEOUT ${timeout} ENVIRONMENT "${test_env}")
+  # A test that calls GTEST_SKIP (say, ../shared absent) is reported as
+  # skipped, not passed.
+  set_tests_properties(${tests_of_${name}} PROPERTIES TIMEOUT ${timeout} ENVIRONMENT "${test_env}"
+                       SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\] 1 test")
 endforeach()
 
 # The GPU suites once more with device memory left unmapped, as on a discrete
