@@ -19,9 +19,14 @@
 #include "engine/crf/dense_crf.h"
 #include "engine/crf/floor_prior.h"
 #include "engine/crf/gpu_lattice.h"
+#include "engine/fusion/tsdf_integrator.h"
+#include "engine/map/sparse_volume.h"
+#include "engine/mesh/marching_cubes.h"
 #include "host/crf/crf_setup.h"
 #include "host/scan/scan_source.h"
+#include "tests/reference/analytic_scene.h"
 #include "tests/reference/crf_reference.h"
+#include "tests/reference/rgbd_renderer.h"
 #include "tests/support/gpu.h"
 
 namespace semfuse::test {
@@ -469,6 +474,108 @@ TEST_F(Crf, SoftMeanFieldMatchesBruteForce) {
   EXPECT_LT(a.max_difference, 0.05);
   EXPECT_GE(a.same_label, 0.99);
   EXPECT_GT(unary.max_difference, 0.2);  // the pairwise terms do move the marginals
+}
+
+// A marching-cubes mesh of noisy fused depth, as a reconstruction gives the
+// CRF, not a patch laid out on a grid: irregular vertex spacing, the
+// fused colours, and normals that vary from vertex to vertex, so that the
+// smoothness kernel's lattice holds several points per vertex (a fraction
+// of one on the patch). At theta_n 0.1 that kernel then adds next to
+// nothing: on this crop the marginals without it differ by 1e-4 at most.
+// Classes by the normal's main axis (floor, the walls of x and of y,
+// tilted), a fifth of the vertices leaning towards a wrong one; the paper's
+// weights, under which marginals end near 0 or 1 (so the criterion is on
+// labels and the mean difference: a vertex at a near tie may flip whole),
+// and soft ones.
+TEST_F(Crf, FusedMeshMatchesBruteForce) {
+  const auto scene = reference::AnalyticScene::box_room();
+  const auto camera = reference::PinholeCamera::with_fov(160, 120, 60.0);
+  engine::TsdfParams tsdf;
+  tsdf.voxel_size = 0.02f;
+  engine::SparseVolumeParams vp;
+  vp.voxel_size = tsdf.voxel_size;
+  engine::SparseVolume volume(ctx(), vp);
+  engine::TsdfIntegrator fusion(ctx(), volume, tsdf);
+  for (const auto& pose : reference::handheld_trajectory(scene, 4, 7)) {
+    const reference::RgbdFrame r =
+        reference::render_rgbd(scene, camera, pose, reference::DepthNoise::kinect_like(), 5, 1);
+    const std::vector<uint32_t> rgba = engine::pack_rgba(r.rgb.data(), r.rgb.size() / 3);
+    engine::FusionFrame f;
+    f.width = r.width;
+    f.height = r.height;
+    f.depth = r.depth_mm.data();
+    f.rgba = rgba.data();
+    f.intrinsics = {float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy)};
+    f.camera_to_world = r.camera_to_world;
+    fusion.integrate(f);
+  }
+  const TriangleMesh fused = engine::MarchingCubes(ctx(), volume).extract();
+  ASSERT_GT(fused.vertex_count(), 20000u);
+
+  // The vertices within 0.3 m (on each axis) of a fused vertex, the first
+  // in a fixed random order whose box holds 2,500 to 8,000 of them.
+  const auto position = [&](size_t v) {
+    return Eigen::Vector3f(fused.positions[3 * v], fused.positions[3 * v + 1], fused.positions[3 * v + 2]);
+  };
+  const auto near = [&](size_t v, size_t c) { return ((position(v) - position(c)).cwiseAbs().maxCoeff() < 0.3f); };
+  std::mt19937 rng(4);
+  size_t centre = 0;
+  for (int tries = 0; tries < 50; ++tries) {
+    centre = std::uniform_int_distribution<size_t>(0, fused.vertex_count() - 1)(rng);
+    size_t count = 0;
+    for (size_t v = 0; v < fused.vertex_count(); ++v) count += near(v, centre);
+    if (count >= 2500 && count <= 8000) break;
+  }
+  const uint32_t C = 5;
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  TriangleMesh mesh;
+  mesh.class_count = C;
+  for (size_t v = 0; v < fused.vertex_count(); ++v) {
+    if (!near(v, centre)) continue;
+    const Eigen::Vector3f p = position(v);
+    mesh.positions.insert(mesh.positions.end(), {p.x(), p.y(), p.z()});
+    for (int a = 0; a < 3; ++a) {
+      mesh.normals.push_back(fused.normals[3 * v + a]);
+      mesh.colors.push_back(fused.colors[3 * v + a]);
+    }
+    // The region by the normal's main axis (floor or ceiling, the walls of
+    // x and of y), tilted normals a class of their own.
+    const Eigen::Vector3f n =
+        Eigen::Vector3f(fused.normals[3 * v], fused.normals[3 * v + 1], fused.normals[3 * v + 2]).cwiseAbs();
+    const uint32_t truth = n.z() > 0.9f ? 0 : n.x() > 0.9f ? 1 : n.y() > 0.9f ? 2 : 3;
+    std::vector<float> conf(C);
+    for (float& c : conf) c = 0.1f * u(rng);
+    const uint32_t lean = u(rng) < 0.2f ? uint32_t(u(rng) * (C - 0.01f)) : truth;
+    conf[lean] += 0.6f;
+    conf[truth] += 0.3f;
+    float sum = 0;
+    for (float c : conf) sum += c;
+    for (float c : conf) mesh.class_confidences.push_back(c / sum);
+    mesh.reliability.push_back(0.2f + 0.4f * u(rng));
+  }
+  ASSERT_GE(mesh.vertex_count(), 2500u);
+  ASSERT_LE(mesh.vertex_count(), 8000u);
+
+  for (const bool soft : {false, true}) {
+    const engine::CrfModel model = engine::build_crf_model(mesh, soft ? soft_params() : CrfParams{});
+    engine::DenseCrf crf(ctx());
+    engine::CrfStats stats;
+    const std::vector<float> gpu = crf.infer(model, &stats);
+    const std::vector<float> exact = reference::brute_force_mean_field(model);
+    const Agreement a = agreement(gpu, exact, C);
+    const Agreement unary = agreement(engine::unary_marginals(model), exact, C);
+    double mean_l1 = 0;
+    for (size_t i = 0; i < gpu.size(); ++i) mean_l1 += std::abs(gpu[i] - exact[i]);
+    mean_l1 /= double(mesh.vertex_count());
+    std::printf("fused mesh%s, %zu vertices, lattice points %u + %u + %u: GPU vs brute force same label %.4f, "
+                "mean L1 %.4f, max difference %.4f (the unary alone: same label %.4f)\n",
+                soft ? " (soft weights)" : "", mesh.vertex_count(), stats.appearance_lattice_points,
+                stats.smoothness_lattice_points, stats.semantic_lattice_points, a.same_label, mean_l1,
+                a.max_difference, unary.same_label);
+    EXPECT_GE(a.same_label, 0.99);
+    EXPECT_LT(mean_l1, 0.05);
+    EXPECT_LT(unary.same_label, 0.95);  // the pairwise terms do change labels
+  }
 }
 
 // A floor (z = 0, 2 x 2 m) and a table top (z = 0.7 m) whose vertices the
