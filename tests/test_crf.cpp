@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <stdexcept>
 
 #include "engine/crf/crf_model.h"
 #include "engine/crf/dense_crf.h"
@@ -182,6 +183,7 @@ TEST_F(Crf, LatticeOutgrowingItsHashIsRebuilt) {
 // confidences (a fifth of the vertices lean towards a wrong class) and
 // reliabilities between 0.2 and 0.6.
 TriangleMesh labelled_patch(uint32_t seed, uint32_t classes = 5) {
+  if (classes < 3) throw std::invalid_argument("labelled_patch: three regions need three classes");
   TriangleMesh mesh;
   mesh.class_count = classes;
   std::mt19937 rng(seed);
@@ -297,7 +299,7 @@ TEST_F(Crf, TinyMeshesMatchBruteForce) {
   engine::DenseCrf crf(ctx());
   for (uint32_t classes : {1u, 2u, 5u}) {
     for (size_t vertices : {1u, 2u, 7u}) {
-      TriangleMesh patch = labelled_patch(9, std::max(classes, 2u));
+      TriangleMesh patch = labelled_patch(9, std::max(classes, 3u));
       TriangleMesh mesh;
       mesh.class_count = classes;
       for (size_t v = 0; v < vertices; ++v) {
