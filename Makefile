@@ -2,7 +2,8 @@
 # `make bench` measures semfuse against Open3D (results in out/bench/),
 # `make bench-accuracy` seed 002's Table 1 on synthetic scans, `make bench-crf`
 # the GPU CRF against a single-threaded CPU one, `make device-check` what a lent
-# GPU machine needs to run scripts/device-check.sh.
+# GPU machine needs to run scripts/device-check.sh, `make test-sanitize` the
+# suite built with AddressSanitizer and UndefinedBehaviorSanitizer.
 # Every target first installs missing Debian packages (scripts/install-deps.sh).
 
 BUILD ?= build
@@ -10,7 +11,7 @@ JOBS ?= $(shell nproc)
 SHARED ?= $(abspath ../shared)
 PYTHON ?= /usr/bin/python3
 
-.PHONY: all deps build test demo bench bench-accuracy bench-crf device-check models test-models clean
+.PHONY: all deps build test test-sanitize demo bench bench-accuracy bench-crf device-check models test-models clean
 
 all: build
 
@@ -28,6 +29,21 @@ test: build
 
 demo: build
 	@scripts/demo.sh $(BUILD) $(SHARED)
+
+# The suite once more with the host code under AddressSanitizer and
+# UndefinedBehaviorSanitizer (build-sanitize/; about 20 minutes to build and
+# 6 to run on 2 cores, so a command, not part of `make test`). Leak reports
+# are off: lavapipe and LLVM keep allocations for the process's lifetime.
+# The two portable benchmarks' entries are left out: the sanitizer runtimes
+# are libraries a bare GPU machine lacks, which those entries check for.
+SANITIZE_BUILD ?= build-sanitize
+test-sanitize: deps
+	cmake -S . -B $(SANITIZE_BUILD) -DCMAKE_BUILD_TYPE=Release \
+	  -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined" \
+	  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined"
+	cmake --build $(SANITIZE_BUILD) -j $(JOBS)
+	cd $(SANITIZE_BUILD) && ASAN_OPTIONS=detect_leaks=0:halt_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	  ctest --output-on-failure -j 2 --timeout 1200 -E '^(crf|fusion)\.bench_portable$$'
 
 bench: build
 	@scripts/install-deps.sh bench
@@ -68,4 +84,4 @@ test-models:
 	$(PYTHON) tools/models/export_torchvision.py --out tests/data/models
 
 clean:
-	rm -rf $(BUILD) out
+	rm -rf $(BUILD) $(SANITIZE_BUILD) out
