@@ -178,6 +178,23 @@ TEST_F(Crf, LatticeOutgrowingItsHashIsRebuilt) {
   EXPECT_GT(stats.lattice_points, 2u * 3000u);
 }
 
+// A vertex's fused confidences over mesh.class_count classes, with noise,
+// leaning towards a wrong class one time in five, and its reliability
+// between 0.2 and 0.6.
+void add_fused_labels(TriangleMesh& mesh, uint32_t truth, std::mt19937& rng) {
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  const uint32_t classes = mesh.class_count;
+  std::vector<float> conf(classes);
+  for (float& c : conf) c = 0.1f * u(rng);
+  const uint32_t lean = u(rng) < 0.2f ? uint32_t(u(rng) * (classes - 0.01f)) : truth;
+  conf[lean] += 0.6f;
+  conf[truth] += 0.3f;
+  float sum = 0;
+  for (float c : conf) sum += c;
+  for (float c : conf) mesh.class_confidences.push_back(c / sum);
+  mesh.reliability.push_back(0.2f + 0.4f * u(rng));
+}
+
 // A 60 x 60 patch at 2 cm (3,600 vertices) folded along x = 0.6 m: three
 // regions (classes 0, 1, 2 of 5) with their own colours, noisy fused
 // confidences (a fifth of the vertices lean towards a wrong class) and
@@ -198,15 +215,7 @@ TriangleMesh labelled_patch(uint32_t seed, uint32_t classes = 5) {
       const uint32_t truth = folded ? 2 : (y > 0.6f ? 1 : 0);
       const uint8_t base[3][3] = {{200, 60, 60}, {60, 200, 60}, {60, 60, 200}};
       for (int c = 0; c < 3; ++c) mesh.colors.push_back(uint8_t(base[truth][c] + 20 * (u(rng) - 0.5f)));
-      std::vector<float> conf(classes);
-      for (float& c : conf) c = 0.1f * u(rng);
-      const uint32_t lean = u(rng) < 0.2f ? uint32_t(u(rng) * (classes - 0.01f)) : truth;
-      conf[lean] += 0.6f;
-      conf[truth] += 0.3f;
-      float sum = 0;
-      for (float c : conf) sum += c;
-      for (float c : conf) mesh.class_confidences.push_back(c / sum);
-      mesh.reliability.push_back(0.2f + 0.4f * u(rng));
+      add_fused_labels(mesh, truth, rng);
     }
   }
   return mesh;
@@ -529,7 +538,6 @@ TEST_F(Crf, FusedMeshMatchesBruteForce) {
     if (count >= 2500 && count <= 8000) break;
   }
   const uint32_t C = 5;
-  std::uniform_real_distribution<float> u(0.0f, 1.0f);
   TriangleMesh mesh;
   mesh.class_count = C;
   for (size_t v = 0; v < fused.vertex_count(); ++v) {
@@ -545,15 +553,7 @@ TEST_F(Crf, FusedMeshMatchesBruteForce) {
     const Eigen::Vector3f n =
         Eigen::Vector3f(fused.normals[3 * v], fused.normals[3 * v + 1], fused.normals[3 * v + 2]).cwiseAbs();
     const uint32_t truth = n.z() > 0.9f ? 0 : n.x() > 0.9f ? 1 : n.y() > 0.9f ? 2 : 3;
-    std::vector<float> conf(C);
-    for (float& c : conf) c = 0.1f * u(rng);
-    const uint32_t lean = u(rng) < 0.2f ? uint32_t(u(rng) * (C - 0.01f)) : truth;
-    conf[lean] += 0.6f;
-    conf[truth] += 0.3f;
-    float sum = 0;
-    for (float c : conf) sum += c;
-    for (float c : conf) mesh.class_confidences.push_back(c / sum);
-    mesh.reliability.push_back(0.2f + 0.4f * u(rng));
+    add_fused_labels(mesh, truth, rng);
   }
   ASSERT_GE(mesh.vertex_count(), 2500u);
   ASSERT_LE(mesh.vertex_count(), 8000u);
