@@ -134,12 +134,14 @@ void SemanticFusion::ensure_capacity() {
     const uint32_t in_last = capacity_ % blocks_per_page_;
     const bool last_is_partial = !pages_.empty() && in_last != 0;
     if (!last_is_partial && pages_.size() == kMaxSemanticPages) {
+      // A page is one buffer binding (unless a test asked for smaller ones).
       const uint64_t page_mib = (uint64_t(blocks_per_page_) * block_bytes_) >> 20;
-      throw std::runtime_error("semantic fusion: the block pool's " + std::to_string(needed) + " blocks need more than " +
-                               std::to_string(kMaxSemanticPages) + " pages of " + std::to_string(blocks_per_page_) +
-                               " blocks of semantic state (" + std::to_string(params_.class_count) + " classes, " +
-                               std::to_string(page_mib) + " MiB a page, what one buffer binding of this device " +
-                               "holds); use a larger voxel size, fewer classes or a device with larger bindings");
+      throw std::runtime_error("semantic fusion: the block pool's " + std::to_string(needed) +
+                               " blocks need more than " + std::to_string(kMaxSemanticPages) + " pages of " +
+                               std::to_string(blocks_per_page_) + " blocks of semantic state (" +
+                               std::to_string(params_.class_count) + " classes, " + std::to_string(page_mib) +
+                               " MiB a page); use a larger voxel size, fewer classes or a device with larger " +
+                               "buffer bindings");
     }
     const uint32_t page_start = last_is_partial ? capacity_ - in_last : capacity_;
     const uint32_t blocks = std::min(blocks_per_page_, needed - page_start);
