@@ -378,7 +378,7 @@ void TsdfIntegrator::repair(const FusionFrame& frame, MapCounters c, FrameIntegr
                    offsetof(MapCounters, assigned_count) - offsetof(MapCounters, touched_count));
     recorder_.barrier();
     recorder_.mark("allocate");
-      recorder_.dispatch(allocate_,
+    recorder_.dispatch(allocate_,
                        {volume_.hash_table().whole(), volume_.counters().whole(), frame_params_.whole(),
                         depth_.device().whole(), volume_.pending_entries().whole(),
                         volume_.touched_entries().whole()},

@@ -11,6 +11,14 @@
 namespace semfuse::reference {
 namespace {
 
+using Clock = std::chrono::steady_clock;
+
+double ms_between(Clock::time_point start, Clock::time_point end) {
+  return std::chrono::duration<double, std::milli>(end - start).count();
+}
+
+double ms_since(Clock::time_point start) { return ms_between(start, Clock::now()); }
+
 uint64_t hash_key(const int16_t* key, uint32_t len) {
   uint64_t h = 1469598103934665603ull;
   for (uint32_t i = 0; i < len; ++i) {
@@ -102,6 +110,7 @@ PermutohedralLatticeCpu::PermutohedralLatticeCpu(const std::vector<float>& featu
     : dims_(dims), n_(features.size() / dims), groups_(groups) {
   if (dims < engine::kMinLatticeDims || dims > engine::kMaxLatticeDims) throw std::invalid_argument("lattice dimension out of range");
   if (!groups_.empty() && groups_.size() != n_) throw std::invalid_argument("one group per point");
+  const auto embed_start = Clock::now();
   const int d = int(dims);
   const uint32_t len = dims + 1;
   table_.assign(1024, -1);
@@ -186,7 +195,9 @@ PermutohedralLatticeCpu::PermutohedralLatticeCpu(const std::vector<float>& featu
     }
     self_.push_back(float(self * engine::lattice_gain(dims)));
   }
+  embed_ms_ = ms_since(embed_start);
   // Each lattice point's two neighbours along every direction.
+  const auto neighbors_start = Clock::now();
   const size_t L = lattice_points();
   neighbors_.resize(L * len * 2);
   std::vector<int16_t> n1(len), n2(len);
@@ -206,9 +217,12 @@ PermutohedralLatticeCpu::PermutohedralLatticeCpu(const std::vector<float>& featu
       neighbors_[(l * len + j) * 2 + 1] = find(n2.data());
     }
   }
+  neighbors_ms_ = ms_since(neighbors_start);
 }
 
-std::vector<float> PermutohedralLatticeCpu::splat_blur(const std::vector<float>& values, uint32_t channels) const {
+std::vector<float> PermutohedralLatticeCpu::splat_blur(const std::vector<float>& values, uint32_t channels,
+                                                      LatticeMeanFieldTimes* times) const {
+  const auto splat_start = Clock::now();
   const uint32_t len = dims_ + 1;
   const size_t L = lattice_points();
   std::vector<float> a(L * channels, 0.0f), b(L * channels);
@@ -219,6 +233,8 @@ std::vector<float> PermutohedralLatticeCpu::splat_blur(const std::vector<float>&
       for (uint32_t c = 0; c < channels; ++c) dst[c] += w * values[p * channels + c];
     }
   }
+  const auto blur_start = Clock::now();
+  if (times) times->splat_ms += ms_between(splat_start, blur_start);
   for (uint32_t j = 0; j < len; ++j) {
     for (size_t l = 0; l < L; ++l) {
       const int32_t i1 = neighbors_[(l * len + j) * 2], i2 = neighbors_[(l * len + j) * 2 + 1];
@@ -232,12 +248,15 @@ std::vector<float> PermutohedralLatticeCpu::splat_blur(const std::vector<float>&
     }
     a.swap(b);
   }
+  if (times) times->blur_ms += ms_since(blur_start);
   return a;
 }
 
-std::vector<float> PermutohedralLatticeCpu::filter(const std::vector<float>& values, uint32_t channels) const {
+std::vector<float> PermutohedralLatticeCpu::filter(const std::vector<float>& values, uint32_t channels,
+                                                  LatticeMeanFieldTimes* times) const {
   const uint32_t len = dims_ + 1;
-  const std::vector<float> blurred = splat_blur(values, channels);
+  const std::vector<float> blurred = splat_blur(values, channels, times);
+  const auto slice_start = Clock::now();
   const float gain = engine::lattice_gain(dims_);
   std::vector<float> out(n_ * channels, 0.0f);
   for (size_t p = 0; p < n_; ++p) {
@@ -248,15 +267,18 @@ std::vector<float> PermutohedralLatticeCpu::filter(const std::vector<float>& val
       for (uint32_t c = 0; c < channels; ++c) dst[c] += w * src[c];
     }
   }
+  if (times) times->slice_ms += ms_since(slice_start);
   return out;
 }
 
 std::vector<float> PermutohedralLatticeCpu::filter_across(const std::vector<float>& values, uint32_t channels,
                                                           const std::vector<std::vector<uint32_t>>& targets,
                                                           const std::vector<float>& table,
-                                                          uint32_t table_size) const {
+                                                          uint32_t table_size,
+                                                          LatticeMeanFieldTimes* times) const {
   const uint32_t len = dims_ + 1;
-  const std::vector<float> blurred = splat_blur(values, channels);
+  const std::vector<float> blurred = splat_blur(values, channels, times);
+  const auto slice_start = Clock::now();
   const float gain = engine::lattice_gain(dims_);
   std::vector<float> out(n_ * channels, 0.0f);
   std::vector<int16_t> key(len);
@@ -276,6 +298,7 @@ std::vector<float> PermutohedralLatticeCpu::filter_across(const std::vector<floa
       }
     }
   }
+  if (times) times->slice_ms += ms_since(slice_start);
   return out;
 }
 
@@ -316,24 +339,29 @@ std::vector<float> brute_force_mean_field(const engine::CrfModel& m) {
   return q;
 }
 
-std::vector<float> lattice_mean_field(const engine::CrfModel& m, size_t* lattice_points, double* build_ms) {
+std::vector<float> lattice_mean_field(const engine::CrfModel& m, size_t* lattice_points,
+                                      LatticeMeanFieldTimes* times) {
   const size_t n = m.vertex_count;
   const uint32_t C = m.class_count, G = C + 1;
-  const auto build_start = std::chrono::steady_clock::now();
   const PermutohedralLatticeCpu appearance(m.appearance, 6);
   const PermutohedralLatticeCpu smoothness(m.smoothness, 6);
   const PermutohedralLatticeCpu semantic(m.spatial, 3, m.group);
-  if (build_ms) {
-    *build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - build_start).count();
+  if (times) {
+    *times = {};
+    for (const PermutohedralLatticeCpu* lattice : {&appearance, &smoothness, &semantic}) {
+      times->embed_ms += lattice->embed_ms();
+      times->neighbors_ms += lattice->neighbors_ms();
+    }
   }
   if (lattice_points) {
     *lattice_points = appearance.lattice_points() + smoothness.lattice_points() + semantic.lattice_points();
   }
   std::vector<float> q = engine::unary_marginals(m), msg(n * C);
   for (uint32_t it = 0; it < m.iterations; ++it) {
-    const std::vector<float> fa = appearance.filter(q, C);
-    const std::vector<float> fn = smoothness.filter(q, C);
-    const std::vector<float> fs = semantic.filter_across(q, C, m.semantic_targets, m.semantic_table, G);
+    const std::vector<float> fa = appearance.filter(q, C, times);
+    const std::vector<float> fn = smoothness.filter(q, C, times);
+    const std::vector<float> fs = semantic.filter_across(q, C, m.semantic_targets, m.semantic_table, G, times);
+    const auto update_start = Clock::now();
     for (size_t i = 0; i < n; ++i) {
       // The lattice sums include j = i: take its own response out.
       const float sa = appearance.self_response(i), sn = smoothness.self_response(i);
@@ -344,6 +372,7 @@ std::vector<float> lattice_mean_field(const engine::CrfModel& m, size_t* lattice
       }
     }
     softmax_rows(m.unary, msg, C, q);
+    if (times) times->update_ms += ms_since(update_start);
   }
   return q;
 }

@@ -27,6 +27,21 @@ namespace semfuse::reference {
 std::vector<float> exact_gaussian_filter(const std::vector<float>& features, uint32_t dims,
                                          const std::vector<float>& values, uint32_t channels);
 
+// Where the CPU mean field's time goes, in milliseconds summed over its
+// three lattices and every iteration (the CRF benchmark sets it beside the
+// GPU's stage timestamps). The lattice builds: `embed` (elevation, simplex,
+// hash inserts) and `neighbors`; per filter call: `splat`, `blur` and
+// `slice` (for the semantic kernel, its lookups of other groups' lattice
+// points too); `update`: messages and softmax.
+struct LatticeMeanFieldTimes {
+  double embed_ms = 0;
+  double neighbors_ms = 0;
+  double splat_ms = 0;
+  double blur_ms = 0;
+  double slice_ms = 0;
+  double update_ms = 0;
+};
+
 class PermutohedralLatticeCpu {
  public:
   // `groups` (N entries or empty): points of different groups never
@@ -37,21 +52,28 @@ class PermutohedralLatticeCpu {
 
   // sum_j k~(i, j) v_j over every j of i's group, i included (k~: the
   // lattice's approximation of the Gaussian).
-  std::vector<float> filter(const std::vector<float>& values, uint32_t channels) const;
+  // `times`, when given, gets the splat, blur and slice times added.
+  std::vector<float> filter(const std::vector<float>& values, uint32_t channels,
+                            LatticeMeanFieldTimes* times = nullptr) const;
   // out_i = sum_t weight(i, t) * (filter of group target(i, t))(i): the
   // filtered values of other groups sliced at point i. `targets` and
   // `weights` are per group of point i (CrfModel::semantic_targets).
   std::vector<float> filter_across(const std::vector<float>& values, uint32_t channels,
                                    const std::vector<std::vector<uint32_t>>& targets,
-                                   const std::vector<float>& table, uint32_t table_size) const;
+                                   const std::vector<float>& table, uint32_t table_size,
+                                   LatticeMeanFieldTimes* times = nullptr) const;
 
   size_t lattice_points() const { return keys_.size() / (dims_ + 1); }
   // k~(i, i), the lattice's response of point i to itself (with the gain):
   // what the CRF's sum over j != i takes out of filter().
   float self_response(size_t i) const { return self_[i]; }
+  // The build's time: embedding and neighbour search.
+  double embed_ms() const { return embed_ms_; }
+  double neighbors_ms() const { return neighbors_ms_; }
 
  private:
-  std::vector<float> splat_blur(const std::vector<float>& values, uint32_t channels) const;
+  std::vector<float> splat_blur(const std::vector<float>& values, uint32_t channels,
+                                LatticeMeanFieldTimes* times) const;
   int32_t find(const int16_t* key) const;
   int32_t insert(const int16_t* key);
 
@@ -66,14 +88,16 @@ class PermutohedralLatticeCpu {
   std::vector<float> barycentric_;       // N x (d + 1)
   std::vector<float> self_;              // N
   std::vector<int32_t> neighbors_;       // lattice_points x (d + 1) x 2
+  double embed_ms_ = 0;
+  double neighbors_ms_ = 0;
 };
 
 // Messages: per iteration Q <- softmax(-U + M). The brute force uses the
 // exact kernels (and the exact semantic table); the lattice version filters
 // as the GPU does (semantic table cut off as in CrfModel::semantic_targets).
 std::vector<float> brute_force_mean_field(const engine::CrfModel& model);
-// `build_ms`, when given, receives the time spent building the three lattices.
+// `times`, when given, receives where the time went.
 std::vector<float> lattice_mean_field(const engine::CrfModel& model, size_t* lattice_points = nullptr,
-                                      double* build_ms = nullptr);
+                                      LatticeMeanFieldTimes* times = nullptr);
 
 }  // namespace semfuse::reference

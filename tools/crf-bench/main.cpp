@@ -9,6 +9,13 @@
 // usage: semfuse-crf-bench [--vertices N[,N...] | --input FOLDER] [--iterations K] [--rounds R]
 //                          [--skip-cpu]
 //
+// "phases" sets the two sides' times side by side, stage by stage, for the
+// last round: the lattice builds, then splat, blur, slice and update summed
+// over the three kernels and every iteration (the GPU's from its timestamps,
+// which add a little to its total; the CPU's from steady_clock). The GPU
+// builds the semantic kernel's cross-group lookups once ("crf lattice
+// targets", counted in its build); the CPU repeats them in every slice.
+//
 // Each side runs R times (default 2), alternately, GPU first; the figures of
 // the last round give the ratio, every round's times are under "rounds". The
 // first GPU run pays for fresh memory (page faults and the kernel's zeroing,
@@ -29,6 +36,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <optional>
@@ -153,6 +161,23 @@ long minor_faults() {
   return usage.ru_minflt;
 }
 
+// The GPU's stage times grouped as the CPU's phases, and both side by side.
+nlohmann::json phase_table(const nlohmann::json& gpu_stages, const reference::LatticeMeanFieldTimes& cpu) {
+  auto gpu = [&](std::initializer_list<const char*> names) {
+    double sum = 0;
+    for (const char* name : names) sum += gpu_stages.value(name, 0.0);
+    return sum;
+  };
+  const double gpu_build = gpu({"crf lattice embed", "crf lattice resolve", "crf lattice fill", "crf lattice targets",
+                                "crf lattice neighbors"});
+  auto row = [](double g, double c) { return nlohmann::json{{"gpu_ms", g}, {"cpu_ms", c}, {"ratio", g > 0 ? c / g : 0.0}}; };
+  return {{"build", row(gpu_build, cpu.embed_ms + cpu.neighbors_ms)},
+          {"splat", row(gpu({"crf splat"}), cpu.splat_ms)},
+          {"blur", row(gpu({"crf blur"}), cpu.blur_ms)},
+          {"slice", row(gpu({"crf slice"}), cpu.slice_ms)},
+          {"update", row(gpu({"crf update"}), cpu.update_ms)}};
+}
+
 int run(int argc, char** argv) {
   std::vector<size_t> sizes = {300000, 1000000};
   uint32_t iterations = 5;
@@ -209,7 +234,8 @@ int run(int argc, char** argv) {
     engine::CrfStats stats;
     std::vector<float> gpu;
     nlohmann::json round_times = nlohmann::json::array();
-    double gpu_ms = 0, cpu_ms = 0, cpu_build_ms = 0;
+    double gpu_ms = 0, cpu_ms = 0;
+    reference::LatticeMeanFieldTimes cpu_times;
     long gpu_faults = 0, cpu_faults = 0;
     size_t same = 0;
     for (uint32_t round = 0; round < rounds; ++round) {
@@ -222,7 +248,7 @@ int run(int argc, char** argv) {
       if (!skip_cpu) {
         const long cpu_faults_before = minor_faults();
         const auto cpu_start = std::chrono::steady_clock::now();
-        const std::vector<float> cpu = reference::lattice_mean_field(model, nullptr, &cpu_build_ms);
+        const std::vector<float> cpu = reference::lattice_mean_field(model, nullptr, &cpu_times);
         cpu_ms = ms_since(cpu_start);
         cpu_faults = minor_faults() - cpu_faults_before;
         times["cpu_ms"] = cpu_ms;
@@ -254,7 +280,8 @@ int run(int argc, char** argv) {
     out["gpu_stages_ms"] = stages;
     if (!skip_cpu) {
       out["cpu_ms"] = cpu_ms;
-      out["cpu_build_ms"] = cpu_build_ms;
+      out["cpu_build_ms"] = cpu_times.embed_ms + cpu_times.neighbors_ms;
+      out["phases"] = phase_table(stages, cpu_times);
       out["cpu_minor_page_faults"] = cpu_faults;
       out["speedup"] = cpu_ms / gpu_ms;
       out["same_label"] = double(same) / model.vertex_count;
