@@ -313,14 +313,20 @@ b = json.load(open('${crf_e2e_dir}/refined/eval.json'))['voxel']['miou']; print(
 'not-worse' if b >= a - 1e-9 else 'worse')\"")
 set_tests_properties(crf.not_worse PROPERTIES FIXTURES_REQUIRED crf_refined TIMEOUT 120 PASS_REGULAR_EXPRESSION "not-worse")
 # The CRF benchmark on a real labelled mesh (--input): both mean fields run
-# on the fused folder, each in both rounds, and agree on the labels.
+# on the fused folder, each in both rounds, and agree on the labels. Its
+# phase table has the five phases, each side's timed; the CPU's phases lie
+# within its total and cover most of it, the GPU's stages within its total.
 add_test(NAME crf.bench_input
          COMMAND sh -c "$<TARGET_FILE:semfuse-crf-bench> --input '${crf_e2e_dir}/fused' --iterations 2 | \
-python3 -c \"import json, sys; r = json.loads(sys.stdin.read()); \
+python3 -c \"import json, sys; r = json.loads(sys.stdin.read()); p = r['phases']; \
+cpu = sum(v['cpu_ms'] for v in p.values()); gpu = sum(v['gpu_ms'] for v in p.values()); \
 print('vertices', r['vertices'] > 0, 'same', r['same_label'] >= 0.99, \
-'rounds', [sorted(t) for t in r['rounds']] == [['cpu_ms', 'gpu_ms']] * 2)\"")
+'rounds', [sorted(t) for t in r['rounds']] == [['cpu_ms', 'gpu_ms']] * 2, \
+'phases', sorted(p) == ['blur', 'build', 'slice', 'splat', 'update'] and \
+all(v['cpu_ms'] > 0 and v['gpu_ms'] > 0 for v in p.values()) and \
+0.5 * r['cpu_ms'] <= cpu <= r['cpu_ms'] and gpu <= r['gpu_ms'])\"")
 set_tests_properties(crf.bench_input PROPERTIES FIXTURES_REQUIRED crf_fused TIMEOUT 120 ENVIRONMENT "${test_env}"
-                     PASS_REGULAR_EXPRESSION "vertices True same True rounds True")
+                     PASS_REGULAR_EXPRESSION "vertices True same True rounds True phases True")
 # The portable benchmarks (scripts/device-check.sh, for a GPU machine
 # without the Debian packages) need only the C library and the Vulkan
 # loader, and run: the CRF's agrees with its CPU twin on the labels, the
