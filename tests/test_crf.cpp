@@ -29,6 +29,7 @@
 #include "tests/reference/crf_reference.h"
 #include "tests/reference/rgbd_renderer.h"
 #include "tests/support/gpu.h"
+#include "tests/support/rendered_frames.h"
 
 namespace semfuse::test {
 namespace {
@@ -511,14 +512,7 @@ TEST_F(Crf, FusedMeshMatchesBruteForce) {
     const reference::RgbdFrame r =
         reference::render_rgbd(scene, camera, pose, reference::DepthNoise::kinect_like(), 5, 1);
     const std::vector<uint32_t> rgba = engine::pack_rgba(r.rgb.data(), r.rgb.size() / 3);
-    engine::FusionFrame f;
-    f.width = r.width;
-    f.height = r.height;
-    f.depth = r.depth_mm.data();
-    f.rgba = rgba.data();
-    f.intrinsics = {float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy)};
-    f.camera_to_world = r.camera_to_world;
-    fusion.integrate(f);
+    fusion.integrate(fusion_frame(r, camera, &rgba));
   }
   const TriangleMesh fused = engine::MarchingCubes(ctx(), volume).extract();
   ASSERT_GT(fused.vertex_count(), 20000u);

@@ -12,6 +12,7 @@
 #include "tests/reference/analytic_scene.h"
 #include "tests/reference/rgbd_renderer.h"
 #include "tests/support/gpu.h"
+#include "tests/support/rendered_frames.h"
 
 namespace semfuse::test {
 namespace {
@@ -36,15 +37,8 @@ class FusionAccuracy : public GpuTest {
     engine::TsdfIntegrator fusion(ctx(), volume, params);
     for (int i = 0; i < frames; ++i) {
       const auto frame = reference::render_rgbd(scene, camera, poses[i], noise, reference::frame_seed(5, i));
-      engine::FusionFrame f;
-      f.width = frame.width;
-      f.height = frame.height;
-      f.depth = frame.depth_mm.data();
       const std::vector<uint32_t> rgba = engine::pack_rgba(frame.rgb.data(), frame.rgb.size() / 3);
-      f.rgba = rgba.data();
-      f.intrinsics = {float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy)};
-      f.camera_to_world = frame.camera_to_world;
-      fusion.integrate(f);
+      fusion.integrate(fusion_frame(frame, camera, &rgba));
     }
     engine::MarchingCubes mc(ctx(), volume);
     const engine::TriangleMesh mesh = mc.extract();

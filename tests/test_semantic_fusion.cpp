@@ -16,23 +16,13 @@
 #include "tests/reference/semantic_fusion_reference.h"
 #include "tests/reference/tsdf_fusion_reference.h"
 #include "tests/support/gpu.h"
+#include "tests/support/rendered_frames.h"
 
 namespace semfuse::test {
 namespace {
 
 using engine::SemanticParams;
 using engine::TsdfParams;
-
-// A rendered frame as the fusion takes it (the frame keeps the pixels).
-engine::FusionFrame fusion_frame(const reference::RgbdFrame& r, const reference::PinholeCamera& camera) {
-  engine::FusionFrame f;
-  f.width = r.width;
-  f.height = r.height;
-  f.depth = r.depth_mm.data();
-  f.intrinsics = {float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy)};
-  f.camera_to_world = r.camera_to_world;
-  return f;
-}
 
 struct Totals {
   uint32_t listed_frames = 0;   // frames whose update went through the work list
@@ -304,11 +294,10 @@ TEST_F(SemanticFusion, IntegrationChecksTheStagedSemantics) {
 }
 
 // Marching cubes carries the confidences to the vertices: each vertex's
-// values are its edge's two voxels' interpolated like its position (checked
-// against the downloaded voxel state), and the geometry is that of the plain
+// class confidences and reliability are its edge's two voxels' interpolated
+// like its position (checked against the downloaded voxel state), read from
+// one page of class state or several, and the geometry is that of the plain
 // extraction.
-// Marching cubes carries each vertex's class confidences and reliability
-// from the two voxels of its edge, read from the class state's pages.
 class SemanticMesh : public SemanticFusion, public ::testing::WithParamInterface<uint32_t> {};
 
 TEST_P(SemanticMesh, VerticesInterpolateTheirEdgesVoxels) {

@@ -157,9 +157,9 @@ uint32_t read_le(const uint8_t* p, int bytes) {
   return v;
 }
 
-}  // namespace
-
-namespace {
+// The header's length follows the magic string and the version: 2 bytes in
+// version 1, 4 in versions 2 and 3.
+int length_field_bytes(uint8_t major) { return major == 1 ? 2 : 4; }
 
 // What an .npy header says: the dtype and shape, where the data starts and
 // how many bytes it takes.
@@ -176,7 +176,7 @@ struct NpyLayout {
 // short to say. parse_layout checks what this does not.
 size_t header_end(const uint8_t* bytes, size_t size) {
   if (size < 10) return 0;
-  const int length_bytes = bytes[6] == 1 ? 2 : 4;  // version 1: 2 bytes; 2 and 3: 4
+  const int length_bytes = length_field_bytes(bytes[6]);
   const size_t prefix = 8 + static_cast<size_t>(length_bytes);
   return size < prefix ? 0 : prefix + read_le(bytes + 8, length_bytes);
 }
@@ -193,8 +193,7 @@ NpyLayout parse_layout(const uint8_t* bytes, size_t size, const std::string& nam
     throw ScanError(name + ": .npy format version " + std::to_string(major) + "." + std::to_string(minor) +
                     " is not supported (1.0, 2.0 and 3.0 are)");
   }
-  // Version 1 has a 2-byte header length; 2 and 3 a 4-byte one.
-  const int length_bytes = major == 1 ? 2 : 4;
+  const int length_bytes = length_field_bytes(uint8_t(major));
   const size_t prefix = 8 + static_cast<size_t>(length_bytes);
   if (size < prefix) throw ScanError(name + ": truncated .npy header");
   const size_t header_length = read_le(bytes + 8, length_bytes);
