@@ -132,8 +132,8 @@ class SemanticFusion : public GpuTest {
 SemanticParams twenty_classes() {
   SemanticParams sem;
   sem.class_count = 20;
-  sem.layout_class_a = 0;
-  sem.layout_class_b = 1;
+  sem.wall_class = 0;
+  sem.floor_class = 1;
   return sem;
 }
 
@@ -154,7 +154,7 @@ TEST_F(SemanticFusion, OddAndLargeClassCountsAndCollection) {
   tsdf.gc_every_frames = 2;  // freed slots are reused: their state must start over
   SemanticParams three;
   three.class_count = 3;
-  three.layout_class_a = 2;
+  three.wall_class = 2;
   three.band_voxels = 1.5f;  // narrower than the truncation band
   const Totals a = fuse_and_compare(tsdf, three, 6, 1.0);
   EXPECT_GT(a.freed_blocks, 0u);
@@ -452,7 +452,7 @@ TEST(SemanticParams, RejectsBadClassCounts) {
   p.class_count = 65;
   EXPECT_THROW(p.validate(), std::invalid_argument);
   p.class_count = 4;
-  p.layout_class_a = 4;
+  p.wall_class = 4;
   EXPECT_THROW(p.validate(), std::invalid_argument);
 }
 

@@ -42,7 +42,7 @@ void SemanticParams::validate() const {
     throw std::invalid_argument("semantic fusion: band of " + std::to_string(band_voxels) +
                                 " voxels outside [0, 16]");
   }
-  for (const int32_t c : {layout_class_a, layout_class_b}) {
+  for (const int32_t c : {wall_class, floor_class}) {
     if (c < -1 || c >= static_cast<int32_t>(class_count)) {
       throw std::invalid_argument("semantic fusion: layout class " + std::to_string(c) + " outside the class set");
     }
@@ -225,8 +225,8 @@ void SemanticFusion::record_upload(vk::CommandRecorder& rec) const {
 
 std::vector<vk::SpecializationConstant> SemanticFusion::integration_constants() const {
   std::vector<vk::SpecializationConstant> constants = pool_constants();
-  constants.push_back({6, params_.layout_class_a < 0 ? 0xFFFFFFFFu : uint32_t(params_.layout_class_a)});
-  constants.push_back({7, params_.layout_class_b < 0 ? 0xFFFFFFFFu : uint32_t(params_.layout_class_b)});
+  constants.push_back({6, params_.wall_class < 0 ? 0xFFFFFFFFu : uint32_t(params_.wall_class)});
+  constants.push_back({7, params_.floor_class < 0 ? 0xFFFFFFFFu : uint32_t(params_.floor_class)});
   return constants;
 }
 

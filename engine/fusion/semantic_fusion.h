@@ -41,10 +41,10 @@ constexpr uint32_t kMaxSemanticPages = 8;
 
 struct SemanticParams {
   uint32_t class_count = 20;
-  // Positions of wall and floor in the class set, -1 where absent: their
-  // confidences take the boundary-weighted reliability.
-  int32_t layout_class_a = -1;
-  int32_t layout_class_b = -1;
+  // Positions of wall and floor (the layout classes) in the class set, -1
+  // where absent: their confidences take the boundary-weighted reliability.
+  int32_t wall_class = -1;
+  int32_t floor_class = -1;
   // Half-width of the band around each pixel's surface whose voxels take
   // the pixel's confidences, in voxels, cut at the truncation band; 0: the
   // truncation band itself, as the TSDF update (seed 002: the semantic

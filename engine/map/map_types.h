@@ -73,7 +73,7 @@ inline uint32_t block_hash(BlockCoord c) {
 
 // One voxel as the host reads and writes it (SparseVolume::download_blocks,
 // write_blocks); on the device the TSDF and weight share a sample word.
-struct GpuVoxel {
+struct HostVoxel {
   float tsdf = 0.0f;
   float weight = 0.0f;
   uint32_t rgba = 0;

@@ -96,7 +96,7 @@ uint64_t SparseVolume::bytes_for(uint64_t blocks, uint64_t table_entries) const 
   return blocks * (kBytesPerBlock + attached_bytes_per_block_) + table_entries * kBytesPerEntry;
 }
 
-std::string SparseVolume::in_all(uint64_t bytes) const {
+std::string SparseVolume::total_bytes_text(uint64_t bytes) const {
   std::string s = mib(bytes) + " in all";
   if (attached_bytes_per_block_ > 0) {
     s += ", with " + std::to_string(attached_bytes_per_block_) + " bytes a block of semantic or other attached state";
@@ -155,7 +155,7 @@ void SparseVolume::grow_pages(uint32_t new_capacity) {
   }
 }
 
-void SparseVolume::read_voxels(uint32_t slot, GpuVoxel* out) const {
+void SparseVolume::read_voxels(uint32_t slot, HostVoxel* out) const {
   std::vector<uint32_t> words(kBlockBytes / 4);
   vk::download(*context_, pages_[slot / blocks_per_page_], words.data(), kBlockBytes,
                uint64_t(slot % blocks_per_page_) * kBlockBytes);
@@ -166,7 +166,7 @@ void SparseVolume::read_voxels(uint32_t slot, GpuVoxel* out) const {
   }
 }
 
-void SparseVolume::write_voxels(uint32_t slot, const GpuVoxel* in) {
+void SparseVolume::write_voxels(uint32_t slot, const HostVoxel* in) {
   std::vector<uint32_t> words(kBlockBytes / 4);
   for (uint32_t i = 0; i < kBlockVoxels; ++i) {
     words[i] = pack_voxel_sample(in[i].tsdf, in[i].weight);
@@ -208,7 +208,7 @@ void SparseVolume::rehash(uint32_t new_capacity) {
   const uint64_t bytes = bytes_for(block_capacity_, new_capacity);
   if (table_capacity_ != 0 && bytes > budget_) {
     throw std::runtime_error("the block hash table must grow to " + std::to_string(new_capacity) +
-                             " entries (" + in_all(bytes) + "), over the memory budget of " + mib(budget_) +
+                             " entries (" + total_bytes_text(bytes) + "), over the memory budget of " + mib(budget_) +
                              "; raise --max-memory or use a larger voxel size");
   }
   if (new_capacity * sizeof(HashEntry) > context_->limits().max_storage_buffer_range) {
@@ -252,7 +252,7 @@ int32_t SparseVolume::grow_pool(uint32_t new_capacity, int32_t free_now) {
   const uint64_t bytes = bytes_for(new_capacity, table_capacity_);
   if (bytes > budget_) {
     throw std::runtime_error("the block pool must grow to " + std::to_string(new_capacity) + " blocks (" +
-                             in_all(bytes) + "), over the memory budget of " + mib(budget_) +
+                             total_bytes_text(bytes) + "), over the memory budget of " + mib(budget_) +
                              "; raise --max-memory or use a larger voxel size");
   }
   const uint32_t old_capacity = block_capacity_;

@@ -43,7 +43,7 @@ struct SparseVolumeParams {
 struct DownloadedBlock {
   BlockCoord coord;
   uint32_t slot = 0;
-  std::vector<GpuVoxel> voxels;  // kBlockVoxels, x fastest, then y, then z
+  std::vector<HostVoxel> voxels;  // kBlockVoxels, x fastest, then y, then z
 };
 
 class SparseVolume {
@@ -145,11 +145,12 @@ class SparseVolume {
   // What a pool of `blocks` and a table of `table_entries` cost against the
   // budget, the attached state included.
   uint64_t bytes_for(uint64_t blocks, uint64_t table_entries) const;
-  // "N MiB in all", naming the attached state when there is some.
-  std::string in_all(uint64_t bytes) const;
+  // "N MiB in all", naming the attached state when there is some: how
+  // budget errors state what a pool of some size would cost.
+  std::string total_bytes_text(uint64_t bytes) const;
   void grow_pages(uint32_t new_capacity);
-  void read_voxels(uint32_t slot, GpuVoxel* out) const;
-  void write_voxels(uint32_t slot, const GpuVoxel* in);
+  void read_voxels(uint32_t slot, HostVoxel* out) const;
+  void write_voxels(uint32_t slot, const HostVoxel* in);
   int32_t grow_pool(uint32_t new_capacity, int32_t free_now);
 
   vk::Context* context_;

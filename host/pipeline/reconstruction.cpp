@@ -36,8 +36,8 @@ engine::FusionFrame fusion_frame_of(const Frame& frame) {
 engine::SemanticParams semantic_params_for(const SemanticOptions& semantics) {
   engine::SemanticParams p;
   p.class_count = static_cast<uint32_t>(semantics.classes.size());
-  if (const auto wall = semantics.classes.index_of(1)) p.layout_class_a = static_cast<int32_t>(*wall);
-  if (const auto floor = semantics.classes.index_of(2)) p.layout_class_b = static_cast<int32_t>(*floor);
+  if (const auto wall = semantics.classes.index_of(1)) p.wall_class = static_cast<int32_t>(*wall);
+  if (const auto floor = semantics.classes.index_of(2)) p.floor_class = static_cast<int32_t>(*floor);
   p.band_voxels = semantics.band_voxels;
   return p;
 }

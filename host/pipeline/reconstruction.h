@@ -64,8 +64,8 @@ struct ReconstructResult {
   uint64_t out_of_range_blocks = 0;  // blocks beyond the volume's coordinate range, left out
   uint64_t volume_bytes = 0;
   double semantic_bytes_per_voxel = 0.0;  // with semantics
-  std::optional<SegmentationStats> segmenter_stats;
-  std::optional<engine::CrfStats> crf_stats;  // with options.crf  // the 2D source's own scores, where it keeps them
+  std::optional<SegmentationStats> segmenter_stats;  // the 2D source's own scores, where it keeps them
+  std::optional<engine::CrfStats> crf_stats;         // with options.crf
   Timings timings;               // per-frame series and one-off stages
   // When the first frame's decoding began: end-to-end times start here, after
   // the volume and the pipelines are set up.

@@ -1,8 +1,8 @@
 #pragma once
 // Per-frame 2D semantic input: what a segmenter hands the fusion for one
 // frame, and the interface every source of it (a user's network output on
-// disk, ground-truth labels, the simulated segmenter, later an ONNX sidecar)
-// implements. The confidences are at whatever resolution the source produces
+// disk, ground-truth labels, the simulated segmenter, an ONNX network run by
+// the sidecar) implements. The confidences are at whatever resolution the source produces
 // (a network's: the colour image's); confidences_at_depth maps them to the
 // depth image's pixels, which is what the fusion integrates.
 

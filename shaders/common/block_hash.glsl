@@ -1,8 +1,9 @@
 // The GPU hash table from block coordinates to block-pool slots
-// (engine/map/voxel_block_hash.h). Open addressing with linear probing; keys
-// are inserted with a compare-and-swap on the key itself, so there are no
-// locks to spin on: two invocations inserting the same key both end up at the
-// same entry, and every probe loop is bounded (lavapipe cuts loops off).
+// (engine/map/sparse_volume.h; the host mirrors are in engine/map/
+// map_types.h). Open addressing with linear probing; keys are inserted
+// with a compare-and-swap on the key itself, so there are no locks to spin
+// on: two invocations inserting the same key both end up at the same entry,
+// and every probe loop is bounded (lavapipe cuts loops off).
 //
 // Before including, define BLOCK_HASH_BINDING (and BLOCK_HASH_READONLY for
 // read-only users). The table capacity is a power of two.

@@ -8,7 +8,7 @@ SparseVolume from_engine_blocks(const std::vector<engine::DownloadedBlock>& bloc
   for (const auto& b : blocks) {
     Block& block = out.blocks[{b.coord.x, b.coord.y, b.coord.z}];
     for (int i = 0; i < kBlockVoxels; ++i) {
-      const engine::GpuVoxel& g = b.voxels[i];
+      const engine::HostVoxel& g = b.voxels[i];
       block[i].tsdf = g.tsdf;
       block[i].weight = g.weight;
       block[i].color = {uint8_t(g.rgba & 0xFF), uint8_t((g.rgba >> 8) & 0xFF), uint8_t((g.rgba >> 16) & 0xFF)};

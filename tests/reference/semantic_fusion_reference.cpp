@@ -16,7 +16,7 @@ void SemanticFusionReference::integrate(const engine::FusionFrame& frame, const 
   const float band = params_.band_voxels > 0.0f ? std::min(params_.band_voxels * tsdf_.voxel_size, tsdf_.truncation())
                                                 : tsdf_.truncation();
   const auto is_layout = [&](uint32_t c) {
-    return static_cast<int32_t>(c) == params_.layout_class_a || static_cast<int32_t>(c) == params_.layout_class_b;
+    return static_cast<int32_t>(c) == params_.wall_class || static_cast<int32_t>(c) == params_.floor_class;
   };
   // Follow the geometry's block set: what it freed is gone here too.
   for (auto it = blocks_.begin(); it != blocks_.end();) {
