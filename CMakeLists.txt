@@ -33,7 +33,7 @@ semfuse_add_shaders(semfuse_shaders "${PROJECT_SOURCE_DIR}/shaders")
 
 add_subdirectory(engine)
 add_subdirectory(host)
-# The CPU references also build the analytic scenes the tools write out.
+# The CPU twins of the GPU stages, for the tests and the CRF benchmark tool.
 add_subdirectory(tests/reference)
 add_subdirectory(tools)
 

@@ -34,7 +34,8 @@ file(GLOB test_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp
 foreach(src IN LISTS test_sources)
   get_filename_component(name "${src}" NAME_WE)
   add_executable(${name} "${src}")
-  target_link_libraries(${name} PRIVATE semfuse_test_support semfuse_reference semfuse_host)
+  target_link_libraries(${name} PRIVATE semfuse_test_support semfuse_reference semfuse_simulation
+                        semfuse_simulation_scan_writer semfuse_host)
   set(timeout ${default_timeout})
   if(DEFINED timeout_${name})
     set(timeout ${timeout_${name}})

@@ -17,11 +17,11 @@
 #include <random>
 #include <set>
 
-#include "tests/reference/analytic_scene.h"
-#include "tests/reference/rgbd_renderer.h"
-#include "tests/reference/rgbd_scan_writer.h"
+#include "host/simulation/analytic_scene.h"
+#include "host/simulation/rgbd_renderer.h"
+#include "host/simulation/rgbd_scan_writer.h"
 
-namespace semfuse::reference {
+namespace semfuse::simulation {
 namespace {
 
 using Eigen::Matrix3d;
@@ -486,4 +486,4 @@ TEST(ScanFolder, WritesWhatOpenCvReadsBack) {
 }
 
 }  // namespace
-}  // namespace semfuse::reference
+}  // namespace semfuse::simulation

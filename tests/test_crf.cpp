@@ -25,9 +25,9 @@
 #include "engine/mesh/marching_cubes.h"
 #include "host/crf/crf_setup.h"
 #include "host/scan/scan_source.h"
-#include "tests/reference/analytic_scene.h"
+#include "host/simulation/analytic_scene.h"
 #include "tests/reference/crf_reference.h"
-#include "tests/reference/rgbd_renderer.h"
+#include "host/simulation/rgbd_renderer.h"
 #include "tests/support/gpu.h"
 #include "tests/support/rendered_frames.h"
 
@@ -500,17 +500,17 @@ TEST_F(Crf, SoftMeanFieldMatchesBruteForce) {
 // labels and the mean difference: a vertex at a near tie may flip whole),
 // and soft ones.
 TEST_F(Crf, FusedMeshMatchesBruteForce) {
-  const auto scene = reference::AnalyticScene::box_room();
-  const auto camera = reference::PinholeCamera::with_fov(160, 120, 60.0);
+  const auto scene = simulation::AnalyticScene::box_room();
+  const auto camera = simulation::PinholeCamera::with_fov(160, 120, 60.0);
   engine::TsdfParams tsdf;
   tsdf.voxel_size = 0.02f;
   engine::SparseVolumeParams vp;
   vp.voxel_size = tsdf.voxel_size;
   engine::SparseVolume volume(ctx(), vp);
   engine::TsdfIntegrator fusion(ctx(), volume, tsdf);
-  for (const auto& pose : reference::handheld_trajectory(scene, 4, 7)) {
-    const reference::RgbdFrame r =
-        reference::render_rgbd(scene, camera, pose, reference::DepthNoise::kinect_like(), 5, 1);
+  for (const auto& pose : simulation::handheld_trajectory(scene, 4, 7)) {
+    const simulation::RgbdFrame r =
+        simulation::render_rgbd(scene, camera, pose, simulation::DepthNoise::kinect_like(), 5, 1);
     const std::vector<uint32_t> rgba = engine::pack_rgba(r.rgb.data(), r.rgb.size() / 3);
     fusion.integrate(fusion_frame(r, camera, &rgba));
   }

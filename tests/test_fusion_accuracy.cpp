@@ -1,5 +1,5 @@
 // End-to-end geometry: depth frames ray-cast on the CPU from an analytic room
-// (tests/reference/analytic_scene), fused on the GPU and meshed; the mesh must
+// (host/simulation/analytic_scene), fused on the GPU and meshed; the mesh must
 // lie within half a voxel (mean) of the exact surface, with and without
 // realistic sensor noise.
 #include <gtest/gtest.h>
@@ -9,8 +9,8 @@
 #include "engine/fusion/tsdf_integrator.h"
 #include "engine/map/sparse_volume.h"
 #include "engine/mesh/marching_cubes.h"
-#include "tests/reference/analytic_scene.h"
-#include "tests/reference/rgbd_renderer.h"
+#include "host/simulation/analytic_scene.h"
+#include "host/simulation/rgbd_renderer.h"
 #include "tests/support/gpu.h"
 #include "tests/support/rendered_frames.h"
 
@@ -25,10 +25,10 @@ struct AccuracyResult {
 
 class FusionAccuracy : public GpuTest {
  protected:
-  AccuracyResult fuse_room(const reference::DepthNoise& noise, int frames) {
-    const auto scene = reference::AnalyticScene::box_room();
-    const auto camera = reference::PinholeCamera::with_fov(320, 240, 60.0);
-    const auto poses = reference::handheld_trajectory(scene, frames, 5);
+  AccuracyResult fuse_room(const simulation::DepthNoise& noise, int frames) {
+    const auto scene = simulation::AnalyticScene::box_room();
+    const auto camera = simulation::PinholeCamera::with_fov(320, 240, 60.0);
+    const auto poses = simulation::handheld_trajectory(scene, frames, 5);
 
     engine::TsdfParams params;  // defaults: 2 cm voxels, 4-voxel band, 0.1 .. 4 m
     engine::SparseVolumeParams vp;
@@ -36,7 +36,7 @@ class FusionAccuracy : public GpuTest {
     engine::SparseVolume volume(ctx(), vp);
     engine::TsdfIntegrator fusion(ctx(), volume, params);
     for (int i = 0; i < frames; ++i) {
-      const auto frame = reference::render_rgbd(scene, camera, poses[i], noise, reference::frame_seed(5, i));
+      const auto frame = simulation::render_rgbd(scene, camera, poses[i], noise, simulation::frame_seed(5, i));
       const std::vector<uint32_t> rgba = engine::pack_rgba(frame.rgb.data(), frame.rgb.size() / 3);
       fusion.integrate(fusion_frame(frame, camera, &rgba));
     }
@@ -63,14 +63,14 @@ class FusionAccuracy : public GpuTest {
 };
 
 TEST_F(FusionAccuracy, CleanDepthGivesMeshWithinHalfAVoxel) {
-  reference::DepthNoise noise;  // exact depth, rounded to millimetres
+  simulation::DepthNoise noise;  // exact depth, rounded to millimetres
   const AccuracyResult r = fuse_room(noise, 40);
   ASSERT_GT(r.vertices, 20000u);
   EXPECT_LE(r.mean_voxels, 0.5);
 }
 
 TEST_F(FusionAccuracy, NoisyDepthGivesMeshWithinHalfAVoxel) {
-  const AccuracyResult r = fuse_room(reference::DepthNoise::kinect_like(), 40);
+  const AccuracyResult r = fuse_room(simulation::DepthNoise::kinect_like(), 40);
   ASSERT_GT(r.vertices, 20000u);
   EXPECT_LE(r.mean_voxels, 0.5);
 }

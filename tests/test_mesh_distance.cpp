@@ -4,9 +4,9 @@
 
 #include <random>
 
-#include "tests/reference/mesh_distance.h"
+#include "host/simulation/mesh_distance.h"
 
-namespace semfuse::reference {
+namespace semfuse::simulation {
 namespace {
 
 using Eigen::Vector3d;
@@ -59,4 +59,4 @@ TEST(MeshDistance, GridQueryEqualsBruteForce) {
 }
 
 }  // namespace
-}  // namespace semfuse::reference
+}  // namespace semfuse::simulation

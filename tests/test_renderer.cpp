@@ -19,7 +19,7 @@
 #include "engine/render/mesh_renderer.h"
 #include "engine/vk/context.h"
 #include "tests/reference/ray_caster.h"
-#include "tests/reference/rgbd_renderer.h"
+#include "host/simulation/rgbd_renderer.h"
 #include "tests/support/gpu.h"
 
 namespace semfuse::test {
@@ -153,7 +153,7 @@ engine::RenderCamera camera_at(uint32_t w, uint32_t h, const Vector3d& eye, cons
   c.height = h;
   const float f = 0.72f * static_cast<float>(w);
   c.intrinsics = {f, 1.01f * f, 0.5f * (w - 1) + 0.37f, 0.5f * (h - 1) - 0.61f};
-  c.camera_to_world = reference::look_at(eye, target);
+  c.camera_to_world = simulation::look_at(eye, target);
   c.near_m = 0.1f;
   c.far_m = 10.0f;
   return c;

@@ -28,9 +28,9 @@
 #include "host/pipeline/reconstruction.h"
 #include "host/scan/scan_source.h"
 #include "host/scan/sens_file.h"
-#include "tests/reference/analytic_scene.h"
-#include "tests/reference/rgbd_renderer.h"
-#include "tests/reference/rgbd_scan_writer.h"
+#include "host/simulation/analytic_scene.h"
+#include "host/simulation/rgbd_renderer.h"
+#include "host/simulation/rgbd_scan_writer.h"
 #include "tests/support/gpu.h"
 
 namespace semfuse::test {
@@ -606,13 +606,13 @@ TEST(ScanLayout, DetectsEachLayout) {
   write_sens(root / "other" / "capture2.sens", h, 2);
   expect_scan_error(root / "other", {"other", "2 .sens files"});
   // The frame-NNNNNN layout.
-  const auto camera = reference::PinholeCamera::with_fov(64, 48, 60.0);
-  reference::RgbdFrame frame;
+  const auto camera = simulation::PinholeCamera::with_fov(64, 48, 60.0);
+  simulation::RgbdFrame frame;
   frame.width = 64;
   frame.height = 48;
   frame.depth_mm = depth_pattern(64, 48, 0);
   frame.rgb = busy_rgb(64, 48, 0);
-  reference::write_frame_folder(root / "frames", camera, {frame});
+  simulation::write_frame_folder(root / "frames", camera, {frame});
   EXPECT_EQ(host::open_scan(root / "frames")->info().layout, "frame folder");
   EXPECT_EQ(host::open_scan(root / "frames")->info().color_width, 64u);
   // Nothing recognisable: one error listing what was looked for.
@@ -959,10 +959,10 @@ class SensReconstruct : public GpuTest {
   void SetUp() override {
     GpuTest::SetUp();
     dir_ = fresh_dir("e2e-" + std::string(testing::UnitTest::GetInstance()->current_test_info()->name()));
-    const auto scene = reference::AnalyticScene::box_room();
-    const auto poses = reference::handheld_trajectory(scene, 4, 5);
+    const auto scene = simulation::AnalyticScene::box_room();
+    const auto poses = simulation::handheld_trajectory(scene, 4, 5);
     for (int i = 0; i < 4; ++i) {
-      frames_.push_back(reference::render_rgbd(scene, camera_, poses[i], {}, reference::frame_seed(5, i)));
+      frames_.push_back(simulation::render_rgbd(scene, camera_, poses[i], {}, simulation::frame_seed(5, i)));
       // .sens stores float32 poses; other layouts get the same numbers.
       frames_.back().camera_to_world = frames_.back().camera_to_world.cast<float>().cast<double>();
     }
@@ -990,15 +990,15 @@ class SensReconstruct : public GpuTest {
     w.finish();
   }
 
-  reference::PinholeCamera camera_ = reference::PinholeCamera::with_fov(160, 120, 60.0);
-  std::vector<reference::RgbdFrame> frames_;
+  simulation::PinholeCamera camera_ = simulation::PinholeCamera::with_fov(160, 120, 60.0);
+  std::vector<simulation::RgbdFrame> frames_;
   fs::path dir_;
 };
 
 // The same frames as a .sens (PNG colour, raw depth) and as a frame folder
 // give the same mesh, vertex for vertex.
 TEST_F(SensReconstruct, SensMatchesTheFrameFolder) {
-  reference::write_frame_folder(dir_ / "folder", camera_, frames_);
+  simulation::write_frame_folder(dir_ / "folder", camera_, frames_);
   write(dir_ / "exact.sens", SensColorCompression::png, SensDepthCompression::raw);
   std::atomic<bool> stop{false};
   host::Reconstruction from_folder(ctx(), {});

@@ -16,9 +16,9 @@
 #include "host/io/ply_writer.h"
 #include "host/pipeline/reconstruction.h"
 #include "host/scan/scan_source.h"
-#include "tests/reference/analytic_scene.h"
-#include "tests/reference/rgbd_renderer.h"
-#include "tests/reference/rgbd_scan_writer.h"
+#include "host/simulation/analytic_scene.h"
+#include "host/simulation/rgbd_renderer.h"
+#include "host/simulation/rgbd_scan_writer.h"
 #include "tests/support/gpu.h"
 
 namespace semfuse::test {
@@ -36,14 +36,14 @@ fs::path fresh_dir(const std::string& name) {
 // A small synthetic scan in the frame-folder layout.
 fs::path write_small_scan(const std::string& name, int frames) {
   const fs::path dir = fresh_dir(name);
-  const auto scene = reference::AnalyticScene::box_room();
-  const auto camera = reference::PinholeCamera::with_fov(160, 120, 60.0);
-  const auto poses = reference::handheld_trajectory(scene, frames, 3);
-  std::vector<reference::RgbdFrame> rendered;
+  const auto scene = simulation::AnalyticScene::box_room();
+  const auto camera = simulation::PinholeCamera::with_fov(160, 120, 60.0);
+  const auto poses = simulation::handheld_trajectory(scene, frames, 3);
+  std::vector<simulation::RgbdFrame> rendered;
   for (int i = 0; i < frames; ++i) {
-    rendered.push_back(reference::render_rgbd(scene, camera, poses[i], {}, reference::frame_seed(3, i)));
+    rendered.push_back(simulation::render_rgbd(scene, camera, poses[i], {}, simulation::frame_seed(3, i)));
   }
-  reference::write_frame_folder(dir, camera, rendered);
+  simulation::write_frame_folder(dir, camera, rendered);
   return dir;
 }
 
@@ -157,7 +157,7 @@ TEST(ScanErrors, BrokenFilesAreNamed) {
   const fs::path dir = write_small_scan("broken", 3);
   fs::remove(dir / "intrinsics.K.txt");
   expect_scan_error(dir, dir.string(), "intrinsics");
-  reference::write_intrinsics(dir, reference::PinholeCamera::with_fov(160, 120, 60.0));
+  simulation::write_intrinsics(dir, simulation::PinholeCamera::with_fov(160, 120, 60.0));
   {
     std::ofstream png(dir / "frame-000001.depth.png", std::ios::trunc);
     png << "not a png";

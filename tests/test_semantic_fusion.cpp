@@ -11,8 +11,8 @@
 #include "engine/fusion/tsdf_integrator.h"
 #include "engine/map/sparse_volume.h"
 #include "engine/mesh/marching_cubes.h"
-#include "tests/reference/analytic_scene.h"
-#include "tests/reference/rgbd_renderer.h"
+#include "host/simulation/analytic_scene.h"
+#include "host/simulation/rgbd_renderer.h"
 #include "tests/reference/semantic_fusion_reference.h"
 #include "tests/reference/tsdf_fusion_reference.h"
 #include "tests/support/gpu.h"
@@ -38,9 +38,9 @@ class SemanticFusion : public GpuTest {
  protected:
   Totals fuse_and_compare(const TsdfParams& tsdf, const SemanticParams& sem, int frames, double noise,
                           uint32_t voxel_blocks_per_page = 0) {
-    const auto scene = reference::AnalyticScene::box_room();
-    const auto camera = reference::PinholeCamera::with_fov(160, 120, 60.0);
-    const auto poses = reference::handheld_trajectory(scene, frames, 11);
+    const auto scene = simulation::AnalyticScene::box_room();
+    const auto camera = simulation::PinholeCamera::with_fov(160, 120, 60.0);
+    const auto poses = simulation::handheld_trajectory(scene, frames, 11);
     engine::SparseVolumeParams vp;
     vp.voxel_size = tsdf.voxel_size;
     if (voxel_blocks_per_page > 0) {  // a pool that starts small and grows over several pages
@@ -54,13 +54,13 @@ class SemanticFusion : public GpuTest {
     reference::SemanticFusionReference cpu_sem(tsdf, sem);
     std::mt19937 rng(5);
     std::uniform_real_distribution<float> unit(0.0f, 1.0f);
-    reference::DepthNoise depth_noise;
-    if (noise > 0) depth_noise = reference::DepthNoise::kinect_like();
+    simulation::DepthNoise depth_noise;
+    if (noise > 0) depth_noise = simulation::DepthNoise::kinect_like();
     Totals totals;
 
     for (int i = 0; i < frames; ++i) {
-      const reference::RgbdFrame r =
-          reference::render_rgbd(scene, camera, poses[i], depth_noise, reference::frame_seed(11, i), 1);
+      const simulation::RgbdFrame r =
+          simulation::render_rgbd(scene, camera, poses[i], depth_noise, simulation::frame_seed(11, i), 1);
       const engine::FusionFrame f = fusion_frame(r, camera);
       // Confidences peaked on a class tied to the object seen, with noise;
       // random per-pixel reliabilities.
@@ -191,10 +191,10 @@ TEST_F(SemanticFusion, ReusedSlotsStartOver) {
   tsdf.gc_every_frames = 0;
   SemanticParams sem;
   sem.class_count = 5;
-  const auto scene = reference::AnalyticScene::box_room();
-  const auto camera = reference::PinholeCamera::with_fov(160, 120, 60.0);
-  const auto pose = reference::handheld_trajectory(scene, 4, 3)[1];
-  const reference::RgbdFrame r = reference::render_rgbd(scene, camera, pose, {}, 1, 1);
+  const auto scene = simulation::AnalyticScene::box_room();
+  const auto camera = simulation::PinholeCamera::with_fov(160, 120, 60.0);
+  const auto pose = simulation::handheld_trajectory(scene, 4, 3)[1];
+  const simulation::RgbdFrame r = simulation::render_rgbd(scene, camera, pose, {}, 1, 1);
   const engine::FusionFrame f = fusion_frame(r, camera);
   const size_t pixels = size_t(r.width) * r.height;
   std::vector<float> conf(pixels * 5, 0.0f), wd(pixels, 0.5f);
@@ -257,10 +257,10 @@ TEST_F(SemanticFusion, IntegrationChecksTheStagedSemantics) {
   tsdf.voxel_size = 0.05f;
   SemanticParams sem;
   sem.class_count = 4;
-  const auto scene = reference::AnalyticScene::box_room();
-  const auto camera = reference::PinholeCamera::with_fov(80, 60, 60.0);
-  const auto pose = reference::handheld_trajectory(scene, 2, 3)[0];
-  const reference::RgbdFrame r = reference::render_rgbd(scene, camera, pose, {}, 1, 1);
+  const auto scene = simulation::AnalyticScene::box_room();
+  const auto camera = simulation::PinholeCamera::with_fov(80, 60, 60.0);
+  const auto pose = simulation::handheld_trajectory(scene, 2, 3)[0];
+  const simulation::RgbdFrame r = simulation::render_rgbd(scene, camera, pose, {}, 1, 1);
   const engine::FusionFrame f = fusion_frame(r, camera);
   std::vector<float> conf(size_t(r.width) * r.height * 4, 0.25f), wd(size_t(r.width) * r.height, 1.0f);
   engine::SemanticFrame sf;
@@ -307,9 +307,9 @@ TEST_P(SemanticMesh, VerticesInterpolateTheirEdgesVoxels) {
   SemanticParams sem;
   sem.class_count = 7;
   sem.blocks_per_page = GetParam();
-  const auto scene = reference::AnalyticScene::box_room();
-  const auto camera = reference::PinholeCamera::with_fov(160, 120, 60.0);
-  const auto poses = reference::handheld_trajectory(scene, 3, 4);
+  const auto scene = simulation::AnalyticScene::box_room();
+  const auto camera = simulation::PinholeCamera::with_fov(160, 120, 60.0);
+  const auto poses = simulation::handheld_trajectory(scene, 3, 4);
   engine::SparseVolumeParams vp;
   vp.voxel_size = tsdf.voxel_size;
   if (GetParam() > 0) vp.initial_blocks = GetParam();  // the pool grows over the pages
@@ -317,7 +317,7 @@ TEST_P(SemanticMesh, VerticesInterpolateTheirEdgesVoxels) {
   engine::TsdfIntegrator gpu_tsdf(ctx(), volume, tsdf);
   engine::SemanticFusion gpu_sem(ctx(), volume, sem);
   for (const auto& pose : poses) {
-    const reference::RgbdFrame r = reference::render_rgbd(scene, camera, pose, {}, 1, 1);
+    const simulation::RgbdFrame r = simulation::render_rgbd(scene, camera, pose, {}, 1, 1);
     const engine::FusionFrame f = fusion_frame(r, camera);
     const size_t pixels = size_t(r.width) * r.height;
     std::vector<float> conf(pixels * 7, 0.0f), wd(pixels);

@@ -22,7 +22,7 @@
 #include "host/scan/sens_file.h"
 #include "host/segmenters/segmenter_factory.h"
 #include "host/synth/synthetic_scan.h"
-#include "tests/reference/mesh_distance.h"
+#include "host/simulation/mesh_distance.h"
 #include "tests/support/gpu.h"
 
 namespace semfuse::test {
@@ -157,7 +157,7 @@ TEST_F(SynthScan, FusedMeshIsWithinAVoxelOfTheGroundTruth) {
   ASSERT_GT(result.mesh.vertex_count(), 1000u);
 
   const host::ScanNetGroundTruth gt = host::load_scannet_ground_truth(scene, "scene0000_00");
-  const reference::TriangleMeshDistance truth(gt.mesh.positions, gt.mesh.indices, 0.1);
+  const simulation::TriangleMeshDistance truth(gt.mesh.positions, gt.mesh.indices, 0.1);
   double sum = 0.0;
   const size_t n = result.mesh.vertex_count();
   for (size_t v = 0; v < n; ++v) {

@@ -31,8 +31,8 @@
 #include "engine/mesh/marching_cubes.h"
 #include "engine/vk/context.h"
 #include "host/runtime/memory_reuse.h"
-#include "tests/reference/analytic_scene.h"
-#include "tests/reference/rgbd_renderer.h"
+#include "host/simulation/analytic_scene.h"
+#include "host/simulation/rgbd_renderer.h"
 
 using namespace semfuse;
 
@@ -115,17 +115,17 @@ int run(int argc, char** argv) {
     }
   }
   const Options o = parse(argc, argv);
-  const reference::AnalyticScene scene = reference::AnalyticScene::box_room();
-  const reference::PinholeCamera camera = reference::PinholeCamera::with_fov(o.width, o.height, 60.0);
-  const reference::DepthNoise noise = o.noise ? reference::DepthNoise::kinect_like() : reference::DepthNoise{};
-  const std::vector<Eigen::Matrix4d> poses = reference::handheld_trajectory(scene, o.frames, o.seed);
+  const simulation::AnalyticScene scene = simulation::AnalyticScene::box_room();
+  const simulation::PinholeCamera camera = simulation::PinholeCamera::with_fov(o.width, o.height, 60.0);
+  const simulation::DepthNoise noise = o.noise ? simulation::DepthNoise::kinect_like() : simulation::DepthNoise{};
+  const std::vector<Eigen::Matrix4d> poses = simulation::handheld_trajectory(scene, o.frames, o.seed);
 
   const auto render_start = std::chrono::steady_clock::now();
   std::vector<Frame> frames;
   frames.reserve(size_t(o.frames));
   for (int i = 0; i < o.frames; ++i) {
-    reference::RgbdFrame r = reference::render_rgbd(scene, camera, poses[size_t(i)], noise,
-                                                    reference::frame_seed(o.seed, uint64_t(i)));
+    simulation::RgbdFrame r = simulation::render_rgbd(scene, camera, poses[size_t(i)], noise,
+                                                    simulation::frame_seed(o.seed, uint64_t(i)));
     frames.push_back({std::move(r.depth_mm), engine::pack_rgba(r.rgb.data(), r.rgb.size() / 3), r.camera_to_world});
   }
   const double render_ms = ms_since(render_start);

@@ -1,4 +1,4 @@
-// semfuse-make-analytic-scan: renders an analytic scene (tests/reference/
+// semfuse-make-analytic-scan: renders an analytic scene (host/simulation/
 // analytic_scene.h) along a handheld trajectory into a scan folder that
 // semfuse reads, so fusion can be scored against the exact surface.
 #include <unistd.h>
@@ -14,12 +14,12 @@
 #include <string>
 
 #include "host/io/atomic_file.h"
-#include "tests/reference/analytic_scene.h"
-#include "tests/reference/rgbd_renderer.h"
-#include "tests/reference/rgbd_scan_writer.h"
+#include "host/simulation/analytic_scene.h"
+#include "host/simulation/rgbd_renderer.h"
+#include "host/simulation/rgbd_scan_writer.h"
 
 namespace fs = std::filesystem;
-using namespace semfuse::reference;
+using namespace semfuse::simulation;
 
 namespace {
 

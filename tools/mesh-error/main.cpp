@@ -14,8 +14,8 @@
 
 #include "host/io/ply_writer.h"
 #include "host/scan/scannet_annotations.h"
-#include "tests/reference/analytic_scene.h"
-#include "tests/reference/mesh_distance.h"
+#include "host/simulation/analytic_scene.h"
+#include "host/simulation/mesh_distance.h"
 
 namespace fs = std::filesystem;
 
@@ -37,13 +37,13 @@ int main(int argc, char** argv) {
       if (std::string(argv[i]) == "--voxel-size") voxel = std::stod(argv[i + 1]);
     }
     std::function<double(const Eigen::Vector3d&)> distance;
-    std::unique_ptr<semfuse::reference::TriangleMeshDistance> truth_mesh;
-    std::optional<semfuse::reference::AnalyticScene> scene;
+    std::unique_ptr<semfuse::simulation::TriangleMeshDistance> truth_mesh;
+    std::optional<semfuse::simulation::AnalyticScene> scene;
     if (fs::exists(scan / "analytic_scene.json")) {
       std::ifstream in(scan / "analytic_scene.json");
       const nlohmann::json meta = nlohmann::json::parse(in);
       const std::string name = meta.at("scene").get<std::string>();
-      scene = semfuse::reference::AnalyticScene::by_name(name);
+      scene = semfuse::simulation::AnalyticScene::by_name(name);
       if (!scene) throw std::runtime_error((scan / "analytic_scene.json").string() + ": unknown scene '" + name + "'");
       distance = [&](const Eigen::Vector3d& p) { return scene->distance_to_surface(p); };
     } else {
@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
                                  " (no true surface to compare with)");
       }
       const semfuse::host::ScanNetMesh truth = semfuse::host::read_scannet_mesh_ply(gt);
-      truth_mesh = std::make_unique<semfuse::reference::TriangleMeshDistance>(truth.positions, truth.indices, 0.1);
+      truth_mesh = std::make_unique<semfuse::simulation::TriangleMeshDistance>(truth.positions, truth.indices, 0.1);
       // Beyond 10 voxels a vertex counts as 10 voxels off: the grid search stays local.
       distance = [&](const Eigen::Vector3d& p) { return truth_mesh->distance(p, 10.0 * voxel); };
     }

@@ -1,4 +1,4 @@
-#include "tests/reference/rgbd_scan_writer.h"
+#include "host/simulation/rgbd_scan_writer.h"
 
 #include "host/io/atomic_file.h"
 
@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace semfuse::reference {
+namespace semfuse::simulation {
 
 namespace {
 
@@ -72,4 +72,4 @@ void write_frame_folder(const std::filesystem::path& dir, const PinholeCamera& c
   for (size_t i = 0; i < frames.size(); ++i) write_frame(dir, static_cast<int>(i), frames[i]);
 }
 
-}  // namespace semfuse::reference
+}  // namespace semfuse::simulation

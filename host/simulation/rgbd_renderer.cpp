@@ -1,4 +1,4 @@
-#include "tests/reference/rgbd_renderer.h"
+#include "host/simulation/rgbd_renderer.h"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -10,7 +10,7 @@
 #include <string>
 #include <thread>
 
-namespace semfuse::reference {
+namespace semfuse::simulation {
 
 using Eigen::Matrix3d;
 using Eigen::Matrix4d;
@@ -226,4 +226,4 @@ std::vector<Matrix4d> handheld_trajectory(const AnalyticScene& scene, int frames
   return poses;
 }
 
-}  // namespace semfuse::reference
+}  // namespace semfuse::simulation

@@ -4,7 +4,7 @@
 // noise growing with depth and incidence angle, grazing-angle and depth-edge
 // holes, random dropouts, a working range), Lambertian colour from a fixed
 // light and handheld camera trajectories (rgbd_scan_writer.h writes the
-// frames as a scan folder). No OpenCV here: semfuse_scene_reference.
+// frames as a scan folder). No OpenCV here: semfuse_simulation.
 //
 // Depth is uint16 millimetres along the optical axis (z, not ray length),
 // 0 = no measurement. Poses are camera-to-world; the camera frame is
@@ -15,9 +15,9 @@
 #include <cstdint>
 #include <vector>
 
-#include "tests/reference/analytic_scene.h"
+#include "host/simulation/analytic_scene.h"
 
-namespace semfuse::reference {
+namespace semfuse::simulation {
 
 struct DepthNoise {
   bool enabled = false;  // false: exact depth (only rounded to mm), nothing dropped
@@ -76,4 +76,4 @@ Eigen::Matrix4d look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& targe
 // bounds at 2.5 times their radius.
 std::vector<Eigen::Matrix4d> handheld_trajectory(const AnalyticScene& scene, int frames, uint64_t seed);
 
-}  // namespace semfuse::reference
+}  // namespace semfuse::simulation

@@ -1,13 +1,13 @@
 #pragma once
 // The scan-folder writer for rendered frames (rgbd_renderer.h), whose output
-// semfuse reads. Part of semfuse_reference, which links OpenCV for the PNGs.
+// semfuse reads: semfuse_simulation_scan_writer, which links OpenCV for the PNGs.
 
 #include <filesystem>
 #include <vector>
 
-#include "tests/reference/rgbd_renderer.h"
+#include "host/simulation/rgbd_renderer.h"
 
-namespace semfuse::reference {
+namespace semfuse::simulation {
 
 // The scan folder, file by file (each written to "<name>.partial" and
 // renamed): intrinsics.K.txt (3x3), and per frame frame-NNNNNN.color.png
@@ -20,4 +20,4 @@ void write_frame_folder(const std::filesystem::path& dir, const PinholeCamera& c
                         const std::vector<RgbdFrame>& frames);
 std::filesystem::path frame_path(const std::filesystem::path& dir, int index, const char* suffix);  // "color.png"
 
-}  // namespace semfuse::reference
+}  // namespace semfuse::simulation

@@ -10,7 +10,7 @@
 #include <unordered_map>
 #include <vector>
 
-namespace semfuse::reference {
+namespace semfuse::simulation {
 
 // Closest point to p on triangle (a, b, c).
 Eigen::Vector3d closest_point_on_triangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
@@ -36,4 +36,4 @@ class TriangleMeshDistance {
   std::unordered_map<int64_t, std::vector<uint32_t>> bins_;
 };
 
-}  // namespace semfuse::reference
+}  // namespace semfuse::simulation

@@ -1,9 +1,9 @@
-#include "tests/reference/mesh_distance.h"
+#include "host/simulation/mesh_distance.h"
 
 #include <algorithm>
 #include <cmath>
 
-namespace semfuse::reference {
+namespace semfuse::simulation {
 
 using Eigen::Vector3d;
 
@@ -80,4 +80,4 @@ double TriangleMeshDistance::distance(const Vector3d& p, double max_distance) co
   return best;
 }
 
-}  // namespace semfuse::reference
+}  // namespace semfuse::simulation

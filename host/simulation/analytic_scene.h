@@ -23,7 +23,7 @@
 #include <string>
 #include <vector>
 
-namespace semfuse::reference {
+namespace semfuse::simulation {
 
 // Pinhole intrinsics: pixel (u, v) has its centre at integer coordinates,
 // u = fx * x / z + cx, v = fy * y / z + cy, camera frame x right, y down, z forward.
@@ -147,4 +147,4 @@ class AnalyticScene {
   std::optional<Eigen::AlignedBox3d> room_interior_;
 };
 
-}  // namespace semfuse::reference
+}  // namespace semfuse::simulation

@@ -1,11 +1,11 @@
-#include "tests/reference/analytic_scene.h"
+#include "host/simulation/analytic_scene.h"
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
 
-namespace semfuse::reference {
+namespace semfuse::simulation {
 
 using Eigen::Vector3d;
 
@@ -406,4 +406,4 @@ std::optional<AnalyticScene> AnalyticScene::by_name(const std::string& name) {
   return std::nullopt;
 }
 
-}  // namespace semfuse::reference
+}  // namespace semfuse::simulation
