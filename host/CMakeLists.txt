@@ -7,7 +7,8 @@ add_library(semfuse_atomic_file STATIC "${CMAKE_CURRENT_SOURCE_DIR}/io/atomic_fi
 target_include_directories(semfuse_atomic_file PUBLIC "${PROJECT_SOURCE_DIR}")
 
 # Simulated input with a known truth, for tests and tools: libraries of their
-# own, which the portable benchmarks link without this one.
+# own, which the portable benchmarks link without this one (semfuse synth's
+# camera path in host/synth aims its camera with their look_at).
 add_subdirectory(simulation)
 
 file(GLOB_RECURSE host_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
@@ -16,6 +17,7 @@ add_library(semfuse_host STATIC ${host_sources})
 target_include_directories(semfuse_host PUBLIC "${PROJECT_SOURCE_DIR}")
 target_link_libraries(semfuse_host PUBLIC semfuse_engine semfuse_atomic_file nlohmann_json::nlohmann_json
                       ${OpenCV_LIBS} ZLIB::ZLIB PkgConfig::MINIZIP PkgConfig::LIBDEFLATE)
+target_link_libraries(semfuse_host PRIVATE semfuse_simulation)
 target_include_directories(semfuse_host SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 # Debian ships tinygltf as a shared library (libtinygltf.so, built with its
 # stb image support), so no TINYGLTF_IMPLEMENTATION translation unit and no

@@ -18,6 +18,7 @@
 #include <set>
 
 #include "host/simulation/analytic_scene.h"
+#include "host/simulation/handheld_trajectory.h"
 #include "host/simulation/rgbd_renderer.h"
 #include "host/simulation/rgbd_scan_writer.h"
 

@@ -26,6 +26,7 @@
 #include "host/crf/crf_setup.h"
 #include "host/scan/scan_source.h"
 #include "host/simulation/analytic_scene.h"
+#include "host/simulation/handheld_trajectory.h"
 #include "tests/reference/crf_reference.h"
 #include "host/simulation/rgbd_renderer.h"
 #include "tests/support/gpu.h"

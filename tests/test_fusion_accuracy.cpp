@@ -10,6 +10,7 @@
 #include "engine/map/sparse_volume.h"
 #include "engine/mesh/marching_cubes.h"
 #include "host/simulation/analytic_scene.h"
+#include "host/simulation/handheld_trajectory.h"
 #include "host/simulation/rgbd_renderer.h"
 #include "tests/support/gpu.h"
 #include "tests/support/rendered_frames.h"

@@ -19,7 +19,7 @@
 #include "engine/render/mesh_renderer.h"
 #include "engine/vk/context.h"
 #include "tests/reference/ray_caster.h"
-#include "host/simulation/rgbd_renderer.h"
+#include "host/simulation/camera.h"
 #include "tests/support/gpu.h"
 
 namespace semfuse::test {

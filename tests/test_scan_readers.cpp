@@ -29,6 +29,7 @@
 #include "host/scan/scan_source.h"
 #include "host/scan/sens_file.h"
 #include "host/simulation/analytic_scene.h"
+#include "host/simulation/handheld_trajectory.h"
 #include "host/simulation/rgbd_renderer.h"
 #include "host/simulation/rgbd_scan_writer.h"
 #include "tests/support/gpu.h"

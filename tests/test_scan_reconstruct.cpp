@@ -17,6 +17,7 @@
 #include "host/pipeline/reconstruction.h"
 #include "host/scan/scan_source.h"
 #include "host/simulation/analytic_scene.h"
+#include "host/simulation/handheld_trajectory.h"
 #include "host/simulation/rgbd_renderer.h"
 #include "host/simulation/rgbd_scan_writer.h"
 #include "tests/support/gpu.h"

@@ -12,6 +12,7 @@
 #include "engine/map/sparse_volume.h"
 #include "engine/mesh/marching_cubes.h"
 #include "host/simulation/analytic_scene.h"
+#include "host/simulation/handheld_trajectory.h"
 #include "host/simulation/rgbd_renderer.h"
 #include "tests/reference/semantic_fusion_reference.h"
 #include "tests/reference/tsdf_fusion_reference.h"

@@ -13,6 +13,7 @@
 
 #include "engine/fusion/tsdf_integrator.h"
 #include "engine/map/sparse_volume.h"
+#include "host/simulation/camera.h"
 #include "tests/reference/tsdf_fusion_reference.h"
 #include "tests/support/gpu.h"
 
@@ -47,19 +48,6 @@ struct RenderedFrame {
   std::vector<uint8_t> rgb;
   Eigen::Matrix4d pose;
 };
-
-Eigen::Matrix4d look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
-  // Camera axes: z forward, x right, y down (OpenCV), world z up.
-  const Eigen::Vector3d z = (target - eye).normalized();
-  const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
-  const Eigen::Vector3d y = z.cross(x);
-  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
-  m.block<3, 1>(0, 0) = x;
-  m.block<3, 1>(0, 1) = y;
-  m.block<3, 1>(0, 2) = z;
-  m.block<3, 1>(0, 3) = eye;
-  return m;
-}
 
 RenderedFrame render(const TinyScene& scene, const engine::PinholeIntrinsics& k, uint32_t w, uint32_t h,
                      const Eigen::Matrix4d& pose, double noise_sigma, uint64_t seed) {
@@ -110,7 +98,7 @@ class TsdfFusion : public GpuTest {
     for (int i = 0; i < frames; ++i) {
       const double angle = 0.5 * i;
       const Eigen::Vector3d eye(1.6 * std::cos(angle), 1.6 * std::sin(angle), 1.1 + 0.1 * std::sin(3.0 * i));
-      const RenderedFrame r = render(scene, k, w, h, look_at(eye, {0.2, 0.1, 0.2}), noise_sigma, 100 + i);
+      const RenderedFrame r = render(scene, k, w, h, simulation::look_at(eye, {0.2, 0.1, 0.2}), noise_sigma, 100 + i);
       FusionFrame f;
       f.width = w;
       f.height = h;
@@ -216,7 +204,7 @@ TEST_F(TsdfFusion, RunFailsClearlyPastTheMemoryBudget) {
   engine::TsdfIntegrator fusion(ctx(), volume, params);
   TinyScene scene;
   const engine::PinholeIntrinsics k{150.0f, 150.0f, 79.5f, 59.5f};
-  const RenderedFrame r = render(scene, k, 160, 120, look_at({1.5, 0.5, 1.0}, {0.2, 0.1, 0.2}), 0.0, 1);
+  const RenderedFrame r = render(scene, k, 160, 120, simulation::look_at({1.5, 0.5, 1.0}, {0.2, 0.1, 0.2}), 0.0, 1);
   FusionFrame f;
   f.width = 160;
   f.height = 120;

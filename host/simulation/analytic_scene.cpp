@@ -9,24 +9,6 @@ namespace semfuse::simulation {
 
 using Eigen::Vector3d;
 
-PinholeCamera PinholeCamera::with_fov(int width, int height, double hfov_deg) {
-  if (width <= 0 || height <= 0) throw std::invalid_argument("PinholeCamera: image size must be positive");
-  if (!(hfov_deg > 0.0 && hfov_deg < 180.0)) throw std::invalid_argument("PinholeCamera: hfov must be in (0, 180)");
-  PinholeCamera c;
-  c.width = width;
-  c.height = height;
-  c.fx = c.fy = 0.5 * width / std::tan(0.5 * hfov_deg * std::numbers::pi / 180.0);
-  c.cx = 0.5 * (width - 1);
-  c.cy = 0.5 * (height - 1);
-  return c;
-}
-
-Eigen::Matrix3d PinholeCamera::K() const {
-  Eigen::Matrix3d k;
-  k << fx, 0, cx, 0, fy, cy, 0, 0, 1;
-  return k;
-}
-
 Vector3d Material::albedo_at(const Vector3d& p) const {
   // The pattern's cell borders are shifted off round coordinates so that a
   // face lying on a multiple of the period does not flicker between colours.

@@ -25,23 +25,6 @@
 
 namespace semfuse::simulation {
 
-// Pinhole intrinsics: pixel (u, v) has its centre at integer coordinates,
-// u = fx * x / z + cx, v = fy * y / z + cy, camera frame x right, y down, z forward.
-struct PinholeCamera {
-  int width = 640, height = 480;
-  double fx = 525.0, fy = 525.0, cx = 319.5, cy = 239.5;
-
-  // Square pixels, principal point at the image centre ((w-1)/2, (h-1)/2).
-  static PinholeCamera with_fov(int width, int height, double hfov_deg);
-
-  // Direction through pixel (u, v) in the camera frame, scaled so that z = 1.
-  Eigen::Vector3d ray(double u, double v) const { return {(u - cx) / fx, (v - cy) / fy, 1.0}; }
-  Eigen::Vector2d project(const Eigen::Vector3d& p_cam) const {
-    return {fx * p_cam.x() / p_cam.z() + cx, fy * p_cam.y() / p_cam.z() + cy};
-  }
-  Eigen::Matrix3d K() const;
-};
-
 // Albedo in linear [0, 1] RGB with a procedural pattern in world coordinates,
 // so the colour is the same from every view.
 struct Material {

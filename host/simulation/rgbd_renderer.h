@@ -2,9 +2,10 @@
 // A CPU ray-cast RGB-D camera for analytic scenes (analytic_scene.h): exact
 // depth plus an optional structured-light sensor model (Kinect-style axial
 // noise growing with depth and incidence angle, grazing-angle and depth-edge
-// holes, random dropouts, a working range), Lambertian colour from a fixed
-// light and handheld camera trajectories (rgbd_scan_writer.h writes the
-// frames as a scan folder). No OpenCV here: semfuse_simulation.
+// holes, random dropouts, a working range) and Lambertian colour from a
+// fixed light. The poses come from camera.h and handheld_trajectory.h;
+// rgbd_scan_writer.h writes the frames as a scan folder. No OpenCV here:
+// semfuse_simulation.
 //
 // Depth is uint16 millimetres along the optical axis (z, not ray length),
 // 0 = no measurement. Poses are camera-to-world; the camera frame is
@@ -16,6 +17,7 @@
 #include <vector>
 
 #include "host/simulation/analytic_scene.h"
+#include "host/simulation/camera.h"
 
 namespace semfuse::simulation {
 
@@ -65,15 +67,5 @@ RgbdFrame render_rgbd(const AnalyticScene& scene, const PinholeCamera& camera, c
 
 // A seed for frame `index` of a sequence from one sequence seed (splitmix64).
 uint64_t frame_seed(uint64_t sequence_seed, uint64_t index);
-
-// Camera-to-world pose at `eye` looking at `target`, image "up" towards +z.
-Eigen::Matrix4d look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target);
-
-// One smooth loop of `frames` poses. In a scene with a room: a walk around
-// the room's middle at 1.3-1.7 m above the floor, looking across the room at
-// its contents, with hand shake (a few mm, a few tenths of a degree) and at
-// least 0.5 m from every surface. Without a room: an orbit around the scene's
-// bounds at 2.5 times their radius.
-std::vector<Eigen::Matrix4d> handheld_trajectory(const AnalyticScene& scene, int frames, uint64_t seed);
 
 }  // namespace semfuse::simulation

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "host/simulation/camera.h"
 #include "host/synth/random.h"
 
 namespace semfuse::host::synth {
@@ -39,20 +40,6 @@ bool inside_obstacle(const SynthRoom& room, const Vector3d& p, double clearance)
   return false;
 }
 }  // namespace
-
-Matrix4d look_at(const Vector3d& eye, const Vector3d& target) {
-  const Vector3d z = (target - eye).normalized();  // forward
-  Vector3d x = z.cross(Vector3d::UnitZ());          // right, level with the floor
-  if (x.norm() < 1e-6) x = Vector3d::UnitX();
-  x.normalize();
-  const Vector3d y = z.cross(x);  // down
-  Matrix4d pose = Matrix4d::Identity();
-  pose.block<3, 1>(0, 0) = x;
-  pose.block<3, 1>(0, 1) = y;
-  pose.block<3, 1>(0, 2) = z;
-  pose.block<3, 1>(0, 3) = eye;
-  return pose;
-}
 
 std::vector<Matrix4d> handheld_path(const SynthRoom& room, int frames, uint64_t seed) {
   std::vector<Matrix4d> poses;
@@ -90,7 +77,7 @@ std::vector<Matrix4d> handheld_path(const SynthRoom& room, int frames, uint64_t 
       eye.y() = centre.y() + 0.9 * (eye.y() - centre.y());
     }
     eye += Vector3d(shake_x(t), shake_y(t), 0.5 * shake_x(t + 0.37));
-    Matrix4d pose = look_at(eye, target);
+    Matrix4d pose = simulation::look_at(eye, target);
     pose.topLeftCorner<3, 3>() = pose.topLeftCorner<3, 3>() * Eigen::AngleAxisd(shake_r(t), Vector3d::UnitZ()).toRotationMatrix();
     poses.push_back(pose);
   }

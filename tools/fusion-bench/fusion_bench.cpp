@@ -32,6 +32,7 @@
 #include "engine/vk/context.h"
 #include "host/runtime/memory_reuse.h"
 #include "host/simulation/analytic_scene.h"
+#include "host/simulation/handheld_trajectory.h"
 #include "host/simulation/rgbd_renderer.h"
 
 using namespace semfuse;

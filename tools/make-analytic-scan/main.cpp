@@ -15,6 +15,7 @@
 
 #include "host/io/atomic_file.h"
 #include "host/simulation/analytic_scene.h"
+#include "host/simulation/handheld_trajectory.h"
 #include "host/simulation/rgbd_renderer.h"
 #include "host/simulation/rgbd_scan_writer.h"
 
