@@ -23,7 +23,7 @@ using Sdf = std::function<double(double, double, double)>;
 
 // The volume as the block pool keeps it (TSDF in 16-bit fixed point), which
 // is what the GPU meshes: the reference meshes the same values.
-reference::SparseVolume as_stored(reference::SparseVolume volume) {
+reference::BlockMap as_stored(reference::BlockMap volume) {
   for (auto& [coord, block] : volume.blocks) {
     for (reference::Voxel& v : block) v.tsdf = engine::voxel_sample_tsdf(engine::pack_voxel_sample(v.tsdf, v.weight));
   }
@@ -32,12 +32,12 @@ reference::SparseVolume as_stored(reference::SparseVolume volume) {
 
 // Blocks whose centre lies within the surface band are allocated and every
 // voxel in them observed with tsdf = clamp(sdf / truncation, -1, 1).
-reference::SparseVolume analytic_volume(float voxel_size, const Sdf& sdf, int lo, int hi,
+reference::BlockMap analytic_volume(float voxel_size, const Sdf& sdf, int lo, int hi,
                                         double truncation_voxels = 4.0) {
-  reference::SparseVolume volume;
+  reference::BlockMap volume;
   volume.voxel_size = voxel_size;
   const double trunc = truncation_voxels * voxel_size;
-  const double block = reference::kBlockSide * voxel_size;
+  const double block = engine::kBlockSide * voxel_size;
   for (int bz = lo; bz < hi; ++bz) {
     for (int by = lo; by < hi; ++by) {
       for (int bx = lo; bx < hi; ++bx) {
@@ -78,7 +78,7 @@ Sdf box_room(double x0, double y0, double z0, double x1, double y1, double z1) {
 
 class MarchingCubesTest : public GpuTest {
  protected:
-  engine::TriangleMesh gpu_mesh(const reference::SparseVolume& volume, uint64_t chunk_bytes = 64ull << 20,
+  engine::TriangleMesh gpu_mesh(const reference::BlockMap& volume, uint64_t chunk_bytes = 64ull << 20,
                                 bool shuffled = false, uint64_t max_samples_bytes = 0) {
     engine::SparseVolumeParams params;
     params.voxel_size = volume.voxel_size;
@@ -121,7 +121,7 @@ TEST_F(MarchingCubesTest, MatchesReferenceOnSphere) {
 
 // A sphere with random holes (unobserved voxels) and missing blocks:
 // incomplete cubes, vertices dropped, one-sided gradients.
-reference::SparseVolume partly_observed_sphere(uint32_t seed) {
+reference::BlockMap partly_observed_sphere(uint32_t seed) {
   auto volume = analytic_volume(0.02f, sphere(0.0, 0.0, 0.0, 0.2), -3, 3);
   std::mt19937 rng(seed);
   for (auto& [coord, block] : volume.blocks) {
@@ -188,7 +188,7 @@ TEST_F(MarchingCubesTest, NoCracksAtBlockSeams) {
   // seams. Open edges may only lie on the region's outer boundary.
   const float voxel = 0.02f;
   const Sdf plane = [](double x, double y, double z) { return (0.3 * x + 0.2 * y + z - 0.011) / std::sqrt(1.13); };
-  reference::SparseVolume volume = analytic_volume(voxel, plane, -3, 3, 4.0);
+  reference::BlockMap volume = analytic_volume(voxel, plane, -3, 3, 4.0);
   const auto mesh = gpu_mesh(volume);
   ASSERT_GT(mesh.triangle_count(), 1000u);
   const double lo = -3 * 8 * voxel, hi = (3 * 8 - 1) * voxel;  // outermost voxel lattice planes
@@ -270,7 +270,7 @@ TEST_F(MarchingCubesTest, ReusedMesherFollowsAGrowingVolume) {
 }
 
 TEST_F(MarchingCubesTest, EmptyVolumeGivesEmptyMesh) {
-  reference::SparseVolume volume;
+  reference::BlockMap volume;
   const auto mesh = gpu_mesh(volume);
   EXPECT_EQ(mesh.vertex_count(), 0u);
   EXPECT_EQ(mesh.triangle_count(), 0u);

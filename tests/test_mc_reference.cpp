@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "engine/mesh/mc_table.h"
+#include "tests/reference/block_map.h"
 #include "tests/reference/marching_cubes_reference.h"
-#include "tests/reference/sparse_volume.h"
 
 namespace {
 
@@ -26,11 +26,11 @@ using semfuse::engine::mc_cases;
 using semfuse::engine::mc_edges;
 using semfuse::engine::mc_table_for_gpu;
 using semfuse::engine::TriangleMesh;
+using semfuse::engine::BlockCoord;
 using semfuse::reference::Block;
-using semfuse::reference::BlockCoord;
-using semfuse::reference::kBlockSide;
+using semfuse::reference::BlockMap;
+using semfuse::reference::kSignedBlockSide;
 using semfuse::reference::marching_cubes;
-using semfuse::reference::SparseVolume;
 using semfuse::reference::Voxel;
 
 using Int3 = std::array<int, 3>;
@@ -148,22 +148,24 @@ size_t expect_watertight(const TriangleMesh& m) {
 
 // --- Volumes -----------------------------------------------------------------
 
-Voxel& voxel_at(SparseVolume& v, int gx, int gy, int gz) {
-  const BlockCoord b{semfuse::reference::floor_div(gx, kBlockSide), semfuse::reference::floor_div(gy, kBlockSide),
-                     semfuse::reference::floor_div(gz, kBlockSide)};
+Voxel& voxel_at(BlockMap& v, int gx, int gy, int gz) {
+  const BlockCoord b{semfuse::reference::floor_div(gx, kSignedBlockSide),
+                     semfuse::reference::floor_div(gy, kSignedBlockSide),
+                     semfuse::reference::floor_div(gz, kSignedBlockSide)};
   Block& block = v.blocks[b];
-  return block[semfuse::reference::local_index(gx - b.x * kBlockSide, gy - b.y * kBlockSide, gz - b.z * kBlockSide)];
+  return block[semfuse::reference::local_index(gx - b.x * kSignedBlockSide, gy - b.y * kSignedBlockSide,
+                                               gz - b.z * kSignedBlockSide)];
 }
 
 // Blocks [lo, hi]^3, every voxel observed with random tsdf and color; the
 // outermost voxel layer is positive so the zero crossing is closed.
-SparseVolume random_closed_volume(uint32_t seed, int lo, int hi) {
+BlockMap random_closed_volume(uint32_t seed, int lo, int hi) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> tsdf(-1.0f, 1.0f);
   std::uniform_int_distribution<int> channel(0, 255), pick(0, 15);
-  SparseVolume v;
+  BlockMap v;
   v.voxel_size = 0.05f;
-  const int g0 = lo * kBlockSide, g1 = (hi + 1) * kBlockSide - 1;
+  const int g0 = lo * kSignedBlockSide, g1 = (hi + 1) * kSignedBlockSide - 1;
   for (int z = g0; z <= g1; ++z)
     for (int y = g0; y <= g1; ++y)
       for (int x = g0; x <= g1; ++x) {
@@ -187,18 +189,19 @@ struct Sphere {
 // The sphere's clamped sdf on blocks [lo, hi]^3. With band_only, voxels
 // farther than the truncation from the surface are left unobserved and
 // blocks without any observed voxel are not allocated.
-SparseVolume sphere_volume(const Sphere& s, int lo, int hi, float voxel_size, bool band_only) {
-  SparseVolume v;
+BlockMap sphere_volume(const Sphere& s, int lo, int hi, float voxel_size, bool band_only) {
+  BlockMap v;
   v.voxel_size = voxel_size;
   for (int bz = lo; bz <= hi; ++bz)
     for (int by = lo; by <= hi; ++by)
       for (int bx = lo; bx <= hi; ++bx) {
         Block block{};
         bool any = false;
-        for (int z = 0; z < kBlockSide; ++z)
-          for (int y = 0; y < kBlockSide; ++y)
-            for (int x = 0; x < kBlockSide; ++x) {
-              const Vec3 g{double(bx * kBlockSide + x), double(by * kBlockSide + y), double(bz * kBlockSide + z)};
+        for (int z = 0; z < kSignedBlockSide; ++z)
+          for (int y = 0; y < kSignedBlockSide; ++y)
+            for (int x = 0; x < kSignedBlockSide; ++x) {
+              const Vec3 g{double(bx * kSignedBlockSide + x), double(by * kSignedBlockSide + y),
+                           double(bz * kSignedBlockSide + z)};
               const double sdf = norm(g - s.center) - s.radius;
               Voxel& vox = block[semfuse::reference::local_index(x, y, z)];
               vox.tsdf = static_cast<float>(std::clamp(sdf / s.truncation, -1.0, 1.0));
@@ -387,7 +390,7 @@ TEST(McTable, GpuLayoutMatchesTheCases) {
 TEST(McReference, RandomClosedVolumesAreWatertightAndOriented) {
   for (uint32_t seed = 1; seed <= 6; ++seed) {
     SCOPED_TRACE(seed);
-    const SparseVolume v = random_closed_volume(seed, -1, 0);
+    const BlockMap v = random_closed_volume(seed, -1, 0);
     const TriangleMesh m = marching_cubes(v);
     expect_well_formed(m);
     ASSERT_GT(m.triangle_count(), 1000u);
@@ -421,7 +424,7 @@ TEST(McReference, RandomClosedVolumesAreWatertightAndOriented) {
 TEST(McReference, PartlyObservedVolumesStayManifoldAndOriented) {
   for (uint32_t seed = 11; seed <= 14; ++seed) {
     SCOPED_TRACE(seed);
-    SparseVolume v = random_closed_volume(seed, -1, 0);
+    BlockMap v = random_closed_volume(seed, -1, 0);
     std::mt19937 rng(seed);
     std::uniform_int_distribution<int> pick(0, 9);
     for (auto& [coord, block] : v.blocks)
@@ -438,7 +441,7 @@ TEST(McReference, PartlyObservedVolumesStayManifoldAndOriented) {
 // A plane x = 3.5 voxels (tsdf rising with x) in one block: exact positions,
 // normals, winding and color rounding (ties to even).
 TEST(McReference, PlaneGivesExactAttributes) {
-  SparseVolume v;
+  BlockMap v;
   v.voxel_size = 0.25f;
   Block& block = v.blocks[BlockCoord{0, 0, 0}];
   for (int z = 0; z < 8; ++z)
@@ -483,7 +486,7 @@ TEST(McReference, NormalsUseOneSidedDifferencesAndFallBack) {
     const float a = (x % 2 == 0) ? 0.5f : -0.5f;
     return z > 0 ? a + 0.005f * static_cast<float>(y * y) : a;
   };
-  SparseVolume v;
+  BlockMap v;
   v.voxel_size = 1.0f;
   Block& block = v.blocks[BlockCoord{0, 0, 0}];
   for (int z = 0; z < 8; ++z)
@@ -524,7 +527,7 @@ TEST(McReference, NormalsUseOneSidedDifferencesAndFallBack) {
 TEST(McReference, SphereIsAccurateClosedAndOriented) {
   const Sphere s{{-0.63, 0.31, -1.17}, 10.3, 3.0};
   const float voxel_size = 0.04f;
-  const SparseVolume v = sphere_volume(s, -2, 1, voxel_size, false);
+  const BlockMap v = sphere_volume(s, -2, 1, voxel_size, false);
   const TriangleMesh m = marching_cubes(v);
   expect_well_formed(m);
   ASSERT_GT(m.triangle_count(), 2000u);
@@ -566,8 +569,8 @@ TEST(McReference, SphereIsAccurateClosedAndOriented) {
 // unallocated) must not change anything near the surface.
 TEST(McReference, UnobservedVoxelsAwayFromTheSurfaceChangeNothing) {
   const Sphere s{{0.21, -0.44, 0.37}, 9.6, 3.0};
-  const SparseVolume full = sphere_volume(s, -2, 1, 0.03f, false);
-  const SparseVolume band = sphere_volume(s, -2, 1, 0.03f, true);
+  const BlockMap full = sphere_volume(s, -2, 1, 0.03f, false);
+  const BlockMap band = sphere_volume(s, -2, 1, 0.03f, true);
   ASSERT_LE(band.blocks.size(), full.blocks.size());
   const TriangleMesh a = marching_cubes(full), b = marching_cubes(band);
   ASSERT_GT(a.triangle_count(), 1000u);
@@ -575,9 +578,9 @@ TEST(McReference, UnobservedVoxelsAwayFromTheSurfaceChangeNothing) {
 }
 
 TEST(McReference, SameInputSameMesh) {
-  const SparseVolume v = random_closed_volume(99, -1, 0);
+  const BlockMap v = random_closed_volume(99, -1, 0);
   expect_identical(marching_cubes(v), marching_cubes(v));
-  const SparseVolume sphere = sphere_volume({{0.5, 0.25, -0.125}, 8.7, 2.5}, -2, 1, 0.05f, true);
+  const BlockMap sphere = sphere_volume({{0.5, 0.25, -0.125}, 8.7, 2.5}, -2, 1, 0.05f, true);
   expect_identical(marching_cubes(sphere), marching_cubes(sphere));
 }
 

@@ -120,7 +120,7 @@ class TsdfFusion : public GpuTest {
     return totals;
   }
 
-  void compare(const engine::SparseVolume& volume, const reference::SparseVolume& truth, int frame) {
+  void compare(const engine::SparseVolume& volume, const reference::BlockMap& truth, int frame) {
     const auto blocks = volume.download_blocks();
     ASSERT_EQ(blocks.size(), truth.blocks.size()) << "allocated block count differs after frame " << frame;
     float worst_tsdf = 0, worst_weight = 0;

@@ -19,14 +19,14 @@ Coord offset(Coord g, int axis, int step) {
   return g;
 }
 
-const Voxel* observed(const SparseVolume& volume, const Coord& g) {
+const Voxel* observed(const BlockMap& volume, const Coord& g) {
   const Voxel* v = volume.voxel(g[0], g[1], g[2]);
   return (v != nullptr && v->weight > 0.0f) ? v : nullptr;
 }
 
 bool is_inside(const Voxel& v) { return v.tsdf < 0.0f; }
 
-bool cube_complete(const SparseVolume& volume, const Coord& origin) {
+bool cube_complete(const BlockMap& volume, const Coord& origin) {
   for (int c = 0; c < 8; ++c) {
     const Coord g{origin[0] + (c & 1), origin[1] + ((c >> 1) & 1), origin[2] + ((c >> 2) & 1)};
     if (observed(volume, g) == nullptr) return false;
@@ -34,7 +34,7 @@ bool cube_complete(const SparseVolume& volume, const Coord& origin) {
   return true;
 }
 
-bool edge_has_vertex(const SparseVolume& volume, const Coord& v, int axis) {
+bool edge_has_vertex(const BlockMap& volume, const Coord& v, int axis) {
   const Voxel* a = observed(volume, v);
   const Voxel* b = observed(volume, offset(v, axis, 1));
   if (a == nullptr || b == nullptr || is_inside(*a) == is_inside(*b)) return false;
@@ -47,7 +47,7 @@ bool edge_has_vertex(const SparseVolume& volume, const Coord& v, int axis) {
 }
 
 // Finite-difference gradient of the tsdf at an observed voxel, D_k(w).
-std::array<float, 3> gradient(const SparseVolume& volume, const Coord& w) {
+std::array<float, 3> gradient(const BlockMap& volume, const Coord& w) {
   const float f = observed(volume, w)->tsdf;
   std::array<float, 3> d{0.0f, 0.0f, 0.0f};
   for (int k = 0; k < 3; ++k) {
@@ -70,7 +70,7 @@ uint8_t lerp_channel(uint8_t a, uint8_t b, float t) {
   return static_cast<uint8_t>(std::clamp(c, 0.0f, 255.0f));
 }
 
-void emit_vertex(const SparseVolume& volume, const Coord& v, int axis, engine::TriangleMesh& mesh) {
+void emit_vertex(const BlockMap& volume, const Coord& v, int axis, engine::TriangleMesh& mesh) {
   const Coord w = offset(v, axis, 1);
   const Voxel& va = *observed(volume, v);
   const Voxel& vb = *observed(volume, w);
@@ -100,19 +100,20 @@ void emit_vertex(const SparseVolume& volume, const Coord& v, int axis, engine::T
 
 // Calls fn(global voxel coordinate) for every voxel of every block, in mesh order.
 template <typename Fn>
-void for_each_voxel(const SparseVolume& volume, Fn&& fn) {
+void for_each_voxel(const BlockMap& volume, Fn&& fn) {
   for (const auto& [block, voxels] : volume.blocks) {
     (void)voxels;
-    for (int z = 0; z < kBlockSide; ++z)
-      for (int y = 0; y < kBlockSide; ++y)
-        for (int x = 0; x < kBlockSide; ++x)
-          fn(Coord{block.x * kBlockSide + x, block.y * kBlockSide + y, block.z * kBlockSide + z});
+    for (int z = 0; z < kSignedBlockSide; ++z)
+      for (int y = 0; y < kSignedBlockSide; ++y)
+        for (int x = 0; x < kSignedBlockSide; ++x)
+          fn(Coord{block.x * kSignedBlockSide + x, block.y * kSignedBlockSide + y,
+                   block.z * kSignedBlockSide + z});
   }
 }
 
 }  // namespace
 
-engine::TriangleMesh marching_cubes(const SparseVolume& volume) {
+engine::TriangleMesh marching_cubes(const BlockMap& volume) {
   engine::TriangleMesh mesh;
   // (owner voxel x, y, z, axis) -> vertex index.
   std::map<std::array<int, 4>, uint32_t> vertex_of_edge;

@@ -1,5 +1,5 @@
 #pragma once
-// CPU twin of the GPU marching-cubes stage: the mesh of a SparseVolume's
+// CPU twin of the GPU marching-cubes stage: the mesh of a BlockMap's
 // zero crossing, with the vertex and triangle order the GPU's two-pass
 // compaction produces, so the two can be compared element by element.
 //
@@ -22,10 +22,10 @@
 //   and is normalised, or is e_a * sign(fb - fa) when |n|^2 < 1e-20.
 
 #include "engine/mesh/triangle_mesh.h"
-#include "tests/reference/sparse_volume.h"
+#include "tests/reference/block_map.h"
 
 namespace semfuse::reference {
 
-engine::TriangleMesh marching_cubes(const SparseVolume& volume);
+engine::TriangleMesh marching_cubes(const BlockMap& volume);
 
 }  // namespace semfuse::reference

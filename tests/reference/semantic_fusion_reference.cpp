@@ -22,17 +22,18 @@ void SemanticFusionReference::integrate(const engine::FusionFrame& frame, const 
   for (auto it = blocks_.begin(); it != blocks_.end();) {
     it = geometry.volume().blocks.count(it->first) ? std::next(it) : blocks_.erase(it);
   }
-  for (const BlockCoord& b : geometry.last_touched()) {
+  for (const engine::BlockCoord& b : geometry.last_touched()) {
     if (!geometry.volume().blocks.count(b)) continue;  // freed by this frame's collection
     auto [it, inserted] = blocks_.try_emplace(b);
-    if (inserted) it->second.assign(kBlockVoxels, SemanticVoxel{std::vector<uint16_t>(classes, 0), 0, 0, 0});
+    if (inserted)
+      it->second.assign(engine::kBlockVoxels, SemanticVoxel{std::vector<uint16_t>(classes, 0), 0, 0, 0});
     SemanticBlockState& block = it->second;
-    for (int z = 0; z < kBlockSide; ++z) {
-      for (int y = 0; y < kBlockSide; ++y) {
-        for (int x = 0; x < kBlockSide; ++x) {
+    for (int z = 0; z < kSignedBlockSide; ++z) {
+      for (int y = 0; y < kSignedBlockSide; ++y) {
+        for (int x = 0; x < kSignedBlockSide; ++x) {
           // The voxel's pixel, exactly as the TSDF reference projects it.
-          const std::optional<VoxelInView> seen =
-              view_voxel(p, frame, b.x * kBlockSide + x, b.y * kBlockSide + y, b.z * kBlockSide + z);
+          const std::optional<VoxelInView> seen = view_voxel(
+              p, frame, b.x * kSignedBlockSide + x, b.y * kSignedBlockSide + y, b.z * kSignedBlockSide + z);
           if (!seen) continue;
           if (std::abs(seen->depth - seen->camera_z) > band) continue;  // only the voxels at the pixel's surface
           const size_t pixel = seen->pixel;

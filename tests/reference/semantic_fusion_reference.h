@@ -23,7 +23,7 @@ struct SemanticVoxel {
   std::vector<uint16_t> confidences;  // 16-bit fixed point, one per class
   float other_weight = 0, layout_weight = 0, observations = 0;
 };
-using SemanticBlockState = std::vector<SemanticVoxel>;  // kBlockVoxels, local order
+using SemanticBlockState = std::vector<SemanticVoxel>;  // engine::kBlockVoxels, local order
 
 class SemanticFusionReference {
  public:
@@ -33,12 +33,12 @@ class SemanticFusionReference {
   void integrate(const engine::FusionFrame& frame, const std::vector<uint32_t>& pixel_records,
                  const TsdfFusionReference& geometry);
 
-  const std::map<BlockCoord, SemanticBlockState, BlockCoordLess>& blocks() const { return blocks_; }
+  const std::map<engine::BlockCoord, SemanticBlockState, BlockCoordLess>& blocks() const { return blocks_; }
 
  private:
   engine::TsdfParams tsdf_;
   engine::SemanticParams params_;
-  std::map<BlockCoord, SemanticBlockState, BlockCoordLess> blocks_;
+  std::map<engine::BlockCoord, SemanticBlockState, BlockCoordLess> blocks_;
 };
 
 }  // namespace semfuse::reference

@@ -90,7 +90,7 @@ void TsdfFusionReference::touch_ray_blocks(const engine::GpuFrameParams& p, cons
     t_max[k] = to_boundary * t_delta[k];
   }
   for (;;) {
-    const BlockCoord c{cell[0], cell[1], cell[2]};
+    const engine::BlockCoord c{cell[0], cell[1], cell[2]};
     touched_.insert(c);
     volume_.blocks.try_emplace(c);  // a new block: every voxel unobserved
     int axis = -1;
@@ -105,12 +105,12 @@ void TsdfFusionReference::touch_ray_blocks(const engine::GpuFrameParams& p, cons
 }
 
 void TsdfFusionReference::integrate_block(const engine::GpuFrameParams& p, const engine::FusionFrame& frame,
-                                          const BlockCoord& b, Block& block) {
-  for (int z = 0; z < kBlockSide; ++z) {
-    for (int y = 0; y < kBlockSide; ++y) {
-      for (int x = 0; x < kBlockSide; ++x) {
-        const std::optional<VoxelInView> seen =
-            view_voxel(p, frame, b.x * kBlockSide + x, b.y * kBlockSide + y, b.z * kBlockSide + z);
+                                          const engine::BlockCoord& b, Block& block) {
+  for (int z = 0; z < kSignedBlockSide; ++z) {
+    for (int y = 0; y < kSignedBlockSide; ++y) {
+      for (int x = 0; x < kSignedBlockSide; ++x) {
+        const std::optional<VoxelInView> seen = view_voxel(
+            p, frame, b.x * kSignedBlockSide + x, b.y * kSignedBlockSide + y, b.z * kSignedBlockSide + z);
         if (!seen) continue;
         const float sdf = seen->depth - seen->camera_z;
         if (sdf < -p.truncation) continue;
@@ -140,7 +140,7 @@ void TsdfFusionReference::integrate(const engine::FusionFrame& frame) {
   for (uint32_t v = 0; v < frame.height; ++v) {
     for (uint32_t u = 0; u < frame.width; ++u) touch_ray_blocks(p, frame, u, v);
   }
-  for (const BlockCoord& b : touched_) integrate_block(p, frame, b, volume_.blocks.at(b));
+  for (const engine::BlockCoord& b : touched_) integrate_block(p, frame, b, volume_.blocks.at(b));
   ++frames_;
   if (params_.gc_every_frames > 0 && frames_ % params_.gc_every_frames == 0) collect_garbage();
 }

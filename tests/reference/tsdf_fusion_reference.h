@@ -11,7 +11,7 @@
 #include <set>
 
 #include "engine/fusion/fusion_types.h"
-#include "tests/reference/sparse_volume.h"
+#include "tests/reference/block_map.h"
 
 namespace semfuse::reference {
 
@@ -35,19 +35,19 @@ class TsdfFusionReference {
   // Frees blocks with no observed voxel inside the band; returns how many.
   size_t collect_garbage();
 
-  const SparseVolume& volume() const { return volume_; }
+  const BlockMap& volume() const { return volume_; }
   // Blocks the last frame's rays touched.
-  const std::set<BlockCoord, BlockCoordLess>& last_touched() const { return touched_; }
+  const std::set<engine::BlockCoord, BlockCoordLess>& last_touched() const { return touched_; }
 
  private:
   void touch_ray_blocks(const engine::GpuFrameParams& p, const engine::FusionFrame& frame, uint32_t u,
                         uint32_t v);
-  void integrate_block(const engine::GpuFrameParams& p, const engine::FusionFrame& frame, const BlockCoord& b,
-                       Block& block);
+  void integrate_block(const engine::GpuFrameParams& p, const engine::FusionFrame& frame,
+                       const engine::BlockCoord& b, Block& block);
 
   engine::TsdfParams params_;
-  SparseVolume volume_;
-  std::set<BlockCoord, BlockCoordLess> touched_;
+  BlockMap volume_;
+  std::set<engine::BlockCoord, BlockCoordLess> touched_;
   uint32_t frames_ = 0;
 };
 
