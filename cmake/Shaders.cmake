@@ -73,6 +73,11 @@ std::span<const uint32_t> embedded_shader(std::string_view name) {
   }
   throw std::runtime_error(\"semfuse: no embedded shader named '\" + std::string(name) + \"'\");
 }
+std::vector<std::string_view> embedded_shader_names() {
+  std::vector<std::string_view> names;
+  for (const Entry& e : kShaders) names.emplace_back(e.name);
+  return names;
+}
 }  // namespace semfuse::engine::vk
 ")
   add_library(${target} STATIC "${registry}" ${embedded})

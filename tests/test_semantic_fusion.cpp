@@ -26,8 +26,8 @@ using engine::SemanticParams;
 using engine::TsdfParams;
 
 struct Totals {
-  uint32_t listed_frames = 0;   // frames whose update went through the work list
-  uint32_t in_place_frames = 0; // frames fused inside the integration pass
+  uint32_t listed_frames = 0;    // frames listed in the integration pass
+  uint32_t deferred_frames = 0;  // frames listed after it, the work list too small for them
   size_t compared_voxels = 0;
   size_t observed_voxels = 0;
   uint32_t freed_blocks = 0;
@@ -49,8 +49,8 @@ class SemanticFusion : public GpuTest {
       vp.initial_blocks = voxel_blocks_per_page / 2;
     }
     engine::SparseVolume volume(ctx(), vp);
-    engine::TsdfIntegrator gpu_tsdf(ctx(), volume, tsdf);
     engine::SemanticFusion gpu_sem(ctx(), volume, sem);
+    engine::TsdfIntegrator gpu_tsdf(ctx(), volume, tsdf, {&gpu_sem});
     reference::TsdfFusionReference cpu_tsdf(tsdf);
     reference::SemanticFusionReference cpu_sem(tsdf, sem);
     std::mt19937 rng(5);
@@ -87,14 +87,13 @@ class SemanticFusion : public GpuTest {
       sf.boundary_weight = wb.data();
 
       gpu_sem.stage(sf);
-      const auto stats = gpu_tsdf.integrate(f, gpu_sem);
+      const auto stats = gpu_tsdf.integrate(f);
       totals.freed_blocks += stats.freed_blocks;
-      // The first frame finds the work list at its smallest and fuses in
-      // place; later ones list their quads.
-      ++(stats.semantic_quads > 0 ? totals.listed_frames : totals.in_place_frames);
-      if (i == 0) {
-        EXPECT_GT(stats.touched_blocks, gpu_sem.work_capacity_blocks());
-      }
+      // The first frame finds the work list at its smallest and is listed
+      // after it is integrated; later ones are listed in the pass.
+      ++(stats.layers_deferred ? totals.deferred_frames : totals.listed_frames);
+      EXPECT_GT(stats.layer_quads, 0u) << "frame " << i;
+      if (i == 0) EXPECT_TRUE(stats.layers_deferred);
       cpu_tsdf.integrate(f);
       cpu_sem.integrate(f, engine::quantize_semantic_pixels(sf, sem.class_count), cpu_tsdf);
       compare(gpu_sem.download_blocks(), cpu_sem, sem.class_count, i, totals);
@@ -145,7 +144,7 @@ TEST_F(SemanticFusion, TwentyClassesMatchTheReference) {
   const SemanticParams sem = twenty_classes();
   const Totals t = fuse_and_compare(tsdf, sem, 5, 0.0);
   EXPECT_GT(t.observed_voxels, 10000u);
-  EXPECT_EQ(t.in_place_frames, 1u);
+  EXPECT_EQ(t.deferred_frames, 1u);
   EXPECT_EQ(t.listed_frames, 4u);
 }
 
@@ -164,21 +163,22 @@ TEST_F(SemanticFusion, OddAndLargeClassCountsAndCollection) {
   fuse_and_compare(tsdf, many, 3, 0.0);
 }
 
-// Class state spread over several pages, as a large scan's is (4,993
-// blocks a page at 20 classes on lavapipe): each pass picks the page of a
-// slot by its chain of constant indices, and the pool's growth moves the
-// last page's state into a larger one. Small pages on both pools make a
-// small scene use several, with blocks freed and their slots reused.
+// Class state spread over many pages, as a large scan's is (39,945 blocks a
+// page at 20 classes): each pass finds a slot's page in its pool's page
+// table, and the pool's growth moves the last page's state into a larger
+// one. Small pages on both pools make a small scene use more than the 8
+// pages the pools were once limited to (one binding each, reached through
+// at most 32 pushed descriptors), with blocks freed and their slots reused.
 TEST_F(SemanticFusion, StateAcrossPagesMatchesTheReference) {
   TsdfParams tsdf;
   tsdf.voxel_size = 0.04f;
   tsdf.gc_every_frames = 2;
   SemanticParams sem = twenty_classes();
-  sem.blocks_per_page = 200;
-  const Totals t = fuse_and_compare(tsdf, sem, 6, 1.0, /*voxel_blocks_per_page=*/128);
-  EXPECT_GE(t.semantic_pages, 3u);
-  EXPECT_LE(t.semantic_pages, engine::kMaxSemanticPages);
-  EXPECT_GE(t.voxel_pages, 2u);
+  sem.blocks_per_page = 50;
+  const Totals t = fuse_and_compare(tsdf, sem, 6, 1.0, /*voxel_blocks_per_page=*/64);
+  constexpr uint32_t kOldPageLimit = 8;
+  EXPECT_GT(t.semantic_pages, kOldPageLimit);
+  EXPECT_GT(t.voxel_pages, kOldPageLimit);
   EXPECT_GT(t.freed_blocks, 0u);
   EXPECT_GT(t.observed_voxels, 10000u);
 }
@@ -209,10 +209,10 @@ TEST_F(SemanticFusion, ReusedSlotsStartOver) {
   engine::SparseVolumeParams vp;
   vp.voxel_size = tsdf.voxel_size;
   engine::SparseVolume volume(ctx(), vp);
-  engine::TsdfIntegrator gpu_tsdf(ctx(), volume, tsdf);
   engine::SemanticFusion gpu_sem(ctx(), volume, sem);
+  engine::TsdfIntegrator gpu_tsdf(ctx(), volume, tsdf, {&gpu_sem});
   gpu_sem.stage(sf);
-  gpu_tsdf.integrate(f, gpu_sem);
+  gpu_tsdf.integrate(f);
   const auto once = gpu_sem.download_blocks();
   ASSERT_FALSE(once.empty());
 
@@ -236,7 +236,7 @@ TEST_F(SemanticFusion, ReusedSlotsStartOver) {
   ASSERT_TRUE(volume.download_block_slots().empty());
 
   gpu_sem.stage(sf);
-  gpu_tsdf.integrate(f, gpu_sem);
+  gpu_tsdf.integrate(f);
   const auto again = gpu_sem.download_blocks();
   ASSERT_EQ(again.size(), once.size());
   std::map<std::tuple<int, int, int>, const engine::SemanticBlock*> by_coord;
@@ -251,8 +251,9 @@ TEST_F(SemanticFusion, ReusedSlotsStartOver) {
   EXPECT_GT(observed, 1000u);
 }
 
-// The frame fused must be the frame staged: semantics of another size, or
-// of another volume, are refused before anything runs.
+// The frame fused must be the frame staged: semantics of another size are
+// refused before anything runs, and a layer of another volume when the
+// integrator is built.
 TEST_F(SemanticFusion, IntegrationChecksTheStagedSemantics) {
   TsdfParams tsdf;
   tsdf.voxel_size = 0.05f;
@@ -273,25 +274,25 @@ TEST_F(SemanticFusion, IntegrationChecksTheStagedSemantics) {
   engine::SparseVolumeParams vp;
   vp.voxel_size = tsdf.voxel_size;
   engine::SparseVolume volume(ctx(), vp), other(ctx(), vp);
-  engine::TsdfIntegrator gpu_tsdf(ctx(), volume, tsdf);
   engine::SemanticFusion gpu_sem(ctx(), volume, sem), other_sem(ctx(), other, sem);
+  engine::TsdfIntegrator gpu_tsdf(ctx(), volume, tsdf, {&gpu_sem});
   try {
-    gpu_tsdf.integrate(f, gpu_sem);  // nothing staged yet
+    gpu_tsdf.integrate(f);  // nothing staged yet
     FAIL() << "integrated without staged semantics";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("staged semantics are 0x0"), std::string::npos) << e.what();
   }
   gpu_sem.stage(sf);
   try {
-    gpu_tsdf.integrate(f, gpu_sem);
+    gpu_tsdf.integrate(f);
     FAIL() << "integrated semantics of another size";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("the frame is 80x60"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(gpu_tsdf.integrate(f, other_sem), std::invalid_argument);
+  EXPECT_THROW(engine::TsdfIntegrator(ctx(), volume, tsdf, {&gpu_sem, &other_sem}), std::invalid_argument);
   sf.width = r.width;
   gpu_sem.stage(sf);
-  EXPECT_GT(gpu_tsdf.integrate(f, gpu_sem).touched_blocks, 0u);
+  EXPECT_GT(gpu_tsdf.integrate(f).touched_blocks, 0u);
 }
 
 // Marching cubes carries the confidences to the vertices: each vertex's
@@ -315,8 +316,8 @@ TEST_P(SemanticMesh, VerticesInterpolateTheirEdgesVoxels) {
   vp.voxel_size = tsdf.voxel_size;
   if (GetParam() > 0) vp.initial_blocks = GetParam();  // the pool grows over the pages
   engine::SparseVolume volume(ctx(), vp);
-  engine::TsdfIntegrator gpu_tsdf(ctx(), volume, tsdf);
   engine::SemanticFusion gpu_sem(ctx(), volume, sem);
+  engine::TsdfIntegrator gpu_tsdf(ctx(), volume, tsdf, {&gpu_sem});
   for (const auto& pose : poses) {
     const simulation::RgbdFrame r = simulation::render_rgbd(scene, camera, pose, {}, 1, 1);
     const engine::FusionFrame f = fusion_frame(r, camera);
@@ -333,12 +334,12 @@ TEST_P(SemanticMesh, VerticesInterpolateTheirEdgesVoxels) {
     sf.confidences = conf.data();
     sf.depth_weight = wd.data();
     gpu_sem.stage(sf);
-  gpu_tsdf.integrate(f, gpu_sem);
+    gpu_tsdf.integrate(f);
   }
   engine::MarchingCubes mc(ctx(), volume, 1 << 16);  // small chunks: several emit chunks
   const engine::TriangleMesh plain = mc.extract();
   engine::MeshExtractionStats stats;
-  const engine::TriangleMesh mesh = mc.extract(gpu_sem, &stats);
+  const engine::TriangleMesh mesh = mc.extract({&gpu_sem}, &stats);
   EXPECT_GT(stats.chunks, 1u);
   if (GetParam() > 0) {
     EXPECT_GE(gpu_sem.page_count(), 3u);

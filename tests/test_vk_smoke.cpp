@@ -13,6 +13,7 @@
 #include "engine/vk/commands.h"
 #include "engine/vk/pipeline.h"
 #include "engine/vk/staged_buffer.h"
+#include "engine/vk/vk_passes.h"
 #include "host/cli/validation_status.h"
 #include "tests/support/gpu.h"
 
@@ -24,22 +25,19 @@ using engine::vk::CommandRecorder;
 using engine::vk::ComputePipeline;
 using engine::vk::MemoryUse;
 
-struct FillPush {
-  float a, b, c;
-  uint32_t n;
-};
+using FillPush = engine::vk_passes::FillSequencePush;
 
 class VkSmoke : public GpuTest {};
 
 TEST_F(VkSmoke, DispatchWritesBitExactFloats) {
-  ComputePipeline pipeline(ctx(), {"vk/fill_sequence", engine::vk::storage_bindings(1), sizeof(FillPush), {}});
+  ComputePipeline pipeline(ctx(), engine::vk_passes::kFillSequence);
   const uint32_t n = 100000;
   Buffer out(ctx(), n * sizeof(float), MemoryUse::Device, "out");
   CommandRecorder rec(ctx());
   FillPush push{0.7311f, 3.1f, -0.123f, n};
   rec.begin();
   rec.mark("fill");
-  rec.dispatch(pipeline, {out.whole()}, push, engine::vk::grid_for(ctx(), n, 64));
+  rec.dispatch(pipeline, engine::vk::PassResources().set("Out", out.whole()), push, engine::vk::grid_for(ctx(), n, 64));
   rec.host_barrier();
   rec.submit_and_wait();
   std::vector<float> got(n);
@@ -65,7 +63,7 @@ TEST_F(VkSmoke, DispatchWritesBitExactFloats) {
 // one with them does again.
 TEST_F(VkSmoke, TimingCanBeSwitchedOffBetweenSubmissions) {
   if (!ctx().limits().timestamps_supported) GTEST_SKIP() << "no timestamps on this queue";
-  ComputePipeline pipeline(ctx(), {"vk/fill_sequence", engine::vk::storage_bindings(1), sizeof(FillPush), {}});
+  ComputePipeline pipeline(ctx(), engine::vk_passes::kFillSequence);
   Buffer out(ctx(), 1024 * sizeof(float), MemoryUse::Device, "out");
   CommandRecorder rec(ctx());
   const FillPush push{1.0f, 2.0f, 3.0f, 1024};
@@ -73,7 +71,7 @@ TEST_F(VkSmoke, TimingCanBeSwitchedOffBetweenSubmissions) {
     rec.set_timing(timed);
     rec.begin();
     rec.mark("fill");
-    rec.dispatch(pipeline, {out.whole()}, push, engine::vk::grid_for(ctx(), 1024, 64));
+    rec.dispatch(pipeline, engine::vk::PassResources().set("Out", out.whole()), push, engine::vk::grid_for(ctx(), 1024, 64));
     EXPECT_THROW(rec.set_timing(!timed), std::logic_error);
     rec.submit_and_wait();
     EXPECT_EQ(rec.stage_times().size(), timed ? 1u : 0u) << (timed ? "timed" : "untimed");
@@ -138,14 +136,14 @@ TEST_F(VkSmoke, DeviceBuffersFollowTheMappingSetting) {
 // turn, would give the right bytes all the same.
 TEST_F(VkSmoke, ValidationReportsAMissingBarrier) {
   if (!ctx().sync_validation_enabled()) GTEST_SKIP() << "no synchronization validation (SEMFUSE_VALIDATION unset?)";
-  ComputePipeline pipeline(ctx(), {"vk/fill_sequence", engine::vk::storage_bindings(1), sizeof(FillPush), {}});
+  ComputePipeline pipeline(ctx(), engine::vk_passes::kFillSequence);
   const uint32_t n = 1024;
   Buffer out(ctx(), n * sizeof(float), MemoryUse::Device, "out");
   CommandRecorder rec(ctx());
   const FillPush push{1.0f, 1.0f, 0.0f, n};
   rec.begin();
   rec.fill(out, 0);
-  rec.dispatch(pipeline, {out.whole()}, push, engine::vk::grid_for(ctx(), n, 64));
+  rec.dispatch(pipeline, engine::vk::PassResources().set("Out", out.whole()), push, engine::vk::grid_for(ctx(), n, 64));
   rec.submit_and_wait();
   const std::vector<std::string> messages = ctx().validation_messages();
   const bool reported = std::any_of(messages.begin(), messages.end(), [](const std::string& m) {

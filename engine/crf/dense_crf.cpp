@@ -179,7 +179,7 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
       for (const auto& r : groups_of(messages, g, count)) b.push_back(r);
       b.push_back(softmax.whole());
       rec.dispatch(pipelines_.get("crf/mean_field_logits", 13, false, sizeof(uint32_t), {{1, count}, {2, g == 0 ? 1u : 0u}}),
-                   b, n, per_point);
+                   positional(b), n, per_point);
       rec.barrier();
     }
   };
@@ -196,7 +196,7 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
       b.push_back(marginal_pairs.buffers[g / pass_groups].whole());
       rec.dispatch(pipelines_.get("crf/mean_field_normalize", 14, false, sizeof(uint32_t),
                                   {{1, count}, {2, floats ? 1u : 0u}}, {0, 1, 2, 3, 4, 5, 12}),
-                   b, n, per_point);
+                   positional(b), n, per_point);
     }
     rec.barrier();
   };

@@ -162,7 +162,7 @@ void record_pack_pairs(vk::CommandRecorder& rec, CrfPipelines& pipelines, const 
     std::vector<vk::BufferRange> b;
     for (uint32_t i = 0; i < kGroupsPerPass; ++i) b.push_back(values.buffers[g + std::min(i, count - 1)]->whole());
     b.push_back(pairs.buffers[g / chunk].whole());
-    rec.dispatch(pipelines.get("crf/pack_pairs", 7, false, sizeof(uint32_t), {{1, count}}), b, points,
+    rec.dispatch(pipelines.get("crf/pack_pairs", 7, false, sizeof(uint32_t), {{1, count}}), positional(b), points,
                  vk::grid_for(rec.context(), points, 64));
   }
 }
@@ -266,16 +266,16 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
   const float gain = lattice_gain(d);
   const vk::TexelView feature_texels(context_, feature_buffer, VK_FORMAT_R32_SFLOAT, 4);
   rec.dispatch(pipelines_.get("crf/lattice_embed", 12, true, sizeof(float), {{0, d}, {1, groups.empty() ? 0u : 1u}}, {3}),
-               {uniform.whole(), hash_keys.whole(), hash_values.whole(), feature_texels.binding(), group_buffer.whole(),
+               positional({uniform.whole(), hash_keys.whole(), hash_values.whole(), feature_texels.binding(), group_buffer.whole(),
                 slice_index_[0].whole(), slice_index_[1].whole(), slice_weight_[0].whole(), slice_weight_[1].whole(),
-                self_weight_.whole(), lattice_keys.whole(), counters.whole()},
+                self_weight_.whole(), lattice_keys.whole(), counters.whole()}),
                gain, per_point);
   rec.barrier();
   rec.mark("crf lattice resolve");
   rec.dispatch(pipelines_.get("crf/lattice_resolve", 6, true, 0, dim_constant),
-               {uniform.whole(), hash_keys.whole(), hash_values.whole(), slice_index_[0].whole(),
-                slice_index_[1].whole(), counts.whole()},
-               nullptr, 0, per_point);
+               positional({uniform.whole(), hash_keys.whole(), hash_values.whole(), slice_index_[0].whole(),
+                slice_index_[1].whole(), counts.whole()}),
+               per_point);
   rec.host_barrier();
   rec.submit_and_wait();
   vk::add_stage_times(stats_.gpu_stages, rec.stage_times());
@@ -331,9 +331,9 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
     if (l1 == l0) throw std::logic_error("lattice fill: a splat list larger than one binding window");
     const uint64_t entries = offsets[l1] - base;
     rec.dispatch(pipelines_.get("crf/lattice_fill", 8, true, sizeof(FillPush), dim_constant),
-                 {uniform.whole(), slice_index_[0].whole(), slice_index_[1].whole(), slice_weight_[0].whole(),
+                 positional({uniform.whole(), slice_index_[0].whole(), slice_index_[1].whole(), slice_weight_[0].whole(),
                   slice_weight_[1].whole(), offsets_.whole(), counts.whole(),
-                  splat_list_.range(uint64_t(base) * 8, std::max<uint64_t>(entries, 1) * 8)},
+                  splat_list_.range(uint64_t(base) * 8, std::max<uint64_t>(entries, 1) * 8)}),
                  FillPush{l0, l1, base}, per_point);
     ++stats_.list_windows;
     l0 = l1;
@@ -349,8 +349,8 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
   rec.barrier();
   for (uint32_t j = 0; j <= d; ++j) {
     rec.dispatch(pipelines_.get("crf/lattice_neighbors", 5, true, sizeof(NeighborPush), dim_constant, {1, 2, 3}),
-                 {uniform.whole(), key_texels.binding(), value_texels.binding(), lattice_key_texels.binding(),
-                  neighbors_[j].whole()},
+                 positional({uniform.whole(), key_texels.binding(), value_texels.binding(), lattice_key_texels.binding(),
+                  neighbors_[j].whole()}),
                  NeighborPush{L, j}, vk::grid_for(context_, std::max(L, 1u), 64));
   }
   rec.mark("crf lattice targets");
@@ -362,8 +362,8 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
     for (uint32_t t = 1; t < targets_; ++t) {
       target_index_[t - 1] = device_buffer(context_, uint64_t(n) * 16, "lattice target index");
       rec.dispatch(pipelines_.get("crf/lattice_targets", 8, true, sizeof(uint32_t), dim_constant),
-                   {uniform.whole(), hash_keys.whole(), hash_values.whole(), lattice_keys.whole(),
-                    group_buffer.whole(), table.whole(), slice_index_[0].whole(), target_index_[t - 1].whole()},
+                   positional({uniform.whole(), hash_keys.whole(), hash_values.whole(), lattice_keys.whole(),
+                    group_buffer.whole(), table.whole(), slice_index_[0].whole(), target_index_[t - 1].whole()}),
                    t, per_point);
     }
     rec.host_barrier();
@@ -438,7 +438,7 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelPairs& val
   const vk::BufferRange value_pairs = values.texels[first / chunk].binding();
   for_each_window(scratch.buffers[0], [&](const vk::BufferRange& window, const WindowPush& push, const vk::Grid& grid) {
     rec.dispatch(pipelines_.get("crf/lattice_splat", 5, false, sizeof(WindowPush), groups, {0, 1, 2, 4}),
-                 {inputs_.offsets, inputs_.splat_list, value_pairs, window, inputs_.splat_order}, push, grid);
+                 positional({inputs_.offsets, inputs_.splat_list, value_pairs, window, inputs_.splat_order}), push, grid);
   });
   rec.barrier();
   // Blur, ping-pong between scratch 0 and 1.
@@ -448,7 +448,7 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelPairs& val
     for_each_window(scratch.buffers[1 - from], [&](const vk::BufferRange& window, const WindowPush& push,
                                                    const vk::Grid& grid) {
       rec.dispatch(pipelines_.get("crf/lattice_blur", 3, false, sizeof(WindowPush), groups, {0, 1}),
-                   {inputs_.neighbors[j], scratch.texels[from].binding(), window}, push, grid);
+                   positional({inputs_.neighbors[j], scratch.texels[from].binding(), window}), push, grid);
     });
     rec.barrier();
     from = 1 - from;
@@ -483,7 +483,7 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelPairs& val
                                {4, logits ? 1u : 0u},
                                {5, first == 0 ? 1u : 0u}},
                               {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10}),
-               s, SlicePush{points_, kernel_weight, gain}, vk::grid_for(context_, points_, 64));
+               positional(s), SlicePush{points_, kernel_weight, gain}, vk::grid_for(context_, points_, 64));
 }
 
 std::vector<float> GpuLattice::filter(std::span<const float> values, uint32_t channels, uint64_t window_bytes) {

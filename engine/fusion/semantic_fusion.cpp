@@ -7,16 +7,19 @@
 #include <stdexcept>
 #include <string>
 
+#include "engine/fusion/semantic_passes.h"
 #include "engine/vk/commands.h"
 #include "engine/vk/context.h"
 
 namespace semfuse::engine {
 namespace {
 
-// A block's layout (shaders/common/semantic_pool.glsl): 16 header quads,
-// then each quad's fields side by side.
-constexpr uint32_t kHeaderQuads = 16, kQuads = 128;
+// A block's layout (shaders/common/semantic_pool.glsl): each quad's fields
+// side by side.
+constexpr uint32_t kQuads = 128;
 constexpr uint32_t kWOther = 0, kWLayout = 1, kCount = 2, kClasses = 3;
+// Specialisation constants of common/layer_rows.glsl.
+constexpr uint32_t kRowsBlocksPerPageConstant = 11, kRowsPageCountConstant = 12;
 
 uint32_t class_pairs(uint32_t classes) { return (classes + 1) / 2; }
 // A record is whole two-word texels, padded with a zero word where needed:
@@ -101,75 +104,37 @@ SemanticPixel dequantize_semantic_pixel(const std::vector<uint32_t>& records, ui
 }
 
 uint32_t SemanticFusion::block_bytes_for(const SemanticParams& params) {
-  return (kHeaderQuads + kQuads * (kClasses + class_pairs(params.class_count))) * 16;
+  return kQuads * (kClasses + class_pairs(params.class_count)) * 16;
 }
 
 SemanticFusion::SemanticFusion(vk::Context& context, SparseVolume& volume, const SemanticParams& params)
     : context_(context), volume_(volume), params_(params) {
   params_.validate();
   block_bytes_ = block_bytes_for(params_);
+  volume_.attach_layer_rows();
   volume_.attach_block_state(block_bytes_);
-  const uint64_t page_bytes = std::min<uint64_t>({context.limits().max_storage_buffer_range,
-                                                  context.limits().max_memory_allocation_size, 1ull << 30});
-  blocks_per_page_ = static_cast<uint32_t>(page_bytes / block_bytes_);
-  if (params_.blocks_per_page > 0) blocks_per_page_ = std::min(blocks_per_page_, params_.blocks_per_page);
-  if (blocks_per_page_ == 0) throw std::runtime_error("semantic fusion: one block's state exceeds a buffer binding");
-  work_readback_ = vk::HostReadback<SemanticWorkHeader>(context_, "semantic work readback");
-  ensure_capacity();
+  state_ = BlockPool(context, "semantic", block_bytes_, params_.blocks_per_page);
+  ensure_capacity(volume_.block_capacity());
 }
 
 std::vector<vk::SpecializationConstant> SemanticFusion::pool_constants() const {
-  return {{3, params_.class_count}, {4, blocks_per_page_}, {5, page_count()}};
+  return {{3, params_.class_count}, {4, state_.blocks_per_page()}, {5, state_.page_count()},
+          {6, params_.wall_class < 0 ? 0xFFFFFFFFu : uint32_t(params_.wall_class)},
+          {7, params_.floor_class < 0 ? 0xFFFFFFFFu : uint32_t(params_.floor_class)}};
 }
 
-void SemanticFusion::ensure_capacity() {
-  const uint32_t needed = volume_.block_capacity();
-  if (needed <= capacity_) return;
-  // Like the voxel pool: fill the last page up to its full size, then start
-  // new pages. Fresh memory is zeroed, so its headers match no generation.
-  page_texels_.clear();  // the views go before their buffers
-  vk::CommandRecorder rec(context_, 0);
-  rec.begin();
-  while (capacity_ < needed) {
-    const uint32_t in_last = capacity_ % blocks_per_page_;
-    const bool last_is_partial = !pages_.empty() && in_last != 0;
-    if (!last_is_partial && pages_.size() == kMaxSemanticPages) {
-      // A page is one buffer binding (unless a test asked for smaller ones).
-      const uint64_t page_mib = (uint64_t(blocks_per_page_) * block_bytes_) >> 20;
-      throw std::runtime_error("semantic fusion: the block pool's " + std::to_string(needed) +
-                               " blocks need more than " + std::to_string(kMaxSemanticPages) + " pages of " +
-                               std::to_string(blocks_per_page_) + " blocks of semantic state (" +
-                               std::to_string(params_.class_count) + " classes, " + std::to_string(page_mib) +
-                               " MiB a page); use a larger voxel size, fewer classes or a device with larger " +
-                               "buffer bindings");
-    }
-    const uint32_t page_start = last_is_partial ? capacity_ - in_last : capacity_;
-    const uint32_t blocks = std::min(blocks_per_page_, needed - page_start);
-    vk::Buffer page(context_, uint64_t(blocks) * block_bytes_, vk::MemoryUse::Device,
-                    "semantic page " + std::to_string(page_start / blocks_per_page_));
-    rec.fill(page, 0);
-    if (last_is_partial) {
-      rec.barrier();
-      rec.copy(pages_.back(), 0, page, 0, uint64_t(in_last) * block_bytes_);
-      rec.barrier();
-      rec.submit_and_wait();  // the old page must outlive the copy
-      rec.begin();
-      pages_.back() = std::move(page);
-    } else {
-      pages_.push_back(std::move(page));
-    }
-    capacity_ = page_start + blocks;
-  }
-  rec.barrier();
-  rec.submit_and_wait();
-  for (const vk::Buffer& page : pages_) page_texels_.emplace_back(context_, page, VK_FORMAT_R32G32B32A32_UINT, 16);
-  for (uint32_t i = 0; i < kMaxSemanticPages; ++i) {
-    const uint32_t k = i < pages_.size() ? i : 0;
-    page_ranges_[i] = pages_[k].whole();
-    page_texel_ranges_[i] = page_texels_[k].binding();
-  }
+void SemanticFusion::ensure_capacity(uint32_t blocks) {
+  state_.grow(blocks);
+  const BlockPool& rows = *volume_.layer_rows();
+  if (pipelines_pages_ == state_.page_count() && pipelines_row_pages_ == rows.page_count()) return;
+  update_ = vk::ComputePipeline(context_, semantic_passes::kUpdateSemantics, pool_constants());
+  std::vector<vk::SpecializationConstant> constants = pool_constants();
+  constants.push_back({kRowsBlocksPerPageConstant, rows.blocks_per_page()});
+  constants.push_back({kRowsPageCountConstant, rows.page_count()});
+  vertices_ = vk::ComputePipeline(context_, semantic_passes::kSemanticVertices, constants);
+  pipelines_pages_ = state_.page_count();
+  pipelines_row_pages_ = rows.page_count();
 }
-
 
 uint32_t* SemanticFusion::pixel_memory(VkDeviceSize bytes) {
   if (!pixels_.device().valid() || pixels_.size() < bytes) {
@@ -196,25 +161,12 @@ void SemanticFusion::stage_packed(const uint32_t* records, uint32_t width, uint3
   staged_height_ = height;
 }
 
-void SemanticFusion::reserve_work(uint32_t blocks) {
-  constexpr uint64_t kItemBytes = 16;  // a uvec4 (shaders/common/semantic_work.glsl)
-  const uint64_t by_binding = (context_.limits().max_storage_buffer_range - sizeof(SemanticWorkHeader)) / kItemBytes;
-  const uint32_t wanted = static_cast<uint32_t>(std::min<uint64_t>(blocks, by_binding / kQuads));
-  if (wanted <= work_blocks_) return;
-  work_ = vk::Buffer(context_, sizeof(SemanticWorkHeader) + uint64_t(wanted) * kQuads * kItemBytes,
-                     vk::MemoryUse::Device, "semantic work list");
-  work_blocks_ = wanted;
-}
-
-void SemanticFusion::record_work_readback(vk::CommandRecorder& rec) const { work_readback_.record(rec, work_); }
-
-SemanticWorkHeader SemanticFusion::work_header() const {
-  const SemanticWorkHeader h = work_readback_.read();
-  if (h.lost_items != 0) {
-    throw std::logic_error("semantic fusion: " + std::to_string(h.lost_items) + " quads did not fit the work list of " +
-                           std::to_string(work_blocks_) + " blocks");
+void SemanticFusion::check_frame(const FusionFrame& frame) const {
+  if (staged_width_ != frame.width || staged_height_ != frame.height) {
+    throw std::invalid_argument("semantic fusion: the staged semantics are " + std::to_string(staged_width_) + "x" +
+                                std::to_string(staged_height_) + ", the frame is " + std::to_string(frame.width) +
+                                "x" + std::to_string(frame.height));
   }
-  return h;
 }
 
 void SemanticFusion::record_upload(vk::CommandRecorder& rec) const {
@@ -223,16 +175,49 @@ void SemanticFusion::record_upload(vk::CommandRecorder& rec) const {
   pixels_.record_upload(rec, bytes);
 }
 
-std::vector<vk::SpecializationConstant> SemanticFusion::integration_constants() const {
-  std::vector<vk::SpecializationConstant> constants = pool_constants();
-  constants.push_back({6, params_.wall_class < 0 ? 0xFFFFFFFFu : uint32_t(params_.wall_class)});
-  constants.push_back({7, params_.floor_class < 0 ? 0xFFFFFFFFu : uint32_t(params_.floor_class)});
-  return constants;
+vk::PassResources SemanticFusion::own_resources() const {
+  vk::PassResources r;
+  r.set("SemanticPool", state_.page_table());
+  if (pixel_texels_.binding().view != VK_NULL_HANDLE) r.set("pixel_records", pixel_texels_.binding());
+  return r;
 }
 
-float SemanticFusion::band_metres(const TsdfParams& tsdf) const {
-  return params_.band_voxels > 0.0f ? std::min(params_.band_voxels * tsdf.voxel_size, tsdf.truncation())
-                                    : tsdf.truncation();
+void SemanticFusion::record_update(vk::CommandRecorder& rec, const LayerUpdate& update) {
+  vk::PassResources r = update.resources;
+  r.add(own_resources());
+  rec.dispatch_indirect(update_, r, *update.work, update.update_args_offset);
+}
+
+void SemanticFusion::begin_mesh(TriangleMesh& mesh, uint64_t vertices, uint64_t chunk_vertices) {
+  mesh.class_count = params_.class_count;
+  mesh.class_confidences.resize(vertices * params_.class_count);
+  mesh.reliability.resize(vertices);
+  const uint64_t n = std::max<uint64_t>(chunk_vertices, 1);
+  const uint64_t confidence_bytes = n * params_.class_count * sizeof(float);
+  if (!confidences_out_.valid() || confidences_out_.size() < confidence_bytes) {
+    confidences_out_ = vk::Buffer(context_, confidence_bytes, vk::MemoryUse::Readback, "mesh vertex confidences");
+  }
+  if (!reliability_out_.valid() || reliability_out_.size() < n * sizeof(float)) {
+    reliability_out_ = vk::Buffer(context_, n * sizeof(float), vk::MemoryUse::Readback, "mesh vertex reliability");
+  }
+}
+
+void SemanticFusion::record_vertices(vk::CommandRecorder& rec, const LayerVertices& chunk) {
+  vk::PassResources r = chunk.resources;
+  r.add(own_resources());
+  r.set("Confidences", confidences_out_.whole()).set("Reliability", reliability_out_.whole());
+  rec.mark("mesh semantics");
+  rec.dispatch(vertices_, r, semantic_passes::VertexPush{chunk.vertex_count},
+               vk::grid_for(context_, chunk.vertex_count, 64));
+}
+
+void SemanticFusion::read_vertices(TriangleMesh& mesh, const LayerVertices& chunk) const {
+  const uint32_t classes = params_.class_count;
+  confidences_out_.invalidate();
+  reliability_out_.invalidate();
+  std::memcpy(&mesh.class_confidences[chunk.first_vertex * classes], confidences_out_.mapped(),
+              size_t(chunk.vertex_count) * classes * sizeof(float));
+  std::memcpy(&mesh.reliability[chunk.first_vertex], reliability_out_.mapped(), chunk.vertex_count * sizeof(float));
 }
 
 std::vector<SemanticBlock> SemanticFusion::download_blocks() const {
@@ -242,10 +227,10 @@ std::vector<SemanticBlock> SemanticFusion::download_blocks() const {
   const uint32_t classes = params_.class_count;
   const uint32_t fields = kClasses + class_pairs(classes);
   std::vector<SemanticBlock> out;
-  std::vector<uint32_t> words(block_bytes_ / 4);
+  std::vector<uint32_t> words(block_bytes_ / 4), rows(kLayerRowBytes / 4);
   for (const auto& [coord, slot] : slots) {
-    vk::download(context_, pages_[slot / blocks_per_page_], words.data(), block_bytes_,
-                 uint64_t(slot % blocks_per_page_) * block_bytes_);
+    state_.read(slot, 0, words.data(), block_bytes_);
+    volume_.layer_rows()->read(slot, 0, rows.data(), kLayerRowBytes);
     SemanticBlock b;
     b.coord = coord;
     b.confidences.assign(kBlockVoxels * classes, 0.0f);
@@ -253,11 +238,9 @@ std::vector<SemanticBlock> SemanticFusion::download_blocks() const {
     b.layout_weight.assign(kBlockVoxels, 0.0f);
     b.observations.assign(kBlockVoxels, 0.0f);
     for (uint32_t v = 0; v < kBlockVoxels; ++v) {
-      if (words[v / kBlockSide] != records[slot].generation) continue;  // the row's state is stale
+      if (rows[v / kBlockSide] != records[slot].generation) continue;  // the row's state is stale
       // Field `field` of voxel v: component v % 4 of that field's quad.
-      auto word_of = [&](uint32_t field) -> const uint32_t& {
-        return words[4 * (kHeaderQuads + (v / 4) * fields + field) + v % 4];
-      };
+      auto word_of = [&](uint32_t field) -> const uint32_t& { return words[4 * ((v / 4) * fields + field) + v % 4]; };
       std::memcpy(&b.other_weight[v], &word_of(kWOther), 4);
       std::memcpy(&b.layout_weight[v], &word_of(kWLayout), 4);
       std::memcpy(&b.observations[v], &word_of(kCount), 4);

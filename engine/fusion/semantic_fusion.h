@@ -1,43 +1,41 @@
 #pragma once
-// Semantic fusion into a SparseVolume (seed 002, eq. 1-4): each voxel keeps
-// a confidence per class of the run's class set, fused as a running average
-// weighted by each pixel's reliability W_F = W^D(depth) * W^B, where W^B (the
-// depth-edge term) applies only to the layout classes (wall, floor). So a
-// voxel needs its C confidences and just two weights, W for the layout
-// classes and W for the others, plus its observation count (for the mean
-// reliability the CRF uses).
+// Semantic fusion into a SparseVolume (seed 002, eq. 1-4), a voxel layer
+// (engine/fusion/voxel_layer.h): each voxel keeps a confidence per class of
+// the run's class set, fused as a running average weighted by each pixel's
+// reliability W_F = W^D(depth) * W^B, where W^B (the depth-edge term)
+// applies only to the layout classes (wall, floor). So a voxel needs its C
+// confidences and just two weights, W for the layout classes and W for the
+// others, plus its observation count (for the mean reliability the CRF
+// uses).
 //
-// State lives beside the voxel pool, in its own pages indexed by block
-// slot: 16-bit fixed-point confidences (steps of 1.5e-5) and three floats,
-// 12 + 4 * ceil(C / 2) bytes per voxel (52 for 20 classes) plus the slot
-// generation of each 8-voxel row (half a byte a voxel); bytes_per_voxel()
-// gives the exact figure. Inputs arrive quantised: the
+// State lives in a BlockPool indexed by block slot: 16-bit fixed-point
+// confidences (steps of 1.5e-5) and three floats, 12 + 4 * ceil(C / 2)
+// bytes per voxel (52 for 20 classes), plus the voxel layers' row
+// generations (half a byte a voxel, SparseVolume::layer_rows); bytes_per_voxel()
+// gives the exact figure with them. Inputs arrive quantised: the
 // confidences to 8 bits, the two pixel weights to 16 bits
 // (quantize_semantic_pixels, which the CPU reference shares).
 //
-// The update runs with the TSDF integration of each frame
-// (TsdfIntegrator::integrate(frame, semantics)): stage() the frame's
-// semantics first, then integrate the frame. The integration pass lists the
-// quads of 4 voxels whose class state the frame changes, and a second pass
-// updates just those (shaders/common/semantic_work.glsl,
-// fusion/update_semantics.comp, common/semantic_update.glsl); a frame
-// touching more blocks than the list holds is updated inside the
-// integration pass instead, with the same result.
+// The update runs with the TSDF integration of each frame: stage() the
+// frame's semantics first, then TsdfIntegrator::integrate the frame. The
+// integration pass lists the quads of 4 voxels whose layer state the frame
+// changes, and fusion/update_semantics updates those
+// (common/semantic_update.glsl).
 
 #include <array>
 #include <cstdint>
 #include <vector>
 
 #include "engine/fusion/fusion_types.h"
+#include "engine/fusion/voxel_layer.h"
+#include "engine/map/block_pool.h"
 #include "engine/map/sparse_volume.h"
-#include "engine/vk/host_readback.h"
 #include "engine/vk/pipeline.h"
 #include "engine/vk/staged_buffer.h"
 
 namespace semfuse::engine {
 
 constexpr uint32_t kMaxSemanticClasses = 64;
-constexpr uint32_t kMaxSemanticPages = 8;
 
 struct SemanticParams {
   uint32_t class_count = 20;
@@ -52,8 +50,8 @@ struct SemanticParams {
   // band is cheaper and keeps labels to the voxels at the surface, but
   // scores lower (docs/benchmarks.md).
   float band_voxels = 0.0f;
-  // Blocks of class state per page; 0: as many as one buffer binding holds
-  // (4,993 at 20 classes on lavapipe). Smaller only to test the pages.
+  // Blocks of class state per page; 0: as many as one page holds (39,945 at
+  // 20 classes, BlockPool). Smaller only to test the pages.
   uint32_t blocks_per_page = 0;
   void validate() const;
 };
@@ -80,19 +78,6 @@ struct SemanticPixel {
 };
 SemanticPixel dequantize_semantic_pixel(const std::vector<uint32_t>& records, uint32_t class_count, size_t pixel);
 
-// The header of the per-frame work list (shaders/common/semantic_work.glsl);
-// the listed quads follow it.
-struct SemanticWorkHeader {
-  uint32_t item_count = 0;
-  uint32_t lost_items = 0;
-  uint32_t pad0 = 0, pad1 = 0;
-  uint32_t list_args[3] = {};
-  uint32_t inplace_args[3] = {};
-  uint32_t update_args[3] = {};
-  uint32_t pad2[3] = {};
-};
-static_assert(sizeof(SemanticWorkHeader) == 64);
-
 // A block's semantic state on the host (tests, exporters).
 struct SemanticBlock {
   BlockCoord coord;
@@ -102,84 +87,76 @@ struct SemanticBlock {
   std::vector<float> observations;
 };
 
-class SemanticFusion {
+class SemanticFusion : public VoxelLayer {
  public:
   // Attaches its per-block state to `volume`'s memory budget
-  // (SparseVolume::attach_block_state), so a run stays within --max-memory
-  // with its semantics.
+  // (SparseVolume::attach_block_state), with the layers' row generations,
+  // so a run stays within --max-memory with its semantics.
   SemanticFusion(vk::Context& context, SparseVolume& volume, const SemanticParams& params);
-  // Device bytes of one block's semantic state for `params`' class count.
+  // Device bytes of one block's class state for `params`' class count (the
+  // row generations not included: kLayerRowBytes more).
   static uint32_t block_bytes_for(const SemanticParams& params);
 
-  // Makes `frame` the semantics the next TsdfIntegrator::integrate(frame,
-  // *this) fuses (quantised straight into the staging memory).
+  // Makes `frame` the semantics the next TsdfIntegrator::integrate fuses
+  // (quantised straight into the staging memory).
   void stage(const SemanticFrame& frame);
   // The same for pixel records packed beforehand by quantize_semantic_pixels
   // (width * height * semantic_pixel_words(class count) words), so the
   // packing can run on another thread, ahead of the fusion.
   void stage_packed(const uint32_t* records, uint32_t width, uint32_t height);
-  // Records the staged records' move to the device (a copy from the
-  // staging twin where device memory is not host-visible, a flush where it
-  // is not coherent); the integrator calls it before its passes.
-  void record_upload(vk::CommandRecorder& rec) const;
   uint32_t staged_width() const { return staged_width_; }
   uint32_t staged_height() const { return staged_height_; }
 
   const SemanticParams& params() const { return params_; }
-  SparseVolume& volume() const { return volume_; }
-  uint32_t bytes_per_block() const { return block_bytes_; }
-  double bytes_per_voxel() const { return static_cast<double>(block_bytes_) / kBlockVoxels; }
-  uint32_t page_count() const { return static_cast<uint32_t>(pages_.size()); }
-  const std::array<vk::BufferRange, kMaxSemanticPages>& page_ranges() const { return page_ranges_; }
-  // The same pages as uvec4 texels, which the update reads its old state from.
-  const std::array<vk::BufferRange, kMaxSemanticPages>& page_texel_ranges() const { return page_texel_ranges_; }
-  // Specialisation constants 3..5 of shaders/common/semantic_pool.glsl.
-  std::vector<vk::SpecializationConstant> pool_constants() const;
+  // Bytes a voxel of class state takes with its share of the row generations.
+  double bytes_per_voxel() const { return static_cast<double>(block_bytes_ + kLayerRowBytes) / kBlockVoxels; }
+  uint32_t page_count() const { return state_.page_count(); }
 
-  // For the integration pass (TsdfIntegrator): grows the pages to the block
-  // pool's capacity; the constants of shaders/common/semantic_update.glsl
-  // (3..7); the staged pixel records; the band's half-width in metres.
-  void ensure_capacity();
-  std::vector<vk::SpecializationConstant> integration_constants() const;
-  // The staged records as R32G32_UINT texels (the update fetches them).
-  vk::BufferRange staged_pixels() const { return pixel_texels_.binding(); }
-  float band_metres(const TsdfParams& tsdf) const;
-
-  // The per-frame work list, sized for `blocks` touched blocks a frame (128
-  // quads each), within what one binding holds. The integrator reserves ahead, as for the hash
-  // table; a frame that touches more blocks fuses its semantics in place.
-  void reserve_work(uint32_t blocks);
-  uint32_t work_capacity_blocks() const { return work_blocks_; }
-  const vk::Buffer& work() const { return work_; }
-  // Copies the list's header for work_header() after the submission.
-  void record_work_readback(vk::CommandRecorder& rec) const;
-  // The header of the last frame's list (quads listed, none lost: a lost
-  // quad is a bug and throws).
-  SemanticWorkHeader work_header() const;
-
-  // Every live block's state (blocks whose state is stale read as zero).
+  // Every live block's state (rows whose state is stale read as zero).
   std::vector<SemanticBlock> download_blocks() const;
+
+  // VoxelLayer
+  std::string name() const override { return "semantics"; }
+  const SparseVolume& volume() const override { return volume_; }
+  uint32_t bytes_per_block() const override { return block_bytes_; }
+  float band_voxels() const override { return params_.band_voxels; }
+  void ensure_capacity(uint32_t blocks) override;
+  void check_frame(const FusionFrame& frame) const override;
+  // Moves the staged records to the device (a copy from the staging twin
+  // where device memory is not host-visible, a flush where it is not
+  // coherent).
+  void record_upload(vk::CommandRecorder& rec) const override;
+  void record_update(vk::CommandRecorder& rec, const LayerUpdate& update) override;
+  // Each vertex's class confidences and mean reliability, interpolated
+  // along its edge (TriangleMesh::class_count, class_confidences,
+  // reliability), in the pass mesh/semantic_vertices.
+  void begin_mesh(TriangleMesh& mesh, uint64_t vertices, uint64_t chunk_vertices) override;
+  void record_vertices(vk::CommandRecorder& rec, const LayerVertices& chunk) override;
+  void read_vertices(TriangleMesh& mesh, const LayerVertices& chunk) const override;
+  uint32_t bytes_per_vertex() const override { return params_.class_count * sizeof(float); }
 
  private:
   // The staging memory for `bytes` of pixel records.
   uint32_t* pixel_memory(VkDeviceSize bytes);
+  // The constants of common/semantic_pool.glsl (3..5), and with those of
+  // common/semantic_update.glsl (6, 7).
+  std::vector<vk::SpecializationConstant> pool_constants() const;
+  vk::PassResources own_resources() const;
 
   vk::Context& context_;
   SparseVolume& volume_;
   SemanticParams params_;
   uint32_t block_bytes_ = 0;
-  uint32_t blocks_per_page_ = 0;
-  uint32_t capacity_ = 0;  // blocks the pages hold
-  std::vector<vk::Buffer> pages_;
-  std::array<vk::BufferRange, kMaxSemanticPages> page_ranges_{};
-  std::vector<vk::TexelView> page_texels_;
-  std::array<vk::BufferRange, kMaxSemanticPages> page_texel_ranges_{};
+  BlockPool state_;
+  uint32_t pipelines_pages_ = 0;
+  uint32_t pipelines_row_pages_ = 0;
+  vk::ComputePipeline update_;
+  vk::ComputePipeline vertices_;
   vk::StagedBuffer pixels_;
   vk::TexelView pixel_texels_;  // pixels_ as uvec2 texels: lavapipe fetches texels faster than it gathers
   uint32_t staged_width_ = 0, staged_height_ = 0;
-  vk::Buffer work_;           // SemanticWorkHeader, then the listed quads
-  vk::HostReadback<SemanticWorkHeader> work_readback_;  // the header, for the host
-  uint32_t work_blocks_ = 0;  // touched blocks the list holds
+  // Per-chunk outputs of the mesher's vertex pass.
+  vk::Buffer confidences_out_, reliability_out_;
 };
 
 }  // namespace semfuse::engine

@@ -1,132 +1,96 @@
 #include "engine/fusion/tsdf_integrator.h"
 
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cstddef>
 #include <cstring>
 #include <stdexcept>
 #include <string>
 
-#include "engine/fusion/semantic_fusion.h"
 #include "engine/vk/context.h"
 
 namespace semfuse::engine {
 namespace {
 
+using fusion_passes::EpochPush;
+using fusion_passes::ReleasePush;
+using fusion_passes::WorkPush;
+
 // Pixels per allocation invocation, a run along a row (RUN_LENGTH in
 // fusion/allocate_blocks).
 constexpr uint32_t kAllocationRun = 32;
-// Frames with fewer pixels list their semantic quads (SEMANTIC_ITEM_NO_PIXEL
-// in shaders/common/semantic_work.glsl).
+// The layers' work items keep pixel indices in 24 bits, this one meaning
+// "none" (LAYER_ITEM_NO_PIXEL in shaders/common/layer_work.glsl).
 constexpr uint64_t kMaxListedPixels = 0xFFFFFF;
-
-struct EpochPush {
-  uint32_t epoch;
-};
-struct ReleasePush {
-  uint32_t epoch;
-  uint32_t table_capacity;
-};
-
-using vk::BindingDesc;
-using vk::BindingKind;
-
-const BindingDesc kStorage{BindingKind::Storage, 1};
-const BindingDesc kUniform{BindingKind::Uniform, 1};
-const BindingDesc kUniformTexel{BindingKind::UniformTexel, 1};
-const BindingDesc kVoxelPages{BindingKind::Storage, kMaxVoxelPages};
-const BindingDesc kSemanticPages{BindingKind::Storage, kMaxSemanticPages};
-const BindingDesc kSemanticTexels{BindingKind::UniformTexel, kMaxSemanticPages};
-// The bindings of common/semantic_update.glsl (TsdfIntegrator::semantic_update_buffers).
-const std::array<BindingDesc, 3> kSemanticUpdateBindings = {kSemanticPages, kUniformTexel, kSemanticTexels};
-
-// Binding ranges in order, the voxel pages spliced in where `pages` is.
-std::vector<vk::BufferRange> with_pages(std::initializer_list<vk::BufferRange> before,
-                                        const std::array<vk::BufferRange, kMaxVoxelPages>& pages,
-                                        std::initializer_list<vk::BufferRange> after) {
-  std::vector<vk::BufferRange> out(before);
-  out.insert(out.end(), pages.begin(), pages.end());
-  out.insert(out.end(), after);
-  return out;
-}
+// Specialisation constants of common/tsdf_integration.glsl.
+constexpr uint32_t kColorConstant = 1, kUpdateTsdfConstant = 14;
+constexpr uint32_t kRowsBlocksPerPageConstant = 11, kRowsPageCountConstant = 12;
 
 }  // namespace
 
-TsdfIntegrator::TsdfIntegrator(vk::Context& context, SparseVolume& volume, const TsdfParams& params)
-    : context_(context), volume_(volume), params_(params), recorder_(context) {
+TsdfIntegrator::TsdfIntegrator(vk::Context& context, SparseVolume& volume, const TsdfParams& params,
+                               std::vector<VoxelLayer*> layers)
+    : context_(context), volume_(volume), params_(params), layers_(std::move(layers)), recorder_(context) {
   params_.validate();
   if (std::abs(volume.voxel_size() - params.voxel_size) > 1e-9f) {
     throw std::invalid_argument("the TSDF parameters and the volume disagree on the voxel size");
   }
-  auto make = [&](const char* shader, std::vector<BindingDesc> bindings, uint32_t push_bytes) {
-    return vk::ComputePipeline(context, {shader, std::move(bindings), push_bytes, {{0, volume.blocks_per_page()}}});
-  };
-  allocate_ = make("fusion/allocate_blocks", {kStorage, kStorage, kUniform, kStorage, kStorage, kStorage}, 0);
-  plan_collection_ = make("fusion/plan_collection", {kStorage}, 0);
-  release_empty_ = make("fusion/release_empty_blocks", vk::storage_bindings(5), sizeof(ReleasePush));
-  plan_semantics_ = make("fusion/plan_semantics", vk::storage_bindings(2), 0);
-  plan_semantic_update_ = make("fusion/plan_semantic_update", vk::storage_bindings(1), 0);
-  build_voxel_pipelines();
+  for (const VoxelLayer* layer : layers_) {
+    if (&layer->volume() != &volume_) throw std::invalid_argument("voxel layer '" + layer->name() + "' of another volume");
+    if (layer->band_voxels() != layers_.front()->band_voxels()) {
+      throw std::invalid_argument("voxel layers '" + layers_.front()->name() + "' and '" + layer->name() +
+                                  "' want different bands");
+    }
+  }
+  if (!layers_.empty()) {
+    const float band = layers_.front()->band_voxels();
+    layer_band_ = band > 0.0f ? std::min(band * params_.voxel_size, params_.truncation()) : params_.truncation();
+    layer_work_ = std::make_unique<LayerWork>(context);
+    volume_.attach_layer_rows();  // the layers attach them too
+  }
+  const std::vector<vk::SpecializationConstant> pool = volume_.voxel_pool_constants();
+  allocate_ = vk::ComputePipeline(context, fusion_passes::kAllocateBlocks, pool);
+  plan_collection_ = vk::ComputePipeline(context, fusion_passes::kPlanCollection);
+  release_empty_ = vk::ComputePipeline(context, fusion_passes::kReleaseEmptyBlocks);
+  if (layer_work_) {
+    plan_layers_ = vk::ComputePipeline(context, fusion_passes::kPlanLayers);
+    plan_layer_update_ = vk::ComputePipeline(context, fusion_passes::kPlanLayerUpdate);
+  }
+  prepare_pipelines();
   frame_params_ = vk::Buffer(context, sizeof(GpuFrameParams), vk::MemoryUse::Device, "frame params");
   free_blocks_ = static_cast<int32_t>(volume.block_capacity() - volume.live_blocks());
 }
 
-// The integration pass of `form` without and with colour: the geometry
-// bindings, then the voxel pages' texel views (geometry, listing), the
-// semantic pool's bindings and the work list, with their constants.
-void TsdfIntegrator::build_integration_pipelines(vk::ComputePipeline (&out)[2], IntegrationForm form) {
-  static constexpr const char* kShaders[] = {"fusion/integrate_tsdf", "fusion/integrate_tsdf_semantics",
-                                             "fusion/integrate_tsdf_list_semantics"};
-  const BindingDesc voxel_texels{BindingKind::UniformTexel, kMaxVoxelPages};
-  std::vector<BindingDesc> bindings = {kStorage, kVoxelPages, kUniform, kUniformTexel,
-                                       kStorage, kStorage,    kStorage, kStorage};
-  std::vector<vk::SpecializationConstant> semantic_constants;
-  switch (form) {
-    case IntegrationForm::Geometry:
-      bindings.push_back(voxel_texels);
-      break;
-    case IntegrationForm::FuseSemantics:
-      bindings.insert(bindings.end(), kSemanticUpdateBindings.begin(), kSemanticUpdateBindings.end());
-      semantic_constants = semantics_->integration_constants();
-      break;
-    case IntegrationForm::ListSemantics:
-      bindings.insert(bindings.end(), {voxel_texels, kSemanticPages, kStorage});
-      semantic_constants = semantics_->pool_constants();
-      break;
-  }
-  for (uint32_t color = 0; color < 2; ++color) {
-    std::vector<vk::SpecializationConstant> constants = volume_.voxel_pool_constants();
-    constants.push_back({1, color});
-    constants.insert(constants.end(), semantic_constants.begin(), semantic_constants.end());
-    out[color] = vk::ComputePipeline(
-        context_, {kShaders[static_cast<int>(form)], bindings, sizeof(WorkPush), constants});
-  }
+uint32_t TsdfIntegrator::layer_bytes_per_block() const {
+  if (layers_.empty()) return 0;
+  uint32_t bytes = kLayerRowBytes;  // the row generations
+  for (const VoxelLayer* layer : layers_) bytes += layer->bytes_per_block();
+  return bytes;
 }
 
-void TsdfIntegrator::build_voxel_pipelines() {
-  if (semantics_) {
-    semantics_->ensure_capacity();
-    if (semantic_pipelines_pages_ != semantics_->page_count() ||
-        semantic_pipelines_voxel_pages_ != volume_.page_count()) {
-      build_integration_pipelines(integrate_semantic_, IntegrationForm::FuseSemantics);
-      build_integration_pipelines(list_semantic_, IntegrationForm::ListSemantics);
-      std::vector<BindingDesc> update_bindings(kSemanticUpdateBindings.begin(), kSemanticUpdateBindings.end());
-      update_bindings.push_back(kStorage);  // the work list
-      update_semantics_ = vk::ComputePipeline(
-          context_, {"fusion/update_semantics", update_bindings, 0, semantics_->integration_constants()});
-      semantic_pipelines_pages_ = semantics_->page_count();
-      semantic_pipelines_voxel_pages_ = volume_.page_count();
+void TsdfIntegrator::prepare_pipelines() {
+  for (VoxelLayer* layer : layers_) layer->ensure_capacity(volume_.block_capacity());
+  const uint32_t row_pages = layer_work_ ? volume_.layer_rows()->page_count() : 0;
+  if (pipelines_voxel_pages_ == volume_.page_count() && pipelines_row_pages_ == row_pages) return;
+  const std::vector<vk::SpecializationConstant> pool = volume_.voxel_pool_constants();
+  for (uint32_t color = 0; color < 2; ++color) {
+    std::vector<vk::SpecializationConstant> constants = pool;
+    constants.push_back({kColorConstant, color});
+    integrate_[color] = vk::ComputePipeline(context_, fusion_passes::kIntegrateTsdf, constants);
+    if (layer_work_) {
+      constants.push_back({kRowsBlocksPerPageConstant, volume_.layer_rows()->blocks_per_page()});
+      constants.push_back({kRowsPageCountConstant, row_pages});
+      integrate_layers_[color] = vk::ComputePipeline(context_, fusion_passes::kIntegrateTsdfLayers, constants);
+      if (color == 0) {
+        constants.push_back({kUpdateTsdfConstant, 0});
+        list_layers_ = vk::ComputePipeline(context_, fusion_passes::kIntegrateTsdfLayers, constants);
+      }
     }
   }
-  if (pipelines_page_count_ == volume_.page_count()) return;
-  const std::vector<vk::SpecializationConstant> pool = volume_.voxel_pool_constants();
-  build_integration_pipelines(integrate_, IntegrationForm::Geometry);
-  find_surface_ = vk::ComputePipeline(
-      context_, {"fusion/find_surface_blocks", {kVoxelPages, kStorage, kStorage, kStorage}, sizeof(EpochPush), pool});
-  free_empty_ = vk::ComputePipeline(
-      context_, {"fusion/free_empty_blocks", {kVoxelPages, kStorage, kStorage, kStorage}, sizeof(EpochPush), pool});
-  pipelines_page_count_ = volume_.page_count();
+  find_surface_ = vk::ComputePipeline(context_, fusion_passes::kFindSurfaceBlocks, pool);
+  free_empty_ = vk::ComputePipeline(context_, fusion_passes::kFreeEmptyBlocks, pool);
+  pipelines_voxel_pages_ = volume_.page_count();
+  pipelines_row_pages_ = row_pages;
 }
 
 uint64_t TsdfIntegrator::allocation_invocations() const {
@@ -164,111 +128,103 @@ void TsdfIntegrator::prepare_images(const FusionFrame& frame) {
   }
 }
 
+vk::PassResources TsdfIntegrator::frame_resources() const {
+  vk::PassResources r = volume_.resources();
+  r.set("FrameBlock", frame_params_.whole()).set("DepthImage", depth_.device().whole());
+  r.set("pixel_texels", pixel_texels_.binding());
+  if (layer_work_) r.set("LayerWork", layer_work_->list().whole());
+  return r;
+}
+
+WorkPush TsdfIntegrator::work_push(uint32_t first, uint32_t count, bool from_counters) const {
+  return WorkPush{first, count, from_counters ? 1u : 0u, layer_band_};
+}
+
 void TsdfIntegrator::record_allocation(vk::CommandRecorder& rec, const GpuFrameParams& params) {
   rec.update(frame_params_, &params, sizeof(params));
   volume_.record_reset_pass_counters(rec);
   rec.barrier();
   rec.mark("allocate");
-  rec.dispatch(allocate_,
-               {volume_.hash_table().whole(), volume_.counters().whole(), frame_params_.whole(),
-                depth_.device().whole(), volume_.pending_entries().whole(), volume_.touched_entries().whole()},
-               nullptr, 0, vk::grid_for(context_, allocation_invocations(), 64));
+  rec.dispatch(allocate_, frame_resources(), vk::grid_for(context_, allocation_invocations(), 64));
   rec.barrier();
-}
-
-std::vector<vk::BufferRange> TsdfIntegrator::integration_buffers(IntegrationForm form, const vk::Buffer& work) const {
-  std::vector<vk::BufferRange> buffers =
-      with_pages({volume_.hash_table().whole()}, volume_.voxel_page_ranges(),
-                 {frame_params_.whole(), pixel_texels_.binding(), work.whole(), volume_.counters().whole(),
-                  volume_.slot_records().whole(), volume_.collection_candidates().whole()});
-  const auto& voxel_texels = volume_.voxel_page_texel_ranges();
-  switch (form) {
-    case IntegrationForm::Geometry:
-      buffers.insert(buffers.end(), voxel_texels.begin(), voxel_texels.end());
-      break;
-    case IntegrationForm::FuseSemantics: {
-      const std::vector<vk::BufferRange> update = semantic_update_buffers();
-      buffers.insert(buffers.end(), update.begin(), update.end());
-      break;
-    }
-    case IntegrationForm::ListSemantics:
-      buffers.insert(buffers.end(), voxel_texels.begin(), voxel_texels.end());
-      buffers.insert(buffers.end(), semantics_->page_ranges().begin(), semantics_->page_ranges().end());
-      buffers.push_back(semantics_->work().whole());
-      break;
-  }
-  return buffers;
-}
-
-std::vector<vk::BufferRange> TsdfIntegrator::semantic_update_buffers() const {
-  std::vector<vk::BufferRange> buffers(semantics_->page_ranges().begin(), semantics_->page_ranges().end());
-  buffers.push_back(semantics_->staged_pixels());
-  buffers.insert(buffers.end(), semantics_->page_texel_ranges().begin(), semantics_->page_texel_ranges().end());
-  return buffers;
-}
-
-TsdfIntegrator::WorkPush TsdfIntegrator::work_push(uint32_t first, uint32_t count, bool from_counters) const {
-  return WorkPush{first, count, from_counters ? 1u : 0u, semantics_ ? semantics_->band_metres(params_) : 0.0f};
 }
 
 void TsdfIntegrator::record_integration(vk::CommandRecorder& rec, const vk::Buffer& work, uint32_t first,
                                         uint32_t count, bool from_counters) {
   rec.mark("integrate");
-  const IntegrationForm form = semantics_ ? IntegrationForm::FuseSemantics : IntegrationForm::Geometry;
-  const std::vector<vk::BufferRange> buffers = integration_buffers(form, work);
-  const vk::ComputePipeline& pipeline = (semantics_ ? integrate_semantic_ : integrate_)[has_color_ ? 1 : 0];
+  vk::PassResources r = frame_resources();
+  r.set("Work", work.whole());
+  const vk::ComputePipeline& pipeline = integrate_[has_color_ ? 1 : 0];
   const WorkPush push = work_push(first, count, from_counters);
   if (from_counters) {
-    rec.dispatch_indirect(pipeline, buffers, push, volume_.counters(), offsetof(MapCounters, integrate_args));
+    rec.dispatch_indirect(pipeline, r, push, volume_.counters(), offsetof(MapCounters, integrate_args));
   } else {
-    rec.dispatch(pipeline, buffers, push, vk::grid_for(context_, count, 1));
+    rec.dispatch(pipeline, r, push, vk::grid_for(context_, count, 1));
   }
   rec.barrier();
 }
 
-void TsdfIntegrator::record_semantic_integration(vk::CommandRecorder& rec) {
-  const vk::Buffer& list = semantics_->work();
-  const vk::Buffer& touched = volume_.touched_entries();
+void TsdfIntegrator::record_layer_integration(vk::CommandRecorder& rec) {
+  vk::PassResources r = frame_resources();
+  r.set("Work", volume_.touched_entries().whole());
+  const vk::Buffer& list = layer_work_->list();
   const WorkPush push = work_push(0, 0, true);
   rec.mark("integrate");
-  rec.dispatch(plan_semantics_, {volume_.counters().whole(), list.whole()}, nullptr, 0, vk::Grid{1, 1, 1});
+  rec.dispatch(plan_layers_, r, vk::Grid{1, 1, 1});
   rec.barrier();
   // One of the two gets the frame's workgroups, the other none.
-  rec.dispatch_indirect(list_semantic_[has_color_ ? 1 : 0], integration_buffers(IntegrationForm::ListSemantics, touched),
-                        push, list, offsetof(SemanticWorkHeader, list_args));
+  rec.dispatch_indirect(integrate_layers_[has_color_ ? 1 : 0], r, push, list, offsetof(LayerWorkHeader, list_args));
   rec.barrier();
-  rec.dispatch_indirect(integrate_semantic_[has_color_ ? 1 : 0],
-                        integration_buffers(IntegrationForm::FuseSemantics, touched), push, list,
-                        offsetof(SemanticWorkHeader, inplace_args));
+  rec.dispatch_indirect(integrate_[has_color_ ? 1 : 0], r, push, list, offsetof(LayerWorkHeader, geometry_args));
   rec.barrier();
-  rec.mark("semantics");
-  rec.dispatch(plan_semantic_update_, {list.whole()}, nullptr, 0, vk::Grid{1, 1, 1});
+  record_layer_updates(rec);
+}
+
+void TsdfIntegrator::record_layer_updates(vk::CommandRecorder& rec) {
+  const vk::PassResources r = frame_resources();
+  // The plan's time goes to the first layer's stage.
+  rec.mark(layers_.front()->name());
+  rec.dispatch(plan_layer_update_, r, vk::Grid{1, 1, 1});
   rec.barrier();
-  std::vector<vk::BufferRange> buffers = semantic_update_buffers();
-  buffers.push_back(list.whole());
-  rec.dispatch_indirect(update_semantics_, buffers, nullptr, 0, list, offsetof(SemanticWorkHeader, update_args));
-  rec.barrier();
+  LayerUpdate update{r, &layer_work_->list(), offsetof(LayerWorkHeader, update_args)};
+  for (VoxelLayer* layer : layers_) {
+    if (layer != layers_.front()) rec.mark(layer->name());
+    layer->record_update(rec, update);
+    rec.barrier();
+  }
+}
+
+void TsdfIntegrator::record_listed_range(vk::CommandRecorder& rec, const vk::Buffer& work, uint32_t first,
+                                         uint32_t count, bool update_tsdf) {
+  vk::PassResources r = frame_resources();
+  r.set("Work", work.whole());
+  const uint32_t chunk = layer_work_->capacity_blocks();
+  for (uint32_t done = 0; done < count; done += chunk) {
+    const uint32_t n = std::min(chunk, count - done);
+    // The list starts empty for each chunk (item_count, lost_items).
+    rec.fill(layer_work_->list(), 0, 0, 2 * sizeof(uint32_t));
+    rec.barrier();
+    rec.mark("integrate");
+    const vk::ComputePipeline& pipeline = update_tsdf ? integrate_layers_[has_color_ ? 1 : 0] : list_layers_;
+    rec.dispatch(pipeline, r, work_push(first + done, n, false), vk::grid_for(context_, n, 1));
+    rec.barrier();
+    record_layer_updates(rec);
+  }
 }
 
 void TsdfIntegrator::record_collection(vk::CommandRecorder& rec) {
   rec.mark("collect");
   const auto& counters = volume_.counters();
-  const auto& slots = volume_.slot_records();
-  const auto& candidates = volume_.collection_candidates();
-  rec.dispatch(plan_collection_, {counters.whole()}, nullptr, 0, vk::Grid{1, 1, 1});
+  const vk::PassResources r = volume_.resources();
+  rec.dispatch(plan_collection_, r, vk::Grid{1, 1, 1});
   rec.barrier();
   const EpochPush epoch{gc_epoch_};
-  const std::vector<vk::BufferRange> buffers =
-      with_pages({}, volume_.voxel_page_ranges(), {counters.whole(), slots.whole(), candidates.whole()});
-  rec.dispatch_indirect(find_surface_, buffers, epoch, counters, offsetof(MapCounters, collect_args));
+  rec.dispatch_indirect(find_surface_, r, epoch, counters, offsetof(MapCounters, collect_args));
   rec.barrier();
-  rec.dispatch_indirect(free_empty_, buffers, epoch, counters, offsetof(MapCounters, collect_args));
+  rec.dispatch_indirect(free_empty_, r, epoch, counters, offsetof(MapCounters, collect_args));
   rec.barrier();
-  const ReleasePush release{gc_epoch_, volume_.hash_capacity()};
-  rec.dispatch_indirect(release_empty_,
-                        {volume_.hash_table().whole(), counters.whole(), slots.whole(), candidates.whole(),
-                         volume_.free_slots().whole()},
-                        release, counters, offsetof(MapCounters, release_args));
+  rec.dispatch_indirect(release_empty_, r, ReleasePush{gc_epoch_, volume_.hash_capacity()}, counters,
+                        offsetof(MapCounters, release_args));
   rec.barrier();
   // The candidate list starts over for the next epoch.
   rec.fill(counters, 0, offsetof(MapCounters, gc_candidates), sizeof(uint32_t));
@@ -276,39 +232,29 @@ void TsdfIntegrator::record_collection(vk::CommandRecorder& rec) {
   ++gc_epoch_;
 }
 
-FrameIntegrationStats TsdfIntegrator::integrate(const FusionFrame& frame) { return run(frame, nullptr); }
-
-FrameIntegrationStats TsdfIntegrator::integrate(const FusionFrame& frame, SemanticFusion& semantics) {
-  if (&semantics.volume() != &volume_) throw std::invalid_argument("semantic fusion of another volume");
-  if (semantics.staged_width() != frame.width || semantics.staged_height() != frame.height) {
-    throw std::invalid_argument("semantic fusion: the staged semantics are " + std::to_string(semantics.staged_width()) +
-                                "x" + std::to_string(semantics.staged_height()) + ", the frame is " +
-                                std::to_string(frame.width) + "x" + std::to_string(frame.height));
-  }
-  return run(frame, &semantics);
-}
-
-FrameIntegrationStats TsdfIntegrator::run(const FusionFrame& frame, SemanticFusion* semantics) {
+FrameIntegrationStats TsdfIntegrator::integrate(const FusionFrame& frame) {
   const auto start = std::chrono::steady_clock::now();
   if (!frame.camera_to_world.allFinite()) {
     throw std::invalid_argument("fusion frame has a pose with inf or NaN entries");
   }
-  // The semantic state is attached for this frame only.
-  struct Attach {
-    SemanticFusion*& slot;
-    ~Attach() { slot = nullptr; }
-  } attach{semantics_};
-  semantics_ = semantics;
+  const bool layers = layer_work_ != nullptr;
+  if (layers) {
+    if (uint64_t(frame.width) * frame.height >= kMaxListedPixels) {
+      throw std::invalid_argument("voxel layers fuse frames of fewer than " + std::to_string(kMaxListedPixels) +
+                                  " pixels; this one has " + std::to_string(uint64_t(frame.width) * frame.height));
+    }
+    for (const VoxelLayer* layer : layers_) layer->check_frame(frame);
+  }
   FrameIntegrationStats stats;
   prepare_images(frame);
   // Make room ahead so repairs stay rare: a frame rarely touches or creates
-  // twice as many blocks as any before it.
+  // twice as many blocks as any before it. The layers' work list likewise
+  // (from a small one: the first frame of a volume is listed after it is
+  // integrated).
   volume_.reserve_table_entries(std::max<uint32_t>(2 * max_touched_, 1024));
   free_blocks_ = volume_.reserve_headroom(std::max<uint32_t>(2 * max_new_, 256), free_blocks_);
-  // The semantic work list likewise (from a small one: the first frame of
-  // a volume fuses its semantics in place).
-  if (semantics_) semantics_->reserve_work(std::max<uint32_t>(2 * max_touched_, 64));
-  build_voxel_pipelines();
+  if (layers) layer_work_->reserve(std::max<uint32_t>(2 * max_touched_, 64));
+  prepare_pipelines();
 
   ++frames_;
   const bool collect = params_.gc_every_frames > 0 && frames_ % params_.gc_every_frames == 0;
@@ -318,24 +264,25 @@ FrameIntegrationStats TsdfIntegrator::run(const FusionFrame& frame, SemanticFusi
   recorder_.mark("upload");
   depth_.record_upload(recorder_, depth_.size());
   pixel_samples_.record_upload(recorder_, pixel_samples_.size());
-  if (semantics_) semantics_->record_upload(recorder_);
+  for (const VoxelLayer* layer : layers_) layer->record_upload(recorder_);
   record_allocation(recorder_, params);
   recorder_.mark("assign");
   volume_.record_plan_and_assign(recorder_);
-  // The listed semantic update keeps pixel indices in 24 bits
-  // (shaders/common/semantic_work.glsl); larger frames fuse in place.
-  const bool listed_semantics = semantics_ && uint64_t(frame.width) * frame.height < kMaxListedPixels;
-  if (listed_semantics) {
-    record_semantic_integration(recorder_);
+  if (layers) {
+    record_layer_integration(recorder_);
   } else {
     record_integration(recorder_, volume_.touched_entries(), 0, 0, true);
   }
   if (collect) record_collection(recorder_);
   volume_.record_counters_readback(recorder_);
-  if (listed_semantics) semantics_->record_work_readback(recorder_);
+  if (layers) layer_work_->record_header_readback(recorder_);
   recorder_.submit_and_wait();
   vk::add_stage_times(stats.gpu_stages, recorder_.stage_times());
-  if (listed_semantics) stats.semantic_quads = semantics_->work_header().item_count;
+  if (layers) {
+    const LayerWorkHeader header = layer_work_->header();
+    stats.layer_quads = header.item_count;
+    stats.layers_deferred = header.deferred != 0;
+  }
 
   const MapCounters c = volume_.last_counters();
   if (c.ray_overflows != 0) {
@@ -350,15 +297,30 @@ FrameIntegrationStats TsdfIntegrator::run(const FusionFrame& frame, SemanticFusi
   if (collect) volume_.note_freed(c.freed_count);
   free_blocks_ = c.free_count;
   // Collection ran before any repair: repaired blocks become candidates of
-  // the next epoch, which is when they would have been checked anyway.
-  if (c.probe_overflows != 0 || c.assigned_count < c.new_count) repair(frame, c, stats);
+  // the next epoch, which is when they would have been checked anyway. A
+  // deferred frame's repaired blocks are listed with the rest afterwards.
+  if (c.probe_overflows != 0 || c.assigned_count < c.new_count) {
+    repair(frame, c, layers && !stats.layers_deferred, stats);
+  }
+  if (stats.layers_deferred) list_deferred(stats.touched_blocks, stats);
   max_touched_ = std::max(max_touched_, stats.touched_blocks);
   max_new_ = std::max(max_new_, stats.new_blocks);
   stats.host_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return stats;
 }
 
-void TsdfIntegrator::repair(const FusionFrame& frame, MapCounters c, FrameIntegrationStats& stats) {
+void TsdfIntegrator::list_deferred(uint32_t touched, FrameIntegrationStats& stats) {
+  layer_work_->reserve(touched);
+  recorder_.begin();
+  record_listed_range(recorder_, volume_.touched_entries(), 0, touched, false);
+  layer_work_->record_header_readback(recorder_);
+  recorder_.submit_and_wait();
+  vk::add_stage_times(stats.gpu_stages, recorder_.stage_times());
+  ++stats.repairs;
+  stats.layer_quads += layer_work_->header().item_count;
+}
+
+void TsdfIntegrator::repair(const FusionFrame& frame, MapCounters c, bool list_layers, FrameIntegrationStats& stats) {
   // Blocks left out so far: pending entries [first, first + count) have no
   // slot and were not integrated.
   uint32_t first = c.assigned_count;
@@ -378,11 +340,7 @@ void TsdfIntegrator::repair(const FusionFrame& frame, MapCounters c, FrameIntegr
                    offsetof(MapCounters, assigned_count) - offsetof(MapCounters, touched_count));
     recorder_.barrier();
     recorder_.mark("allocate");
-    recorder_.dispatch(allocate_,
-                       {volume_.hash_table().whole(), volume_.counters().whole(), frame_params_.whole(),
-                        depth_.device().whole(), volume_.pending_entries().whole(),
-                        volume_.touched_entries().whole()},
-                       nullptr, 0, vk::grid_for(context_, allocation_invocations(), 64));
+    recorder_.dispatch(allocate_, frame_resources(), vk::grid_for(context_, allocation_invocations(), 64));
     volume_.record_counters_readback(recorder_);
     recorder_.submit_and_wait();
     vk::add_stage_times(stats.gpu_stages, recorder_.stage_times());
@@ -398,15 +356,21 @@ void TsdfIntegrator::repair(const FusionFrame& frame, MapCounters c, FrameIntegr
   }
   if (count == 0) return;
   free_blocks_ = volume_.reserve_free_blocks(count, free_blocks_);
-  build_voxel_pipelines();
+  prepare_pipelines();
   recorder_.begin();
   recorder_.mark("assign");
   volume_.record_assign_pending(recorder_, first, count, free_blocks_);
-  record_integration(recorder_, volume_.pending_entries(), first, count, false);
+  if (list_layers) {
+    record_listed_range(recorder_, volume_.pending_entries(), first, count, true);
+    layer_work_->record_header_readback(recorder_);
+  } else {
+    record_integration(recorder_, volume_.pending_entries(), first, count, false);
+  }
   volume_.record_counters_readback(recorder_);
   recorder_.submit_and_wait();
   vk::add_stage_times(stats.gpu_stages, recorder_.stage_times());
   ++stats.repairs;
+  if (list_layers) stats.layer_quads += layer_work_->header().item_count;
   free_blocks_ = volume_.last_counters().free_count;
 }
 

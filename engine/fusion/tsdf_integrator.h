@@ -1,5 +1,7 @@
 #pragma once
-// TSDF fusion into a SparseVolume, one RGB-D frame at a time.
+// TSDF fusion into a SparseVolume, one RGB-D frame at a time, with the
+// voxel layers attached to it (engine/fusion/voxel_layer.h) fused from the
+// same projection.
 //
 // Each frame is one submission, planned on the device so the host waits once:
 //   allocate   every valid depth ray inserts the blocks it crosses within the
@@ -7,22 +9,32 @@
 //              (fusion/allocate_blocks);
 //   assign     new blocks take slots from the free list (map/plan_assign);
 //   integrate  TSDF, weight and colour into every touched block
-//              (fusion/integrate_tsdf);
+//              (fusion/integrate_tsdf); with layers, the same pass lists the
+//              quads whose layer state the frame changes
+//              (fusion/integrate_tsdf_layers, engine/fusion/layer_work.h)
+//              and each layer's own pass updates them;
 //   collect    every N frames, blocks changed since the last collection
 //              that hold no surface are freed (fusion/*_blocks).
 // The host grows the table and the pool ahead of need. When a frame still
 // outgrows them (an insert ran out of probes, or the free list ran dry), the
 // counters say so and the host repairs that frame: it grows what was short,
-// gives the left-out blocks slots and integrates exactly those.
+// gives the left-out blocks slots and integrates exactly those. A frame that
+// touches more blocks than the layers' work list holds is integrated
+// without listing, and listed in a second submission once the list has
+// grown.
 //
 // The touched blocks are the blocks in view that some ray's band reaches;
 // blocks the band never reaches would gain nothing but "far" votes.
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "engine/fusion/fusion_passes.h"
 #include "engine/fusion/fusion_types.h"
+#include "engine/fusion/layer_work.h"
+#include "engine/fusion/voxel_layer.h"
 #include "engine/map/sparse_volume.h"
 #include "engine/vk/commands.h"
 #include "engine/vk/pipeline.h"
@@ -38,21 +50,22 @@ struct FrameIntegrationStats {
   uint32_t rehashes = 0;                 // table rebuilds inside this frame
   uint32_t out_of_range_blocks = 0;      // blocks beyond the coordinate range, skipped
   double host_ms = 0.0;                  // wall time of integrate(), upload to last wait
-  uint32_t semantic_quads = 0;           // quads of 4 voxels the listed semantic update changed
+  uint32_t layer_quads = 0;              // quads of 4 voxels listed for the layers (of a listing in
+                                         // chunks, the last chunk's)
+  bool layers_deferred = false;          // the list was too small: listed in a second submission
   std::vector<vk::StageTime> gpu_stages; // device time per stage
 };
 
-class SemanticFusion;
-
 class TsdfIntegrator {
  public:
-  TsdfIntegrator(vk::Context& context, SparseVolume& volume, const TsdfParams& params);
+  // `layers` (not owned, each of `volume`) are fused with every frame.
+  // Their bands (VoxelLayer::band_voxels) must agree.
+  TsdfIntegrator(vk::Context& context, SparseVolume& volume, const TsdfParams& params,
+                 std::vector<VoxelLayer*> layers = {});
 
+  // Fuses `frame` into the TSDF and every layer (each layer's input for the
+  // frame staged beforehand).
   FrameIntegrationStats integrate(const FusionFrame& frame);
-  // The same, fusing the class confidences `semantics` holds for this frame
-  // (SemanticFusion::stage) in the same pass, from the same projection: a
-  // voxel's TSDF and semantic updates read the same pixel.
-  FrameIntegrationStats integrate(const FusionFrame& frame, SemanticFusion& semantics);
 
   // Frees the blocks changed since the last collection that hold no surface
   // now; returns how many.
@@ -60,6 +73,10 @@ class TsdfIntegrator {
 
   const TsdfParams& params() const { return params_; }
   uint32_t frames_integrated() const { return frames_; }
+  const std::vector<VoxelLayer*>& layers() const { return layers_; }
+  // Device bytes a block of all the layers' state takes, their row
+  // generations included (0 without layers).
+  uint32_t layer_bytes_per_block() const;
 
   // GPU stage times (FrameIntegrationStats::gpu_stages) are measured on
   // frames 1, 1 + n, 1 + 2n, ... (n = 1: every frame; 0: none). They cost a
@@ -68,56 +85,51 @@ class TsdfIntegrator {
   static constexpr uint32_t kDefaultTimingEvery = 8;
 
  private:
-  FrameIntegrationStats run(const FusionFrame& frame, SemanticFusion* semantics);
-  // (Re)builds the pipelines specialised on the voxel pool's page count
-  // (and, fusing semantics, on the semantic pool's), after growing the
-  // semantic pool to the block pool's capacity.
-  void build_voxel_pipelines();
-  // The integration pass: geometry only; fusing semantics in place; listing
-  // the quads whose semantics change, for the update pass.
-  enum class IntegrationForm { Geometry, FuseSemantics, ListSemantics };
-  void build_integration_pipelines(vk::ComputePipeline (&out)[2], IntegrationForm form);
-  std::vector<vk::BufferRange> integration_buffers(IntegrationForm form, const vk::Buffer& work) const;
-  // The bindings of common/semantic_update.glsl, shared by the in-place
-  // integration pass and fusion/update_semantics: the semantic pages, the
-  // staged pixel records, the pages' texel views.
-  std::vector<vk::BufferRange> semantic_update_buffers() const;
-  // The integration passes' push constants (common/tsdf_integration.glsl).
-  struct WorkPush {
-    uint32_t first;
-    uint32_t count;
-    uint32_t from_counters;
-    float semantic_band;  // metres; read only by the semantic forms
-  };
-  WorkPush work_push(uint32_t first, uint32_t count, bool from_counters) const;
+  // (Re)builds the pipelines specialised on the pools' page counts after
+  // growing the layers' state to the block pool's capacity.
+  void prepare_pipelines();
   void prepare_images(const FusionFrame& frame);
   uint64_t allocation_invocations() const;
+  // What every pass of a frame binds: the volume's buffers, the frame's,
+  // the layers' list and rows.
+  vk::PassResources frame_resources() const;
+  fusion_passes::WorkPush work_push(uint32_t first, uint32_t count, bool from_counters) const;
   void record_allocation(vk::CommandRecorder& rec, const GpuFrameParams& params);
+  // Integration of work entries [first, first + count) of `work` (or, with
+  // `from_counters`, of every touched block), without listing.
   void record_integration(vk::CommandRecorder& rec, const vk::Buffer& work, uint32_t first, uint32_t count,
                           bool from_counters);
-  // Semantic fusion of the touched blocks: the listing integration pass
-  // (or, for a frame the list cannot hold, the in-place one), then the
-  // update of the listed quads.
-  void record_semantic_integration(vk::CommandRecorder& rec);
+  // The frame's integration with layers, planned on the device: the
+  // listing pass when the list holds the frame, the plain one otherwise
+  // (a deferred frame), then the layers' updates of what was listed.
+  void record_layer_integration(vk::CommandRecorder& rec);
+  // Listing (with the TSDF update or, `update_tsdf` false, without) of
+  // work entries [first, first + count) and the layers' updates, in
+  // chunks the list holds.
+  void record_listed_range(vk::CommandRecorder& rec, const vk::Buffer& work, uint32_t first, uint32_t count,
+                           bool update_tsdf);
+  void record_layer_updates(vk::CommandRecorder& rec);
   void record_collection(vk::CommandRecorder& rec);
-  void repair(const FusionFrame& frame, MapCounters c, FrameIntegrationStats& stats);
+  void repair(const FusionFrame& frame, MapCounters c, bool list_layers, FrameIntegrationStats& stats);
+  // Lists a deferred frame's touched blocks for the layers, after growing
+  // the list.
+  void list_deferred(uint32_t touched, FrameIntegrationStats& stats);
 
   vk::Context& context_;
   SparseVolume& volume_;
   TsdfParams params_;
+  std::vector<VoxelLayer*> layers_;
+  std::unique_ptr<LayerWork> layer_work_;  // with layers only
+  float layer_band_ = 0.0f;                 // metres
 
-  uint32_t pipelines_page_count_ = 0;
+  uint32_t pipelines_voxel_pages_ = 0;
+  uint32_t pipelines_row_pages_ = 0;
   vk::ComputePipeline allocate_;
-  vk::ComputePipeline integrate_[2];  // without, with colour
-  // With semantic fusion in the pass: without, with colour.
-  vk::ComputePipeline integrate_semantic_[2];
-  vk::ComputePipeline list_semantic_[2];  // listing the quads to update: without, with colour
-  vk::ComputePipeline update_semantics_;
-  vk::ComputePipeline plan_semantics_;
-  vk::ComputePipeline plan_semantic_update_;
-  uint32_t semantic_pipelines_pages_ = 0;  // semantic pages they were built for (0: none)
-  uint32_t semantic_pipelines_voxel_pages_ = 0;
-  SemanticFusion* semantics_ = nullptr;   // during run() only
+  vk::ComputePipeline integrate_[2];         // without, with colour
+  vk::ComputePipeline integrate_layers_[2];  // the same, listing the layers' quads
+  vk::ComputePipeline list_layers_;          // listing only
+  vk::ComputePipeline plan_layers_;
+  vk::ComputePipeline plan_layer_update_;
   vk::ComputePipeline plan_collection_;
   vk::ComputePipeline find_surface_;
   vk::ComputePipeline free_empty_;

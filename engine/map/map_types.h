@@ -13,10 +13,11 @@ namespace semfuse::engine {
 inline constexpr uint32_t kBlockSide = 8;
 inline constexpr uint32_t kBlockVoxels = kBlockSide * kBlockSide * kBlockSide;
 
-// Pages the block pool spreads over (MAX_VOXEL_PAGES in voxel_pool.glsl).
-inline constexpr uint32_t kMaxVoxelPages = 8;
 // A block's bytes in a page: 512 sample words (TSDF and weight), 512 RGBA8.
 inline constexpr uint32_t kBlockBytes = kBlockVoxels * 8;
+// A block's voxel-layer row generations: a word per x-row of 8 voxels
+// (SparseVolume::attach_layer_rows).
+inline constexpr uint32_t kLayerRowBytes = kBlockSide * kBlockSide * sizeof(uint32_t);
 
 // A voxel's sample word (voxel_pool.glsl): the TSDF in [-1, 1] as 16-bit
 // fixed point in the low half (two's complement, 32767 = 1), the weight, a

@@ -7,33 +7,21 @@
 #include <stdexcept>
 #include <string>
 
+#include "engine/map/map_passes.h"
 #include "engine/vk/context.h"
 
 namespace semfuse::engine {
 namespace {
 
 constexpr uint32_t kLocalSize = 64;
-// A voxel page is never larger than this, so pools on devices with huge
-// bindings still grow in steps a run can afford.
-constexpr uint64_t kMaxPageBytes = 1ull << 30;
+// Semantic work items keep a block's slot in 24 bits (shaders/common/
+// semantic_work.glsl).
+constexpr uint32_t kMaxSlots = 1u << 24;
 
-struct RehashPush {
-  uint32_t old_capacity;
-  uint32_t new_capacity;
-};
-struct CountPush {
-  uint32_t count;
-};
-struct AssignPush {
-  uint32_t first;
-  uint32_t count;
-  int32_t free_top;
-  uint32_t from_counters;
-};
-struct KeysPush {
-  uint32_t count;
-  uint32_t capacity;
-};
+using map_passes::AssignPush;
+using map_passes::CountPush;
+using map_passes::KeysPush;
+using map_passes::RehashPush;
 
 std::string mib(uint64_t bytes) { return std::to_string((bytes + (1u << 20) - 1) >> 20) + " MiB"; }
 
@@ -54,25 +42,22 @@ SparseVolume::SparseVolume(vk::Context& context, const SparseVolumeParams& param
   if (budget_ == 0) budget_ = context.limits().device_local_heap_bytes / 4 * 3;
   attached_bytes_per_block_ = params.attached_bytes_per_block;
 
-  const uint64_t page_limit = std::min({context.limits().max_storage_buffer_range,
-                                        context.limits().max_buffer_size, kMaxPageBytes});
-  blocks_per_page_ = static_cast<uint32_t>(page_limit / kBlockBytes);
-  if (params.blocks_per_page > 0) blocks_per_page_ = std::min(blocks_per_page_, params.blocks_per_page);
+  voxels_ = BlockPool(context, "voxel", kBlockBytes, params.blocks_per_page);
+  max_blocks_ = static_cast<uint32_t>(std::min<uint64_t>(
+      {uint64_t(BlockPool::kMaxPages) * voxels_.blocks_per_page(),
+       context.limits().max_storage_buffer_range / sizeof(SlotRecord), kMaxSlots}));
   counters_ = vk::Buffer(context, sizeof(MapCounters), vk::MemoryUse::Device, "map counters");
   counters_readback_ = vk::HostReadback<MapCounters>(context, "map counters readback");
   MapCounters zero{};
   vk::upload(context, counters_, &zero, sizeof(zero));
 
-  auto make = [&](const char* shader, uint32_t buffers, uint32_t push) {
-    return vk::ComputePipeline(context, {shader, vk::storage_bindings(buffers), push, {}});
-  };
-  rehash_pipeline_ = make("map/rehash", 4, sizeof(RehashPush));
-  plan_assign_pipeline_ = make("map/plan_assign", 1, 0);
-  assign_pipeline_ = make("map/assign_pending", 5, sizeof(AssignPush));
-  finish_assign_pipeline_ = make("map/finish_assign", 1, sizeof(CountPush));
-  insert_keys_pipeline_ = make("map/insert_keys", 5, sizeof(KeysPush));
-  find_keys_pipeline_ = make("map/find_keys", 3, sizeof(KeysPush));
-  erase_keys_pipeline_ = make("map/erase_keys", 5, sizeof(KeysPush));
+  rehash_pipeline_ = vk::ComputePipeline(context, map_passes::kRehash);
+  plan_assign_pipeline_ = vk::ComputePipeline(context, map_passes::kPlanAssign);
+  assign_pipeline_ = vk::ComputePipeline(context, map_passes::kAssignPending);
+  finish_assign_pipeline_ = vk::ComputePipeline(context, map_passes::kFinishAssign);
+  insert_keys_pipeline_ = vk::ComputePipeline(context, map_passes::kInsertKeys);
+  find_keys_pipeline_ = vk::ComputePipeline(context, map_passes::kFindKeys);
+  erase_keys_pipeline_ = vk::ComputePipeline(context, map_passes::kEraseKeys);
 
   const uint32_t table = next_pow2(params.initial_table_entries);
   // A small budget starts with a smaller pool rather than failing at once.
@@ -89,7 +74,21 @@ SparseVolume::SparseVolume(vk::Context& context, const SparseVolumeParams& param
 }
 
 std::vector<vk::SpecializationConstant> SparseVolume::voxel_pool_constants() const {
-  return {{0, blocks_per_page_}, {2, page_count()}};
+  return {{0, voxels_.blocks_per_page()}, {2, voxels_.page_count()}};
+}
+
+vk::PassResources SparseVolume::resources() const {
+  vk::PassResources r;
+  r.set("BlockHashTable", table_.whole())
+      .set("MapCounters", counters_.whole())
+      .set("Pending", pending_.whole())
+      .set("Touched", touched_.whole())
+      .set("Slots", slots_.whole())
+      .set("FreeSlots", free_slots_.whole())
+      .set("Candidates", candidates_.whole())
+      .set("VoxelPool", voxels_.page_table());
+  if (layer_rows_) r.set("LayerRows", layer_rows_->page_table());
+  return r;
 }
 
 uint64_t SparseVolume::bytes_for(uint64_t blocks, uint64_t table_entries) const {
@@ -105,7 +104,8 @@ std::string SparseVolume::total_bytes_text(uint64_t bytes) const {
 }
 
 void SparseVolume::attach_block_state(uint64_t bytes_per_block) {
-  attached_bytes_per_block_ = std::max(attached_bytes_per_block_, bytes_per_block);
+  attached_sum_ += bytes_per_block;
+  attached_bytes_per_block_ = std::max(params_.attached_bytes_per_block, attached_sum_);
   const uint64_t bytes = bytes_for(block_capacity_, table_capacity_);
   if (bytes > budget_) {
     throw std::runtime_error("the sparse volume's " + std::to_string(block_capacity_) + " blocks with " +
@@ -114,51 +114,16 @@ void SparseVolume::attach_block_state(uint64_t bytes_per_block) {
   }
 }
 
-void SparseVolume::grow_pages(uint32_t new_capacity) {
-  // Fill the last page up to its full size first, then start new ones.
-  page_texels_.clear();  // the views go before their buffers
-  vk::CommandRecorder rec(*context_, 0);
-  rec.begin();
-  uint32_t capacity = block_capacity_;
-  while (capacity < new_capacity) {
-    const uint32_t in_last = capacity % blocks_per_page_;
-    const bool last_is_partial = !pages_.empty() && in_last != 0;
-    if (!last_is_partial && pages_.size() == kMaxVoxelPages) {
-      throw std::runtime_error("the block pool is at its limit of " + std::to_string(kMaxVoxelPages) + " pages (" +
-                               std::to_string(capacity) + " blocks); use a larger voxel size");
-    }
-    const uint32_t page_start = last_is_partial ? capacity - in_last : capacity;
-    const uint32_t blocks = std::min(blocks_per_page_, new_capacity - page_start);
-    vk::Buffer page(*context_, uint64_t(blocks) * kBlockBytes, vk::MemoryUse::Device,
-                    "voxel page " + std::to_string(page_start / blocks_per_page_));
-    rec.fill(page, 0);  // weight 0: unobserved
-    if (last_is_partial) {
-      rec.barrier();
-      rec.copy(pages_.back(), 0, page, 0, uint64_t(in_last) * kBlockBytes);
-      // The old page must outlive the copy: submit before replacing it.
-      rec.barrier();
-      rec.submit_and_wait();
-      rec.begin();
-      pages_.back() = std::move(page);
-    } else {
-      pages_.push_back(std::move(page));
-    }
-    capacity = page_start + blocks;
-  }
-  rec.barrier();
-  rec.submit_and_wait();
-  for (const vk::Buffer& page : pages_) page_texels_.emplace_back(*context_, page, VK_FORMAT_R32G32B32A32_UINT, 16);
-  for (uint32_t i = 0; i < kMaxVoxelPages; ++i) {
-    const uint32_t k = i < pages_.size() ? i : 0;
-    page_ranges_[i] = pages_[k].whole();
-    page_texel_ranges_[i] = page_texels_[k].binding();
-  }
+void SparseVolume::attach_layer_rows() {
+  if (layer_rows_) return;
+  attach_block_state(kLayerRowBytes);
+  layer_rows_ = std::make_unique<BlockPool>(*context_, "layer rows", kLayerRowBytes);
+  layer_rows_->grow(block_capacity_);
 }
 
 void SparseVolume::read_voxels(uint32_t slot, HostVoxel* out) const {
   std::vector<uint32_t> words(kBlockBytes / 4);
-  vk::download(*context_, pages_[slot / blocks_per_page_], words.data(), kBlockBytes,
-               uint64_t(slot % blocks_per_page_) * kBlockBytes);
+  voxels_.read(slot, 0, words.data(), kBlockBytes);
   for (uint32_t i = 0; i < kBlockVoxels; ++i) {
     out[i].tsdf = voxel_sample_tsdf(words[i]);
     out[i].weight = voxel_sample_weight(words[i]);
@@ -172,8 +137,7 @@ void SparseVolume::write_voxels(uint32_t slot, const HostVoxel* in) {
     words[i] = pack_voxel_sample(in[i].tsdf, in[i].weight);
     words[kBlockVoxels + i] = in[i].rgba;
   }
-  vk::upload(*context_, pages_[slot / blocks_per_page_], words.data(), kBlockBytes,
-             uint64_t(slot % blocks_per_page_) * kBlockBytes);
+  voxels_.write(slot, 0, words.data(), kBlockBytes);
 }
 
 uint64_t SparseVolume::device_bytes() const {
@@ -225,8 +189,9 @@ void SparseVolume::rehash(uint32_t new_capacity) {
   rec.fill(counters_, 0, offsetof(MapCounters, new_count), sizeof(uint32_t) * 3);  // new, touched, probe overflows
   rec.barrier();
   if (table_capacity_ > 0) {
-    const RehashPush push{table_capacity_, new_capacity};
-    rec.dispatch(rehash_pipeline_, {table.whole(), table_.whole(), pending.whole(), counters_.whole()}, push,
+    vk::PassResources r = resources();
+    r.set("BlockHashTable", table.whole()).set("OldTable", table_.whole()).set("Pending", pending.whole());
+    rec.dispatch(rehash_pipeline_, r, RehashPush{table_capacity_, new_capacity},
                  vk::grid_for(*context_, table_capacity_, kLocalSize));
   }
   record_counters_readback(rec);
@@ -244,10 +209,10 @@ void SparseVolume::rehash(uint32_t new_capacity) {
 }
 
 int32_t SparseVolume::grow_pool(uint32_t new_capacity, int32_t free_now) {
-  new_capacity = std::min<uint64_t>(new_capacity, uint64_t(blocks_per_page_) * kMaxVoxelPages);
+  new_capacity = std::min(new_capacity, max_blocks_);
   if (new_capacity <= block_capacity_) {
     throw std::runtime_error("the block pool is at its limit of " + std::to_string(block_capacity_) +
-                             " blocks (" + std::to_string(kMaxVoxelPages) + " pages); use a larger voxel size");
+                             " blocks on this device; use a larger voxel size");
   }
   const uint64_t bytes = bytes_for(new_capacity, table_capacity_);
   if (bytes > budget_) {
@@ -258,7 +223,8 @@ int32_t SparseVolume::grow_pool(uint32_t new_capacity, int32_t free_now) {
   const uint32_t old_capacity = block_capacity_;
   free_now = std::max(free_now, 0);
 
-  grow_pages(new_capacity);
+  voxels_.grow(new_capacity);  // weight 0: unobserved
+  if (layer_rows_) layer_rows_->grow(new_capacity);  // generation 0: never assigned
   vk::Buffer slots(*context_, uint64_t(new_capacity) * sizeof(SlotRecord), vk::MemoryUse::Device, "slot records");
   vk::Buffer free_slots(*context_, uint64_t(new_capacity) * sizeof(uint32_t), vk::MemoryUse::Device, "free slots");
   vk::Buffer candidates(*context_, uint64_t(new_capacity) * sizeof(uint32_t), vk::MemoryUse::Device,
@@ -299,29 +265,26 @@ int32_t SparseVolume::reserve_free_blocks(uint32_t needed, int32_t free_now) {
   // the exact need would still fit.
   uint64_t target = std::max<uint64_t>(block_capacity_ + shortfall, uint64_t(block_capacity_) * 3 / 2);
   if (bytes_for(target, table_capacity_) > budget_) target = block_capacity_ + shortfall;
-  const uint64_t limit = uint64_t(blocks_per_page_) * kMaxVoxelPages;
+  const uint64_t limit = max_blocks_;
   if (block_capacity_ + shortfall > limit) {
     throw std::runtime_error("the block pool would need " + std::to_string(block_capacity_ + shortfall) +
-                             " blocks, over its limit of " + std::to_string(limit) + " (" +
-                             std::to_string(kMaxVoxelPages) + " pages of " + std::to_string(blocks_per_page_) +
-                             "); use a larger voxel size");
+                             " blocks, over this device's limit of " + std::to_string(limit) +
+                             " (the slot records and the hash table are single bindings); use a larger voxel size");
   }
   return grow_pool(static_cast<uint32_t>(std::min(target, limit)), free_now);
 }
 
 void SparseVolume::record_plan_and_assign(vk::CommandRecorder& rec) const {
-  rec.dispatch(plan_assign_pipeline_, {counters_.whole()}, nullptr, 0, vk::Grid{1, 1, 1});
+  const vk::PassResources r = resources();
+  rec.dispatch(plan_assign_pipeline_, r, vk::Grid{1, 1, 1});
   rec.barrier();
-  const AssignPush push{0, 0, 0, 1};
-  rec.dispatch_indirect(assign_pipeline_,
-                        {table_.whole(), pending_.whole(), free_slots_.whole(), slots_.whole(), counters_.whole()},
-                        push, counters_, offsetof(MapCounters, assign_args));
+  rec.dispatch_indirect(assign_pipeline_, r, AssignPush{0, 0, 0, 1}, counters_, offsetof(MapCounters, assign_args));
   rec.barrier();
 }
 
 int32_t SparseVolume::reserve_headroom(uint32_t wanted, int32_t free_now) {
   if (free_now >= static_cast<int64_t>(wanted)) return free_now;
-  const uint64_t limit = uint64_t(blocks_per_page_) * kMaxVoxelPages;
+  const uint64_t limit = max_blocks_;
   uint64_t target = std::min<uint64_t>(block_capacity_ + (wanted - std::max(free_now, 0)), limit);
   while (target > block_capacity_ && bytes_for(target, table_capacity_) > budget_) {
     target = block_capacity_ + (target - block_capacity_) / 2;
@@ -333,12 +296,10 @@ int32_t SparseVolume::reserve_headroom(uint32_t wanted, int32_t free_now) {
 void SparseVolume::record_assign_pending(vk::CommandRecorder& rec, uint32_t first, uint32_t count,
                                          int32_t free_top) const {
   if (count == 0) return;
-  const AssignPush push{first, count, free_top, 0};
-  rec.dispatch(assign_pipeline_,
-               {table_.whole(), pending_.whole(), free_slots_.whole(), slots_.whole(), counters_.whole()}, push,
-               vk::grid_for(*context_, count, kLocalSize));
+  const vk::PassResources r = resources();
+  rec.dispatch(assign_pipeline_, r, AssignPush{first, count, free_top, 0}, vk::grid_for(*context_, count, kLocalSize));
   rec.barrier();
-  rec.dispatch(finish_assign_pipeline_, {counters_.whole()}, CountPush{count}, vk::Grid{1, 1, 1});
+  rec.dispatch(finish_assign_pipeline_, r, CountPush{count}, vk::Grid{1, 1, 1});
   rec.barrier();
 }
 
@@ -416,26 +377,24 @@ std::vector<DownloadedBlock> SparseVolume::download_blocks() const {
 
 void SparseVolume::record_insert_keys(vk::CommandRecorder& rec, const vk::Buffer& keys, uint32_t count,
                                       const vk::Buffer& entry_out) const {
-  const KeysPush push{count, table_capacity_};
-  rec.dispatch(insert_keys_pipeline_,
-               {table_.whole(), keys.whole(), entry_out.whole(), pending_.whole(), counters_.whole()}, push,
-               vk::grid_for(*context_, count, kLocalSize));
+  vk::PassResources r = resources();
+  r.set("Keys", keys.whole()).set("EntryOut", entry_out.whole());
+  rec.dispatch(insert_keys_pipeline_, r, KeysPush{count, table_capacity_}, vk::grid_for(*context_, count, kLocalSize));
   rec.barrier();
 }
 
 void SparseVolume::record_find_keys(vk::CommandRecorder& rec, const vk::Buffer& keys, uint32_t count,
                                     const vk::Buffer& slot_out) const {
-  const KeysPush push{count, table_capacity_};
-  rec.dispatch(find_keys_pipeline_, {table_.whole(), keys.whole(), slot_out.whole()}, push,
-               vk::grid_for(*context_, count, kLocalSize));
+  vk::PassResources r = resources();
+  r.set("Keys", keys.whole()).set("SlotOut", slot_out.whole());
+  rec.dispatch(find_keys_pipeline_, r, KeysPush{count, table_capacity_}, vk::grid_for(*context_, count, kLocalSize));
   rec.barrier();
 }
 
 void SparseVolume::record_erase_keys(vk::CommandRecorder& rec, const vk::Buffer& keys, uint32_t count) const {
-  const KeysPush push{count, table_capacity_};
-  rec.dispatch(erase_keys_pipeline_,
-               {table_.whole(), keys.whole(), free_slots_.whole(), slots_.whole(), counters_.whole()}, push,
-               vk::grid_for(*context_, count, kLocalSize));
+  vk::PassResources r = resources();
+  r.set("Keys", keys.whole());
+  rec.dispatch(erase_keys_pipeline_, r, KeysPush{count, table_capacity_}, vk::grid_for(*context_, count, kLocalSize));
   rec.barrier();
 }
 

@@ -1,23 +1,25 @@
 #pragma once
 // The sparse voxel volume on the GPU: 8x8x8-voxel blocks in a block pool
 // with a free list, found through a hash table from block coordinates to pool
-// slots. The pool's voxels live in up to kMaxVoxelPages pages, each its own
-// buffer within the device's binding and allocation limits; the last page
-// grows by reallocation until full, then the next one starts. It owns the map's buffers and its growth: the table is rehashed into
-// a larger one before it passes its load limit, the pool gains pages when the
-// free list runs short, both within a memory budget; past the budget a run
-// stops with an error that says what to change, never with silent loss.
+// slots. The voxels live in a BlockPool (engine/map/block_pool.h): pages
+// reached through their device addresses, so the pool is bound by memory,
+// not by bindings. The volume owns the map's buffers and its growth: the
+// table is rehashed into a larger one before it passes its load limit, the
+// pool grows when the free list runs short, both within a memory budget;
+// past the budget a run stops with an error that says what to change, never
+// with silent loss.
 //
 // Passes that modify the map (allocation in engine/fusion, garbage
 // collection, the batch operations below) share its counters buffer; the
 // host reads the counters after each submission and calls the growth
 // functions between submissions, when the device is idle.
 
-#include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "engine/map/block_pool.h"
 #include "engine/map/map_types.h"
 #include "engine/vk/buffer.h"
 #include "engine/vk/commands.h"
@@ -30,11 +32,12 @@ struct SparseVolumeParams {
   float voxel_size = 0.02f;          // metres
   uint32_t initial_blocks = 8192;    // pool capacity at start; grows on demand
   uint32_t initial_table_entries = 1u << 15;  // rounded up to a power of two
-  uint32_t blocks_per_page = 0;      // blocks per voxel page; 0: as many as one binding holds
+  uint32_t blocks_per_page = 0;      // blocks per voxel page; 0: as many as one page holds (BlockPool)
   uint64_t max_memory_bytes = 0;     // 0: 75% of the largest device-local heap
-  // Bytes that other state keeps per pool block and that grow with the pool
-  // (semantic fusion's class confidences), counted against the budget with
-  // the map's own; attach_block_state raises it.
+  // Bytes that attached state (the voxel layers': semantic fusion's class
+  // confidences, their row generations) will keep per pool block, all of it,
+  // known up front so the first pool is sized within the budget with it.
+  // Each attach_block_state adds its part; the larger of the two counts.
   uint64_t attached_bytes_per_block = 0;
   double max_table_load = 0.5;       // rehash before live + tombstones pass this
 };
@@ -53,26 +56,32 @@ class SparseVolume {
   vk::Context& context() const { return *context_; }
   float voxel_size() const { return params_.voxel_size; }
 
-  // Buffers the map's passes bind.
+  // The map's buffers under the names its passes' shaders give them
+  // (BlockHashTable, MapCounters, Pending, Touched, Slots, FreeSlots,
+  // Candidates, VoxelPool, and LayerRows once attached): what any pass over
+  // the volume binds from it.
+  vk::PassResources resources() const;
+
   const vk::Buffer& hash_table() const { return table_; }
   uint32_t hash_capacity() const { return table_capacity_; }
   const vk::Buffer& pending_entries() const { return pending_; }   // inserted, awaiting a slot
   const vk::Buffer& touched_entries() const { return touched_; }   // touched by the current pass
-  // The voxel pages as the VOXEL_PAGES_BINDING array of shaders/common/
-  // voxel_pool.glsl (unused entries repeat page 0).
-  const std::array<vk::BufferRange, kMaxVoxelPages>& voxel_page_ranges() const { return page_ranges_; }
-  // The same pages as uvec4 texels, for passes that fetch voxel quads.
-  const std::array<vk::BufferRange, kMaxVoxelPages>& voxel_page_texel_ranges() const { return page_texel_ranges_; }
+  // The voxels (shaders/common/voxel_pool.glsl).
+  const BlockPool& voxel_pool() const { return voxels_; }
   const vk::Buffer& slot_records() const { return slots_; }
   const vk::Buffer& free_slots() const { return free_slots_; }
   // Slots changed since the last garbage collection (engine/fusion).
   const vk::Buffer& collection_candidates() const { return candidates_; }
   const vk::Buffer& counters() const { return counters_; }
   uint32_t block_capacity() const { return block_capacity_; }
-  uint32_t blocks_per_page() const { return blocks_per_page_; }
+  // The most blocks the volume may ever hold on this device, whatever the
+  // budget: the slot records and the hash table are single bindings, and
+  // semantic work items keep a slot in 24 bits.
+  uint32_t max_blocks() const { return max_blocks_; }
+  uint32_t blocks_per_page() const { return voxels_.blocks_per_page(); }
   // Voxel pages in use. Shaders are specialised on it (VOXEL_PAGE_COUNT),
   // so passes rebuild their pipelines when it changes.
-  uint32_t page_count() const { return static_cast<uint32_t>(pages_.size()); }
+  uint32_t page_count() const { return voxels_.page_count(); }
   // Specialisation constants every pass over the voxels needs.
   std::vector<vk::SpecializationConstant> voxel_pool_constants() const;
 
@@ -114,13 +123,22 @@ class SparseVolume {
   uint32_t live_blocks() const { return live_blocks_; }
   uint32_t occupied_entries() const { return occupied_entries_; }
 
-  // The map's own device memory (table, pool and their lists).
+  // The map's own device memory (table, pool and their lists), attached
+  // state not included.
   uint64_t device_bytes() const;
   uint64_t memory_budget() const { return budget_; }
-  // Counts at least `bytes_per_block` of other state per pool block against
-  // the budget from now on (SemanticFusion attaches its own). Throws, naming
-  // --max-memory, when the pool as it stands is then over the budget.
+  // Counts `bytes_per_block` more of attached state per pool block against
+  // the budget from now on (each voxel layer attaches its own). Throws,
+  // naming --max-memory, when the pool as it stands is then over the budget.
   void attach_block_state(uint64_t bytes_per_block);
+  // The voxel layers' row generations (engine/fusion/voxel_layer.h): one
+  // word per x-row of a block, the slot generation its layer state belongs
+  // to (shaders/common/layer_rows.glsl), grown with the pool. The first call
+  // creates them and attaches their kLayerRowBytes a block; later ones do
+  // nothing.
+  void attach_layer_rows();
+  // Null until attach_layer_rows.
+  const BlockPool* layer_rows() const { return layer_rows_.get(); }
 
   // Allocates the given blocks (where new) and overwrites their voxels: how
   // tests and tools build a volume from known TSDF values. Device must be idle.
@@ -148,7 +166,6 @@ class SparseVolume {
   // "N MiB in all", naming the attached state when there is some: how
   // budget errors state what a pool of some size would cost.
   std::string total_bytes_text(uint64_t bytes) const;
-  void grow_pages(uint32_t new_capacity);
   void read_voxels(uint32_t slot, HostVoxel* out) const;
   void write_voxels(uint32_t slot, const HostVoxel* in);
   int32_t grow_pool(uint32_t new_capacity, int32_t free_now);
@@ -156,7 +173,8 @@ class SparseVolume {
   vk::Context* context_;
   SparseVolumeParams params_;
   uint64_t budget_ = 0;
-  uint64_t attached_bytes_per_block_ = 0;
+  uint64_t attached_bytes_per_block_ = 0;  // what the budget counts: max(params, attached_sum_)
+  uint64_t attached_sum_ = 0;
 
   uint32_t table_capacity_ = 0;
   vk::Buffer table_;
@@ -164,11 +182,9 @@ class SparseVolume {
   vk::Buffer touched_;
 
   uint32_t block_capacity_ = 0;
-  uint32_t blocks_per_page_ = 0;
-  std::vector<vk::Buffer> pages_;
-  std::array<vk::BufferRange, kMaxVoxelPages> page_ranges_{};
-  std::vector<vk::TexelView> page_texels_;  // declared after pages_: destroyed first
-  std::array<vk::BufferRange, kMaxVoxelPages> page_texel_ranges_{};
+  uint32_t max_blocks_ = 0;
+  BlockPool voxels_;
+  std::unique_ptr<BlockPool> layer_rows_;
   vk::Buffer slots_;
   vk::Buffer free_slots_;
   vk::Buffer candidates_;

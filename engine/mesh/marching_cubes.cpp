@@ -9,6 +9,7 @@
 #include <unordered_map>
 
 #include "engine/mesh/mc_table.h"
+#include "engine/mesh/mesh_passes.h"
 #include "engine/vk/context.h"
 
 namespace semfuse::engine {
@@ -17,15 +18,7 @@ namespace {
 constexpr uint32_t kRowsPerBlock = 64;
 constexpr uint32_t kNeighbors = 27;
 
-// The push constants every pass shares (shaders/common/mesh_volume.glsl).
-struct MeshPush {
-  uint32_t first_block;
-  uint32_t block_count;
-  uint32_t empty_block;
-  uint32_t vertex_base;
-  uint32_t triangle_base;
-  float voxel_size;
-};
+using mesh_passes::MeshPush;
 
 // One emit chunk: `count` consecutive blocks and where their output starts.
 struct Chunk {
@@ -34,17 +27,6 @@ struct Chunk {
   uint64_t vertex_base = 0, triangle_base = 0;
   uint64_t vertices = 0, triangles = 0;
 };
-
-// The binding list of the mesh passes: voxel pages, 16 single buffers, then
-// the voxel pages again as texels (which the passes fetch from: faster on
-// lavapipe).
-std::vector<vk::BindingDesc> mesh_bindings() {
-  std::vector<vk::BindingDesc> b(18);
-  b[0].count = kMaxVoxelPages;
-  b[9].kind = vk::BindingKind::Uniform;
-  b[17] = {vk::BindingKind::UniformTexel, kMaxVoxelPages};
-  return b;
-}
 
 // Each block's neighbours at offsets -1 .. 1 (itself included) as list
 // indices, `n` (the empty stand-in, which is its own neighbour) where
@@ -101,9 +83,6 @@ MarchingCubes::MarchingCubes(vk::Context& context, const SparseVolume& volume, u
       volume_(volume),
       max_chunk_bytes_(max_chunk_bytes),
       max_samples_bytes_(vk::max_binding_bytes(context, max_samples_bytes)) {
-  cubes_ = vk::ComputePipeline(context, {"mesh/cubes", mesh_bindings(), sizeof(MeshPush), {}});
-  vertices_ = vk::ComputePipeline(context, {"mesh/vertices", mesh_bindings(), sizeof(MeshPush), {}});
-  emit_ = vk::ComputePipeline(context, {"mesh/emit", mesh_bindings(), sizeof(MeshPush), {}});
   build_voxel_pipelines(false);
   const std::vector<int32_t> table = mc_table_for_gpu();
   static_assert(kMcGpuRowWidth == 16, "the mesh shaders index the case table in rows of 16");
@@ -125,7 +104,7 @@ void MarchingCubes::warm_up() {
   for (vk::Buffer* b : {&block_totals_, &vertices_out_, &normals_out_, &triangles_out_}) {
     scratch(*b, 256, vk::MemoryUse::Readback, "mesh output");
   }
-  const std::vector<vk::BufferRange> r = bindings();
+  const vk::PassResources r = resources();
   const MeshPush nothing{0, 0, 0, 0, 0, volume_.voxel_size()};
   vk::CommandRecorder& rec = *recorder_;
   rec.begin();
@@ -136,14 +115,25 @@ void MarchingCubes::warm_up() {
   rec.submit_and_wait();
 }
 
-std::vector<vk::BufferRange> MarchingCubes::bindings() const {
-  std::vector<vk::BufferRange> r(volume_.voxel_page_ranges().begin(), volume_.voxel_page_ranges().end());
-  for (const vk::Buffer* b : {&mesh_blocks_, &neighbors_, &occupancy_rows_, &samples_, &cube_masks_, &vertex_rows_,
-                              &block_offsets_, &block_totals_, &mc_table_, &vertex_list_, &vertices_out_,
-                              &normals_out_, &triangles_out_, &vertex_edges_, &emit_blocks_, &cube_configs_}) {
-    r.push_back(b->whole());
-  }
-  r.insert(r.end(), volume_.voxel_page_texel_ranges().begin(), volume_.voxel_page_texel_ranges().end());
+vk::PassResources MarchingCubes::resources() const {
+  vk::PassResources r;
+  r.set("VoxelPool", volume_.voxel_pool().page_table())
+      .set("MeshBlocks", mesh_blocks_.whole())
+      .set("Neighbors", neighbors_.whole())
+      .set("Occupancy", occupancy_rows_.whole())
+      .set("Samples", samples_.whole())
+      .set("CubeMasks", cube_masks_.whole())
+      .set("VertexRows", vertex_rows_.whole())
+      .set("BlockOffsets", block_offsets_.whole())
+      .set("BlockTotals", block_totals_.whole())
+      .set("McTable", mc_table_.whole())
+      .set("CubeConfigs", cube_configs_.whole())
+      .set("VertexList", vertex_list_.whole())
+      .set("Triangles", triangles_out_.whole())
+      .set("EmitBlocks", emit_blocks_.whole())
+      .set("Vertices", vertices_out_.whole())
+      .set("Normals", normals_out_.whole())
+      .set("VertexEdges", vertex_edges_.whole());
   return r;
 }
 
@@ -151,12 +141,16 @@ void MarchingCubes::build_voxel_pipelines(bool samples_in_pool) {
   if (pipelines_page_count_ == volume_.page_count() && pipelines_samples_in_pool_ == samples_in_pool) return;
   std::vector<vk::SpecializationConstant> pool = volume_.voxel_pool_constants();
   pool.push_back({10, samples_in_pool ? 1u : 0u});
-  occupancy_ = vk::ComputePipeline(context_, {"mesh/occupancy", mesh_bindings(), sizeof(MeshPush), pool});
-  emit_vertices_ = vk::ComputePipeline(context_, {"mesh/emit_vertices", mesh_bindings(), sizeof(MeshPush), pool});
+  // Every pass reads the voxel pool's page table, so every one is
+  // specialised on its page count.
+  occupancy_ = vk::ComputePipeline(context_, mesh_passes::kOccupancy, pool);
+  cubes_ = vk::ComputePipeline(context_, mesh_passes::kCubes, pool);
+  vertices_ = vk::ComputePipeline(context_, mesh_passes::kVertices, pool);
+  emit_ = vk::ComputePipeline(context_, mesh_passes::kEmit, pool);
+  emit_vertices_ = vk::ComputePipeline(context_, mesh_passes::kEmitVertices, pool);
   std::vector<vk::SpecializationConstant> with_edges = pool;
   with_edges.push_back({9, 1});
-  emit_vertices_edges_ =
-      vk::ComputePipeline(context_, {"mesh/emit_vertices", mesh_bindings(), sizeof(MeshPush), with_edges});
+  emit_vertices_edges_ = vk::ComputePipeline(context_, mesh_passes::kEmitVertices, with_edges);
   pipelines_page_count_ = volume_.page_count();
   pipelines_samples_in_pool_ = samples_in_pool;
 }
@@ -172,13 +166,7 @@ vk::Buffer& MarchingCubes::scratch(vk::Buffer& buffer, uint64_t bytes, vk::Memor
   return buffer;
 }
 
-TriangleMesh MarchingCubes::extract(MeshExtractionStats* stats) { return extract_mesh(nullptr, stats); }
-
-TriangleMesh MarchingCubes::extract(const SemanticFusion& semantics, MeshExtractionStats* stats) {
-  return extract_mesh(&semantics, stats);
-}
-
-TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshExtractionStats* stats_out) {
+TriangleMesh MarchingCubes::extract(const std::vector<VoxelLayer*>& layers, MeshExtractionStats* stats_out) {
   const auto start = std::chrono::steady_clock::now();
   MeshExtractionStats stats;
   TriangleMesh mesh;
@@ -244,10 +232,11 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
   scratch(block_offsets_, m * 2 * sizeof(uint32_t), vk::MemoryUse::Upload, "block offsets");
   scratch(block_totals_, m * 2 * sizeof(uint32_t), vk::MemoryUse::Readback, "block mesh totals");
 
-  const uint32_t classes = semantics ? semantics->params().class_count : 0;
-  // Outputs of a chunk: 16 bytes a vertex in each of two buffers (and the
-  // per-vertex confidences, classes floats a vertex), 16 a triangle.
-  const uint64_t max_vertices = max_chunk_bytes_ / std::max<uint64_t>(16, classes * sizeof(float));
+  // Outputs of a chunk: 16 bytes a vertex in each of two buffers (and each
+  // layer's per-vertex attributes), 16 a triangle.
+  uint64_t vertex_bytes = 16;
+  for (const VoxelLayer* layer : layers) vertex_bytes = std::max<uint64_t>(vertex_bytes, layer->bytes_per_vertex());
+  const uint64_t max_vertices = max_chunk_bytes_ / vertex_bytes;
   const uint64_t max_triangles = max_chunk_bytes_ / 16;
 
   const MeshPush all{0, static_cast<uint32_t>(m), n, 0, 0, volume_.voxel_size()};
@@ -255,7 +244,7 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
   vk::CommandRecorder& rec = *recorder_;
   rec.set_timing(timing_);
   {
-    const std::vector<vk::BufferRange> counting = bindings();
+    const vk::PassResources counting = resources();
     rec.begin();
     rec.mark("mesh classify");
     rec.dispatch(occupancy_, counting, all, vk::grid_for(context_, m, 4));
@@ -309,41 +298,33 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
   mesh.normals.resize(vertices * 3);
   mesh.colors.resize(vertices * 3);
   mesh.indices.resize(triangles * 3);
-  if (semantics) {
-    mesh.class_count = classes;
-    mesh.class_confidences.resize(vertices * classes);
-    mesh.reliability.resize(vertices);
+  uint64_t chunk_vertices = 1, chunk_triangles = 1;
+  for (const Chunk& ch : chunks) {
+    chunk_vertices = std::max(chunk_vertices, ch.vertices);
+    chunk_triangles = std::max(chunk_triangles, ch.triangles);
   }
+  for (VoxelLayer* layer : layers) layer->begin_mesh(mesh, vertices, chunk_vertices);
   if (vertices == 0) {
     stats.host_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (stats_out) *stats_out = stats;
     return mesh;
   }
 
-  uint64_t chunk_vertices = 1, chunk_triangles = 1;
-  for (const Chunk& ch : chunks) {
-    chunk_vertices = std::max(chunk_vertices, ch.vertices);
-    chunk_triangles = std::max(chunk_triangles, ch.triangles);
-  }
   scratch(vertex_list_, chunk_vertices * sizeof(uint32_t), vk::MemoryUse::Device, "mesh vertex list");
   scratch(vertices_out_, chunk_vertices * 4 * sizeof(uint32_t), vk::MemoryUse::Readback, "mesh vertices");
   scratch(normals_out_, chunk_vertices * 4 * sizeof(float), vk::MemoryUse::Readback, "mesh normals");
   scratch(triangles_out_, chunk_triangles * 4 * sizeof(uint32_t), vk::MemoryUse::Readback, "mesh triangles");
-  if (semantics) {
-    if (semantic_pipeline_pages_ != semantics->page_count()) {
-      std::vector<vk::BindingDesc> b(6);
-      b[0].count = kMaxSemanticPages;
-      semantic_vertices_ = vk::ComputePipeline(
-          context_, {"mesh/semantic_vertices", b, sizeof(uint32_t), semantics->pool_constants()});
-      semantic_pipeline_pages_ = semantics->page_count();
-    }
+  if (!layers.empty()) {
     scratch(vertex_edges_, chunk_vertices * 4 * sizeof(uint32_t), vk::MemoryUse::Device, "mesh vertex edges");
-    scratch(confidences_out_, chunk_vertices * classes * sizeof(float), vk::MemoryUse::Readback,
-            "mesh vertex confidences");
-    scratch(reliability_out_, chunk_vertices * sizeof(float), vk::MemoryUse::Readback, "mesh vertex reliability");
   }
   host_input(emit_blocks_, emit_list.data(), emit_list.size() * sizeof(uint32_t), "emit blocks");
-  const std::vector<vk::BufferRange> emitting = bindings();
+  const vk::PassResources emitting = resources();
+  // What the layers' vertex passes bind: the edges, the row generations, the slots.
+  vk::PassResources layer_resources;
+  if (!layers.empty()) {
+    layer_resources.set("VertexEdges", vertex_edges_.whole()).set("Slots", volume_.slot_records().whole());
+    if (volume_.layer_rows()) layer_resources.set("LayerRows", volume_.layer_rows()->page_table());
+  }
 
   for (const Chunk& ch : chunks) {
     rec.begin();
@@ -356,17 +337,16 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
     if (ch.vertices > 0) {
       rec.barrier();
       rec.mark("mesh vertices");
-      rec.dispatch(semantics ? emit_vertices_edges_ : emit_vertices_, emitting,
+      rec.dispatch(layers.empty() ? emit_vertices_ : emit_vertices_edges_, emitting,
                    MeshPush{0, static_cast<uint32_t>(ch.vertices), n, vertex_base, triangle_base, volume_.voxel_size()},
                    vk::grid_for(context_, ch.vertices, 64));
     }
-    if (semantics && ch.vertices > 0) {
-      rec.barrier();
-      rec.mark("mesh semantics");
-      std::vector<vk::BufferRange> r(semantics->page_ranges().begin(), semantics->page_ranges().end());
-      r.insert(r.end(), {volume_.slot_records().whole(), vertex_edges_.whole(), confidences_out_.whole(),
-                         reliability_out_.whole(), volume_.counters().whole()});
-      rec.dispatch(semantic_vertices_, r, static_cast<uint32_t>(ch.vertices), vk::grid_for(context_, ch.vertices, 64));
+    const LayerVertices layer_chunk{layer_resources, ch.vertex_base, static_cast<uint32_t>(ch.vertices)};
+    if (ch.vertices > 0) {
+      for (VoxelLayer* layer : layers) {
+        rec.barrier();
+        layer->record_vertices(rec, layer_chunk);
+      }
     }
     rec.host_barrier();
     rec.submit_and_wait();
@@ -391,12 +371,8 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
     const uint32_t* to = triangles_out_.data<uint32_t>();
     uint32_t* idx = &mesh.indices[ch.triangle_base * 3];
     for (uint64_t t = 0; t < ch.triangles; ++t) std::memcpy(idx + 3 * t, to + 4 * t, 3 * sizeof(uint32_t));
-    if (semantics) {
-      confidences_out_.invalidate();
-      reliability_out_.invalidate();
-      std::memcpy(&mesh.class_confidences[ch.vertex_base * classes], confidences_out_.mapped(),
-                  ch.vertices * classes * sizeof(float));
-      std::memcpy(&mesh.reliability[ch.vertex_base], reliability_out_.mapped(), ch.vertices * sizeof(float));
+    if (ch.vertices > 0) {
+      for (const VoxelLayer* layer : layers) layer->read_vertices(mesh, layer_chunk);
     }
   }
   stats.host_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();

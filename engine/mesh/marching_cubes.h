@@ -14,13 +14,15 @@
 // buffer; then per chunk emit (per row: list the vertices, write the
 // triangles) and emit_vertices (per vertex: position, normal, colour), read
 // back before the next chunk. Scratch buffers are kept between calls and
-// grow when a volume needs more.
+// grow when a volume needs more. Voxel layers (engine/fusion/voxel_layer.h)
+// add their per-vertex attributes: after emit_vertices writes each vertex's
+// edge, each layer's own pass interpolates its state along it.
 
 #include <cstdint>
 #include <memory>
 #include <vector>
 
-#include "engine/fusion/semantic_fusion.h"
+#include "engine/fusion/voxel_layer.h"
 #include "engine/map/sparse_volume.h"
 #include "engine/mesh/triangle_mesh.h"
 #include "engine/vk/commands.h"
@@ -46,19 +48,17 @@ class MarchingCubes {
   MarchingCubes(vk::Context& context, const SparseVolume& volume, uint64_t max_chunk_bytes = 64ull << 20,
                 uint64_t max_samples_bytes = 0);
 
-  TriangleMesh extract(MeshExtractionStats* stats = nullptr);
+  TriangleMesh extract(MeshExtractionStats* stats = nullptr) { return extract({}, stats); }
+  // The same mesh with each layer's per-vertex attributes (SemanticFusion:
+  // the class confidences and mean reliability, TriangleMesh::class_count,
+  // class_confidences, reliability).
+  TriangleMesh extract(const std::vector<VoxelLayer*>& layers, MeshExtractionStats* stats = nullptr);
   // Whether extraction measures its GPU stages (MeshExtractionStats::
   // gpu_stages; default no): each timestamp waits for the work before it,
   // which on lavapipe cost a small volume's extraction a quarter of its time.
   void set_timing(bool on) { timing_ = on; }
-  // The same mesh with each vertex's class confidences and mean
-  // reliability interpolated from `semantics` (TriangleMesh::class_count,
-  // class_confidences, reliability), in the pass mesh/semantic_vertices.
-  TriangleMesh extract(const SemanticFusion& semantics, MeshExtractionStats* stats = nullptr);
 
  private:
-  TriangleMesh extract_mesh(const SemanticFusion* semantics, MeshExtractionStats* stats);
-
   vk::Context& context_;
   const SparseVolume& volume_;
   uint64_t max_chunk_bytes_;
@@ -67,8 +67,8 @@ class MarchingCubes {
   void build_voxel_pipelines(bool samples_in_pool);
   // Runs every pass once over nothing (see the definition).
   void warm_up();
-  // The buffers every pass binds, in binding order.
-  std::vector<vk::BufferRange> bindings() const;
+  // The buffers the passes bind, by name.
+  vk::PassResources resources() const;
   // `buffer` with at least `bytes`, reallocated (with headroom) when smaller.
   vk::Buffer& scratch(vk::Buffer& buffer, uint64_t bytes, vk::MemoryUse use, const char* name);
 
@@ -80,8 +80,6 @@ class MarchingCubes {
   vk::ComputePipeline emit_;
   vk::ComputePipeline emit_vertices_;
   vk::ComputePipeline emit_vertices_edges_;  // emit_vertices, also writing each vertex's edge
-  vk::ComputePipeline semantic_vertices_;
-  uint32_t semantic_pipeline_pages_ = 0;
   vk::Buffer mc_table_;
   std::unique_ptr<vk::CommandRecorder> recorder_;
   bool timing_ = false;
@@ -91,7 +89,7 @@ class MarchingCubes {
   vk::Buffer block_offsets_, block_totals_, emit_blocks_;
   // Per-chunk outputs.
   vk::Buffer vertex_list_, vertices_out_, normals_out_, triangles_out_;
-  vk::Buffer vertex_edges_, confidences_out_, reliability_out_;
+  vk::Buffer vertex_edges_;
 };
 
 }  // namespace semfuse::engine

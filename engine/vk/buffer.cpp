@@ -58,7 +58,7 @@ Buffer::Buffer(Context& context, VkDeviceSize size, MemoryUse use, std::string n
               VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
               VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT |
               VK_BUFFER_USAGE_VERTEX_BUFFER_BIT |
-              VK_BUFFER_USAGE_INDEX_BUFFER_BIT;
+              VK_BUFFER_USAGE_INDEX_BUFFER_BIT | VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT;
   bci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
   SEMFUSE_VK_CHECK(vkCreateBuffer(device, &bci, nullptr, &buffer_));
 
@@ -84,6 +84,10 @@ Buffer::Buffer(Context& context, VkDeviceSize size, MemoryUse use, std::string n
 
   VkMemoryDedicatedAllocateInfo dai{VK_STRUCTURE_TYPE_MEMORY_DEDICATED_ALLOCATE_INFO};
   dai.buffer = buffer_;
+  // Every buffer may be reached through its address (the block pools are).
+  VkMemoryAllocateFlagsInfo afi{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_FLAGS_INFO};
+  afi.flags = VK_MEMORY_ALLOCATE_DEVICE_ADDRESS_BIT;
+  dai.pNext = &afi;
   VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
   mai.pNext = &dai;
   mai.allocationSize = req.size;
@@ -164,6 +168,12 @@ void Buffer::invalidate() const {
 }
 
 BufferRange Buffer::whole() const { return range(0, size_); }
+
+VkDeviceAddress Buffer::device_address() const {
+  VkBufferDeviceAddressInfo info{VK_STRUCTURE_TYPE_BUFFER_DEVICE_ADDRESS_INFO};
+  info.buffer = buffer_;
+  return vkGetBufferDeviceAddress(context_->device(), &info);
+}
 
 BufferRange Buffer::range(VkDeviceSize offset, VkDeviceSize size) const {
   if (offset + size > size_) {

@@ -1,10 +1,11 @@
 #pragma once
 // Device buffers. Every buffer is usable as a storage or uniform buffer, a
-// copy source and target, an indirect-argument, vertex and index buffer, and
-// owns one dedicated allocation. A buffer never exceeds the device's
-// maxMemoryAllocationSize; a binding of it never exceeds maxStorageBufferRange
-// (128 MiB on lavapipe): arrays larger than that are split into pages, each
-// its own buffer (the voxel pool does this, engine/map/sparse_volume.h).
+// copy source and target, an indirect-argument, vertex and index buffer,
+// has a device address, and owns one dedicated allocation. A buffer never
+// exceeds the device's maxMemoryAllocationSize; a binding of it never
+// exceeds maxStorageBufferRange (128 MiB on lavapipe). State larger than one
+// allocation lives in pages reached through their device addresses
+// (engine/map/block_pool.h).
 
 #include <vulkan/vulkan.h>
 
@@ -70,6 +71,9 @@ class Buffer {
   // when the window exceeds maxStorageBufferRange.
   BufferRange whole() const;
   BufferRange range(VkDeviceSize offset, VkDeviceSize size) const;
+  // Where shaders reach the buffer through GL_EXT_buffer_reference: no
+  // binding, so no maxStorageBufferRange, only the allocation limit.
+  VkDeviceAddress device_address() const;
 
  private:
   void release();

@@ -68,21 +68,16 @@ void CommandRecorder::begin() {
   recording_ = true;
 }
 
-void CommandRecorder::bind(const ComputePipeline& pipeline, std::span<const BufferRange> buffers,
-                           const void* push, uint32_t push_bytes) {
+void CommandRecorder::bind(const ComputePipeline& pipeline, const PassResources& resources, const void* push,
+                           uint32_t push_bytes) {
   if (!recording_) throw std::logic_error("dispatch outside begin/submit");
-  if (buffers.size() != pipeline.descriptor_count()) {
-    throw std::logic_error("pipeline '" + pipeline.name() + "' takes " +
-                           std::to_string(pipeline.descriptor_count()) + " buffers, got " +
-                           std::to_string(buffers.size()));
-  }
   if (push_bytes != pipeline.push_constant_bytes()) {
-    throw std::logic_error("pipeline '" + pipeline.name() + "' takes " +
-                           std::to_string(pipeline.push_constant_bytes()) +
+    throw std::logic_error("pass '" + pipeline.name() + "' takes " + std::to_string(pipeline.push_constant_bytes()) +
                            " bytes of push constants, got " + std::to_string(push_bytes));
   }
+  const std::vector<BufferRange> buffers = gather_bindings(pipeline.declaration(), resources);
   vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline.handle());
-  if (buffers.size() > 0) {
+  if (!buffers.empty()) {
     std::vector<VkDescriptorBufferInfo> infos;
     std::vector<VkBufferView> views;
     std::vector<VkWriteDescriptorSet> writes;
@@ -94,7 +89,7 @@ void CommandRecorder::bind(const ComputePipeline& pipeline, std::span<const Buff
     }
     size_t first = 0;
     for (uint32_t binding = 0; binding < pipeline.bindings().size(); ++binding) {
-      const BindingDesc& d = pipeline.bindings()[binding];
+      const PassBinding& d = pipeline.bindings()[binding];
       VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
       w.dstBinding = binding;
       w.descriptorCount = d.count;
@@ -115,17 +110,16 @@ void CommandRecorder::bind(const ComputePipeline& pipeline, std::span<const Buff
   }
 }
 
-void CommandRecorder::dispatch(const ComputePipeline& pipeline, std::span<const BufferRange> buffers,
-                               const void* push, uint32_t push_bytes, Grid grid) {
-  bind(pipeline, buffers, push, push_bytes);
+void CommandRecorder::dispatch(const ComputePipeline& pipeline, const PassResources& resources, const void* push,
+                               uint32_t push_bytes, Grid grid) {
+  bind(pipeline, resources, push, push_bytes);
   vkCmdDispatch(cmd_, grid.x, grid.y, grid.z);
 }
 
-void CommandRecorder::dispatch_indirect(const ComputePipeline& pipeline, std::span<const BufferRange> buffers,
-                                        const void* push,
-                                        uint32_t push_bytes, const Buffer& args,
+void CommandRecorder::dispatch_indirect(const ComputePipeline& pipeline, const PassResources& resources,
+                                        const void* push, uint32_t push_bytes, const Buffer& args,
                                         VkDeviceSize args_offset) {
-  bind(pipeline, buffers, push, push_bytes);
+  bind(pipeline, resources, push, push_bytes);
   vkCmdDispatchIndirect(cmd_, args.handle(), args_offset);
 }
 

@@ -9,12 +9,12 @@
 #include <vulkan/vulkan.h>
 
 #include <cstdint>
-#include <initializer_list>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "engine/vk/buffer.h"
+#include "engine/vk/pass.h"
 
 namespace semfuse::engine::vk {
 
@@ -48,36 +48,29 @@ class CommandRecorder {
 
   void begin();
 
-  // `buffers`: one range per descriptor, in binding order (an array
-  // binding takes as many consecutive ranges as it has elements).
-  void dispatch(const ComputePipeline& pipeline, std::span<const BufferRange> buffers, const void* push,
+  // Dispatches `pipeline` with the buffers its declaration names, taken
+  // from `resources` (engine/vk/pass.h), and its push constants.
+  void dispatch(const ComputePipeline& pipeline, const PassResources& resources, const void* push,
                 uint32_t push_bytes, Grid grid);
-  void dispatch(const ComputePipeline& pipeline, std::initializer_list<BufferRange> buffers, const void* push,
-                uint32_t push_bytes, Grid grid) {
-    dispatch(pipeline, std::span<const BufferRange>(buffers.begin(), buffers.size()), push, push_bytes, grid);
-  }
   template <typename Push>
-  void dispatch(const ComputePipeline& pipeline, std::initializer_list<BufferRange> buffers, const Push& push,
-                Grid grid) {
-    dispatch(pipeline, buffers, &push, sizeof(Push), grid);
+  void dispatch(const ComputePipeline& pipeline, const PassResources& resources, const Push& push, Grid grid) {
+    dispatch(pipeline, resources, &push, sizeof(Push), grid);
   }
-  template <typename Push>
-  void dispatch(const ComputePipeline& pipeline, std::span<const BufferRange> buffers, const Push& push,
-                Grid grid) {
-    dispatch(pipeline, buffers, &push, sizeof(Push), grid);
+  // A pass without push constants.
+  void dispatch(const ComputePipeline& pipeline, const PassResources& resources, Grid grid) {
+    dispatch(pipeline, resources, nullptr, 0, grid);
   }
-  void dispatch_indirect(const ComputePipeline& pipeline, std::span<const BufferRange> buffers, const void* push,
+  // The same, with the workgroup counts read from `args` at `args_offset`.
+  void dispatch_indirect(const ComputePipeline& pipeline, const PassResources& resources, const void* push,
                          uint32_t push_bytes, const Buffer& args, VkDeviceSize args_offset);
   template <typename Push>
-  void dispatch_indirect(const ComputePipeline& pipeline, std::initializer_list<BufferRange> buffers,
-                         const Push& push, const Buffer& args, VkDeviceSize args_offset = 0) {
-    dispatch_indirect(pipeline, std::span<const BufferRange>(buffers.begin(), buffers.size()), &push,
-                      sizeof(Push), args, args_offset);
-  }
-  template <typename Push>
-  void dispatch_indirect(const ComputePipeline& pipeline, std::span<const BufferRange> buffers, const Push& push,
+  void dispatch_indirect(const ComputePipeline& pipeline, const PassResources& resources, const Push& push,
                          const Buffer& args, VkDeviceSize args_offset = 0) {
-    dispatch_indirect(pipeline, buffers, &push, sizeof(Push), args, args_offset);
+    dispatch_indirect(pipeline, resources, &push, sizeof(Push), args, args_offset);
+  }
+  void dispatch_indirect(const ComputePipeline& pipeline, const PassResources& resources, const Buffer& args,
+                         VkDeviceSize args_offset = 0) {
+    dispatch_indirect(pipeline, resources, nullptr, 0, args, args_offset);
   }
 
   // Makes every earlier shader or transfer write visible to every later
@@ -116,8 +109,7 @@ class CommandRecorder {
   VkCommandBuffer handle() const { return cmd_; }
 
  private:
-  void bind(const ComputePipeline& pipeline, std::span<const BufferRange> buffers, const void* push,
-            uint32_t push_bytes);
+  void bind(const ComputePipeline& pipeline, const PassResources& resources, const void* push, uint32_t push_bytes);
 
   Context& context_;
   VkCommandBuffer cmd_ = VK_NULL_HANDLE;

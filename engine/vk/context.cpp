@@ -101,6 +101,8 @@ std::string missing_requirements(VkPhysicalDevice pd) {
     vkGetPhysicalDeviceFeatures2(pd, &f2);
     if (!f12.shaderBufferInt64Atomics) missing.push_back("shaderBufferInt64Atomics");
     if (!f2.features.shaderInt64) missing.push_back("shaderInt64");
+    // The block pools (engine/map/block_pool.h) are reached through addresses.
+    if (!f12.bufferDeviceAddress) missing.push_back("bufferDeviceAddress");
   }
   VkPhysicalDeviceSubgroupProperties sub{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
   VkPhysicalDeviceProperties2 p2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
@@ -392,6 +394,7 @@ void Context::create_device() {
 
   VkPhysicalDeviceVulkan12Features f12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
   f12.shaderBufferInt64Atomics = VK_TRUE;
+  f12.bufferDeviceAddress = VK_TRUE;
   VkPhysicalDeviceFeatures2 f2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
   f2.pNext = &f12;
   f2.features.shaderInt64 = VK_TRUE;

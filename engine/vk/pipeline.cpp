@@ -11,25 +11,27 @@
 
 namespace semfuse::engine::vk {
 
-std::vector<BindingDesc> storage_bindings(uint32_t n) { return std::vector<BindingDesc>(n); }
-
-ComputePipeline::ComputePipeline(Context& context, const ComputePipelineDesc& desc)
-    : context_(&context), bindings_(desc.bindings), push_constant_bytes_(desc.push_constant_bytes), name_(desc.shader) {
+ComputePipeline::ComputePipeline(Context& context, const PassDeclaration& declaration,
+                                 std::vector<SpecializationConstant> constants)
+    : context_(&context),
+      bindings_(declaration.bindings.begin(), declaration.bindings.end()),
+      push_constant_bytes_(declaration.push_constant_bytes),
+      name_(declaration.shader) {
   VkDevice device = context.device();
-  if (desc.push_constant_bytes > context.limits().max_push_constants_size) {
+  if (push_constant_bytes_ > context.limits().max_push_constants_size) {
     throw std::runtime_error("pipeline '" + name_ + "' needs " +
-                             std::to_string(desc.push_constant_bytes) +
+                             std::to_string(push_constant_bytes_) +
                              " bytes of push constants, over the device's limit");
   }
-  const std::span<const uint32_t> code = embedded_shader(desc.shader);
+  const std::span<const uint32_t> code = embedded_shader(name_);
 
-  std::vector<VkDescriptorSetLayoutBinding> bindings(desc.bindings.size());
-  for (uint32_t i = 0; i < desc.bindings.size(); ++i) {
+  std::vector<VkDescriptorSetLayoutBinding> bindings(bindings_.size());
+  for (uint32_t i = 0; i < bindings_.size(); ++i) {
     bindings[i].binding = i;
-    bindings[i].descriptorType = descriptor_type(desc.bindings[i].kind);
-    bindings[i].descriptorCount = desc.bindings[i].count;
+    bindings[i].descriptorType = descriptor_type(bindings_[i].kind);
+    bindings[i].descriptorCount = bindings_[i].count;
     bindings[i].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
-    descriptor_count_ += desc.bindings[i].count;
+    descriptor_count_ += bindings_[i].count;
   }
   // Every pass pushes its descriptors (VK_KHR_push_descriptor).
   if (descriptor_count_ > context.limits().max_push_descriptors) {
@@ -43,11 +45,11 @@ ComputePipeline::ComputePipeline(Context& context, const ComputePipelineDesc& de
   dsl.pBindings = bindings.data();
   SEMFUSE_VK_CHECK(vkCreateDescriptorSetLayout(device, &dsl, nullptr, &set_layout_));
 
-  VkPushConstantRange pcr{VK_SHADER_STAGE_COMPUTE_BIT, 0, desc.push_constant_bytes};
+  VkPushConstantRange pcr{VK_SHADER_STAGE_COMPUTE_BIT, 0, push_constant_bytes_};
   VkPipelineLayoutCreateInfo plci{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
   plci.setLayoutCount = 1;
   plci.pSetLayouts = &set_layout_;
-  plci.pushConstantRangeCount = desc.push_constant_bytes > 0 ? 1 : 0;
+  plci.pushConstantRangeCount = push_constant_bytes_ > 0 ? 1 : 0;
   plci.pPushConstantRanges = &pcr;
   SEMFUSE_VK_CHECK(vkCreatePipelineLayout(device, &plci, nullptr, &layout_));
 
@@ -59,7 +61,7 @@ ComputePipeline::ComputePipeline(Context& context, const ComputePipelineDesc& de
 
   std::vector<VkSpecializationMapEntry> entries;
   std::vector<uint32_t> values;
-  for (const auto& c : desc.constants) {
+  for (const auto& c : constants) {
     entries.push_back({c.id, static_cast<uint32_t>(values.size() * sizeof(uint32_t)), sizeof(uint32_t)});
     values.push_back(c.value);
   }
@@ -82,12 +84,12 @@ ComputePipeline::ComputePipeline(Context& context, const ComputePipelineDesc& de
   // this cost worth seeing: SEMFUSE_LOG_PIPELINES=1 prints it.
   if (const char* log = std::getenv("SEMFUSE_LOG_PIPELINES"); log && *log && *log != '0') {
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    std::fprintf(stderr, "semfuse: pipeline %s built in %.1f ms\n", desc.shader.c_str(), ms);
+    std::fprintf(stderr, "semfuse: pipeline %s built in %.1f ms\n", name_.c_str(), ms);
   }
   vkDestroyShaderModule(device, module, nullptr);
   if (r != VK_SUCCESS) {
     release();
-    check(r, ("vkCreateComputePipelines(" + desc.shader + ")").c_str());
+    check(r, ("vkCreateComputePipelines(" + name_ + ")").c_str());
   }
 }
 

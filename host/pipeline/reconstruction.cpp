@@ -84,23 +84,25 @@ bool Reconstruction::fuse_and_mesh(const ScanSource& source, const ProgressCallb
   vp.max_memory_bytes = options_.max_memory_bytes;
   // The budget covers the blocks' semantic state too, from the first pool on.
   if (options_.semantics) {
-    vp.attached_bytes_per_block = engine::SemanticFusion::block_bytes_for(semantic_params_for(*options_.semantics));
+    vp.attached_bytes_per_block =
+        engine::SemanticFusion::block_bytes_for(semantic_params_for(*options_.semantics)) + engine::kLayerRowBytes;
   }
   engine::SparseVolume volume(context_, vp);
-  engine::TsdfIntegrator fusion(context_, volume, options_.tsdf);
+  SemanticOptions* sem = options_.semantics.get();
+  std::unique_ptr<engine::SemanticFusion> semantic_fusion;
+  std::vector<engine::VoxelLayer*> layers;
+  if (sem) {
+    if (!sem->segmenter) throw std::invalid_argument("semantic reconstruction without a segmenter");
+    semantic_fusion = std::make_unique<engine::SemanticFusion>(context_, volume, semantic_params_for(*sem));
+    result.semantic_bytes_per_voxel = semantic_fusion->bytes_per_voxel();
+    layers.push_back(semantic_fusion.get());
+  }
+  engine::TsdfIntegrator fusion(context_, volume, options_.tsdf, layers);
   // Built before the first frame: creating pipelines compiles shaders (on
   // lavapipe, tens of milliseconds), which belongs to setup, not meshing.
   engine::MarchingCubes mesher(context_, volume);
   fusion.set_timing_every(options_.gpu_timings ? 1 : engine::TsdfIntegrator::kDefaultTimingEvery);
   mesher.set_timing(options_.gpu_timings);
-
-  SemanticOptions* sem = options_.semantics.get();
-  std::unique_ptr<engine::SemanticFusion> semantic_fusion;
-  if (sem) {
-    if (!sem->segmenter) throw std::invalid_argument("semantic reconstruction without a segmenter");
-    semantic_fusion = std::make_unique<engine::SemanticFusion>(context_, volume, semantic_params_for(*sem));
-    result.semantic_bytes_per_voxel = semantic_fusion->bytes_per_voxel();
-  }
 
   result.first_frame_read = std::chrono::steady_clock::now();
   FramePrefetcher prefetcher(source, positions, options_.decode_threads, options_.prefetch_depth);
@@ -158,7 +160,7 @@ bool Reconstruction::fuse_and_mesh(const ScanSource& source, const ProgressCallb
         semantic_fusion->stage_packed(semantic_records.data(), f.width, f.height);
         result.timings.add("semantics", since_ms(stage_start));
       }
-      const engine::FrameIntegrationStats stats = sem ? fusion.integrate(f, *semantic_fusion) : fusion.integrate(f);
+      const engine::FrameIntegrationStats stats = fusion.integrate(f);
       result.timings.add("integrate", stats.host_ms);
       result.out_of_range_blocks += stats.out_of_range_blocks;
       for (const auto& s : stats.gpu_stages) result.timings.add("gpu_" + s.stage, s.milliseconds);
@@ -171,7 +173,7 @@ bool Reconstruction::fuse_and_mesh(const ScanSource& source, const ProgressCallb
 
   const auto mesh_start = std::chrono::steady_clock::now();
   engine::MeshExtractionStats mesh_stats;
-  result.mesh = semantic_fusion ? mesher.extract(*semantic_fusion, &mesh_stats) : mesher.extract(&mesh_stats);
+  result.mesh = mesher.extract(layers, &mesh_stats);
   if (sem) result.segmenter_stats = sem->segmenter->stats();
   result.timings.add("mesh", since_ms(mesh_start));
   for (const auto& s : mesh_stats.gpu_stages) result.timings.add("gpu_" + s.stage, s.milliseconds);

@@ -2,6 +2,9 @@
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #extension GL_EXT_shader_atomic_int64 : require
 #extension GL_KHR_memory_scope_semantics : require
+// Block pools are reached through buffer device addresses (common/block_pool.glsl).
+#extension GL_EXT_buffer_reference : require
+#extension GL_EXT_buffer_reference_uvec2 : require
 
 // Flat index of this workgroup in a 2-D grid (engine/vk/commands.h: grid_for),
 // since one grid dimension holds at most 65,535 groups.

@@ -1,10 +1,12 @@
 // Counters shared by the map's passes and read back by the host after each
 // submission (engine/map/sparse_volume.h: MapCounters mirrors this).
-// Before including, define MAP_COUNTERS_BINDING.
+// Before including, define MAP_COUNTERS_BINDING for the counters (without
+// it, only SlotRecord is declared).
 
 #ifndef MAP_STATE_GLSL
 #define MAP_STATE_GLSL
 
+#ifdef MAP_COUNTERS_BINDING
 layout(std430, set = 0, binding = MAP_COUNTERS_BINDING) coherent buffer MapCounters {
   int free_count;        // slots on the free list
   uint new_count;        // entries inserted by this frame's allocation
@@ -22,6 +24,7 @@ layout(std430, set = 0, binding = MAP_COUNTERS_BINDING) coherent buffer MapCount
   uint release_args[3];  // one invocation per collection candidate
   uint assignments;      // slot assignments ever made (the last generation handed out)
 } counters;
+#endif
 
 // Per-slot record (engine/map/map_types.h: SlotRecord).
 struct SlotRecord {

@@ -21,19 +21,17 @@
 //                that carry a vertex (they cross and lie on a complete cube),
 //                bits 24-31 how many; y = vertices (bits 0-15) and triangles
 //                (bits 16-31) in earlier rows of the block
-// Every pass binds the same list (engine/mesh/marching_cubes.cpp). The
-// per-block arrays must each fit one binding (128 MiB on lavapipe): at 512
-// bytes a block or less that is 262,143 blocks, more than a voxel pool of
-// eight pages holds; the samples (2 KiB a block) fit 65,535, so past that
-// the passes run the SAMPLES_IN_POOL variant, which reads TSDF and weight
-// from the pool instead.
+// Every pass binds these (bindings 0-10, engine/mesh/mesh_passes.h); emit
+// and emit_vertices bind their outputs after them. The per-block arrays
+// must each fit one binding (128 MiB on lavapipe): at 512 bytes a block or
+// less that is 262,143 blocks; the samples (2 KiB a block) fit 65,535, so
+// past that the passes run the SAMPLES_IN_POOL variant, which reads TSDF
+// and weight from the pool instead.
 
 #ifndef MESH_VOLUME_GLSL
 #define MESH_VOLUME_GLSL
 
-#define VOXEL_PAGES_BINDING 0
-#define VOXEL_TEXELS_BINDING 17
-#define VOXEL_POOL_READONLY
+#define VOXEL_POOL_BINDING 0
 #include "common/voxel_pool.glsl"
 
 // What samples hold for an unobserved voxel; observed TSDF values lie in
@@ -49,7 +47,7 @@ layout(std430, set = 0, binding = 2) readonly buffer Neighbors { uint neighbors[
 layout(std430, set = 0, binding = 3) buffer Occupancy { uint occupancy[]; };
 layout(std430, set = 0, binding = 4) buffer Samples { vec4 samples[]; };  // 128 per block
 layout(std430, set = 0, binding = 5) buffer CubeMasks { uvec2 cube_masks[]; };
-layout(std430, set = 0, binding = 16) buffer CubeConfigs { uvec2 cube_configs[]; };
+layout(std430, set = 0, binding = 10) buffer CubeConfigs { uvec2 cube_configs[]; };
 layout(constant_id = 10) const bool SAMPLES_IN_POOL = false;
 layout(std430, set = 0, binding = 6) buffer VertexRows { uvec2 vertex_rows[]; };
 layout(std430, set = 0, binding = 7) readonly buffer BlockOffsets { uvec2 block_offsets[]; };

@@ -7,21 +7,17 @@
 // the layout classes):
 //   C_t = (W_{t-1} C_{t-1} + W_F c) / (W_{t-1} + W_F),  W_t = W_{t-1} + W_F.
 // update_semantic_quad is run by fusion/update_semantics.comp on the quads
-// the integration pass listed; update_semantic_row by the in-place form
-// (fusion/integrate_tsdf_semantics.comp) on an x-row of 8 voxels. Every row
-// carries the slot generation its state belongs to; a row whose generation
-// is not its slot's (a new block, or a freed slot given to another block)
-// starts from zero. Rows need nothing from each other: no barrier, no
-// shared memory (on lavapipe a workgroup barrier costs about 20 us a
-// workgroup).
+// the integration pass listed (common/layer_work.glsl); a quad listed as
+// stale (its row held an earlier block's state) starts from zero. Quads
+// need nothing from each other: no barrier, no shared memory (on lavapipe
+// a workgroup barrier costs about 20 us a workgroup).
 //
 // Pixel records (engine/fusion/semantic_fusion.cpp), whole two-word texels:
 // word 0 holds W^D (low 16 bits) and W^D * W^B (high 16 bits) as 16-bit
 // fixed point; words 1 .. ceil(C / 4) hold the confidences as 8-bit fixed
 // point, class c in byte c % 4 of word 1 + c / 4; zero words pad.
 //
-// Before including, define SEMANTIC_PAGES_BINDING and PIXELS_BINDING (and
-// SEMANTIC_TEXELS_BINDING to read the old state through texel views).
+// Before including, define SEMANTIC_POOL_BINDING and PIXELS_BINDING.
 
 #ifndef SEMANTIC_UPDATE_GLSL
 #define SEMANTIC_UPDATE_GLSL
@@ -31,8 +27,8 @@
 
 // Positions of the two layout classes (wall, floor) in the class set, or
 // 0xFFFFFFFF when the set lacks one.
-layout(constant_id = 6) const uint LAYOUT_CLASS_A = 0xFFFFFFFFu;
-layout(constant_id = 7) const uint LAYOUT_CLASS_B = 0xFFFFFFFFu;
+layout(constant_id = 6) const uint WALL_CLASS = 0xFFFFFFFFu;
+layout(constant_id = 7) const uint FLOOR_CLASS = 0xFFFFFFFFu;
 const uint CLASS_WORDS = (CLASS_COUNT + 3u) / 4u;
 const uint PIXEL_TEXELS = (1u + CLASS_WORDS + 1u) / 2u;
 // Word 0 of a pixel without information (engine/fusion/semantic_fusion.cpp).
@@ -52,7 +48,7 @@ uvec2 record_texel(uint pixel, uint t) {
   return texelFetch(pixel_records, int((pixel == NO_PIXEL ? 0u : pixel) * PIXEL_TEXELS + t)).xy;
 }
 
-bool is_layout(uint c) { return c == LAYOUT_CLASS_A || c == LAYOUT_CLASS_B; }
+bool is_layout(uint c) { return c == WALL_CLASS || c == FLOOR_CLASS; }
 
 // The blend of eq. 1 in 16-bit fixed point as q' = a q + b byte, with
 // a = W_old / (W_old + w) and b = (w / (W_old + w)) * 65535 / 255 per voxel
@@ -130,22 +126,6 @@ void update_semantic_quad(uint slot, uint q, uvec4 p, bool stale) {
   store_semantic_quad(slot, semantic_field_quad(SEM_W_OTHER, q), floatBitsToUint(mix(old_other, new_other, seen)));
   store_semantic_quad(slot, semantic_field_quad(SEM_W_LAYOUT, q), floatBitsToUint(mix(old_layout, new_layout, seen)));
   store_semantic_quad(slot, semantic_field_quad(SEM_COUNT, q), floatBitsToUint(count + vec4(seen)));
-}
-
-// Row `row` of the block in `slot` (generation `generation`), whose voxels
-// x = 0..3 see pixels pa and x = 4..7 pixels pb (NO_PIXEL: outside the band),
-// updated in place as semantic_row_change says: the form the integration
-// pass takes for a frame that touches more blocks than the work list holds
-// (common/semantic_work.glsl; fusion/update_semantics.comp updates listed
-// quads with update_semantic_quad). Lanes whose quad is skipped leave
-// memory alone, but on lavapipe the SIMD group still runs the code, masked:
-// that is why the listed form exists.
-void update_semantic_row(uint slot, uint generation, uint row, uvec4 pa, uvec4 pb) {
-  SemanticRowChange change = semantic_row_change(slot, generation, row, pa, pb);
-  uint q = 2u * row;
-  if (change.quad_a) update_semantic_quad(slot, q, pa, change.stale);
-  if (change.quad_b) update_semantic_quad(slot, q + 1u, pb, change.stale);
-  if (change.takes_generation) store_semantic_generation(slot, row, generation);
 }
 
 #endif  // SEMANTIC_UPDATE_GLSL

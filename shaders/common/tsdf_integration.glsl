@@ -1,36 +1,27 @@
-// The body of fusion/integrate_tsdf.comp, fusion/integrate_tsdf_semantics.comp
-// and fusion/integrate_tsdf_list_semantics.comp.
+// The body of fusion/integrate_tsdf.comp and fusion/integrate_tsdf_layers.comp.
 
-// Projective TSDF integration: one workgroup per block of the work list, one
-// invocation per x-row of 8 voxels, read and written as two quads per field.
-// Each voxel projects into the depth image (nearest pixel); where the depth
-// is valid and the voxel lies no deeper than the truncation band behind the
-// surface, the truncated distance and the pixel colour join a running
-// average, weight capped at max_weight. Each block is also listed, once per
-// collection epoch, as a candidate for the garbage collector: only blocks
-// that changed can have lost their surface.
+// Projective TSDF integration of one frame:
+// one workgroup per block of the work list, one invocation per x-row of 8
+// voxels, read and written as two quads per field. Each voxel projects into
+// the depth image (nearest pixel); where the depth is valid and the voxel
+// lies no deeper than the truncation band behind the surface, the truncated
+// distance and the pixel colour join a running average, weight capped at
+// max_weight. Each block is also listed, once per collection epoch, as a
+// candidate for the garbage collector: only blocks that changed can have
+// lost their surface.
 //
-// Semantic fusion comes in two forms:
-// - LIST_SEMANTICS (integrate_tsdf_list_semantics.comp): the invocation
-//   lists its row's quads whose class state the frame changes, with the
-//   pixels this projection found (common/semantic_work.glsl), and
-//   fusion/update_semantics.comp updates them. The path semfuse takes.
-// - FUSE_SEMANTICS (integrate_tsdf_semantics.comp): the invocation fuses
-//   its row's class confidences itself (common/semantic_update.glsl), from
-//   the pixels this projection found. For frames that touch more blocks
-//   than the list was sized for, and for repairs.
+// With voxel layers (engine/fusion/voxel_layer.h; integrate_tsdf_layers.comp
+// defines LIST_LAYER_QUADS), the same projection also lists the quads whose
+// layer state the frame changes, with the pixels it found (common/
+// layer_work.glsl), and settles the rows' generations (common/
+// layer_rows.glsl); each layer's own pass then updates the listed quads.
+// Without UPDATE_TSDF the pass only lists: how a frame that touched more
+// blocks than the list held is listed once the list has grown.
 
 #define BLOCK_HASH_BINDING 0
 #define BLOCK_HASH_READONLY
 #include "common/block_hash.glsl"
-#define VOXEL_PAGES_BINDING 1
-#ifndef FUSE_SEMANTICS
-// (The semantic variant has no descriptors left for these: 32 at most.)
-#define VOXEL_TEXELS_BINDING 8
-#endif
-#if defined(FUSE_SEMANTICS) && defined(LIST_SEMANTICS)
-#error "one form of semantic fusion at a time"
-#endif
+#define VOXEL_POOL_BINDING 1
 #include "common/voxel_pool.glsl"
 #define FRAME_BINDING 2
 #define PIXEL_SAMPLES_BINDING 3
@@ -38,17 +29,11 @@
 #include "common/no_pixel.glsl"
 #define MAP_COUNTERS_BINDING 5
 #include "common/map_state.glsl"
-#ifdef FUSE_SEMANTICS
-#define SEMANTIC_PAGES_BINDING 8
-#define PIXELS_BINDING 9
-#define SEMANTIC_TEXELS_BINDING 10
-#include "common/semantic_update.glsl"
-#endif
-#ifdef LIST_SEMANTICS
-#define SEMANTIC_PAGES_BINDING 9
-#include "common/semantic_pool.glsl"
-#define SEMANTIC_WORK_BINDING 10
-#include "common/semantic_work.glsl"
+#ifdef LIST_LAYER_QUADS
+#define LAYER_ROWS_BINDING 8
+#include "common/layer_rows.glsl"
+#define LAYER_WORK_BINDING 9
+#include "common/layer_work.glsl"
 #endif
 
 layout(local_size_x = 64) in;
@@ -56,6 +41,8 @@ layout(local_size_x = 64) in;
 // a frame constant, since lavapipe runs such a branch around a memory read
 // tens of times slower than the code without it.
 layout(constant_id = 1) const bool INTEGRATE_COLOR = true;
+// Fold the frame into the TSDF and colour (false: list the layers' quads only).
+layout(constant_id = 14) const bool UPDATE_TSDF = true;
 layout(std430, set = 0, binding = 4) readonly buffer Work { uint work_entries[]; };
 layout(std430, set = 0, binding = 6) buffer Slots { SlotRecord slots[]; };
 layout(std430, set = 0, binding = 7) writeonly buffer Candidates { uint gc_candidates[]; };
@@ -63,7 +50,7 @@ layout(push_constant) uniform Push {
   uint first;          // offset into work_entries
   uint count;
   uint from_counters;  // 1: count is counters.touched_count
-  float band;          // semantic band half-width, metres (FUSE_SEMANTICS, LIST_SEMANTICS)
+  float band;          // the layers' band half-width, metres (LIST_LAYER_QUADS)
 } pc;
 
 uint blend_color(uint old_rgba, uint new_rgba, float w, float inv_nw) {
@@ -139,32 +126,32 @@ void blend_quad(uint slot, uint q, QuadSamples s) {
   }
 }
 
-#ifdef LIST_SEMANTICS
-void list_semantic_item(uint at, uvec4 item) {
-  if (at < semantic_work.items.length()) {
-    semantic_work.items[at] = item;
+#ifdef LIST_LAYER_QUADS
+void list_layer_item(uint at, uvec4 item) {
+  if (at < layer_work.items.length()) {
+    layer_work.items[at] = item;
   } else {
-    atomicAdd(semantic_work.lost_items, 1u);
+    atomicAdd(layer_work.lost_items, 1u);
   }
 }
 
 // Lists the quads of row `row` of the block in `slot` (generation
-// `generation`) whose class state this frame changes, as
-// semantic_row_change says (pa, pb: the quads' pixels, NO_PIXEL outside the
-// band). Such a row takes the slot's generation here, since its two quads
-// go to different invocations. One atomic per listing lane reserves its
-// items (cheaper on lavapipe than pooling a subgroup's with subgroup
+// `generation`) whose layer state this frame changes, as row_change says
+// (pa, pb: the quads' pixels, NO_PIXEL outside the band). Such a row takes
+// the slot's generation here, since its two quads go to different
+// invocations of the layers' passes. One atomic per listing lane reserves
+// its items (cheaper on lavapipe than pooling a subgroup's with subgroup
 // arithmetic: integration 0.1-0.2 ms a frame less); their order does not
 // matter, every quad being updated on its own.
-void list_semantic_row(uint slot, uint generation, uint row, uvec4 pa, uvec4 pb) {
-  SemanticRowChange change = semantic_row_change(slot, generation, row, pa, pb);
+void list_layer_row(uint slot, uint generation, uint row, uvec4 pa, uvec4 pb) {
+  RowChange change = row_change(slot, generation, row, pa, pb);
   uint n = uint(change.quad_a) + uint(change.quad_b);
   uint base = 0u;
-  if (n > 0u) base = atomicAdd(semantic_work.item_count, n);
+  if (n > 0u) base = atomicAdd(layer_work.item_count, n);
   uint q = 2u * row;
-  if (change.quad_a) list_semantic_item(base, pack_semantic_item(slot, q, change.stale, pa));
-  if (change.quad_b) list_semantic_item(base + uint(change.quad_a), pack_semantic_item(slot, q + 1u, change.stale, pb));
-  if (change.takes_generation) store_semantic_generation(slot, row, generation);
+  if (change.quad_a) list_layer_item(base, pack_layer_item(slot, q, change.stale, pa));
+  if (change.quad_b) list_layer_item(base + uint(change.quad_a), pack_layer_item(slot, q + 1u, change.stale, pb));
+  if (change.takes_generation) store_row_generation(slot, row, generation);
 }
 #endif
 
@@ -178,7 +165,7 @@ void main() {
   ivec3 block = unpack_block_key(hash_entries[e].key);
 
   uint row = gl_LocalInvocationID.x;  // y = row % 8, z = row / 8
-  if (row == 0u && slots[slot].candidate_epoch != frame.gc_epoch) {
+  if (UPDATE_TSDF && row == 0u && slots[slot].candidate_epoch != frame.gc_epoch) {
     // One workgroup per block in a dispatch: no other invocation writes here.
     slots[slot].candidate_epoch = frame.gc_epoch;
     gc_candidates[atomicAdd(counters.gc_candidates, 1u)] = slot;
@@ -192,12 +179,11 @@ void main() {
   ivec3 g = block * int(BLOCK_SIDE) + ivec3(0, int(row & 7u), int(row >> 3));
   uint q = 2u * row;
   QuadSamples a = sample_quad(g), b = sample_quad(g + ivec3(4, 0, 0));
-  if (any(lessThanEqual(a.tsdf, vec4(1.0)))) blend_quad(slot, q, a);
-  if (any(lessThanEqual(b.tsdf, vec4(1.0)))) blend_quad(slot, q + 1u, b);
-#ifdef FUSE_SEMANTICS
-  update_semantic_row(slot, slots[slot].generation, row, a.pixel, b.pixel);
-#endif
-#ifdef LIST_SEMANTICS
-  list_semantic_row(slot, slots[slot].generation, row, a.pixel, b.pixel);
+  if (UPDATE_TSDF) {
+    if (any(lessThanEqual(a.tsdf, vec4(1.0)))) blend_quad(slot, q, a);
+    if (any(lessThanEqual(b.tsdf, vec4(1.0)))) blend_quad(slot, q + 1u, b);
+  }
+#ifdef LIST_LAYER_QUADS
+  list_layer_row(slot, slots[slot].generation, row, a.pixel, b.pixel);
 #endif
 }

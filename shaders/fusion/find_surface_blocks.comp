@@ -8,8 +8,7 @@
 // truncation band, |tsdf| < 1) with the current epoch. One workgroup per
 // candidate, one invocation per x-row of the block.
 
-#define VOXEL_PAGES_BINDING 0
-#define VOXEL_POOL_READONLY
+#define VOXEL_POOL_BINDING 0
 #include "common/voxel_pool.glsl"
 #define MAP_COUNTERS_BINDING 1
 #include "common/map_state.glsl"

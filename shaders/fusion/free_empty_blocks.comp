@@ -6,7 +6,7 @@
 // marks made by the previous dispatch; release_empty_blocks does the
 // bookkeeping after this one, so no invocation races another's writes.
 
-#define VOXEL_PAGES_BINDING 0
+#define VOXEL_POOL_BINDING 0
 #include "common/voxel_pool.glsl"
 #define MAP_COUNTERS_BINDING 1
 #include "common/map_state.glsl"

@@ -11,10 +11,10 @@
 #include "common/mesh_volume.glsl"
 
 layout(local_size_x = 64) in;
-layout(std430, set = 0, binding = 10) readonly buffer VertexList { uint vertex_list[]; };
+layout(std430, set = 0, binding = 11) readonly buffer VertexList { uint vertex_list[]; };
 // Per vertex: position (float bits) and RGBA8 colour; the normal and a pad.
-layout(std430, set = 0, binding = 11) writeonly buffer Vertices { uvec4 vertices_out[]; };
-layout(std430, set = 0, binding = 12) writeonly buffer Normals { vec4 normals_out[]; };
+layout(std430, set = 0, binding = 12) writeonly buffer Vertices { uvec4 vertices_out[]; };
+layout(std430, set = 0, binding = 13) writeonly buffer Normals { vec4 normals_out[]; };
 // For semantic meshes, each vertex's edge: both voxels' slots and local
 // indices and the interpolation parameter, which mesh/semantic_vertices
 // reads to interpolate the class confidences (a variant, not a branch).

@@ -6,24 +6,25 @@
 //   C(v) = (1 - t) C(a) + t C(b),   W(v) = (1 - t) W(a) / n(a) + t W(b) / n(b)
 // (W: the reliability summed over the other-class observations, n: their
 // count, so W / n is the mean reliability the CRF's unary uses). Voxels
-// whose semantic state is stale or never observed count as zero.
-#define SEMANTIC_PAGES_BINDING 0
-#define SEMANTIC_POOL_READONLY
+// whose state is stale (common/layer_rows.glsl) or never observed count as
+// zero.
+#define SEMANTIC_POOL_BINDING 0
 #include "common/semantic_pool.glsl"
-#define MAP_COUNTERS_BINDING 5
+#define LAYER_ROWS_BINDING 1
+#include "common/layer_rows.glsl"
 #include "common/map_state.glsl"
 
 layout(local_size_x = 64) in;
-layout(std430, set = 0, binding = 1) readonly buffer Slots { SlotRecord slots[]; };
-layout(std430, set = 0, binding = 2) readonly buffer VertexEdges { uvec4 vertex_edges[]; };
-layout(std430, set = 0, binding = 3) writeonly buffer Confidences { float confidences[]; };
-layout(std430, set = 0, binding = 4) writeonly buffer Reliability { float reliability[]; };
+layout(std430, set = 0, binding = 2) readonly buffer Slots { SlotRecord slots[]; };
+layout(std430, set = 0, binding = 3) readonly buffer VertexEdges { uvec4 vertex_edges[]; };
+layout(std430, set = 0, binding = 4) writeonly buffer Confidences { float confidences[]; };
+layout(std430, set = 0, binding = 5) writeonly buffer Reliability { float reliability[]; };
 layout(push_constant) uniform Push { uint vertex_count; } pc;
 
 const float INV_65535 = 1.0 / 65535.0;
 
-// Whether the state of `voxel`'s row belongs to the block now in `slot`.
-bool is_current(uint slot, uint voxel) { return load_semantic_generation(slot, voxel >> 3) == slots[slot].generation; }
+// Whether the layer state of `voxel`'s row belongs to the block now in `slot`.
+bool is_current(uint slot, uint voxel) { return load_row_generation(slot, voxel >> 3) == slots[slot].generation; }
 
 float mean_reliability(uint slot, uint voxel, bool current) {
   if (!current) return 0.0;

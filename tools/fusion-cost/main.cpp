@@ -129,11 +129,11 @@ int main(int argc, char** argv) {
     engine::SparseVolume geometry_volume(context, engine::SparseVolumeParams{});
     engine::TsdfIntegrator geometry(context, geometry_volume, tsdf);
     engine::SparseVolume semantic_volume(context, engine::SparseVolumeParams{});
-    engine::TsdfIntegrator semantic_geometry(context, semantic_volume, tsdf);
+    engine::SemanticFusion semantic(context, semantic_volume, semantic_params_for(sem));
+    engine::TsdfIntegrator semantic_geometry(context, semantic_volume, tsdf, {&semantic});
     // Device time on every frame: it is one of the columns.
     geometry.set_timing_every(1);
     semantic_geometry.set_timing_every(1);
-    engine::SemanticFusion semantic(context, semantic_volume, semantic_params_for(sem));
 
     std::vector<double> geo_wall, geo_cpu, geo_gpu, sem_wall, sem_cpu, sem_gpu, stage_wall, quads, touched_quads;
     // Device time per stage (allocate, assign, integrate, ...), per volume.
@@ -154,7 +154,7 @@ int main(int argc, char** argv) {
       Sample staging;
       const Sample s = measure([&] {
         staging = measure([&] { semantic.stage_packed(packed[k].data(), frame.width, frame.height); });
-        s_stats = semantic_geometry.integrate(f, semantic);
+        s_stats = semantic_geometry.integrate(f);
       });
       stage_wall.push_back(staging.wall);
       geo_wall.push_back(g.wall);
@@ -165,7 +165,7 @@ int main(int argc, char** argv) {
       sem_gpu.push_back(device_ms(s_stats));
       note_stages(geo_stages, g_stats);
       note_stages(sem_stages, s_stats);
-      quads.push_back(s_stats.semantic_quads);
+      quads.push_back(s_stats.layer_quads);
       touched_quads.push_back(128.0 * s_stats.touched_blocks);  // 128 quads of 4 voxels a block
     }
     const double gw = median(geo_wall), gc = median(geo_cpu), sw = median(sem_wall), sc = median(sem_cpu);

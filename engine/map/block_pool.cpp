@@ -1,0 +1,84 @@
+#include "engine/map/block_pool.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "engine/vk/commands.h"
+#include "engine/vk/context.h"
+
+namespace semfuse::engine {
+
+BlockPool::BlockPool(vk::Context& context, std::string name, uint32_t block_bytes, uint32_t blocks_per_page)
+    : context_(&context), name_(std::move(name)), block_bytes_(block_bytes) {
+  if (block_bytes == 0 || block_bytes % 16 != 0) {
+    throw std::invalid_argument("block pool '" + name_ + "': a block of " + std::to_string(block_bytes) +
+                                " bytes is not a whole number of 16-byte quads");
+  }
+  const uint64_t page_bytes = std::min({context.limits().max_memory_allocation_size,
+                                        context.limits().max_buffer_size, kMaxPageBytes});
+  blocks_per_page_ = static_cast<uint32_t>(page_bytes / block_bytes);
+  if (blocks_per_page > 0) blocks_per_page_ = std::min(blocks_per_page_, blocks_per_page);
+  if (blocks_per_page_ == 0) {
+    throw std::runtime_error("block pool '" + name_ + "': one block's " + std::to_string(block_bytes) +
+                             " bytes exceed the device's largest allocation");
+  }
+  // Two 64-bit addresses a uvec4 of the std140 table.
+  table_ = vk::Buffer(context, kMaxPages * sizeof(uint64_t), vk::MemoryUse::Device, name_ + " page table");
+  write_page_table();
+}
+
+void BlockPool::grow(uint32_t blocks) {
+  if (blocks <= capacity_) return;
+  vk::CommandRecorder rec(*context_, 0);
+  rec.begin();
+  while (capacity_ < blocks) {
+    const uint32_t in_last = capacity_ % blocks_per_page_;
+    const bool last_is_partial = !pages_.empty() && in_last != 0;
+    if (!last_is_partial && pages_.size() == kMaxPages) {
+      throw std::runtime_error("block pool '" + name_ + "' is at its limit of " + std::to_string(kMaxPages) +
+                               " pages (" + std::to_string(capacity_) + " blocks)");
+    }
+    const uint32_t page_start = last_is_partial ? capacity_ - in_last : capacity_;
+    const uint32_t page_blocks = static_cast<uint32_t>(std::min<uint64_t>(blocks_per_page_, uint64_t(blocks) - page_start));
+    vk::Buffer page(*context_, uint64_t(page_blocks) * block_bytes_, vk::MemoryUse::Device,
+                    name_ + " page " + std::to_string(page_start / blocks_per_page_));
+    rec.fill(page, 0);
+    if (last_is_partial) {
+      rec.barrier();
+      rec.copy(pages_.back(), 0, page, 0, uint64_t(in_last) * block_bytes_);
+      // The old page must outlive the copy: submit before replacing it.
+      rec.barrier();
+      rec.submit_and_wait();
+      rec.begin();
+      pages_.back() = std::move(page);
+    } else {
+      pages_.push_back(std::move(page));
+    }
+    capacity_ = page_start + page_blocks;
+  }
+  rec.barrier();
+  rec.submit_and_wait();
+  write_page_table();
+}
+
+void BlockPool::write_page_table() {
+  std::vector<uint64_t> addresses(kMaxPages, 0);
+  for (size_t i = 0; i < pages_.size(); ++i) addresses[i] = pages_[i].device_address();
+  vk::upload(*context_, table_, addresses.data(), addresses.size() * sizeof(uint64_t));
+}
+
+void BlockPool::read(uint32_t slot, uint32_t offset, void* out, uint32_t bytes) const {
+  if (slot >= capacity_ || uint64_t(offset) + bytes > block_bytes_) {
+    throw std::out_of_range("block pool '" + name_ + "': read outside block " + std::to_string(slot));
+  }
+  vk::download(*context_, page_of(slot), out, bytes, offset_of(slot) + offset);
+}
+
+void BlockPool::write(uint32_t slot, uint32_t offset, const void* in, uint32_t bytes) {
+  if (slot >= capacity_ || uint64_t(offset) + bytes > block_bytes_) {
+    throw std::out_of_range("block pool '" + name_ + "': write outside block " + std::to_string(slot));
+  }
+  vk::upload(*context_, page_of(slot), in, bytes, offset_of(slot) + offset);
+}
+
+}  // namespace semfuse::engine
