@@ -1,5 +1,6 @@
 #include "engine/pass_catalog.h"
 
+#include "engine/crf/crf_passes.h"
 #include "engine/fusion/fusion_passes.h"
 #include "engine/fusion/semantic_passes.h"
 #include "engine/map/map_passes.h"
@@ -14,7 +15,8 @@ std::vector<const vk::PassDeclaration*> all_pass_declarations() {
                              std::span<const vk::PassDeclaration* const>(map_passes::kAll),
                              std::span<const vk::PassDeclaration* const>(fusion_passes::kAll),
                              std::span<const vk::PassDeclaration* const>(semantic_passes::kAll),
-                             std::span<const vk::PassDeclaration* const>(mesh_passes::kAll)}) {
+                             std::span<const vk::PassDeclaration* const>(mesh_passes::kAll),
+                             std::span<const vk::PassDeclaration* const>(crf_passes::kAll)}) {
     all.insert(all.end(), module.begin(), module.end());
   }
   return all;

@@ -16,6 +16,8 @@ packages=(
   cmake g++ make pkg-config
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers
   glslang-tools spirv-tools
+  # test_pass_declarations reflects the shaders with spirv-cross's C++ library.
+  libspirv-cross-c-shared-dev
   libeigen3-dev libopencv-dev libtinygltf-dev nlohmann-json3-dev
   libgtest-dev zlib1g-dev libminizip-dev libdeflate-dev
   # ply.open3d checks that Open3D reads our PLY; make bench compares with it.

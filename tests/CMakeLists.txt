@@ -50,6 +50,13 @@ foreach(src IN LISTS test_sources)
                        SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\] 1 test")
 endforeach()
 
+# The pass declarations' check reflects the shaders' SPIR-V with spirv-cross
+# (Debian libspirv-cross-c-shared-dev ships its C++ libraries).
+find_path(SPIRV_CROSS_INCLUDE spirv_cross/spirv_cross.hpp REQUIRED)
+find_library(SPIRV_CROSS_CORE spirv-cross-core REQUIRED)
+target_include_directories(test_pass_declarations SYSTEM PRIVATE "${SPIRV_CROSS_INCLUDE}")
+target_link_libraries(test_pass_declarations PRIVATE "${SPIRV_CROSS_CORE}")
+
 # The GPU suites once more with device memory left unmapped, as on a discrete
 # GPU: every upload and readback goes through its staging path, which
 # lavapipe (whose memory is all host-visible) would otherwise never run.

@@ -93,7 +93,9 @@ class SemanticFusion : public GpuTest {
       // after it is integrated; later ones are listed in the pass.
       ++(stats.layers_deferred ? totals.deferred_frames : totals.listed_frames);
       EXPECT_GT(stats.layer_quads, 0u) << "frame " << i;
-      if (i == 0) EXPECT_TRUE(stats.layers_deferred);
+      if (i == 0) {
+        EXPECT_TRUE(stats.layers_deferred);
+      }
       cpu_tsdf.integrate(f);
       cpu_sem.integrate(f, engine::quantize_semantic_pixels(sf, sem.class_count), cpu_tsdf);
       compare(gpu_sem.download_blocks(), cpu_sem, sem.class_count, i, totals);

@@ -1,12 +1,12 @@
 #include "engine/crf/crf_pipelines.h"
 
+#include "engine/crf/crf_passes.h"
+
 namespace semfuse::engine {
 
-const vk::ComputePipeline& CrfPipelines::get(const std::string& shader, uint32_t bindings, bool uniform_first,
-                                             uint32_t push_bytes,
-                                             const std::vector<vk::SpecializationConstant>& constants,
-                                             const std::vector<uint32_t>& texels) {
-  std::string key = shader;
+const vk::ComputePipeline& CrfPipelines::get(const vk::PassDeclaration& pass,
+                                             const std::vector<vk::SpecializationConstant>& constants) {
+  std::string key(pass.shader);
   for (const auto& c : constants) {
     // Appended piece by piece: `"literal" + std::string&&` trips GCC 12's
     // false -Wrestrict warning (GCC bug 105329).
@@ -16,22 +16,20 @@ const vk::ComputePipeline& CrfPipelines::get(const std::string& shader, uint32_t
     key += std::to_string(c.value);
   }
   auto it = cache_.find(key);
-  if (it != cache_.end()) return *it->second->pipeline;
-  auto entry = std::make_unique<Entry>();
-  entry->shader = shader;
-  for (uint32_t i = 0; i < bindings; ++i) entry->names.push_back(std::to_string(i));
-  for (uint32_t i = 0; i < bindings; ++i) entry->bindings.push_back(vk::storage(entry->names[i]));
-  if (uniform_first) entry->bindings[0].kind = vk::BindingKind::Uniform;
-  for (uint32_t t : texels) entry->bindings.at(t).kind = vk::BindingKind::UniformTexel;
-  entry->pipeline = std::make_unique<vk::ComputePipeline>(
-      context_, vk::PassDeclaration{entry->shader, entry->bindings, push_bytes}, constants);
-  return *cache_.emplace(key, std::move(entry)).first->second->pipeline;
+  if (it != cache_.end()) return *it->second;
+  auto pipeline = std::make_unique<vk::ComputePipeline>(context_, pass, constants);
+  return *cache_.emplace(key, std::move(pipeline)).first->second;
 }
 
-vk::PassResources positional(std::span<const vk::BufferRange> ranges) {
-  vk::PassResources r;
-  for (size_t i = 0; i < ranges.size(); ++i) r.set(std::to_string(i), ranges[i]);
-  return r;
+namespace crf_passes {
+
+void set_channel_groups(vk::PassResources& resources, std::string_view name, std::span<const vk::BufferRange> ranges) {
+  for (size_t i = 0; i < ranges.size(); ++i) {
+    std::string binding(name);
+    binding += char('0' + i);
+    resources.set(binding, ranges[i]);
+  }
 }
 
+}  // namespace crf_passes
 }  // namespace semfuse::engine

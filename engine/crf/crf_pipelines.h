@@ -1,18 +1,12 @@
 #pragma once
-// The CRF's compute pipelines (shaders/crf), built on first use for each
-// combination of specialisation constants a run needs (dimension, channel
-// groups per dispatch, semantic targets, accumulate) and kept for the
-// context's lifetime of this object: pipelines cost milliseconds to build
-// on lavapipe, dispatches a few microseconds.
-//
-// Transitional: bindings are still given by position (binding i named "i",
-// filled by positional()); engine/crf/crf_passes.h replaces this.
+// The CRF's compute pipelines (engine/crf/crf_passes.h), built on first use
+// for each combination of specialisation constants a run needs (dimension,
+// channel groups per dispatch, semantic targets, accumulate) and kept for
+// the lifetime of this object: pipelines cost milliseconds to build on
+// lavapipe, dispatches a few microseconds.
 
-#include <cstdint>
-#include <initializer_list>
 #include <map>
 #include <memory>
-#include <span>
 #include <string>
 #include <vector>
 
@@ -24,27 +18,12 @@ class CrfPipelines {
  public:
   explicit CrfPipelines(vk::Context& context) : context_(context) {}
 
-  // `bindings` storage bindings, binding 0 a uniform buffer when
-  // `uniform_first`, and those in `texels` uniform texel buffers.
-  const vk::ComputePipeline& get(const std::string& shader, uint32_t bindings, bool uniform_first,
-                                 uint32_t push_bytes, const std::vector<vk::SpecializationConstant>& constants,
-                                 const std::vector<uint32_t>& texels = {});
+  const vk::ComputePipeline& get(const vk::PassDeclaration& pass,
+                                 const std::vector<vk::SpecializationConstant>& constants = {});
 
  private:
-  struct Entry {
-    std::string shader;
-    std::vector<std::string> names;
-    std::vector<vk::PassBinding> bindings;
-    std::unique_ptr<vk::ComputePipeline> pipeline;
-  };
   vk::Context& context_;
-  std::map<std::string, std::unique_ptr<Entry>> cache_;
+  std::map<std::string, std::unique_ptr<vk::ComputePipeline>> cache_;
 };
-
-// Buffers for a pipeline of CrfPipelines::get, binding i from ranges[i].
-vk::PassResources positional(std::span<const vk::BufferRange> ranges);
-inline vk::PassResources positional(std::initializer_list<vk::BufferRange> ranges) {
-  return positional(std::span<const vk::BufferRange>(ranges.begin(), ranges.size()));
-}
 
 }  // namespace semfuse::engine

@@ -6,6 +6,7 @@
 #include <memory>
 #include <stdexcept>
 
+#include "engine/crf/crf_passes.h"
 #include "engine/crf/gpu_lattice.h"
 #include "engine/vk/context.h"
 
@@ -175,11 +176,12 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
   auto record_unary_logits = [&] {
     for (uint32_t g = 0; g < G; g += pass_groups) {
       const uint32_t count = std::min(pass_groups, G - g);
-      std::vector<vk::BufferRange> b = groups_of(unary, g, count);
-      for (const auto& r : groups_of(messages, g, count)) b.push_back(r);
-      b.push_back(softmax.whole());
-      rec.dispatch(pipelines_.get("crf/mean_field_logits", 13, false, sizeof(uint32_t), {{1, count}, {2, g == 0 ? 1u : 0u}}),
-                   positional(b), n, per_point);
+      vk::PassResources r;
+      crf_passes::set_channel_groups(r, "Unary", groups_of(unary, g, count));
+      crf_passes::set_channel_groups(r, "Logits", groups_of(messages, g, count));
+      r.set("Softmax", softmax.whole());
+      rec.dispatch(pipelines_.get(crf_passes::kMeanFieldLogits, {{1, count}, {2, g == 0 ? 1u : 0u}}), r,
+                   crf_passes::PointsPush{n}, per_point);
       rec.barrier();
     }
   };
@@ -189,14 +191,15 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
   auto record_marginals = [&](bool floats) {
     for (uint32_t g = 0; g < G; g += pass_groups) {
       const uint32_t count = std::min(pass_groups, G - g);
-      std::vector<vk::BufferRange> b;
-      for (uint32_t i = 0; i < kGroupsPerPass; ++i) b.push_back(message_texels[g + std::min(i, count - 1)].binding());
-      for (const auto& r : groups_of(messages, g, count)) b.push_back(r);
-      b.push_back(softmax_texels.binding());
-      b.push_back(marginal_pairs.buffers[g / pass_groups].whole());
-      rec.dispatch(pipelines_.get("crf/mean_field_normalize", 14, false, sizeof(uint32_t),
-                                  {{1, count}, {2, floats ? 1u : 0u}}, {0, 1, 2, 3, 4, 5, 12}),
-                   positional(b), n, per_point);
+      // The logits as texels (m0 .. m5), the marginals written over them.
+      vk::PassResources r;
+      for (uint32_t i = 0; i < kGroupsPerPass; ++i) {
+        r.set("m" + std::to_string(i), message_texels[g + std::min(i, count - 1)].binding());
+      }
+      crf_passes::set_channel_groups(r, "Marginals", groups_of(messages, g, count));
+      r.set("state", softmax_texels.binding()).set("Pairs", marginal_pairs.buffers[g / pass_groups].whole());
+      rec.dispatch(pipelines_.get(crf_passes::kMeanFieldNormalize, {{1, count}, {2, floats ? 1u : 0u}}), r,
+                   crf_passes::PointsPush{n}, per_point);
     }
     rec.barrier();
   };

@@ -1,5 +1,7 @@
 #include "engine/crf/gpu_lattice.h"
 
+#include "engine/crf/crf_passes.h"
+
 #include <algorithm>
 #include <bit>
 #include <chrono>
@@ -8,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "engine/crf/crf_passes.h"
 #include "engine/crf/lattice_constants.h"
 #include "engine/vk/context.h"
 
@@ -159,10 +162,12 @@ void record_pack_pairs(vk::CommandRecorder& rec, CrfPipelines& pipelines, const 
   }
   for (uint32_t g = 0; g < G; g += chunk) {
     const uint32_t count = std::min(chunk, G - g);
-    std::vector<vk::BufferRange> b;
-    for (uint32_t i = 0; i < kGroupsPerPass; ++i) b.push_back(values.buffers[g + std::min(i, count - 1)]->whole());
-    b.push_back(pairs.buffers[g / chunk].whole());
-    rec.dispatch(pipelines.get("crf/pack_pairs", 7, false, sizeof(uint32_t), {{1, count}}), positional(b), points,
+    std::vector<vk::BufferRange> groups;
+    for (uint32_t i = 0; i < kGroupsPerPass; ++i) groups.push_back(values.buffers[g + std::min(i, count - 1)]->whole());
+    vk::PassResources r;
+    crf_passes::set_channel_groups(r, "Values", groups);
+    r.set("Pairs", pairs.buffers[g / chunk].whole());
+    rec.dispatch(pipelines.get(crf_passes::kPackPairs, {{1, count}}), r, crf_passes::PointsPush{points},
                  vk::grid_for(rec.context(), points, 64));
   }
 }
@@ -265,17 +270,25 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
   rec.barrier();
   const float gain = lattice_gain(d);
   const vk::TexelView feature_texels(context_, feature_buffer, VK_FORMAT_R32_SFLOAT, 4);
-  rec.dispatch(pipelines_.get("crf/lattice_embed", 12, true, sizeof(float), {{0, d}, {1, groups.empty() ? 0u : 1u}}, {3}),
-               positional({uniform.whole(), hash_keys.whole(), hash_values.whole(), feature_texels.binding(), group_buffer.whole(),
-                slice_index_[0].whole(), slice_index_[1].whole(), slice_weight_[0].whole(), slice_weight_[1].whole(),
-                self_weight_.whole(), lattice_keys.whole(), counters.whole()}),
-               gain, per_point);
+  vk::PassResources r;
+  r.set("LatticeParams", uniform.whole())
+      .set("LatticeHashKeys", hash_keys.whole())
+      .set("LatticeHashValues", hash_values.whole())
+      .set("features", feature_texels.binding())
+      .set("Groups", group_buffer.whole())
+      .set("SliceIndex0", slice_index_[0].whole())
+      .set("SliceIndex1", slice_index_[1].whole())
+      .set("SliceWeight0", slice_weight_[0].whole())
+      .set("SliceWeight1", slice_weight_[1].whole())
+      .set("SelfWeight", self_weight_.whole())
+      .set("LatticeKeys", lattice_keys.whole())
+      .set("Counters", counters.whole())
+      .set("Counts", counts.whole());
+  rec.dispatch(pipelines_.get(crf_passes::kLatticeEmbed, {{0, d}, {1, groups.empty() ? 0u : 1u}}), r,
+               crf_passes::GainPush{gain}, per_point);
   rec.barrier();
   rec.mark("crf lattice resolve");
-  rec.dispatch(pipelines_.get("crf/lattice_resolve", 6, true, 0, dim_constant),
-               positional({uniform.whole(), hash_keys.whole(), hash_values.whole(), slice_index_[0].whole(),
-                slice_index_[1].whole(), counts.whole()}),
-               per_point);
+  rec.dispatch(pipelines_.get(crf_passes::kLatticeResolve, dim_constant), r, per_point);
   rec.host_barrier();
   rec.submit_and_wait();
   vk::add_stage_times(stats_.gpu_stages, rec.stage_times());
@@ -318,9 +331,6 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
   // within one binding (starting on a 256-byte boundary, the largest
   // storage-buffer offset alignment a device may ask for). Every lattice
   // point is in one window, so each list entry is written once.
-  struct FillPush {
-    uint32_t first_lattice_point, end_lattice_point, first_entry;
-  };
   const uint64_t window_entries = list_window_bytes_ / 8;
   constexpr uint32_t kEntryAlignment = 256 / 8;
   stats_.list_windows = 0;
@@ -330,28 +340,27 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
     while (l1 < L && offsets[l1 + 1] - base <= window_entries) ++l1;
     if (l1 == l0) throw std::logic_error("lattice fill: a splat list larger than one binding window");
     const uint64_t entries = offsets[l1] - base;
-    rec.dispatch(pipelines_.get("crf/lattice_fill", 8, true, sizeof(FillPush), dim_constant),
-                 positional({uniform.whole(), slice_index_[0].whole(), slice_index_[1].whole(), slice_weight_[0].whole(),
-                  slice_weight_[1].whole(), offsets_.whole(), counts.whole(),
-                  splat_list_.range(uint64_t(base) * 8, std::max<uint64_t>(entries, 1) * 8)}),
-                 FillPush{l0, l1, base}, per_point);
+    r.set("Offsets", offsets_.whole())
+        .set("Cursors", counts.whole())
+        .set("SplatList", splat_list_.range(uint64_t(base) * 8, std::max<uint64_t>(entries, 1) * 8));
+    rec.dispatch(pipelines_.get(crf_passes::kLatticeFill, dim_constant), r, crf_passes::FillPush{l0, l1, base},
+                 per_point);
     ++stats_.list_windows;
     l0 = l1;
   }
   rec.mark("crf lattice neighbors");
-  struct NeighborPush {
-    uint32_t lattice_points, direction;
-  };
   const vk::TexelView key_texels(context_, hash_keys, VK_FORMAT_R32G32_UINT, 8);
   const vk::TexelView value_texels(context_, hash_values, VK_FORMAT_R32_UINT, 4);
   const vk::TexelView lattice_key_texels(context_, lattice_keys, VK_FORMAT_R32G32_UINT, 8);
   for (uint32_t j = 0; j <= d; ++j) rec.fill(neighbors_[j], 0xFFFFFFFFu);  // LATTICE_NONE
   rec.barrier();
   for (uint32_t j = 0; j <= d; ++j) {
-    rec.dispatch(pipelines_.get("crf/lattice_neighbors", 5, true, sizeof(NeighborPush), dim_constant, {1, 2, 3}),
-                 positional({uniform.whole(), key_texels.binding(), value_texels.binding(), lattice_key_texels.binding(),
-                  neighbors_[j].whole()}),
-                 NeighborPush{L, j}, vk::grid_for(context_, std::max(L, 1u), 64));
+    r.set("hash_key_texels", key_texels.binding())
+        .set("hash_value_texels", value_texels.binding())
+        .set("lattice_keys", lattice_key_texels.binding())
+        .set("Neighbors", neighbors_[j].whole());
+    rec.dispatch(pipelines_.get(crf_passes::kLatticeNeighbors, dim_constant), r, crf_passes::NeighborPush{L, j},
+                 vk::grid_for(context_, std::max(L, 1u), 64));
   }
   rec.mark("crf lattice targets");
   if (targets) {
@@ -361,10 +370,10 @@ bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t
     vk::upload(context_, target_weight_, targets->point_weights.data(), targets->point_weights.size() * 4);
     for (uint32_t t = 1; t < targets_; ++t) {
       target_index_[t - 1] = device_buffer(context_, uint64_t(n) * 16, "lattice target index");
-      rec.dispatch(pipelines_.get("crf/lattice_targets", 8, true, sizeof(uint32_t), dim_constant),
-                   positional({uniform.whole(), hash_keys.whole(), hash_values.whole(), lattice_keys.whole(),
-                    group_buffer.whole(), table.whole(), slice_index_[0].whole(), target_index_[t - 1].whole()}),
-                   t, per_point);
+      r.set("LatticeKeys", lattice_keys.whole())
+          .set("Targets", table.whole())
+          .set("TargetIndex", target_index_[t - 1].whole());
+      rec.dispatch(pipelines_.get(crf_passes::kLatticeTargets, dim_constant), r, crf_passes::TargetPush{t}, per_point);
     }
     rec.host_barrier();
     rec.submit_and_wait();  // before `table` goes out of scope
@@ -420,9 +429,7 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelPairs& val
   // The splat and the blur write lattice values window by window of
   // lattice points (each window one binding, 4 KiB-aligned: whole windows
   // of 256 points) and read them through the whole buffer's texel view.
-  struct WindowPush {
-    uint32_t end, first;  // lattice points [first, end)
-  };
+  using crf_passes::WindowPush;
   const uint64_t point_bytes = pair_bytes_per_point(count);
   auto for_each_window = [&](const vk::Buffer& out, auto&& dispatch) {
     const uint32_t points = std::max(L, 1u);
@@ -437,8 +444,13 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelPairs& val
   rec.mark("crf splat");
   const vk::BufferRange value_pairs = values.texels[first / chunk].binding();
   for_each_window(scratch.buffers[0], [&](const vk::BufferRange& window, const WindowPush& push, const vk::Grid& grid) {
-    rec.dispatch(pipelines_.get("crf/lattice_splat", 5, false, sizeof(WindowPush), groups, {0, 1, 2, 4}),
-                 positional({inputs_.offsets, inputs_.splat_list, value_pairs, window, inputs_.splat_order}), push, grid);
+    vk::PassResources r;
+    r.set("offsets", inputs_.offsets)
+        .set("splat_list", inputs_.splat_list)
+        .set("q", value_pairs)
+        .set("Lattice", window)
+        .set("order", inputs_.splat_order);
+    rec.dispatch(pipelines_.get(crf_passes::kLatticeSplat, groups), r, push, grid);
   });
   rec.barrier();
   // Blur, ping-pong between scratch 0 and 1.
@@ -447,43 +459,47 @@ void GpuLattice::record_filter(vk::CommandRecorder& rec, const ChannelPairs& val
   for (uint32_t j = 0; j <= dims_; ++j) {
     for_each_window(scratch.buffers[1 - from], [&](const vk::BufferRange& window, const WindowPush& push,
                                                    const vk::Grid& grid) {
-      rec.dispatch(pipelines_.get("crf/lattice_blur", 3, false, sizeof(WindowPush), groups, {0, 1}),
-                   positional({inputs_.neighbors[j], scratch.texels[from].binding(), window}), push, grid);
+      vk::PassResources r;
+      r.set("neighbors", inputs_.neighbors[j]).set("a", scratch.texels[from].binding()).set("Output", window);
+      rec.dispatch(pipelines_.get(crf_passes::kLatticeBlur, groups), r, push, grid);
     });
     rec.barrier();
     from = 1 - from;
   }
   // Slice.
   rec.mark("crf slice");
-  struct SlicePush {
-    uint32_t points;
-    float kernel_weight, gain;
-  };
-  const vk::Buffer& unused = placeholder_;
   const FilterInputs& in = inputs_;
-  std::vector<vk::BufferRange> s{in.slice_index[0],  in.slice_index[1],  in.slice_weight[0],
-                                 in.slice_weight[1], in.target_index[0], in.target_index[1],
-                                 in.target_index[2], in.target_weight,   in.self_weight};
-  s.push_back(scratch.texels[from].binding());
-  s.push_back(value_pairs);
-  for (const auto& r : group_ranges(messages)) s.push_back(r);
+  vk::PassResources s;
+  s.set("slice_index0", in.slice_index[0])
+      .set("slice_index1", in.slice_index[1])
+      .set("slice_weight0", in.slice_weight[0])
+      .set("slice_weight1", in.slice_weight[1])
+      .set("target_index1", in.target_index[0])
+      .set("target_index2", in.target_index[1])
+      .set("target_index3", in.target_index[2])
+      .set("target_weight", in.target_weight)
+      .set("self_weight", in.self_weight)
+      .set("v", scratch.texels[from].binding())
+      .set("q", value_pairs);
+  crf_passes::set_channel_groups(s, "Messages", group_ranges(messages));
   if (logits) {
-    for (const auto& r : group_ranges(*logits->unary)) s.push_back(r);
-    s.push_back(logits->softmax->whole());
+    crf_passes::set_channel_groups(s, "Unary", group_ranges(*logits->unary));
+    s.set("Softmax", logits->softmax->whole());
   } else {
-    for (uint32_t i = 0; i < kGroupsPerPass + 1; ++i) s.push_back(unused.whole());
+    // Bound but not read (LOGITS off).
+    const std::vector<vk::BufferRange> unused(kGroupsPerPass, placeholder_.whole());
+    crf_passes::set_channel_groups(s, "Unary", unused);
+    s.set("Softmax", placeholder_.whole());
   }
   // The blur is halved against the CPU twin's [1/2 1 1/2], d + 1 times.
   const float gain = lattice_gain(dims_) * float(1u << (dims_ + 1));
-  rec.dispatch(pipelines_.get("crf/lattice_slice", 24, false, sizeof(SlicePush),
-                              {{0, dims_},
-                               {1, count},
-                               {2, targets_},
-                               {3, accumulate ? 1u : 0u},
-                               {4, logits ? 1u : 0u},
-                               {5, first == 0 ? 1u : 0u}},
-                              {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10}),
-               positional(s), SlicePush{points_, kernel_weight, gain}, vk::grid_for(context_, points_, 64));
+  rec.dispatch(pipelines_.get(crf_passes::kLatticeSlice, {{0, dims_},
+                                                          {1, count},
+                                                          {2, targets_},
+                                                          {3, accumulate ? 1u : 0u},
+                                                          {4, logits ? 1u : 0u},
+                                                          {5, first == 0 ? 1u : 0u}}),
+               s, crf_passes::SlicePush{points_, kernel_weight, gain}, vk::grid_for(context_, points_, 64));
 }
 
 std::vector<float> GpuLattice::filter(std::span<const float> values, uint32_t channels, uint64_t window_bytes) {
