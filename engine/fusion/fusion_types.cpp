@@ -39,10 +39,7 @@ GpuFrameParams make_frame_params(const FusionFrame& frame, const TsdfParams& par
                                  uint32_t table_capacity, uint32_t gc_epoch) {
   GpuFrameParams p{};
   const Eigen::Matrix4d& c2w = frame.camera_to_world;
-  Eigen::Matrix4d w2c = Eigen::Matrix4d::Identity();
-  // Rigid inverse: exact transpose of the rotation rather than a general inverse.
-  w2c.topLeftCorner<3, 3>() = c2w.topLeftCorner<3, 3>().transpose();
-  w2c.topRightCorner<3, 1>() = -w2c.topLeftCorner<3, 3>() * c2w.topRightCorner<3, 1>();
+  const Eigen::Matrix4d w2c = rigid_inverse(c2w);
   for (int r = 0; r < 3; ++r) {
     for (int c = 0; c < 4; ++c) {
       p.world_to_camera[r * 4 + c] = static_cast<float>(w2c(r, c));

@@ -1,19 +1,18 @@
 #pragma once
 // What the fusion stage takes in: an RGB-D frame with its pinhole intrinsics
-// and camera-to-world pose, and the TSDF parameters. Also the exact constants
-// block that the GPU passes read (shaders/common/frame.glsl), built here once
-// so the CPU reference integrates from the very same floats.
+// and camera-to-world pose (engine/camera/pinhole.h), and the TSDF
+// parameters. Also the exact constants block that the GPU passes read
+// (shaders/common/frame.glsl), built here once so the CPU reference
+// integrates from the very same floats.
 
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
 
-namespace semfuse::engine {
+#include "engine/camera/pinhole.h"
 
-struct PinholeIntrinsics {
-  float fx = 0, fy = 0, cx = 0, cy = 0;  // pixel centres at integer coordinates
-};
+namespace semfuse::engine {
 
 struct FusionFrame {
   uint32_t width = 0, height = 0;

@@ -63,12 +63,7 @@ void RenderCamera::validate() const {
               std::to_string(off) + ", or a reflection)");
 }
 
-Eigen::Matrix4d RenderCamera::world_to_camera() const {
-  Eigen::Matrix4d w2c = Eigen::Matrix4d::Identity();
-  w2c.topLeftCorner<3, 3>() = camera_to_world.topLeftCorner<3, 3>().transpose();
-  w2c.topRightCorner<3, 1>() = -w2c.topLeftCorner<3, 3>() * camera_to_world.topRightCorner<3, 1>();
-  return w2c;
-}
+Eigen::Matrix4d RenderCamera::world_to_camera() const { return rigid_inverse(camera_to_world); }
 
 void RenderedView::reset(uint32_t w, uint32_t h) {
   width = w;

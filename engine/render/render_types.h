@@ -5,12 +5,8 @@
 // images. Both sides validate input with the functions here, so they accept
 // and reject the very same meshes and cameras.
 //
-// Conventions, shared with the TSDF integration (engine/fusion):
-// - camera frame x right, y down, z forward; poses are camera-to-world;
-// - pixel (u, v) has its centre at u = fx * x / z + cx, v = fy * y / z + cy
-//   exactly on integers (u = 0 is the centre of the first column), so a
-//   point projecting to u = 3.4 lies in pixel 3, as integrate_tsdf.comp's
-//   rounding to the nearest pixel has it;
+// Conventions: the camera's are engine/camera/pinhole.h's, shared with the
+// TSDF integration (engine/fusion); besides,
 // - images are row-major, row 0 at the top (v = 0);
 // - depth is camera z in metres (not the distance along the ray), 0 where
 //   no surface lies between the near and far planes.
@@ -21,7 +17,7 @@
 #include <span>
 #include <vector>
 
-#include "engine/fusion/fusion_types.h"
+#include "engine/camera/pinhole.h"
 
 namespace semfuse::engine {
 

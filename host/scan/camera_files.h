@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/fusion/fusion_types.h"
+#include "engine/camera/pinhole.h"
 
 namespace semfuse::host {
 

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "engine/fusion/fusion_types.h"
+
 namespace semfuse::host {
 namespace {
 

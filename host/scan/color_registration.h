@@ -11,7 +11,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "engine/fusion/fusion_types.h"
+#include "engine/camera/pinhole.h"
 
 namespace semfuse::host {
 

@@ -9,7 +9,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "engine/fusion/fusion_types.h"
+#include "engine/camera/pinhole.h"
 #include "host/synth/random.h"
 #include "host/synth/room_generator.h"
 
