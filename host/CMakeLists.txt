@@ -3,7 +3,7 @@
 #
 # Writing files atomically is a library of its own, needing only the C++
 # library, so that the simulated scans' writer (host/simulation) uses it too.
-add_library(semfuse_atomic_file STATIC "${CMAKE_CURRENT_SOURCE_DIR}/io/atomic_file.cpp")
+add_library(semfuse_atomic_file STATIC "${CMAKE_CURRENT_SOURCE_DIR}/runtime/atomic_file.cpp")
 target_include_directories(semfuse_atomic_file PUBLIC "${PROJECT_SOURCE_DIR}")
 
 # Simulated input with a known truth, for tests and tools: libraries of their
@@ -12,7 +12,7 @@ target_include_directories(semfuse_atomic_file PUBLIC "${PROJECT_SOURCE_DIR}")
 add_subdirectory(simulation)
 
 file(GLOB_RECURSE host_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
-list(FILTER host_sources EXCLUDE REGEX ".*/cli/main\\.cpp$|.*/io/atomic_file\\.cpp$|.*/simulation/.*")
+list(FILTER host_sources EXCLUDE REGEX ".*/cli/main\\.cpp$|.*/runtime/atomic_file\\.cpp$|.*/simulation/.*")
 add_library(semfuse_host STATIC ${host_sources})
 target_include_directories(semfuse_host PUBLIC "${PROJECT_SOURCE_DIR}")
 target_link_libraries(semfuse_host PUBLIC semfuse_engine semfuse_atomic_file nlohmann_json::nlohmann_json

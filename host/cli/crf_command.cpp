@@ -17,8 +17,8 @@
 #include "host/cli/progress.h"
 #include "host/cli/validation_status.h"
 #include "host/crf/crf_setup.h"
-#include "host/io/atomic_file.h"
 #include "host/io/labelled_outputs.h"
+#include "host/runtime/atomic_file.h"
 #include "host/runtime/peak_memory.h"
 #include "host/version.h"
 

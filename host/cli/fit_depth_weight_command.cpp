@@ -12,7 +12,7 @@
 #include "host/cli/commands.h"
 #include "host/cli/interrupt.h"
 #include "host/cli/progress.h"
-#include "host/io/atomic_file.h"
+#include "host/runtime/atomic_file.h"
 #include "host/scan/scan_source.h"
 #include "host/segmenters/label_classes.h"
 #include "host/segmenters/segmenter.h"

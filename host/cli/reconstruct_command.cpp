@@ -14,7 +14,6 @@
 #include "host/cli/progress.h"
 #include "host/cli/validation_status.h"
 #include "host/crf/crf_setup.h"
-#include "host/io/atomic_file.h"
 #include "host/io/gltf_writer.h"
 #include "host/io/ply_writer.h"
 #include "host/io/labelled_outputs.h"
@@ -22,6 +21,7 @@
 #include "host/pipeline/mesh_preview.h"
 #include "host/segmenters/segmenter_factory.h"
 #include "host/pipeline/reconstruction.h"
+#include "host/runtime/atomic_file.h"
 #include "host/runtime/peak_memory.h"
 #include "host/version.h"
 

@@ -8,7 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "host/io/atomic_file.h"
+#include "host/runtime/atomic_file.h"
 
 namespace semfuse::host {
 

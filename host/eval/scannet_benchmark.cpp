@@ -4,7 +4,7 @@
 #include <fstream>
 #include <stdexcept>
 
-#include "host/io/atomic_file.h"
+#include "host/runtime/atomic_file.h"
 #include "host/scan/scan_source.h"
 
 namespace semfuse::host {

@@ -8,7 +8,7 @@
 #include "host/eval/confusion_image.h"
 #include "host/eval/labelled_points.h"
 #include "host/eval/scannet_benchmark.h"
-#include "host/io/atomic_file.h"
+#include "host/runtime/atomic_file.h"
 #include "host/scan/class_names.h"
 #include "host/scan/scan_source.h"
 

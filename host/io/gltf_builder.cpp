@@ -9,7 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "host/io/atomic_file.h"
+#include "host/runtime/atomic_file.h"
 
 namespace semfuse::host {
 

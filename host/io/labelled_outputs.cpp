@@ -3,11 +3,11 @@
 #include <stdexcept>
 #include <string>
 
-#include "host/io/atomic_file.h"
 #include "host/io/gltf_labelled_writer.h"
 #include "host/io/gltf_writer.h"
 #include "host/io/mesh_arrays.h"
 #include "host/io/ply_writer.h"
+#include "host/runtime/atomic_file.h"
 
 namespace semfuse::host {
 

@@ -4,7 +4,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "host/io/atomic_file.h"
+#include "host/runtime/atomic_file.h"
 
 namespace semfuse::host {
 

@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "host/io/atomic_file.h"
 #include "host/io/mesh_arrays.h"
+#include "host/runtime/atomic_file.h"
 
 namespace semfuse::host {
 namespace {

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "engine/render/mesh_renderer.h"
-#include "host/io/atomic_file.h"
+#include "host/runtime/atomic_file.h"
 
 namespace semfuse::host {
 

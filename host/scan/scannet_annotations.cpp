@@ -12,7 +12,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
-#include "host/io/atomic_file.h"
+#include "host/runtime/atomic_file.h"
 #include "host/scan/class_names.h"
 #include "host/scan/ply_parser.h"
 #include "host/scan/scan_source.h"

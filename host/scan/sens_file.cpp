@@ -14,7 +14,7 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
-#include "host/io/atomic_file.h"
+#include "host/runtime/atomic_file.h"
 #include "host/scan/scan_source.h"
 
 namespace semfuse::host {

@@ -1,6 +1,6 @@
 #include "host/simulation/rgbd_scan_writer.h"
 
-#include "host/io/atomic_file.h"
+#include "host/runtime/atomic_file.h"
 
 #include <cstdio>
 #include <opencv2/core.hpp>

@@ -13,7 +13,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "host/io/atomic_file.h"
+#include "host/runtime/atomic_file.h"
 #include "host/simulation/analytic_scene.h"
 #include "host/simulation/handheld_trajectory.h"
 #include "host/simulation/rgbd_renderer.h"

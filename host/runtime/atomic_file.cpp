@@ -1,4 +1,4 @@
-#include "host/io/atomic_file.h"
+#include "host/runtime/atomic_file.h"
 
 #include <stdexcept>
 
