@@ -26,8 +26,10 @@
 #include "host/io/gltf_writer.h"
 #include "host/io/labelled_outputs.h"
 #include "host/io/npy_writer.h"
+#include "host/io/ply_mesh_reader.h"
 #include "host/io/ply_writer.h"
 #include "host/io/vertex_labels.h"
+#include "host/scan/scan_source.h"
 #include "host/scan/scannet_annotations.h"
 
 namespace semfuse::test {
@@ -278,6 +280,56 @@ TEST_F(LabelledExport, PlyErrorsNameTheFile) {
     ADD_FAILURE() << "expected an error";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find(path.string() + ": faces must be one list"), std::string::npos) << e.what();
+  }
+}
+
+// Counts no file could hold (issue 21: 6148914691236517206 vertices of a
+// labelled mesh's 33 bytes made nv * stride wrap to 22 bytes, and the reader
+// ran on past its buffer). Each must fail at once with one line naming the file.
+TEST_F(LabelledExport, ReadPlyRefusesCountsTheFileCannotHold) {
+  const std::string vertex_properties =
+      "property float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\n"
+      "property float nz\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
+      "property ushort label\nproperty float confidence\n";
+  const std::string face_list = "property list uchar uint vertex_indices\nend_header\n";
+  struct Case {
+    std::string name, bytes, what;
+  };
+  const std::vector<Case> cases = {
+      {"vertices.ply",
+       "ply\nformat binary_little_endian 1.0\nelement vertex 6148914691236517206\n" + vertex_properties +
+           "element face 0\n" + face_list + std::string(22, '\0'),
+       "truncated PLY: the data ends in vertex 0 of 6148914691236517206"},
+      // Face records have no fixed size; one vertex, then a face that ends early.
+      {"faces.ply",
+       "ply\nformat binary_little_endian 1.0\nelement vertex 1\n" + vertex_properties +
+           "element face 6148914691236517206\n" + face_list + std::string(33, '\0') + std::string(1, '\3') +
+           std::string(12, '\0'),
+       "truncated PLY: the data ends in face 1 of 6148914691236517206"},
+      {"sizes.ply",
+       "ply\nformat binary_little_endian 1.0\nelement vertex 18446744073709551615\n" + vertex_properties +
+           "element face 18446744073709551615\n" + face_list,
+       "truncated PLY: the data ends in vertex 0 of 18446744073709551615"},
+      // Not a count, but the same rule: a folder named like a mesh is said so.
+      {"folder.ply", "", "is a folder, not a PLY file"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const fs::path path = dir_ / c.name;
+    if (c.bytes.empty()) {
+      fs::create_directories(path);
+    } else {
+      std::ofstream(path, std::ios::binary) << c.bytes;
+    }
+    try {
+      host::read_ply(path);
+      ADD_FAILURE() << "expected an error";
+    } catch (const host::ScanError& e) {
+      const std::string message = e.what();
+      EXPECT_EQ(message.find(path.string() + ": "), 0u) << message;
+      EXPECT_NE(message.find(c.what), std::string::npos) << message;
+      EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+    }
   }
 }
 

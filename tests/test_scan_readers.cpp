@@ -24,7 +24,7 @@
 #include <tuple>
 
 #include "host/cli/commands.h"
-#include "host/io/ply_writer.h"
+#include "host/io/ply_mesh_reader.h"
 #include "host/pipeline/reconstruction.h"
 #include "host/scan/scan_source.h"
 #include "host/scan/sens_file.h"

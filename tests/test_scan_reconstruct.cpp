@@ -13,6 +13,7 @@
 
 #include "host/cli/commands.h"
 #include "host/io/gltf_reader.h"
+#include "host/io/ply_mesh_reader.h"
 #include "host/io/ply_writer.h"
 #include "host/pipeline/reconstruction.h"
 #include "host/scan/scan_source.h"

@@ -390,6 +390,16 @@ TEST(ScanNetMeshPly, ReadsAPointCloudWithoutFacesOrColours) {
   EXPECT_TRUE(m.indices.empty());
 }
 
+TEST(ScanNetMeshPly, SkipsAnElementWithoutPropertiesWhateverItsCount) {
+  // Its records take no bytes, so its count says nothing about the file.
+  const fs::path dir = fresh_dir("empty-element");
+  write_bytes(dir / "e.ply", "ply\nformat binary_little_endian 1.0\nelement nothing 18446744073709551615\n"
+                             "element vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n" +
+                                 raw(1.0f) + raw(2.0f) + raw(3.0f));
+  const ScanNetMesh m = read_scannet_mesh_ply(dir / "e.ply");
+  EXPECT_EQ(m.positions, (std::vector<float>{1, 2, 3}));
+}
+
 // ---------------------------------------------------------------- composition
 
 TEST(ScanNetGroundTruth, CompositionGivesTheLabelsOfTheLabelsPly) {
@@ -506,6 +516,14 @@ TEST(ScanNetBadInput, PlyFiles) {
        "ply\nformat binary_little_endian 1.0\nelement vertex 99999999999\nproperty float x\nproperty float y\n"
        "property float z\nend_header\n" + std::string(24, '\0'),
        "truncated PLY: the data ends in vertex 2 of 99999999999"},
+      {"lying-face-count.ply",
+       "ply\nformat binary_little_endian 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
+       "property float z\nelement face 6148914691236517206\nproperty list uchar int vertex_indices\nend_header\n" +
+           std::string(3, '\0'),
+       "truncated PLY: the data ends in face 3 of 6148914691236517206"},
+      {"twice.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float x\n"
+                    "end_header\n",
+       "line 6 'property float x': property 'x' declared twice"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
@@ -513,6 +531,8 @@ TEST(ScanNetBadInput, PlyFiles) {
     expect_scan_error([&] { read_scannet_labels_ply(dir / c.name); }, dir / c.name, c.what);
   }
   expect_scan_error([&] { read_scannet_mesh_ply(dir / "absent.ply"); }, dir / "absent.ply", "cannot open");
+  fs::create_directories(dir / "folder.ply");
+  expect_scan_error([&] { read_scannet_mesh_ply(dir / "folder.ply"); }, dir / "folder.ply", "is a folder");
 }
 
 TEST(ScanNetBadInput, JsonFiles) {

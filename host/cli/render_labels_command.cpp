@@ -17,7 +17,7 @@
 #include "host/cli/interrupt.h"
 #include "host/cli/progress.h"
 #include "host/cli/validation_status.h"
-#include "host/io/ply_writer.h"
+#include "host/io/ply_mesh_reader.h"
 #include "host/io/vertex_labels.h"
 #include "host/runtime/atomic_file.h"
 #include "host/scan/scan_source.h"

@@ -4,7 +4,7 @@
 #include <sstream>
 #include <string>
 
-#include "host/scan/ply_parser.h"
+#include "host/scan/ply_reader.h"
 #include "host/scan/scan_source.h"
 
 namespace semfuse::host {

@@ -30,12 +30,4 @@ void write_ply(const std::filesystem::path& path, const engine::TriangleMesh& me
 void write_labelled_ply(const std::filesystem::path& path, const engine::TriangleMesh& mesh, const ClassSet& classes,
                         ColorMode colors = ColorMode::classes);
 
-// Reads what write_ply and write_labelled_ply write (and other binary
-// little-endian PLYs with float or double x y z, optional nx ny nz and
-// uchar red green blue, triangle faces as uchar-counted int or uint lists).
-// With `labels`, an integer `label` property lands in labels->ids and a
-// float `confidence` property in labels->confidences; each stays empty when
-// the file lacks it. Throws std::runtime_error naming the file when it cannot.
-engine::TriangleMesh read_ply(const std::filesystem::path& path, VertexLabels* labels = nullptr);
-
 }  // namespace semfuse::host

@@ -14,7 +14,7 @@
 
 #include "host/runtime/atomic_file.h"
 #include "host/scan/class_names.h"
-#include "host/scan/ply_parser.h"
+#include "host/scan/ply_reader.h"
 #include "host/scan/scan_source.h"
 
 namespace semfuse::host {

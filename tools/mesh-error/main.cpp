@@ -12,7 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "host/io/ply_writer.h"
+#include "host/io/ply_mesh_reader.h"
 #include "host/scan/scannet_annotations.h"
 #include "host/simulation/analytic_scene.h"
 #include "host/simulation/mesh_distance.h"
