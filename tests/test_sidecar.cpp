@@ -20,6 +20,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "engine/util/stopwatch.h"
 #include "host/segmenters/class_scores.h"
 #include "host/segmenters/confidence_resize.h"
 #include "host/segmenters/model_contract.h"
@@ -197,14 +198,14 @@ TEST(ChildProcess, StartFailureTimeoutAndKill) {
   }
   ChildProcess sleeper({"sleep", "30"});
   uint8_t byte;
-  const auto t0 = std::chrono::steady_clock::now();
+  const engine::Stopwatch clock;
   try {
     sleeper.read_exact(&byte, 1, in(200ms));
     FAIL();
   } catch (const ChildProcessError& e) {
     EXPECT_EQ(e.kind(), ChildProcessError::Kind::timeout);
   }
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, 5s);
+  EXPECT_LT(clock.elapsed_ms(), 5000.0);
   // sleep ignores its closed stdin: stop() goes on to SIGTERM.
   EXPECT_EQ(sleeper.stop(100ms), "was killed by signal 15 (SIGTERM)");
   EXPECT_TRUE(sleeper.exited());
@@ -499,9 +500,9 @@ TEST(OnnxSegmenterFailures, TimeoutStopsTheSidecar) {
   const fs::path dir = fresh_dir("timeout");
   const fs::path model = fake_model(dir, semantic_contract({1, 2, 5}));
   OnnxSegmenter seg(model, ClassSet::scannet20(), fake_options({"--hang-after", "1"}, 300ms));
-  const auto t0 = std::chrono::steady_clock::now();
+  const engine::Stopwatch clock;
   const std::string error = run_frames(seg, 4);
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, 10s);
+  EXPECT_LT(clock.elapsed_ms(), 10000.0);
   EXPECT_EQ(error.rfind("onnx model " + model.string() + " (semantic), frame 11 (position 1): ", 0), 0u) << error;
   EXPECT_NE(error.find("did not send the answer to run the model within 0.3 s; it was killed by signal 15 (SIGTERM)"), std::string::npos)
       << error;

@@ -1,12 +1,12 @@
 #include "engine/crf/dense_crf.h"
 
 #include <algorithm>
-#include <chrono>
 #include <functional>
 #include <memory>
 #include <stdexcept>
 
 #include "engine/crf/gpu_lattice.h"
+#include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
 
 namespace semfuse::engine {
@@ -15,10 +15,6 @@ namespace {
 constexpr uint32_t kNone = 0xFFFFFFFFu;
 // Unary of a padding channel: exp(-U) is 0, so it never takes mass.
 constexpr float kPaddingUnary = 1e30f;
-
-double ms_since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
-}
 
 // N x C host values as ceil(C / 4) vec4 arrays.
 std::vector<vk::Buffer> upload_groups(vk::Context& context, const std::vector<float>& values, uint32_t n, uint32_t C,
@@ -71,7 +67,7 @@ ChannelGroups view(const std::vector<vk::Buffer>& b) {
 DenseCrf::DenseCrf(vk::Context& context) : context_(context), pipelines_(context) {}
 
 std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   CrfStats stats;
   const uint32_t n = model.vertex_count, C = model.class_count, G = (C + 3) / 4;
   stats.vertices = n;
@@ -123,12 +119,12 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
   auto step_done = [&] { return !progress_ || progress_(++steps_done, steps); };
   auto stopped = [&] {
     stats.interrupted = true;
-    stats.total_ms = ms_since(start);
+    stats.total_ms = clock.elapsed_ms();
     if (stats_out) *stats_out = stats;
     return std::vector<float>{};
   };
   if (progress_ && !progress_(0, steps)) return stopped();
-  const auto build_start = std::chrono::steady_clock::now();
+  const Stopwatch build_clock;
   for (const auto& build : builds) {
     build();
     if (!step_done()) return stopped();
@@ -139,9 +135,9 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
     stats.lattice_rebuilds += k.lattice->build_stats().rebuilds;
     vk::add_stage_times(stats.gpu_stages, k.lattice->build_stats().gpu_stages);
   }
-  stats.build_ms = ms_since(build_start);
+  stats.build_ms = build_clock.elapsed_ms();
 
-  const auto inference_start = std::chrono::steady_clock::now();
+  const Stopwatch inference_clock;
   const std::vector<vk::Buffer> unary = upload_groups(context_, model.unary, n, C, kPaddingUnary, "crf unary");
   // The messages, then the logits; after the last iteration the float
   // marginals, which the normalisation writes over each point's logits.
@@ -240,8 +236,8 @@ std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {
       for (uint32_t c = 0; c < 4 && 4 * g + c < C; ++c) result[size_t(p) * C + 4 * g + c] = packed[4 * size_t(p) + c];
     }
   }
-  stats.inference_ms = ms_since(inference_start);
-  stats.total_ms = ms_since(start);
+  stats.inference_ms = inference_clock.elapsed_ms();
+  stats.total_ms = clock.elapsed_ms();
   if (stats_out) *stats_out = stats;
   return result;
 }
@@ -254,14 +250,14 @@ void DenseCrf::limit_pass_groups(uint32_t groups) {
 }
 
 CrfStats DenseCrf::refine(TriangleMesh& mesh, const CrfParams& params) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   const CrfModel model = build_crf_model(mesh, params);
-  const double model_ms = ms_since(start);
+  const double model_ms = clock.elapsed_ms();
   CrfStats stats;
   std::vector<float> marginals = infer(model, &stats);
   if (!stats.interrupted) mesh.class_confidences = std::move(marginals);
   stats.model_ms = model_ms;
-  stats.total_ms = ms_since(start);
+  stats.total_ms = clock.elapsed_ms();
   return stats;
 }
 

@@ -2,13 +2,13 @@
 
 #include <algorithm>
 #include <bit>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
 
 #include "engine/crf/lattice_constants.h"
+#include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
 
 namespace semfuse::engine {
@@ -28,10 +28,6 @@ struct LatticeParamsGpu {
   uint32_t key_shift[8];
   uint32_t key_bits[8];
 };
-
-double ms_since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
-}
 
 vk::Buffer device_buffer(vk::Context& context, uint64_t bytes, const char* name) {
   return vk::Buffer(context, std::max<uint64_t>(bytes, 16), vk::MemoryUse::Device, name);
@@ -174,7 +170,7 @@ GpuLattice::GpuLattice(vk::Context& context, CrfPipelines& pipelines, std::span<
       pipelines_(pipelines),
       dims_(dims),
       list_window_bytes_(vk::max_binding_bytes(context, list_window_bytes)) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   if (dims < kMinLatticeDims || dims > kMaxLatticeDims) {
     throw std::invalid_argument("the permutohedral lattice takes 3 .. 7 feature dimensions, not " + std::to_string(dims));
   }
@@ -222,7 +218,7 @@ GpuLattice::GpuLattice(vk::Context& context, CrfPipelines& pipelines, std::span<
     capacity *= 2;
     ++stats_.rebuilds;
   }
-  stats_.host_ms = ms_since(start);
+  stats_.host_ms = clock.elapsed_ms();
 }
 
 bool GpuLattice::build(std::span<const float> features, std::span<const uint32_t> groups, uint32_t group_count,

@@ -2,13 +2,13 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cstddef>
 #include <cstring>
 #include <stdexcept>
 #include <string>
 
 #include "engine/fusion/semantic_fusion.h"
+#include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
 
 namespace semfuse::engine {
@@ -289,7 +289,7 @@ FrameIntegrationStats TsdfIntegrator::integrate(const FusionFrame& frame, Semant
 }
 
 FrameIntegrationStats TsdfIntegrator::run(const FusionFrame& frame, SemanticFusion* semantics) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   if (!frame.camera_to_world.allFinite()) {
     throw std::invalid_argument("fusion frame has a pose with inf or NaN entries");
   }
@@ -354,7 +354,7 @@ FrameIntegrationStats TsdfIntegrator::run(const FusionFrame& frame, SemanticFusi
   if (c.probe_overflows != 0 || c.assigned_count < c.new_count) repair(frame, c, stats);
   max_touched_ = std::max(max_touched_, stats.touched_blocks);
   max_new_ = std::max(max_new_, stats.new_blocks);
-  stats.host_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  stats.host_ms = clock.elapsed_ms();
   return stats;
 }
 

@@ -1,7 +1,6 @@
 #include "engine/mesh/marching_cubes.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cstring>
 #include <memory>
 #include <stdexcept>
@@ -9,6 +8,7 @@
 #include <unordered_map>
 
 #include "engine/mesh/mc_table.h"
+#include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
 
 namespace semfuse::engine {
@@ -179,7 +179,7 @@ TriangleMesh MarchingCubes::extract(const SemanticFusion& semantics, MeshExtract
 }
 
 TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshExtractionStats* stats_out) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   MeshExtractionStats stats;
   TriangleMesh mesh;
 
@@ -315,7 +315,7 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
     mesh.reliability.resize(vertices);
   }
   if (vertices == 0) {
-    stats.host_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    stats.host_ms = clock.elapsed_ms();
     if (stats_out) *stats_out = stats;
     return mesh;
   }
@@ -399,7 +399,7 @@ TriangleMesh MarchingCubes::extract_mesh(const SemanticFusion* semantics, MeshEx
       std::memcpy(&mesh.reliability[ch.vertex_base], reliability_out_.mapped(), ch.vertices * sizeof(float));
     }
   }
-  stats.host_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  stats.host_ms = clock.elapsed_ms();
   if (stats_out) *stats_out = stats;
   return mesh;
 }

@@ -1,13 +1,13 @@
 #include "engine/render/mesh_renderer.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 #include <string>
 
+#include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
 #include "engine/vk/error.h"
 #include "engine/vk/pipeline.h"
@@ -401,11 +401,11 @@ void MeshRenderer::create_pipeline() {
   gpci.layout = layout_;
   gpci.renderPass = render_pass_;
   gpci.subpass = 0;
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   const VkResult r = vkCreateGraphicsPipelines(device, VK_NULL_HANDLE, 1, &gpci, nullptr, &pipeline_);
   if (const char* log = std::getenv("SEMFUSE_LOG_PIPELINES"); log && *log && *log != '0') {
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    std::fprintf(stderr, "semfuse: pipeline render/label_mesh (%ux%u) built in %.1f ms\n", width_, height_, ms);
+    std::fprintf(stderr, "semfuse: pipeline render/label_mesh (%ux%u) built in %.1f ms\n", width_, height_,
+                 clock.elapsed_ms());
   }
   destroy_modules();
   vk::check(r, "vkCreateGraphicsPipelines(render/label_mesh)");

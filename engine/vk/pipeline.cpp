@@ -1,11 +1,11 @@
 #include "engine/vk/pipeline.h"
 
 #include <stdexcept>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <utility>
 
+#include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
 #include "engine/vk/error.h"
 
@@ -76,13 +76,12 @@ ComputePipeline::ComputePipeline(Context& context, const ComputePipelineDesc& de
   cpci.stage.pName = "main";
   cpci.stage.pSpecializationInfo = entries.empty() ? nullptr : &spec;
   cpci.layout = layout_;
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   const VkResult r = vkCreateComputePipelines(device, VK_NULL_HANDLE, 1, &cpci, nullptr, &pipeline_);
   // Drivers that compile at pipeline creation (lavapipe runs LLVM here) make
   // this cost worth seeing: SEMFUSE_LOG_PIPELINES=1 prints it.
   if (const char* log = std::getenv("SEMFUSE_LOG_PIPELINES"); log && *log && *log != '0') {
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    std::fprintf(stderr, "semfuse: pipeline %s built in %.1f ms\n", desc.shader.c_str(), ms);
+    std::fprintf(stderr, "semfuse: pipeline %s built in %.1f ms\n", desc.shader.c_str(), clock.elapsed_ms());
   }
   vkDestroyShaderModule(device, module, nullptr);
   if (r != VK_SUCCESS) {

@@ -4,12 +4,12 @@
 // included, plus OUT/report.json with the CRF's time, iterations and
 // lattice sizes.
 #include <atomic>
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "engine/crf/dense_crf.h"
+#include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
 #include "host/cli/args.h"
 #include "host/cli/commands.h"
@@ -47,7 +47,7 @@ options:
 }  // namespace
 
 int crf_command(int argc, char** argv) {
-  const auto start = std::chrono::steady_clock::now();
+  const engine::Stopwatch read_clock;
   std::string output, confusion, settings;
   bool quiet = false, help = false, no_floor_prior = false;
   ArgParser args("semfuse crf");
@@ -84,7 +84,7 @@ int crf_command(int argc, char** argv) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(std::string("semfuse crf: ") + e.what());
   }
-  const auto read_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  const double read_ms = read_clock.elapsed_ms();
 
   const std::atomic<bool>& stop = install_interrupt_handler();
   engine::vk::ContextOptions context_options;
@@ -111,11 +111,12 @@ int crf_command(int argc, char** argv) {
   LabelledOutputOptions options;
   options.colors = folder.colors;
   options.export_probs = true;
-  const auto write_start = std::chrono::steady_clock::now();
-  std::filesystem::create_directories(out);
-  write_labelled_outputs(out, folder.mesh, folder.classes, options, extras);
-  const double write_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - write_start).count();
+  double write_ms = 0.0;
+  {
+    const engine::ScopedTimer timer(write_ms, engine::ScopedTimer::Mode::store);
+    std::filesystem::create_directories(out);
+    write_labelled_outputs(out, folder.mesh, folder.classes, options, extras);
+  }
 
   nlohmann::json report;
   report["semfuse_version"] = kVersion;

@@ -12,18 +12,16 @@ Progress::Progress(std::string what, bool quiet, std::string unit, std::string r
       quiet_(quiet),
       unit_(std::move(unit)),
       rate_(std::move(rate)),
-      terminal_(isatty(STDERR_FILENO) != 0),
-      start_(std::chrono::steady_clock::now()),
-      last_print_(start_) {}
+      terminal_(isatty(STDERR_FILENO) != 0) {}
 
 void Progress::update(size_t done, size_t total) {
   if (quiet_ || total == 0) return;
-  const auto now = std::chrono::steady_clock::now();
-  const double seconds = std::chrono::duration<double>(now - start_).count();
+  const double now_ms = since_start_.elapsed_ms();
+  const double seconds = now_ms / 1000.0;
   const double rate = seconds > 0 ? done / seconds : 0.0;
   const double eta = rate > 0 ? (total - done) / rate : 0.0;
   if (terminal_) {
-    if (done != total && now - last_print_ < std::chrono::milliseconds(200)) return;
+    if (done != total && now_ms - last_print_ms_ < 200.0) return;
     std::fprintf(stderr, "\r%s %zu/%zu %s  %.1f %s  ETA %.0f s   ", what_.c_str(), done, total, unit_.c_str(), rate,
                  rate_.c_str(), eta);
     printed_ = true;
@@ -36,7 +34,7 @@ void Progress::update(size_t done, size_t total) {
     last_decile_ = decile;
     printed_ = true;
   }
-  last_print_ = now;
+  last_print_ms_ = now_ms;
 }
 
 void Progress::finish() {

@@ -3,8 +3,9 @@
 // terminal, a plain line every 10% otherwise, nothing with --quiet. Counts
 // frames unless told another unit.
 
-#include <chrono>
 #include <string>
+
+#include "engine/util/stopwatch.h"
 
 namespace semfuse::host {
 
@@ -20,8 +21,8 @@ class Progress {
   bool quiet_;
   std::string unit_, rate_;
   bool terminal_;
-  std::chrono::steady_clock::time_point start_;
-  std::chrono::steady_clock::time_point last_print_;
+  engine::Stopwatch since_start_;
+  double last_print_ms_ = 0.0;  // since the start
   size_t last_decile_ = 0;
   bool printed_ = false;
 };

@@ -1,12 +1,12 @@
 // semfuse reconstruct SCAN -o OUT: fuse a scan's RGB-D frames into a TSDF
 // volume on the GPU, mesh it, write OUT/mesh.ply, OUT/mesh.glb and
 // OUT/report.json.
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <optional>
 #include <nlohmann/json.hpp>
 
+#include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
 #include "host/cli/args.h"
 #include "host/cli/commands.h"
@@ -87,7 +87,7 @@ Environment: SEMFUSE_DEVICE=<index|name> picks the Vulkan device.
 }  // namespace
 
 int reconstruct_command(int argc, char** argv) {
-  const auto start = std::chrono::steady_clock::now();
+  const engine::Stopwatch command_clock;
   std::string output, voxel_size = "0.02", trunc = "4", depth_min = "0.1", depth_max = "4.0", max_weight = "128",
                       gc_every = "32", max_memory, frames, decode_threads = "2";
   std::string semantics, classes = "scannet20", weights = "adaptive", depth_weight, color = "classes",
@@ -239,7 +239,7 @@ int reconstruct_command(int argc, char** argv) {
                                      {"frames", frames.empty() ? "all" : frames}};
   nlohmann::json semantic_report;
   const std::string crf_confusion_source = crf_confusion.empty() ? "identity" : crf_confusion;
-  const auto write_start = std::chrono::steady_clock::now();
+  const engine::Stopwatch write_clock;
   if (options.semantics) {
     const SemanticOptions& sem = *options.semantics;
     semantic_report = {{"spec", semantics},
@@ -264,33 +264,25 @@ int reconstruct_command(int argc, char** argv) {
     out.export_probs = export_probs;
     write_labelled_outputs(out_dir, result.mesh, sem.classes, out,
                            {{"parameters", parameters}, {"semantics", semantic_report}});
-    result.timings.add("write", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() -
-                                                                          write_start).count());
+    result.timings.add("write", write_clock.elapsed_ms());
   } else {
     write_ply(out_dir / "mesh.ply", result.mesh);
-    result.timings.add("write", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() -
-                                                                          write_start).count());
+    result.timings.add("write", write_clock.elapsed_ms());
   }
-  const auto written = std::chrono::steady_clock::now();
   // setup: device, volume and pipelines; end_to_end: first frame read to mesh
   // written, the span the benchmark compares.
-  result.timings.add("setup", std::chrono::duration<double, std::milli>(result.first_frame_read - start).count());
-  result.timings.add("end_to_end",
-                     std::chrono::duration<double, std::milli>(written - result.first_frame_read).count());
+  result.timings.add("end_to_end", result.since_first_frame.elapsed_ms());
+  result.timings.add("setup", command_clock.ms_until(result.since_first_frame.started()));
 
   if (!options.semantics) {
     // The glTF copy is timed on its own, after end_to_end: that span stays
     // comparable with the benchmark's Open3D runs, which write one PLY.
-    const auto glb_start = std::chrono::steady_clock::now();
+    const auto timed = result.timings.scope("write_glb");
     write_glb(out_dir / "mesh.glb", result.mesh, {{"parameters", parameters}});
-    result.timings.add("write_glb",
-                       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - glb_start).count());
   }
   if (preview) {
-    const auto preview_start = std::chrono::steady_clock::now();
+    const auto timed = result.timings.scope("preview");
     write_mesh_preview(context, result.mesh, out_dir / "preview.png");
-    result.timings.add("preview", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() -
-                                                                            preview_start).count());
   }
 
   nlohmann::json report;

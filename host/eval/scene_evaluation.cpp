@@ -1,10 +1,10 @@
 #include "host/eval/scene_evaluation.h"
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
 
+#include "engine/util/stopwatch.h"
 #include "host/eval/confusion_image.h"
 #include "host/eval/labelled_points.h"
 #include "host/eval/scannet_benchmark.h"
@@ -18,10 +18,6 @@ namespace fs = std::filesystem;
 using Json = nlohmann::ordered_json;
 
 namespace {
-
-double ms_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-}
 
 void check_length(const char* what, double metres) {
   if (!(metres > 0.0) || !std::isfinite(metres)) {
@@ -135,7 +131,7 @@ SceneEvaluation evaluate_scene(const SceneEvalOptions& options) {
   SceneEvaluation e;
   e.options = options;
 
-  auto start = std::chrono::steady_clock::now();
+  engine::Stopwatch clock;
   std::error_code ec;
   if (!fs::exists(options.prediction, ec)) {
     throw ScanError(options.prediction.string() +
@@ -153,20 +149,20 @@ SceneEvaluation evaluate_scene(const SceneEvalOptions& options) {
   }
   e.gt_vertices = gt.mesh.vertex_count();
   e.predicted_vertices = prediction.size();
-  e.read_ms = ms_since(start);
+  e.read_ms = clock.elapsed_ms();
 
-  start = std::chrono::steady_clock::now();
+  clock.restart();
   e.transfer = transfer_nearest_labels(gt.mesh.positions, prediction, options.max_distance);
   e.benchmark = SemanticConfusion::scannet20();
   accumulate_vertex_labels(*e.benchmark, gt.nyu40_labels, e.transfer.labels);
-  e.transfer_ms = ms_since(start);
+  e.transfer_ms = clock.elapsed_ms();
 
-  start = std::chrono::steady_clock::now();
+  clock.restart();
   const LabelledPoints truth{std::move(gt.mesh.positions), std::move(gt.nyu40_labels)};
   const std::vector<uint16_t> ids = e.benchmark->class_ids();
   e.voxels = evaluate_voxels(truth, prediction, options.voxel_size, ids);
   e.seed000 = evaluate_voxels(truth, prediction, options.seed000_voxel_size, ids);
-  e.voxel_ms = ms_since(start);
+  e.voxel_ms = clock.elapsed_ms();
   return e;
 }
 

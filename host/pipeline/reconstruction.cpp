@@ -1,11 +1,11 @@
 #include "host/pipeline/reconstruction.h"
 
-#include <chrono>
 #include <memory>
 #include <stdexcept>
 
 #include "engine/map/sparse_volume.h"
 #include "engine/mesh/marching_cubes.h"
+#include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
 #include "engine/fusion/semantic_fusion.h"
 #include "host/scan/frame_prefetcher.h"
@@ -13,13 +13,6 @@
 #include "host/segmenters/segmenter_prefetcher.h"
 
 namespace semfuse::host {
-namespace {
-
-double since_ms(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
-}
-
-}  // namespace
 
 engine::FusionFrame fusion_frame_of(const Frame& frame) {
   engine::FusionFrame f;
@@ -57,7 +50,7 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
     return result;
   }
   if (options_.semantics && options_.crf && result.mesh.vertex_count() > 0) {
-    const auto crf_start = std::chrono::steady_clock::now();
+    const engine::Stopwatch crf_clock;
     engine::DenseCrf crf(context_);
     crf.set_progress([&](uint32_t done, uint32_t total) {
       if (crf_progress_) crf_progress_(done, total);
@@ -68,7 +61,7 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
       result.interrupted = true;
       return result;
     }
-    result.timings.add("crf", since_ms(crf_start));
+    result.timings.add("crf", crf_clock.elapsed_ms());
     for (const auto& s : result.crf_stats->gpu_stages) result.timings.add("gpu_" + s.stage, s.milliseconds);
   }
   return result;
@@ -102,7 +95,7 @@ bool Reconstruction::fuse_and_mesh(const ScanSource& source, const ProgressCallb
     result.semantic_bytes_per_voxel = semantic_fusion->bytes_per_voxel();
   }
 
-  result.first_frame_read = std::chrono::steady_clock::now();
+  result.since_first_frame.restart();
   FramePrefetcher prefetcher(source, positions, options_.decode_threads, options_.prefetch_depth);
   std::unique_ptr<SegmenterPrefetcher> segmented;
   if (sem) {
@@ -154,9 +147,8 @@ bool Reconstruction::fuse_and_mesh(const ScanSource& source, const ProgressCallb
       if (sem) {
         // The pass fuses semantics with the geometry (so "integrate" holds
         // both); "semantics" is staging the frame's packed records.
-        const auto stage_start = std::chrono::steady_clock::now();
+        const auto timed = result.timings.scope("semantics");
         semantic_fusion->stage_packed(semantic_records.data(), f.width, f.height);
-        result.timings.add("semantics", since_ms(stage_start));
       }
       const engine::FrameIntegrationStats stats = sem ? fusion.integrate(f, *semantic_fusion) : fusion.integrate(f);
       result.timings.add("integrate", stats.host_ms);
@@ -169,11 +161,12 @@ bool Reconstruction::fuse_and_mesh(const ScanSource& source, const ProgressCallb
   }
   if (result.interrupted) return false;
 
-  const auto mesh_start = std::chrono::steady_clock::now();
   engine::MeshExtractionStats mesh_stats;
-  result.mesh = semantic_fusion ? mesher.extract(*semantic_fusion, &mesh_stats) : mesher.extract(&mesh_stats);
-  if (sem) result.segmenter_stats = sem->segmenter->stats();
-  result.timings.add("mesh", since_ms(mesh_start));
+  {
+    const auto timed = result.timings.scope("mesh");
+    result.mesh = semantic_fusion ? mesher.extract(*semantic_fusion, &mesh_stats) : mesher.extract(&mesh_stats);
+    if (sem) result.segmenter_stats = sem->segmenter->stats();
+  }
   for (const auto& s : mesh_stats.gpu_stages) result.timings.add("gpu_" + s.stage, s.milliseconds);
   result.live_blocks = volume.live_blocks();
   result.volume_bytes = volume.device_bytes();

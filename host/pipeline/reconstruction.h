@@ -5,7 +5,6 @@
 // one process can reconstruct many scans in turn.
 
 #include <atomic>
-#include <chrono>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -15,6 +14,7 @@
 #include "engine/fusion/semantic_fusion.h"
 #include "engine/fusion/tsdf_integrator.h"
 #include "engine/mesh/triangle_mesh.h"
+#include "engine/util/stopwatch.h"
 #include "host/pipeline/timings.h"
 #include "host/scan/scan_source.h"
 #include "host/segmenters/segmenter.h"
@@ -67,9 +67,9 @@ struct ReconstructResult {
   std::optional<SegmentationStats> segmenter_stats;  // the 2D source's own scores, where it keeps them
   std::optional<engine::CrfStats> crf_stats;         // with options.crf
   Timings timings;               // per-frame series and one-off stages
-  // When the first frame's decoding began: end-to-end times start here, after
-  // the volume and the pipelines are set up.
-  std::chrono::steady_clock::time_point first_frame_read;
+  // Started when the first frame's decoding began: end-to-end times start
+  // here, after the volume and the pipelines are set up.
+  engine::Stopwatch since_first_frame;
 };
 
 // The engine's views of a decoded frame and of the semantic options (the

@@ -1,11 +1,11 @@
 #include "host/scan/frame_folder_source.h"
 
 #include <algorithm>
-#include <chrono>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <regex>
 
+#include "engine/util/stopwatch.h"
 #include "host/scan/camera_files.h"
 
 namespace semfuse::host {
@@ -72,7 +72,7 @@ FrameFolderSource::FrameFolderSource(const fs::path& dir) : dir_(dir) {
 }
 
 Frame FrameFolderSource::read_frame(size_t i) const {
-  const auto start = std::chrono::steady_clock::now();
+  const engine::Stopwatch clock;
   if (i >= entries_.size()) throw std::out_of_range("frame position out of range");
   const Entry& e = entries_[i];
   Frame f;
@@ -110,7 +110,7 @@ Frame FrameFolderSource::read_frame(size_t i) const {
 
   f.camera_to_world = e.camera_to_world;
   f.pose_valid = f.camera_to_world.allFinite();
-  f.decode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  f.decode_ms = clock.elapsed_ms();
   return f;
 }
 

@@ -1,7 +1,8 @@
 #include "host/scan/frame_prefetcher.h"
 
 #include <algorithm>
-#include <chrono>
+
+#include "engine/util/stopwatch.h"
 
 namespace semfuse::host {
 
@@ -45,19 +46,19 @@ void FramePrefetcher::work() {
 }
 
 std::optional<Frame> FramePrefetcher::next(double* wait_ms) {
-  const auto start = std::chrono::steady_clock::now();
+  const engine::Stopwatch clock;
   if (workers_.empty()) {
     // No workers: decode here, in order, with nothing running beside it.
     if (next_to_hand_out_ >= positions_.size()) return std::nullopt;
     Frame f = source_.read_frame(positions_[next_to_hand_out_++]);
-    if (wait_ms) *wait_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    if (wait_ms) *wait_ms = clock.elapsed_ms();
     return f;
   }
   std::unique_lock<std::mutex> lock(mutex_);
   if (next_to_hand_out_ >= positions_.size()) return std::nullopt;
   const size_t k = next_to_hand_out_;
   ready_.wait(lock, [&] { return decoded_.count(k) || failed_.count(k); });
-  if (wait_ms) *wait_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  if (wait_ms) *wait_ms = clock.elapsed_ms();
   if (auto f = failed_.find(k); f != failed_.end()) std::rethrow_exception(f->second);
   Frame frame = std::move(decoded_.at(k));
   decoded_.erase(k);

@@ -1,7 +1,6 @@
 #include "host/scan/sens_source.h"
 
-#include <chrono>
-
+#include "engine/util/stopwatch.h"
 #include "host/scan/camera_files.h"
 
 namespace semfuse::host {
@@ -45,7 +44,7 @@ SensSource::SensSource(const std::filesystem::path& file, std::string layout, co
 }
 
 Frame SensSource::read_frame(size_t i) const {
-  const auto start = std::chrono::steady_clock::now();
+  const engine::Stopwatch clock;
   SensImages images = reader_.read_frame(i);
   Frame f;
   f.index = static_cast<uint32_t>(i);
@@ -58,7 +57,7 @@ Frame SensSource::read_frame(size_t i) const {
   f.camera_to_world = reader_.frame(i).camera_to_world.cast<double>();
   f.pose_valid = f.camera_to_world.allFinite();
   labels_.read_into(f.index, f, reads_labels(), reads_instances());
-  f.decode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  f.decode_ms = clock.elapsed_ms();
   return f;
 }
 

@@ -1,10 +1,10 @@
 #include "host/segmenters/onnx_segmenter.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "engine/util/stopwatch.h"
 #include "host/segmenters/class_scores.h"
 #include "host/segmenters/confidence_resize.h"
 
@@ -13,10 +13,6 @@ namespace semfuse::host {
 namespace fs = std::filesystem;
 
 namespace {
-
-double ms_since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
-}
 
 bool planar(TensorLayout layout) { return layout == TensorLayout::nchw || layout == TensorLayout::chw; }
 bool batched(TensorLayout layout) { return layout == TensorLayout::nchw || layout == TensorLayout::nhwc; }
@@ -339,7 +335,7 @@ ClassConfidences OnnxSegmenter::instance_output(const SidecarInferResult& result
 
 ClassConfidences OnnxSegmenter::segment(const Frame& frame, size_t /*position*/) {
   details_ = SegmentDetails{};
-  const auto start = std::chrono::steady_clock::now();
+  const engine::Stopwatch prepare_clock;
   fill_inputs(frame);
   const uint32_t mw = contract_.size ? contract_.size->first : frame.width;
   const uint32_t mh = contract_.size ? contract_.size->second : frame.height;
@@ -354,20 +350,20 @@ ClassConfidences OnnxSegmenter::segment(const Frame& frame, size_t /*position*/)
     t.bytes = input_buffers_[i].size() * sizeof(float);
     inputs.push_back(std::move(t));
   }
-  const double prepare_ms = ms_since(start);
+  const double prepare_ms = prepare_clock.elapsed_ms();
   const SidecarInferResult* result = nullptr;
   try {
     result = &sidecar_->infer(inputs);
   } catch (const SidecarError& e) {
     throw ScanError(e.what());
   }
-  const auto convert_start = std::chrono::steady_clock::now();
+  const engine::Stopwatch convert_clock;
   ClassConfidences conf = contract_.task == ModelTask::semantic
                               ? semantic_output(*result, frame.width, frame.height)
                               : instance_output(*result, frame.width, frame.height, mw, mh);
   details_.timings_ms = {{"inference", result->inference_ms},
                          {"ipc", result->ipc_ms()},
-                         {"convert", prepare_ms + ms_since(convert_start)}};
+                         {"convert", prepare_ms + convert_clock.elapsed_ms()}};
   return conf;
 }
 

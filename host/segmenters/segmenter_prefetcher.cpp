@@ -1,16 +1,8 @@
 #include "host/segmenters/segmenter_prefetcher.h"
 
-#include <chrono>
+#include "engine/util/stopwatch.h"
 
 namespace semfuse::host {
-
-namespace {
-
-double ms_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-}
-
-}  // namespace
 
 SegmenterPrefetcher::SegmenterPrefetcher(Segmenter& segmenter, FrameSupplier supplier, size_t depth,
                                          Finisher finisher)
@@ -43,24 +35,24 @@ SegmenterPrefetcher::~SegmenterPrefetcher() {
 
 SegmenterPrefetcher::Item SegmenterPrefetcher::produce() {
   std::optional<PositionedFrame> in;
-  const auto wait_start = std::chrono::steady_clock::now();
+  const engine::Stopwatch wait_clock;
   try {
     in = supplier_();
   } catch (...) {
     // The scan's own error (it names the file and frame): passed on as is.
     return Item{std::nullopt, std::current_exception()};
   }
-  const double frame_wait_ms = ms_since(wait_start);
+  const double frame_wait_ms = wait_clock.elapsed_ms();
   if (!in) return Item{};
   try {
-    const auto start = std::chrono::steady_clock::now();
+    const engine::Stopwatch segment_clock;
     ClassConfidences confidences = segmenter_.segment(in->frame, in->position);
-    SegmentedFrame out{std::move(in->frame), in->position, std::move(confidences), ms_since(start), frame_wait_ms};
+    SegmentedFrame out{std::move(in->frame), in->position, std::move(confidences), segment_clock.elapsed_ms(),
+                       frame_wait_ms};
     out.details = segmenter_.take_details();  // on segment()'s thread, right after it
     if (finisher_) {
-      const auto finish_start = std::chrono::steady_clock::now();
+      const engine::ScopedTimer finish_timer(out.finish_ms, engine::ScopedTimer::Mode::store);
       finisher_(out);
-      out.finish_ms = ms_since(finish_start);
     }
     return Item{std::move(out), nullptr};
   } catch (const std::exception& e) {
@@ -91,7 +83,7 @@ void SegmenterPrefetcher::work() {
 }
 
 std::optional<SegmentedFrame> SegmenterPrefetcher::next(double* wait_ms) {
-  const auto start = std::chrono::steady_clock::now();
+  const engine::Stopwatch clock;
   Item item;
   if (depth_ == 0) {
     if (finished_) return std::nullopt;
@@ -104,7 +96,7 @@ std::optional<SegmentedFrame> SegmenterPrefetcher::next(double* wait_ms) {
     queue_.pop_front();
   }
   room_.notify_all();
-  const double waited = ms_since(start);
+  const double waited = clock.elapsed_ms();
   if (wait_ms) *wait_ms = waited;
   std::lock_guard<std::mutex> lock(mutex_);
   timings_.wait_ms += waited;

@@ -5,15 +5,13 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "engine/util/stopwatch.h"
+
 namespace semfuse::host {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-double ms_between(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
-  return std::chrono::duration<double, std::milli>(b - a).count();
-}
 
 std::string seconds_text(std::chrono::milliseconds ms) {
   char text[32];
@@ -248,11 +246,11 @@ SidecarModelInfo SidecarClient::load(const fs::path& model) {
 }
 
 const SidecarInferResult& SidecarClient::infer(const std::vector<TensorView>& inputs) {
-  const auto start = std::chrono::steady_clock::now();
+  const engine::Stopwatch clock;
   const Answer a = request(SidecarMessage::infer, nlohmann::json::object(), inputs, SidecarMessage::result,
                            options_.infer_timeout, "run the model");
   result_ = SidecarInferResult{};
-  result_.round_trip_ms = ms_between(start, std::chrono::steady_clock::now());
+  result_.round_trip_ms = clock.elapsed_ms();
   try {
     result_.inference_ms = a.json.value("inference_ms", 0.0);
     for (const nlohmann::json& d : a.json.at("outputs")) {

@@ -1,23 +1,15 @@
 #include "tests/reference/crf_reference.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
 
 #include "engine/crf/lattice_constants.h"
+#include "engine/util/stopwatch.h"
 
 namespace semfuse::reference {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double ms_between(Clock::time_point start, Clock::time_point end) {
-  return std::chrono::duration<double, std::milli>(end - start).count();
-}
-
-double ms_since(Clock::time_point start) { return ms_between(start, Clock::now()); }
 
 uint64_t hash_key(const int16_t* key, uint32_t len) {
   uint64_t h = 1469598103934665603ull;
@@ -110,7 +102,7 @@ PermutohedralLatticeCpu::PermutohedralLatticeCpu(const std::vector<float>& featu
     : dims_(dims), n_(features.size() / dims), groups_(groups) {
   if (dims < engine::kMinLatticeDims || dims > engine::kMaxLatticeDims) throw std::invalid_argument("lattice dimension out of range");
   if (!groups_.empty() && groups_.size() != n_) throw std::invalid_argument("one group per point");
-  const auto embed_start = Clock::now();
+  const engine::Stopwatch embed_clock;
   const int d = int(dims);
   const uint32_t len = dims + 1;
   table_.assign(1024, -1);
@@ -195,9 +187,9 @@ PermutohedralLatticeCpu::PermutohedralLatticeCpu(const std::vector<float>& featu
     }
     self_.push_back(float(self * engine::lattice_gain(dims)));
   }
-  embed_ms_ = ms_since(embed_start);
+  embed_ms_ = embed_clock.elapsed_ms();
   // Each lattice point's two neighbours along every direction.
-  const auto neighbors_start = Clock::now();
+  const engine::Stopwatch neighbors_clock;
   const size_t L = lattice_points();
   neighbors_.resize(L * len * 2);
   std::vector<int16_t> n1(len), n2(len);
@@ -217,12 +209,12 @@ PermutohedralLatticeCpu::PermutohedralLatticeCpu(const std::vector<float>& featu
       neighbors_[(l * len + j) * 2 + 1] = find(n2.data());
     }
   }
-  neighbors_ms_ = ms_since(neighbors_start);
+  neighbors_ms_ = neighbors_clock.elapsed_ms();
 }
 
 std::vector<float> PermutohedralLatticeCpu::splat_blur(const std::vector<float>& values, uint32_t channels,
                                                       LatticeMeanFieldTimes* times) const {
-  const auto splat_start = Clock::now();
+  const engine::Stopwatch splat_clock;
   const uint32_t len = dims_ + 1;
   const size_t L = lattice_points();
   std::vector<float> a(L * channels, 0.0f), b(L * channels);
@@ -233,8 +225,8 @@ std::vector<float> PermutohedralLatticeCpu::splat_blur(const std::vector<float>&
       for (uint32_t c = 0; c < channels; ++c) dst[c] += w * values[p * channels + c];
     }
   }
-  const auto blur_start = Clock::now();
-  if (times) times->splat_ms += ms_between(splat_start, blur_start);
+  const engine::Stopwatch blur_clock;
+  if (times) times->splat_ms += splat_clock.ms_until(blur_clock.started());
   for (uint32_t j = 0; j < len; ++j) {
     for (size_t l = 0; l < L; ++l) {
       const int32_t i1 = neighbors_[(l * len + j) * 2], i2 = neighbors_[(l * len + j) * 2 + 1];
@@ -248,7 +240,7 @@ std::vector<float> PermutohedralLatticeCpu::splat_blur(const std::vector<float>&
     }
     a.swap(b);
   }
-  if (times) times->blur_ms += ms_since(blur_start);
+  if (times) times->blur_ms += blur_clock.elapsed_ms();
   return a;
 }
 
@@ -256,7 +248,7 @@ std::vector<float> PermutohedralLatticeCpu::filter(const std::vector<float>& val
                                                   LatticeMeanFieldTimes* times) const {
   const uint32_t len = dims_ + 1;
   const std::vector<float> blurred = splat_blur(values, channels, times);
-  const auto slice_start = Clock::now();
+  const engine::Stopwatch slice_clock;
   const float gain = engine::lattice_gain(dims_);
   std::vector<float> out(n_ * channels, 0.0f);
   for (size_t p = 0; p < n_; ++p) {
@@ -267,7 +259,7 @@ std::vector<float> PermutohedralLatticeCpu::filter(const std::vector<float>& val
       for (uint32_t c = 0; c < channels; ++c) dst[c] += w * src[c];
     }
   }
-  if (times) times->slice_ms += ms_since(slice_start);
+  if (times) times->slice_ms += slice_clock.elapsed_ms();
   return out;
 }
 
@@ -278,7 +270,7 @@ std::vector<float> PermutohedralLatticeCpu::filter_across(const std::vector<floa
                                                           LatticeMeanFieldTimes* times) const {
   const uint32_t len = dims_ + 1;
   const std::vector<float> blurred = splat_blur(values, channels, times);
-  const auto slice_start = Clock::now();
+  const engine::Stopwatch slice_clock;
   const float gain = engine::lattice_gain(dims_);
   std::vector<float> out(n_ * channels, 0.0f);
   std::vector<int16_t> key(len);
@@ -298,7 +290,7 @@ std::vector<float> PermutohedralLatticeCpu::filter_across(const std::vector<floa
       }
     }
   }
-  if (times) times->slice_ms += ms_since(slice_start);
+  if (times) times->slice_ms += slice_clock.elapsed_ms();
   return out;
 }
 
@@ -361,7 +353,7 @@ std::vector<float> lattice_mean_field(const engine::CrfModel& m, size_t* lattice
     const std::vector<float> fa = appearance.filter(q, C, times);
     const std::vector<float> fn = smoothness.filter(q, C, times);
     const std::vector<float> fs = semantic.filter_across(q, C, m.semantic_targets, m.semantic_table, G, times);
-    const auto update_start = Clock::now();
+    const engine::Stopwatch update_clock;
     for (size_t i = 0; i < n; ++i) {
       // The lattice sums include j = i: take its own response out.
       const float sa = appearance.self_response(i), sn = smoothness.self_response(i);
@@ -372,7 +364,7 @@ std::vector<float> lattice_mean_field(const engine::CrfModel& m, size_t* lattice
       }
     }
     softmax_rows(m.unary, msg, C, q);
-    if (times) times->update_ms += ms_since(update_start);
+    if (times) times->update_ms += update_clock.elapsed_ms();
   }
   return q;
 }

@@ -12,7 +12,7 @@
 // "phases" sets the two sides' times side by side, stage by stage, for the
 // last round: the lattice builds, then splat, blur, slice and update summed
 // over the three kernels and every iteration (the GPU's from its timestamps,
-// which add a little to its total; the CPU's from steady_clock). The GPU
+// which add a little to its total; the CPU's from engine::Stopwatch). The GPU
 // builds the semantic kernel's cross-group lookups once ("crf lattice
 // targets", counted in its build); the CPU repeats them in every slice.
 //
@@ -32,7 +32,6 @@
 // Debian packages (scripts/device-check.sh); it has no --input.
 #include <sys/resource.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -46,6 +45,7 @@
 
 #include "engine/crf/crf_model.h"
 #include "engine/crf/dense_crf.h"
+#include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
 #if !SEMFUSE_CRF_BENCH_PORTABLE
 #include "host/crf/crf_setup.h"
@@ -147,9 +147,6 @@ RealMesh read_real_mesh(const std::string& folder) {
 #endif
 }
 
-double ms_since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
-}
 
 }  // namespace
 
@@ -220,9 +217,9 @@ int run(int argc, char** argv) {
     engine::CrfParams params = folder ? folder->params : engine::CrfParams{};
     params.iterations = iterations;
     if (!folder) params.floor.floor_class = 1;
-    const auto model_start = std::chrono::steady_clock::now();
+    const engine::Stopwatch model_clock;
     const engine::CrfModel model = engine::build_crf_model(mesh, params);
-    const double model_ms = ms_since(model_start);
+    const double model_ms = model_clock.elapsed_ms();
     // A warm-up run builds the pipelines, as a long-lived process would have.
     if (&target == &sizes.front()) {
       engine::CrfParams small = params;
@@ -240,16 +237,17 @@ int run(int argc, char** argv) {
     size_t same = 0;
     for (uint32_t round = 0; round < rounds; ++round) {
       const long gpu_faults_before = minor_faults();
-      const auto gpu_start = std::chrono::steady_clock::now();
-      gpu = crf.infer(model, &stats);
-      gpu_ms = ms_since(gpu_start);
+      {
+        const engine::ScopedTimer timer(gpu_ms, engine::ScopedTimer::Mode::store);
+        gpu = crf.infer(model, &stats);
+      }
       gpu_faults = minor_faults() - gpu_faults_before;
       nlohmann::json times = {{"gpu_ms", gpu_ms}};
       if (!skip_cpu) {
         const long cpu_faults_before = minor_faults();
-        const auto cpu_start = std::chrono::steady_clock::now();
+        const engine::Stopwatch cpu_clock;
         const std::vector<float> cpu = reference::lattice_mean_field(model, nullptr, &cpu_times);
-        cpu_ms = ms_since(cpu_start);
+        cpu_ms = cpu_clock.elapsed_ms();
         cpu_faults = minor_faults() - cpu_faults_before;
         times["cpu_ms"] = cpu_ms;
         same = 0;

@@ -16,7 +16,6 @@
 // integration, as `make bench` counts semfuse's integration) and of one mesh
 // extraction, and the mesh's mean distance to the exact surface in voxels.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -29,6 +28,7 @@
 #include "engine/fusion/tsdf_integrator.h"
 #include "engine/map/sparse_volume.h"
 #include "engine/mesh/marching_cubes.h"
+#include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
 #include "host/runtime/memory_reuse.h"
 #include "tests/reference/analytic_scene.h"
@@ -90,9 +90,6 @@ Options parse(int argc, char** argv) {
   return o;
 }
 
-double ms_since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
-}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -120,7 +117,7 @@ int run(int argc, char** argv) {
   const reference::DepthNoise noise = o.noise ? reference::DepthNoise::kinect_like() : reference::DepthNoise{};
   const std::vector<Eigen::Matrix4d> poses = reference::handheld_trajectory(scene, o.frames, o.seed);
 
-  const auto render_start = std::chrono::steady_clock::now();
+  const engine::Stopwatch render_clock;
   std::vector<Frame> frames;
   frames.reserve(size_t(o.frames));
   for (int i = 0; i < o.frames; ++i) {
@@ -128,7 +125,7 @@ int run(int argc, char** argv) {
                                                     reference::frame_seed(o.seed, uint64_t(i)));
     frames.push_back({std::move(r.depth_mm), engine::pack_rgba(r.rgb.data(), r.rgb.size() / 3), r.camera_to_world});
   }
-  const double render_ms = ms_since(render_start);
+  const double render_ms = render_clock.elapsed_ms();
 
   engine::vk::Context context;
   engine::TsdfParams params;
@@ -157,14 +154,14 @@ int run(int argc, char** argv) {
       frame.rgba = f.rgba.data();
       frame.intrinsics = intrinsics;
       frame.camera_to_world = f.camera_to_world;
-      const auto start = std::chrono::steady_clock::now();
+      const engine::Stopwatch clock;
       fusion.integrate(frame);
-      frame_ms.push_back(ms_since(start));
+      frame_ms.push_back(clock.elapsed_ms());
     }
     engine::MarchingCubes mesher(context, volume);
-    const auto mesh_start = std::chrono::steady_clock::now();
+    const engine::Stopwatch mesh_clock;
     const engine::TriangleMesh mesh = mesher.extract();
-    const double mesh_ms = ms_since(mesh_start);
+    const double mesh_ms = mesh_clock.elapsed_ms();
 
     double distance = 0;
     const size_t vertices = mesh.vertex_count();

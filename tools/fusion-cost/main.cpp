@@ -11,7 +11,6 @@
 #include <time.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <exception>
 #include <map>
@@ -23,6 +22,7 @@
 #include "engine/fusion/semantic_fusion.h"
 #include "engine/fusion/tsdf_integrator.h"
 #include "engine/map/sparse_volume.h"
+#include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
 #include "host/cli/args.h"
 #include "host/pipeline/reconstruction.h"
@@ -42,10 +42,6 @@ double process_cpu_ms() {
   return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
 }
 
-double wall_ms() {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -58,9 +54,10 @@ struct Sample {
 
 template <typename F>
 Sample measure(F&& f) {
-  const double w = wall_ms(), c = process_cpu_ms();
+  const engine::Stopwatch wall;
+  const double c = process_cpu_ms();
   f();
-  return {wall_ms() - w, process_cpu_ms() - c};
+  return {wall.elapsed_ms(), process_cpu_ms() - c};
 }
 
 int usage(int code) {

@@ -3,7 +3,6 @@
 // semfuse reads, so fusion can be scored against the exact surface.
 #include <unistd.h>
 
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -13,6 +12,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "engine/util/stopwatch.h"
 #include "host/io/atomic_file.h"
 #include "tests/reference/analytic_scene.h"
 #include "tests/reference/rgbd_renderer.h"
@@ -163,13 +163,13 @@ int main(int argc, char** argv) {
 
     const bool tty = isatty(STDERR_FILENO) != 0;
     const int every = std::max(1, args.frames / 10);
-    const auto start = std::chrono::steady_clock::now();
+    const semfuse::engine::Stopwatch clock;
     // Frame i is encoded and written on a second thread while frame i + 1
     // renders; files still appear in order and an error stops the run.
     std::future<void> writing;
     auto report = [&](int done) {
       if (args.quiet || !(tty || done % every == 0 || done == args.frames)) return;
-      const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double secs = clock.elapsed_ms() / 1000.0;
       const double fps = done / std::max(secs, 1e-9);
       std::fprintf(stderr, "%sframe %d/%d  %.1f fps  ETA %.0f s%s", tty ? "\r" : "", done, args.frames, fps,
                    (args.frames - done) / fps, tty && done < args.frames ? "" : "\n");
@@ -188,7 +188,7 @@ int main(int argc, char** argv) {
     writing.get();
     report(args.frames);
     if (!args.quiet) {
-      const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double secs = clock.elapsed_ms() / 1000.0;
       std::fprintf(stderr, "wrote %d frames of %s (%dx%d, noise %d) to %s in %.1f s\n", args.frames,
                    args.scene.c_str(), args.width, args.height, args.noise ? 1 : 0, args.out.string().c_str(), secs);
     }

@@ -6,7 +6,6 @@
 // --samples-in-pool times the path meshing takes for volumes whose TSDF
 // samples would not fit one binding (more than 65,535 blocks on lavapipe).
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <exception>
 #include <map>
@@ -18,6 +17,7 @@
 #include "engine/fusion/tsdf_integrator.h"
 #include "engine/map/sparse_volume.h"
 #include "engine/mesh/marching_cubes.h"
+#include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
 #include "host/cli/args.h"
 #include "host/pipeline/reconstruction.h"
@@ -42,9 +42,6 @@ double median(std::vector<double> v) {
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
-double since_ms(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-}
 
 }  // namespace
 
@@ -95,9 +92,9 @@ int main(int argc, char** argv) {
     engine::MeshExtractionStats stats;
     double first_ms = 0;
     for (int r = 0; r <= repeat; ++r) {
-      const auto start = std::chrono::steady_clock::now();
+      const engine::Stopwatch clock;
       mesher.extract(&stats);
-      const double ms = since_ms(start);
+      const double ms = clock.elapsed_ms();
       if (r == 0) {
         first_ms = ms;
         continue;

@@ -4,7 +4,6 @@
 // run's classes, plus the error rate by depth band and the time per frame.
 // docs/segmenters.md quotes its output.
 #include <algorithm>
-#include <chrono>
 #include <numeric>
 #include <cstdio>
 #include <exception>
@@ -14,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/util/stopwatch.h"
 #include "host/scan/scan_source.h"
 #include "host/segmenters/label_classes.h"
 #include "host/segmenters/segmentation_score.h"
@@ -97,9 +97,9 @@ int main(int argc, char** argv) {
     for (size_t position : selection.positions(scan->info().frame_count)) {
       const Frame frame = scan->read_frame(position);
       if (frame.labels.empty()) continue;
-      const auto start = std::chrono::steady_clock::now();
+      const semfuse::engine::Stopwatch clock;
       ClassConfidences c = segmenter->segment(frame, position);
-      segment_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      segment_ms += clock.elapsed_ms();
       const std::vector<int16_t> truth = table.classes_of(frame.labels, "label-filt/" + std::to_string(frame.index));
       score.add(c, truth, frame.label_width, frame.label_height);
       // Errors by depth, at depth resolution.

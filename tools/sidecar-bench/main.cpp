@@ -8,12 +8,12 @@
 // the run least disturbed by other processes). With a near-free model (tests/data/models/bench_*.onnx,
 // a 1x1 convolution) this is the sidecar's overhead; docs/benchmarks.md.
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <map>
 #include <string>
 #include <vector>
 
+#include "engine/util/stopwatch.h"
 #include "host/runtime/memory_reuse.h"
 #include "host/segmenters/onnx_segmenter.h"
 
@@ -67,9 +67,9 @@ int main(int argc, char** argv) {
     std::map<std::string, std::vector<double>> series;
     for (int f = 0; f < frames + 3; ++f) {
       frame.index = static_cast<uint32_t>(f);
-      const auto t0 = std::chrono::steady_clock::now();
+      const semfuse::engine::Stopwatch clock;
       ClassConfidences c = segmenter.segment(frame, static_cast<size_t>(f));
-      const double total = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      const double total = clock.elapsed_ms();
       const SegmentDetails d = segmenter.take_details();
       if (f < 3) continue;  // warm-up: first runs allocate and let ONNX Runtime settle
       double inference = 0;
