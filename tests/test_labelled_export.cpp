@@ -645,6 +645,33 @@ TEST_F(LabelledExport, FailedSetLeavesEarlierFilesWhole) {
   expect_error(mesh, classes, options, {{"empty", json::object()}}, "empty object");
 }
 
+// The set file by file, as reconstruct writes it (timing mesh.ply apart):
+// nothing is in place before commit(), a writer dropped before it leaves
+// nothing, and the files are those of write_labelled_outputs.
+TEST_F(LabelledExport, WriterPutsTheSetInPlaceOnCommitOnly) {
+  const ClassSet classes = three_classes();
+  const engine::TriangleMesh mesh = labelled_mesh(50, 60, classes, 20);
+  host::LabelledOutputOptions options;
+  options.export_probs = true;
+  const fs::path out = dir_ / "out";
+  {
+    host::LabelledOutputWriter dropped(out, mesh, classes, options);
+    dropped.write_ply();
+    dropped.write_glb();
+  }
+  EXPECT_TRUE(fs::is_empty(out));
+  host::LabelledOutputWriter writer(out, mesh, classes, options, {{"parameters", {{"frames", "all"}}}});
+  writer.write_ply();
+  writer.write_glb();
+  writer.write_probabilities();
+  EXPECT_FALSE(fs::exists(out / "mesh.ply"));
+  const host::LabelledOutputFiles files = writer.commit();
+  host::write_labelled_outputs(dir_ / "whole", mesh, classes, options, {{"parameters", {{"frames", "all"}}}});
+  for (const fs::path& file : {files.ply, files.glb, files.probs, files.probs_table, files.reliability}) {
+    EXPECT_EQ(read_bytes(file), read_bytes(dir_ / "whole" / file.filename())) << file;
+  }
+}
+
 TEST_F(LabelledExport, PlainMeshIsWrittenExactlyAsBefore) {
   engine::TriangleMesh mesh = labelled_mesh(200, 300, three_classes(), 19);
   mesh.class_count = 0;

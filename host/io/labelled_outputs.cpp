@@ -41,9 +41,14 @@ void write_class_probabilities(const fs::path& npy, const fs::path& table, const
   write_file_atomically(table, class_probabilities_table(npy.filename().string(), mesh.vertex_count(), classes, type).dump(2) + "\n");
 }
 
-LabelledOutputFiles write_labelled_outputs(const fs::path& out_dir, const engine::TriangleMesh& mesh,
-                                           const ClassSet& classes, const LabelledOutputOptions& options,
-                                           const json& extras) {
+LabelledOutputWriter::LabelledOutputWriter(const fs::path& out_dir, const engine::TriangleMesh& mesh,
+                                           const ClassSet& classes, const LabelledOutputOptions& options, json extras)
+    : out_dir_(out_dir),
+      mesh_(mesh),
+      classes_(classes),
+      options_(options),
+      extras_(std::move(extras)),
+      set_(std::make_unique<AtomicFileSet>()) {
   // Everything the writers would refuse, refused here first with the folder
   // named, before any file is started.
   auto fail = [&](const std::string& what) { throw std::runtime_error(out_dir.string() + ": cannot write the mesh: " + what); };
@@ -55,44 +60,65 @@ LabelledOutputFiles write_labelled_outputs(const fs::path& out_dir, const engine
     fail(e.what());
   }
   if (options.export_probs && !labelled) fail("--export-probs needs a mesh with class confidences (semantic fusion)");
-  if (!extras.is_null() && !extras.is_object()) fail("extras must be a JSON object");
-  if (labelled && extras.is_object() && extras.contains("classes")) {
+  if (!extras_.is_null() && !extras_.is_object()) fail("extras must be a JSON object");
+  if (labelled && extras_.is_object() && extras_.contains("classes")) {
     fail("extras already hold a \"classes\" member, which the class table takes");
   }
 
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec) fail("cannot create the folder: " + ec.message());
+}
 
-  LabelledOutputFiles files;
-  files.ply = out_dir / "mesh.ply";
-  files.glb = out_dir / "mesh.glb";
-  AtomicFileSet set;
-  if (labelled) {
-    write_labelled_ply(set.stage(files.ply), mesh, classes, options.colors);
-    write_labelled_glb(set.stage(files.glb), mesh, classes, options.colors, extras);
+LabelledOutputWriter::~LabelledOutputWriter() = default;
+
+void LabelledOutputWriter::write_ply() {
+  files_.ply = out_dir_ / "mesh.ply";
+  if (mesh_.class_count > 0) {
+    write_labelled_ply(set_->stage(files_.ply), mesh_, classes_, options_.colors);
   } else {
-    write_ply(set.stage(files.ply), mesh);
-    write_glb(set.stage(files.glb), mesh, extras);
+    host::write_ply(set_->stage(files_.ply), mesh_);
   }
-  if (options.export_probs) {
-    files.probs = out_dir / "mesh.probs.npy";
-    files.probs_table = out_dir / "mesh.probs.json";
-    const fs::path staged_npy = set.stage(files.probs);
-    write_npy(staged_npy, mesh.class_confidences, mesh.vertex_count(), mesh.class_count, options.probs_type);
-    write_file_atomically(set.stage(files.probs_table),
-                          class_probabilities_table(files.probs.filename().string(), mesh.vertex_count(), classes,
-                                                    options.probs_type)
-                                  .dump(2) +
-                              "\n");
-    // W(v) beside C(v), so `semfuse crf` can refine the set later (eq. 6).
-    if (mesh.reliability.size() == mesh.vertex_count()) {
-      files.reliability = out_dir / "mesh.reliability.npy";
-      write_npy(set.stage(files.reliability), mesh.reliability, mesh.vertex_count(), 1, NpyFloat::float32);
-    }
+}
+
+void LabelledOutputWriter::write_glb() {
+  files_.glb = out_dir_ / "mesh.glb";
+  if (mesh_.class_count > 0) {
+    write_labelled_glb(set_->stage(files_.glb), mesh_, classes_, options_.colors, extras_);
+  } else {
+    host::write_glb(set_->stage(files_.glb), mesh_, extras_);
   }
-  set.commit();
-  return files;
+}
+
+void LabelledOutputWriter::write_probabilities() {
+  if (!options_.export_probs) return;
+  files_.probs = out_dir_ / "mesh.probs.npy";
+  files_.probs_table = out_dir_ / "mesh.probs.json";
+  const fs::path staged_npy = set_->stage(files_.probs);
+  write_npy(staged_npy, mesh_.class_confidences, mesh_.vertex_count(), mesh_.class_count, options_.probs_type);
+  const json table =
+      class_probabilities_table(files_.probs.filename().string(), mesh_.vertex_count(), classes_, options_.probs_type);
+  write_file_atomically(set_->stage(files_.probs_table), table.dump(2) + "\n");
+  // W(v) beside C(v), so `semfuse crf` can refine the set later (eq. 6).
+  if (mesh_.reliability.size() == mesh_.vertex_count()) {
+    files_.reliability = out_dir_ / "mesh.reliability.npy";
+    write_npy(set_->stage(files_.reliability), mesh_.reliability, mesh_.vertex_count(), 1, NpyFloat::float32);
+  }
+}
+
+LabelledOutputFiles LabelledOutputWriter::commit() {
+  set_->commit();
+  return files_;
+}
+
+LabelledOutputFiles write_labelled_outputs(const fs::path& out_dir, const engine::TriangleMesh& mesh,
+                                           const ClassSet& classes, const LabelledOutputOptions& options,
+                                           const json& extras) {
+  LabelledOutputWriter writer(out_dir, mesh, classes, options, extras);
+  writer.write_ply();
+  writer.write_glb();
+  writer.write_probabilities();
+  return writer.commit();
 }
 
 }  // namespace semfuse::host
