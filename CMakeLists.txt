@@ -22,6 +22,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(ZLIB REQUIRED)
+# CLI11 (header-only, Debian libcli11-dev) declares the command lines.
+find_package(CLI11 2.1 CONFIG REQUIRED)
 # minizip reads ScanNet's 2-D label archives (no CMake package on Debian).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MINIZIP REQUIRED IMPORTED_TARGET minizip)

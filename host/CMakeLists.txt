@@ -11,7 +11,7 @@ list(FILTER host_sources EXCLUDE REGEX ".*/cli/main\\.cpp$|.*/io/atomic_file\\.c
 add_library(semfuse_host STATIC ${host_sources})
 target_include_directories(semfuse_host PUBLIC "${PROJECT_SOURCE_DIR}")
 target_link_libraries(semfuse_host PUBLIC semfuse_engine semfuse_atomic_file nlohmann_json::nlohmann_json
-                      ${OpenCV_LIBS} ZLIB::ZLIB PkgConfig::MINIZIP PkgConfig::LIBDEFLATE)
+                      CLI11::CLI11 ${OpenCV_LIBS} ZLIB::ZLIB PkgConfig::MINIZIP PkgConfig::LIBDEFLATE)
 target_include_directories(semfuse_host SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 # Debian ships tinygltf as a shared library (libtinygltf.so, built with its
 # stb image support), so no TINYGLTF_IMPLEMENTATION translation unit and no

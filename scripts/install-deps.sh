@@ -17,7 +17,7 @@ packages=(
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers
   glslang-tools spirv-tools
   libeigen3-dev libopencv-dev libtinygltf-dev nlohmann-json3-dev
-  libgtest-dev zlib1g-dev libminizip-dev libdeflate-dev
+  libgtest-dev zlib1g-dev libminizip-dev libdeflate-dev libcli11-dev
   # ply.open3d checks that Open3D reads our PLY; make bench compares with it.
   python3-open3d python3-numpy
 )

@@ -71,8 +71,45 @@ add_test(NAME cli.missing_scan COMMAND semfuse reconstruct /nonexistent/scan -o 
 set_tests_properties(cli.missing_scan PROPERTIES WILL_FAIL TRUE TIMEOUT 30)
 add_test(NAME cli.missing_scan_message COMMAND sh -c "$<TARGET_FILE:semfuse> reconstruct /nonexistent/scan -o x 2>&1; true")
 set_tests_properties(cli.missing_scan_message PROPERTIES PASS_REGULAR_EXPRESSION "/nonexistent/scan: no such file" TIMEOUT 30)
-add_test(NAME cli.bad_option COMMAND sh -c "$<TARGET_FILE:semfuse> reconstruct x -o y --voxel-size 7 2>&1; true")
-set_tests_properties(cli.bad_option PROPERTIES PASS_REGULAR_EXPRESSION "voxel size .* outside" TIMEOUT 30)
+add_test(NAME cli.bad_option COMMAND sh -c "$<TARGET_FILE:semfuse> reconstruct x -o y --voxel-size 7 2>&1; echo exit=$?")
+set_tests_properties(cli.bad_option PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION
+                     "^semfuse reconstruct: --voxel-size: 7 not in range 0\\.005 \\.\\. 0\\.1 \\(see --help\\)\nexit=2")
+# Every command's --help is generated from its declarations: the usage line,
+# then (among the rest) an option with its range or default; exit status 0.
+foreach(entry "info|--json +print the same as one JSON object"
+              "reconstruct|--voxel-size M +voxel edge in metres \\(0\\.005 \\.\\. 0\\.1; default 0\\.02\\)"
+              "synth|--jpeg-quality Q +colour JPEG quality \\(1 \\.\\. 100; default 90\\)"
+              "render-labels|--every K +render every K-th frame \\(1 \\.\\. 1000000; default 10\\)"
+              "fit-depth-weight|--semantics SPEC +the 2D source \\(as for reconstruct\\) \\(required\\)"
+              "eval|--max-distance M +label transfer bound in metres \\(\\(0, 10\\]; default 0\\.05\\)"
+              "crf|-o, --output OUT +output folder, created if needed; not IN \\(required\\)")
+  string(FIND "${entry}" "|" bar)
+  string(SUBSTRING "${entry}" 0 ${bar} command)
+  math(EXPR bar "${bar} + 1")
+  string(SUBSTRING "${entry}" ${bar} -1 option)
+  add_test(NAME cli.help_generated_${command} COMMAND sh -c "$<TARGET_FILE:semfuse> ${command} --help; echo exit=$?")
+  set_tests_properties(cli.help_generated_${command} PROPERTIES TIMEOUT 30
+                       PASS_REGULAR_EXPRESSION "^usage: semfuse ${command} .*\n  ${option}\n(.*\n)?exit=0")
+endforeach()
+# A usage error is one line naming the command and the option, and exit
+# status 2: a value out of range, not a number, a whole number written as
+# a real one (1e20 used to become 0), a negative count (used to wrap to
+# 4294967295), an unknown option, a missing required one, an unknown command.
+foreach(entry "range|reconstruct x -o y --voxel-size 0.5|semfuse reconstruct: --voxel-size: 0\\.5 not in range 0\\.005 \\.\\. 0\\.1"
+              "number|synth --out x --seed abc|semfuse synth: --seed: 'abc' is not a whole number"
+              "real|reconstruct x -o y --gc-every 1e20|semfuse reconstruct: --gc-every: '1e20' is not a whole number"
+              "negative|reconstruct x -o y --decode-threads -1|semfuse reconstruct: --decode-threads: -1 not in range 0 \\.\\. 64"
+              "unknown|eval x --gt y --bogus 3|semfuse eval: The following arguments were not expected: 3 --bogus"
+              "required|reconstruct x|semfuse reconstruct: --output is required"
+              "command|reconstrukt x|semfuse: unknown command 'reconstrukt'")
+  string(REGEX MATCH "^([^|]*)\\|([^|]*)\\|(.*)$" entry "${entry}")
+  set(name "${CMAKE_MATCH_1}")
+  set(arguments "${CMAKE_MATCH_2}")
+  set(message "${CMAKE_MATCH_3}")
+  add_test(NAME cli.usage_error_${name} COMMAND sh -c "$<TARGET_FILE:semfuse> ${arguments} 2>&1; echo exit=$?")
+  set_tests_properties(cli.usage_error_${name} PROPERTIES TIMEOUT 30
+                       PASS_REGULAR_EXPRESSION "^${message} \\(see --help\\)\nexit=2")
+endforeach()
 
 # Exports read by other programs: the Khronos glTF-Validator (node,
 # tools/gltf-validator, installed by scripts/install-deps.sh) and Open3D
@@ -148,8 +185,9 @@ set_tests_properties(cli.usage_lists_info PROPERTIES PASS_REGULAR_EXPRESSION "in
 # nothing behind (SIGINT after the first frames; exit 130, no scene folder).
 add_test(NAME cli.synth_help COMMAND semfuse synth --help)
 set_tests_properties(cli.synth_help PROPERTIES PASS_REGULAR_EXPRESSION "usage: semfuse synth --out DIR" TIMEOUT 30)
-add_test(NAME cli.synth_bad_size COMMAND sh -c "$<TARGET_FILE:semfuse> synth --out x --size 64by48 2>&1; true")
-set_tests_properties(cli.synth_bad_size PROPERTIES PASS_REGULAR_EXPRESSION "--size expects WxH" TIMEOUT 30)
+add_test(NAME cli.synth_bad_size COMMAND sh -c "$<TARGET_FILE:semfuse> synth --out x --size 64by48 2>&1; echo exit=$?")
+set_tests_properties(cli.synth_bad_size PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION
+                     "^semfuse synth: --size: expects WxH, e.g. 640x480, not '64by48' \\(see --help\\)\nexit=2")
 add_test(NAME cli.synth_needs_out COMMAND semfuse synth --frames 3)
 set_tests_properties(cli.synth_needs_out PROPERTIES WILL_FAIL TRUE TIMEOUT 30)
 set(synth_interrupt_dir "${CMAKE_CURRENT_BINARY_DIR}/synth-interrupt")
@@ -209,7 +247,8 @@ add_test(NAME cli.eval_no_ground_truth
 set_tests_properties(cli.eval_no_ground_truth PROPERTIES FIXTURES_REQUIRED eval_scan TIMEOUT 60
                      PASS_REGULAR_EXPRESSION "empty: no ground-truth mesh[^\n]*\nexit=1")
 add_test(NAME cli.eval_bad_distance COMMAND sh -c "$<TARGET_FILE:semfuse> eval x --gt y --max-distance -1 2>&1; echo exit=$?")
-set_tests_properties(cli.eval_bad_distance PROPERTIES PASS_REGULAR_EXPRESSION "--max-distance must be in \\(0, 10\\][^\n]*\nexit=2" TIMEOUT 30)
+set_tests_properties(cli.eval_bad_distance PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION
+                     "^semfuse eval: --max-distance: -1 not in range \\(0, 10\\] \\(see --help\\)\nexit=2")
 # The benchmark file and IoUs against ScanNet's evaluate_semantic_label.py,
 # transcribed to numpy (skipped without numpy for /usr/bin/python3).
 add_test(NAME eval.scannet_script
@@ -264,9 +303,9 @@ add_test(NAME semantic.fit_depth_weight_labels
                  --json "${semantic_e2e_dir}/depth-weight.json" --quiet)
 set_tests_properties(semantic.fit_depth_weight_labels PROPERTIES FIXTURES_REQUIRED semantic_scan TIMEOUT 120
                      PASS_REGULAR_EXPRESSION "W\\^D coefficients \\(c0..c4, metres\\): (1|0\\.99999[0-9]*|1\\.0000[0-9]*),")
-add_test(NAME cli.fit_depth_weight_needs_semantics COMMAND sh -c "$<TARGET_FILE:semfuse> fit-depth-weight x 2>&1; true")
-set_tests_properties(cli.fit_depth_weight_needs_semantics PROPERTIES PASS_REGULAR_EXPRESSION "--semantics SPEC is required"
-                     TIMEOUT 30)
+add_test(NAME cli.fit_depth_weight_needs_semantics COMMAND sh -c "$<TARGET_FILE:semfuse> fit-depth-weight x 2>&1; echo exit=$?")
+set_tests_properties(cli.fit_depth_weight_needs_semantics PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION
+                     "^semfuse fit-depth-weight: --semantics is required \\(see --help\\)\nexit=2")
 
 # The CRF through the CLI: reconstruct --crf on the semantic scan (simulated
 # 2D input, so there is something to repair), the report's CRF section,
@@ -382,9 +421,11 @@ add_test(NAME cli.crf_needs_rgb
 set_tests_properties(cli.crf_needs_rgb PROPERTIES FIXTURES_REQUIRED semantic_mesh TIMEOUT 60
                      PASS_REGULAR_EXPRESSION "mesh.glb: its vertex colours are the classes palette[^\n]*--color rgb[^\n]*\nexit=1")
 add_test(NAME cli.crf_bad_setting COMMAND sh -c "$<TARGET_FILE:semfuse> crf x -o y --crf-set w_z=3 2>&1; echo exit=$?")
-set_tests_properties(cli.crf_bad_setting PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION "unknown name 'w_z'[^\n]*\nexit=2")
-add_test(NAME cli.reconstruct_crf_needs_semantics COMMAND sh -c "$<TARGET_FILE:semfuse> reconstruct x -o y --crf 2>&1; true")
-set_tests_properties(cli.reconstruct_crf_needs_semantics PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION "--crf needs --semantics")
+set_tests_properties(cli.crf_bad_setting PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION
+                     "^semfuse crf: --crf-set: unknown name 'w_z' [^\n]*\nexit=2")
+add_test(NAME cli.reconstruct_crf_needs_semantics COMMAND sh -c "$<TARGET_FILE:semfuse> reconstruct x -o y --crf 2>&1; echo exit=$?")
+set_tests_properties(cli.reconstruct_crf_needs_semantics PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION
+                     "^semfuse reconstruct: --crf requires --semantics \\(see --help\\)\nexit=2")
 
 # The ONNX sidecar's tests (test_sidecar.cpp) run the fake sidecar for the
 # failures and find the committed models and tools/sidecar in the source tree.

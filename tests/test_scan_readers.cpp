@@ -648,7 +648,7 @@ std::string run_info(const std::vector<std::string>& args) {
   std::vector<char*> argv;
   for (std::string& s : storage) argv.push_back(s.data());
   testing::internal::CaptureStdout();
-  const int rc = host::info_command(static_cast<int>(argv.size()), argv.data());
+  const int rc = host::run_semfuse(static_cast<int>(argv.size()), argv.data());
   const std::string out = testing::internal::GetCapturedStdout();
   EXPECT_EQ(rc, 0);
   return out;
@@ -1021,7 +1021,7 @@ TEST_F(SensReconstruct, ReconstructCommandReadsASceneFolder) {
                                    "-o",      (dir_ / "out").string(), "--quiet"};
   std::vector<char*> argv;
   for (std::string& s : args) argv.push_back(s.data());
-  ASSERT_EQ(host::reconstruct_command(static_cast<int>(argv.size()), argv.data()), 0);
+  ASSERT_EQ(host::run_semfuse(static_cast<int>(argv.size()), argv.data()), 0);
   std::ifstream report_file(dir_ / "out" / "report.json");
   const nlohmann::json report = nlohmann::json::parse(report_file);
   EXPECT_EQ(report["layout"], "scannet scene");

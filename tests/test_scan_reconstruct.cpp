@@ -101,7 +101,7 @@ TEST_F(ScanReconstruct, CommandWritesPlyGlbAndReport) {
   const fs::path out = dir / "out";
   const std::string scan_arg = dir.string(), out_arg = out.string();
   const char* argv[] = {"semfuse", "reconstruct", scan_arg.c_str(), "-o", out_arg.c_str(), "--quiet", "--voxel-size", "0.04"};
-  ASSERT_EQ(host::reconstruct_command(8, const_cast<char**>(argv)), 0);
+  ASSERT_EQ(host::run_semfuse(8, const_cast<char**>(argv)), 0);
   for (const char* name : {"mesh.ply", "mesh.glb", "report.json"}) {
     EXPECT_TRUE(fs::exists(out / name)) << name;
     EXPECT_FALSE(fs::exists(out / (std::string(name) + ".partial"))) << name;

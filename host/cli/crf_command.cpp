@@ -6,13 +6,14 @@
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "engine/crf/dense_crf.h"
 #include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
-#include "host/cli/args.h"
 #include "host/cli/commands.h"
+#include "host/cli/crf_options.h"
 #include "host/cli/interrupt.h"
 #include "host/cli/progress.h"
 #include "host/cli/validation_status.h"
@@ -25,65 +26,30 @@
 namespace semfuse::host {
 namespace {
 
-constexpr const char* kUsage = R"(usage: semfuse crf IN -o OUT [options]
-
-Refines the labels of IN, an output folder of `semfuse reconstruct
+constexpr const char* kAbout = R"(Refines the labels of IN, an output folder of `semfuse reconstruct
 --semantics SPEC --export-probs --color rgb` (mesh.glb, mesh.probs.npy,
 mesh.probs.json, mesh.reliability.npy), with the fully connected CRF of
 seed 002 on the GPU, and writes OUT/mesh.ply, mesh.glb, mesh.probs.npy,
-mesh.probs.json, mesh.reliability.npy and report.json.
+mesh.probs.json, mesh.reliability.npy and report.json.)";
 
-options:
-  -o, --output DIR       output folder (created if needed; may not be IN)
-  --crf-confusion FILE   the semantic kernel's confusion matrix: an eval.json of `semfuse eval` or
-                         `true_id predicted_id weight` lines (default: the identity)
-  --crf-set K=V,...      theta_p theta_c theta_n theta_s w_a w_n w_s lambda_r floor_distance
-                         iterations (defaults 0.1 0.1 0.1 0.3 10 10 3 1.5 0.1 5)
-  --no-floor-prior       no RANSAC floor plane (default: on when the classes have a floor)
-  --quiet                no summary line
-  -h, --help             this help
-)";
+struct CrfArgs {
+  std::string in, out;
+  CrfOptions crf;
+  bool quiet = false;
+};
 
-}  // namespace
-
-int crf_command(int argc, char** argv) {
+int refine_folder(const CrfArgs& args) {
   const engine::Stopwatch read_clock;
-  std::string output, confusion, settings;
-  bool quiet = false, help = false, no_floor_prior = false;
-  ArgParser args("semfuse crf");
-  args.option("--output", &output);
-  args.option("--crf-confusion", &confusion);
-  args.option("--crf-set", &settings);
-  args.flag("--no-floor-prior", &no_floor_prior);
-  args.flag("--quiet", &quiet);
-  args.flag("--help", &help);
-  args.parse(argc, argv, 2);
-  if (help) {
-    std::fputs(kUsage, stdout);
-    return 0;
-  }
-  if (args.positionals().size() != 1) throw UsageError("semfuse crf: expected one IN folder (see --help)");
-  if (output.empty()) throw UsageError("semfuse crf: -o OUT is required (see --help)");
-  const std::filesystem::path in = args.positionals()[0], out = output;
+  const std::filesystem::path in = args.in, out = args.out;
+  const bool quiet = args.quiet;
   if (std::filesystem::exists(out) && std::filesystem::exists(in) && std::filesystem::equivalent(in, out)) {
-    throw UsageError("semfuse crf: OUT must differ from IN");
+    throw UsageError("OUT must differ from IN");
   }
+  // lambda_r is needed to read the folder (W = 1 / lambda_r without a reliability file).
   engine::CrfParams probe;
-  try {
-    for (size_t s = 0, e; s < settings.size(); s = e + 1) {
-      e = std::min(settings.find(',', s), settings.size());
-      if (e > s) apply_crf_setting(probe, settings.substr(s, e - s));
-    }
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(std::string("semfuse crf: ") + e.what());
-  }
+  apply_crf_settings(probe, args.crf.settings);
   LabelledFolder folder = read_labelled_folder(in, probe.lambda_r);
-  engine::CrfParams params;
-  try {
-    params = crf_params_from_options(folder.classes, confusion, settings, no_floor_prior);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(std::string("semfuse crf: ") + e.what());
-  }
+  const engine::CrfParams params = args.crf.params_for(folder.classes);
   const double read_ms = read_clock.elapsed_ms();
 
   const std::atomic<bool>& stop = install_interrupt_handler();
@@ -103,7 +69,7 @@ int crf_command(int argc, char** argv) {
     return 130;
   }
 
-  const std::string confusion_source = confusion.empty() ? "identity" : confusion;
+  const std::string confusion_source = args.crf.confusion_source();
   const nlohmann::json report_crf = crf_report(params, stats, confusion_source);
   nlohmann::json extras = folder.extras.is_object() ? folder.extras : nlohmann::json::object();
   if (extras.contains("semantics") && extras["semantics"].is_object()) extras["semantics"]["crf"] = report_crf;
@@ -134,6 +100,19 @@ int crf_command(int argc, char** argv) {
                  stats.total_ms, (out / "mesh.glb").string().c_str());
   }
   return exit_status_after_validation(context, 0);
+}
+
+}  // namespace
+
+void add_crf_command(CommandLine& semfuse) {
+  auto args = std::make_shared<CrfArgs>();
+  CLI::App& cmd = semfuse.add_command("crf", "refine a labelled output folder with the fully connected CRF (GPU)",
+                                      kAbout, [args] { return refine_folder(*args); });
+  cmd.footer("Environment: SEMFUSE_DEVICE=<index|name> picks the Vulkan device.");
+  cmd.add_option("IN", args->in, "the output folder to refine")->required();
+  cmd.add_option("-o,--output", args->out, "output folder, created if needed; not IN")->type_name("OUT")->required();
+  add_crf_options(cmd, args->crf);
+  cmd.add_flag("--quiet", args->quiet, "no summary line");
 }
 
 }  // namespace semfuse::host

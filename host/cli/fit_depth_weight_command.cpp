@@ -4,11 +4,11 @@
 // by each bin's pixel count. Prints the coefficients for --depth-weight.
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
-#include "host/cli/args.h"
 #include "host/cli/commands.h"
 #include "host/cli/interrupt.h"
 #include "host/cli/progress.h"
@@ -23,68 +23,39 @@
 namespace semfuse::host {
 namespace {
 
-constexpr const char* kUsage = R"(usage: semfuse fit-depth-weight SCAN --semantics SPEC [options]
-
-Measures how often the 2D source SPEC labels a pixel right, per depth bin,
+constexpr const char* kAbout = R"(Measures how often the 2D source SPEC labels a pixel right, per depth bin,
 against SCAN's 2D ground truth (label-filt images and the label map), and
 fits the 4th-degree polynomial W^D(depth) of seed 002 to it, weighted by the
 pixels in each bin. Prints the accuracy table and the coefficients, to pass
-as `semfuse reconstruct --depth-weight C0,C1,C2,C3,C4`.
+as `semfuse reconstruct --depth-weight C0,C1,C2,C3,C4`.)";
 
-options:
-  --semantics SPEC   the 2D source (as for reconstruct)
-  --classes SET      scannet20 (default), nyu40 or a file
-  --every K          use every K-th frame (default 5)
-  --bin M            depth bin width in metres (default 0.25)
-  --json FILE        also write the table and the fit as JSON
-  --quiet            no progress output
-  -h, --help         this help
-)";
+struct FitArgs {
+  std::string scan, semantics, classes = "scannet20", json;
+  size_t every = 5;
+  double bin = 0.25;
+  bool quiet = false;
+};
 
-}  // namespace
+int fit_depth_weight(const FitArgs& args) {
+  const std::filesystem::path scan_path = args.scan;
+  const std::string& semantics = args.semantics;
+  const double bin_m = args.bin;
+  const size_t stride = args.every;
 
-int fit_depth_weight_command(int argc, char** argv) {
-  std::string semantics, classes_spec = "scannet20", every = "5", bin = "0.25", json_path;
-  bool quiet = false, help = false;
-  ArgParser args("semfuse fit-depth-weight");
-  args.option("--semantics", &semantics);
-  args.option("--classes", &classes_spec);
-  args.option("--every", &every);
-  args.option("--bin", &bin);
-  args.option("--json", &json_path);
-  args.flag("--quiet", &quiet);
-  args.flag("--help", &help);
-  args.parse(argc, argv, 2);
-  if (help) {
-    std::fputs(kUsage, stdout);
-    return 0;
-  }
-  if (args.positionals().size() != 1) throw UsageError("semfuse fit-depth-weight: expected one SCAN (see --help)");
-  if (semantics.empty()) throw UsageError("semfuse fit-depth-weight: --semantics SPEC is required");
-  const double stride_value = parse_number("--every", every), bin_m = parse_number("--bin", bin);
-  if (stride_value < 1) throw UsageError("semfuse fit-depth-weight: --every must be at least 1");
-  if (bin_m < 0.01 || bin_m > 2.0) throw UsageError("semfuse fit-depth-weight: --bin must be 0.01 .. 2 m");
-  const std::filesystem::path scan_path = args.positionals()[0];
-
-  const ClassSet classes = ClassSet::parse(classes_spec);
+  const ClassSet classes = ClassSet::parse(args.classes);
   const std::unique_ptr<ScanSource> scan = open_scan(scan_path);
   const std::optional<ScanNetLabelMap> label_map = find_scannet_label_map(scan_path);
   if (!scan->info().has_labels || !label_map) {
     throw ScanError(scan_path.string() + ": needs 2D label images and a label map (scannetv2-labels.combined.tsv)");
   }
-  std::unique_ptr<Segmenter> segmenter;
-  try {
-    segmenter = make_segmenter(semantics, scan->info(), classes, &*label_map);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(std::string("semfuse fit-depth-weight: ") + e.what());
-  }
+  const std::unique_ptr<Segmenter> segmenter =
+      usage_checked([&] { return make_segmenter(semantics, scan->info(), classes, &*label_map); });
   const LabelClassTable table = LabelClassTable::from_scannet_ids(*label_map, classes);
 
-  const size_t stride = static_cast<size_t>(stride_value);
   const size_t bins = static_cast<size_t>(8.0 / bin_m) + 1;
   std::vector<double> correct(bins, 0.0), total(bins, 0.0);
   const std::atomic<bool>& stop = install_interrupt_handler();
-  Progress progress("scoring", quiet);
+  Progress progress("scoring", args.quiet);
   const size_t frames = scan->info().frame_count;
   for (size_t pos = 0; pos < frames; pos += stride) {
     if (stop.load()) return 130;
@@ -132,7 +103,7 @@ int fit_depth_weight_command(int argc, char** argv) {
   std::printf("W^D coefficients (c0..c4, metres): %s\n", curve.to_string().c_str());
   std::printf("use: semfuse reconstruct ... --semantics %s --depth-weight %s\n", semantics.c_str(),
               curve.to_string().c_str());
-  if (!json_path.empty()) {
+  if (!args.json.empty()) {
     const nlohmann::json out = {{"scan", std::filesystem::absolute(scan_path).string()},
                                 {"semantics", semantics},
                                 {"source", segmenter->describe()},
@@ -140,9 +111,24 @@ int fit_depth_weight_command(int argc, char** argv) {
                                 {"coefficients", curve.coefficients},
                                 {"depth_range", {curve.depth_lo, curve.depth_hi}},
                                 {"depth_weight", curve.to_string()}};
-    write_file_atomically(json_path, out.dump(2) + "\n");
+    write_file_atomically(args.json, out.dump(2) + "\n");
   }
   return 0;
+}
+
+}  // namespace
+
+void add_fit_depth_weight_command(CommandLine& semfuse) {
+  auto args = std::make_shared<FitArgs>();
+  CLI::App& cmd = semfuse.add_command("fit-depth-weight", "fit the depth-accuracy weight W^D from 2D ground truth",
+                                      kAbout, [args] { return fit_depth_weight(*args); });
+  cmd.add_option("SCAN", args->scan, "a scan with 2D label images and its label map")->required();
+  cmd.add_option("--semantics", args->semantics, "the 2D source (as for reconstruct)")->type_name("SPEC")->required();
+  cmd.add_option("--classes", args->classes, "scannet20, nyu40 or a file")->type_name("SET");
+  cmd.add_option("--every", args->every, "use every K-th frame")->type_name("K")->check(in_range<size_t>(1, 1000000));
+  cmd.add_option("--bin", args->bin, "depth bin width in metres")->type_name("M")->check(in_range(0.01, 2.0));
+  cmd.add_option("--json", args->json, "also write the table and the fit as JSON")->type_name("FILE");
+  cmd.add_flag("--quiet", args->quiet, "no progress output");
 }
 
 }  // namespace semfuse::host

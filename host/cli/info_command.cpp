@@ -6,31 +6,24 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "host/cli/args.h"
 #include "host/cli/commands.h"
 #include "host/scan/scan_source.h"
 
 namespace semfuse::host {
 namespace {
 
-constexpr const char* kUsage = R"(usage: semfuse info SCAN [--json]
-
-Prints what semfuse reads in SCAN: the layout it detected, the number of
+constexpr const char* kAbout = R"(Prints what semfuse reads in SCAN: the layout it detected, the number of
 frames, colour and depth image sizes, depth (and colour) intrinsics, the
 depth shift, the compression (.sens), how many frames have an invalid pose
 (inf or NaN; reconstruct skips them) and whether 2D label images are there.
 
 SCAN is a ScanNet .sens file, a ScanNet scene folder holding one, a folder
 exported by ScanNet's SensReader (color/, depth/, pose/, intrinsic/, with
-label-filt/ and instance-filt/ folders or zips), or a frame-NNNNNN folder.
-
-options:
-  --json       print the same as one JSON object
-  -h, --help   this help
-)";
+label-filt/ and instance-filt/ folders or zips), or a frame-NNNNNN folder.)";
 
 // A float as the shortest decimal that reads back to it, so JSON shows
 // 615.19519 rather than the double 615.1951904296875.
@@ -106,21 +99,7 @@ void print_text(const std::filesystem::path& path, const ScanInfo& info) {
   line("2D labels", labels);
 }
 
-}  // namespace
-
-int info_command(int argc, char** argv) {
-  bool json = false, help = false;
-  ArgParser args("semfuse info");
-  args.flag("--json", &json);
-  args.flag("--help", &help);
-  args.parse(argc, argv, 2);
-  if (help) {
-    std::fputs(kUsage, stdout);
-    std::fflush(stdout);
-    return 0;
-  }
-  if (args.positionals().size() != 1) throw UsageError("semfuse info: expected one SCAN (see --help)");
-  const std::filesystem::path path = args.positionals()[0];
+int print_info(const std::filesystem::path& path, bool json) {
   const std::unique_ptr<ScanSource> scan = open_scan(path);
   if (json) {
     std::printf("%s\n", info_json(path, scan->info()).dump(2).c_str());
@@ -129,6 +108,20 @@ int info_command(int argc, char** argv) {
   }
   std::fflush(stdout);
   return 0;
+}
+
+}  // namespace
+
+void add_info_command(CommandLine& semfuse) {
+  struct Args {
+    std::string scan;
+    bool json = false;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App& cmd = semfuse.add_command("info", "what a scan holds: layout, frames, sizes, intrinsics, labels", kAbout,
+                                      [args] { return print_info(args->scan, args->json); });
+  cmd.add_option("SCAN", args->scan, "the scan to read")->required();
+  cmd.add_flag("--json", args->json, "print the same as one JSON object");
 }
 
 }  // namespace semfuse::host

@@ -2,17 +2,17 @@
 // reconstruction rendered back into the scan's cameras (3D-consistent 2D
 // labels), scored against the scan's label images next to the raw 2D input
 // it was fused from (seed 002, Table 3).
-#include <opencv2/imgcodecs.hpp>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <optional>
 #include <string>
 
 #include "engine/render/mesh_renderer.h"
 #include "engine/vk/context.h"
-#include "host/cli/args.h"
 #include "host/cli/commands.h"
 #include "host/cli/interrupt.h"
 #include "host/cli/progress.h"
@@ -31,24 +31,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr const char* kUsage = R"(usage: semfuse render-labels OUT SCAN -o DIR [options]
-
-Renders the labelled mesh OUT/mesh.ply (from `semfuse reconstruct --semantics`)
+constexpr const char* kAbout = R"(Renders the labelled mesh OUT/mesh.ply (from `semfuse reconstruct --semantics`)
 from SCAN's camera poses with the headless rasterizer and writes, per
 rendered frame, DIR/label/N.png (uint16 class ids, 0 = none) and
 DIR/color/N.png (the class palette). When SCAN has 2D label images, scores
 the projected labels against them (pixel accuracy, mean class accuracy,
 mIoU) side by side with the raw 2D input the mesh was fused from, and writes
-DIR/render_labels.json.
-
-options:
-  -o, --output DIR     output folder (created if needed)
-  --every K            render every K-th frame (default 10)
-  --classes SET        the mesh's class set (default: OUT/report.json's, else scannet20)
-  --semantics SPEC     the raw 2D input to compare with (default: OUT/report.json's)
-  --quiet              no progress output
-  -h, --help           this help
-)";
+DIR/render_labels.json.)";
 
 struct Scores {
   double pixel_accuracy = 0, mean_accuracy = 0, mean_iou = 0;
@@ -90,29 +79,18 @@ void write_png(const fs::path& path, const cv::Mat& image) {
   write_file_atomically(path, std::string(bytes.begin(), bytes.end()));
 }
 
-}  // namespace
+struct RenderLabelsArgs {
+  std::string out, scan, dir;
+  size_t every = 10;
+  std::string classes, semantics;
+  bool quiet = false;
+};
 
-int render_labels_command(int argc, char** argv) {
-  std::string output, every = "10", classes_spec, semantics;
-  bool quiet = false, help = false;
-  ArgParser args("semfuse render-labels");
-  args.option("--output", &output);
-  args.option("--every", &every);
-  args.option("--classes", &classes_spec);
-  args.option("--semantics", &semantics);
-  args.flag("--quiet", &quiet);
-  args.flag("--help", &help);
-  args.parse(argc, argv, 2);
-  if (help) {
-    std::fputs(kUsage, stdout);
-    return 0;
-  }
-  if (args.positionals().size() != 2) throw UsageError("semfuse render-labels: expected OUT and SCAN (see --help)");
-  if (output.empty()) throw UsageError("semfuse render-labels: -o DIR is required (see --help)");
-  const double every_value = parse_number("--every", every);
-  if (every_value < 1) throw UsageError("semfuse render-labels: --every must be at least 1");
-  const size_t stride = static_cast<size_t>(every_value);
-  const fs::path out = args.positionals()[0], scan_path = args.positionals()[1], dir = output;
+int render_labels(const RenderLabelsArgs& args) {
+  const fs::path out = args.out, scan_path = args.scan, dir = args.dir;
+  const size_t stride = args.every;
+  const bool quiet = args.quiet;
+  std::string classes_spec = args.classes, semantics = args.semantics;
 
   // The reconstruction's own choices, where its report has them.
   nlohmann::json report;
@@ -138,11 +116,7 @@ int render_labels_command(int argc, char** argv) {
   const bool scored = info.has_labels && label_map.has_value();
   std::unique_ptr<Segmenter> raw;
   if (scored && !semantics.empty()) {
-    try {
-      raw = make_segmenter(semantics, info, classes, &*label_map);
-    } catch (const std::invalid_argument& e) {
-      throw UsageError(std::string("semfuse render-labels: ") + e.what());
-    }
+    raw = usage_checked([&] { return make_segmenter(semantics, info, classes, &*label_map); });
   }
 
   engine::vk::ContextOptions context_options;
@@ -244,6 +218,27 @@ int render_labels_command(int argc, char** argv) {
   write_file_atomically(dir / "render_labels.json", result.dump(2) + "\n");
   if (!quiet) std::fprintf(stderr, "semfuse render-labels: %zu frames -> %s\n", rendered, dir.string().c_str());
   return exit_status_after_validation(context, 0);
+}
+
+}  // namespace
+
+void add_render_labels_command(CommandLine& semfuse) {
+  auto args = std::make_shared<RenderLabelsArgs>();
+  CLI::App& cmd =
+      semfuse.add_command("render-labels", "render a labelled mesh into the scan's cameras, score the 2D labels",
+                          kAbout, [args] { return render_labels(*args); });
+  cmd.add_option("OUT", args->out, "the output folder of `semfuse reconstruct --semantics` holding mesh.ply")
+      ->required();
+  cmd.add_option("SCAN", args->scan, "the scan whose cameras to render from")->required();
+  cmd.add_option("-o,--output", args->dir, "output folder, created if needed")->type_name("DIR")->required();
+  cmd.add_option("--every", args->every, "render every K-th frame")
+      ->type_name("K")
+      ->check(in_range<size_t>(1, 1000000));
+  cmd.add_option("--classes", args->classes, "the mesh's class set (default: OUT/report.json's, else scannet20)")
+      ->type_name("SET");
+  cmd.add_option("--semantics", args->semantics, "the raw 2D input to compare with (default: OUT/report.json's)")
+      ->type_name("SPEC");
+  cmd.add_flag("--quiet", args->quiet, "no progress output");
 }
 
 }  // namespace semfuse::host

@@ -1,10 +1,14 @@
 // semfuse synth --out DIR: a synthetic ScanNet-style scan with exact ground
 // truth (host/synth/synthetic_scan.h).
+#include <cstdint>
 #include <cstdio>
+#include <memory>
+#include <stdexcept>
 #include <string>
+#include <tuple>
+#include <utility>
 
 #include "engine/vk/context.h"
-#include "host/cli/args.h"
 #include "host/cli/commands.h"
 #include "host/cli/interrupt.h"
 #include "host/cli/progress.h"
@@ -14,77 +18,31 @@
 namespace semfuse::host {
 namespace {
 
-constexpr const char* kUsage = R"(usage: semfuse synth --out DIR [options]
-
-Generates a synthetic indoor scan in ScanNet's layout: a procedural room
+constexpr const char* kAbout = R"(Generates a synthetic indoor scan in ScanNet's layout: a procedural room
 (walls, floor, ceiling, a door, windows with curtains, pictures and furniture
 of all 20 ScanNet benchmark classes, each object an instance) rendered along a
 handheld camera path, with Kinect-like depth noise and shaded, textured colour.
 Writes DIR/NAME/ with NAME.sens, the ground-truth mesh (NAME_vh_clean_2.ply,
 NAME_vh_clean_2.labels.ply), NAME_vh_clean_2.0.010000.segs.json,
 NAME.aggregation.json, scannetv2-labels.combined.tsv, and label-filt/ and
-instance-filt/ PNGs per frame. Same options and seed, same bytes.
+instance-filt/ PNGs per frame. Same options and seed, same bytes.)";
 
-options:
-  --out DIR          folder to write the scene folder into (required)
-  --name NAME        scene name (default scene0000_00)
-  --frames N         number of frames (default 300; ScanNet scans have 1,000-3,000)
-  --size WxH         image size (default 640x480; e.g. 160x120 for tests)
-  --seed S           random seed for room, path and noise (default 1)
-  --no-noise         exact depth (rounded to mm) and noise-free colour
-  --jpeg-quality Q   colour JPEG quality 1..100 (default 90)
-  --force            replace DIR/NAME if it exists
-  --quiet            no progress output
-  -h, --help         this help
-
-Environment: SEMFUSE_DEVICE=<index|name> picks the Vulkan device.
-)";
-
-void parse_size(const std::string& text, uint32_t& width, uint32_t& height) {
+// "640x480": each side 16 .. 4096 pixels, what write_synthetic_scan renders.
+std::pair<uint32_t, uint32_t> parse_image_size(const std::string& text) {
   const size_t x = text.find('x');
-  if (x == std::string::npos) throw UsageError("semfuse synth: --size expects WxH, e.g. 640x480, not '" + text + "'");
-  width = static_cast<uint32_t>(parse_number("--size", text.substr(0, x)));
-  height = static_cast<uint32_t>(parse_number("--size", text.substr(x + 1)));
+  if (x == std::string::npos) throw std::invalid_argument("expects WxH, e.g. 640x480, not '" + text + "'");
+  return {parse_whole<uint32_t>(text.substr(0, x), 16, 4096), parse_whole<uint32_t>(text.substr(x + 1), 16, 4096)};
 }
 
-}  // namespace
-
-int synth_command(int argc, char** argv) {
-  std::string out, name = "scene0000_00", frames = "300", size = "640x480", seed = "1", jpeg_quality = "90";
-  bool no_noise = false, force = false, quiet = false, help = false;
-  ArgParser args("semfuse synth");
-  args.option("--out", &out);
-  args.option("--name", &name);
-  args.option("--frames", &frames);
-  args.option("--size", &size);
-  args.option("--seed", &seed);
-  args.option("--jpeg-quality", &jpeg_quality);
-  args.flag("--no-noise", &no_noise);
-  args.flag("--force", &force);
-  args.flag("--quiet", &quiet);
-  args.flag("--help", &help);
-  args.parse(argc, argv, 2);
-  if (help) {
-    std::fputs(kUsage, stdout);
-    return 0;
+// A folder name, not a path: the scene folder is DIR/NAME.
+void check_scene_name(const std::string& name) {
+  if (name.empty() || name.find('/') != std::string::npos) {
+    throw std::invalid_argument("'" + name + "' is not a plain folder name");
   }
-  if (!args.positionals().empty()) throw UsageError("semfuse synth: unexpected argument '" + args.positionals()[0] + "'");
-  if (out.empty()) throw UsageError("semfuse synth: --out DIR is required (see --help)");
+}
 
-  synth::SynthOptions options;
-  options.out_dir = out;
-  options.name = name;
-  const double frame_count = parse_number("--frames", frames);
-  if (frame_count < 1 || frame_count > 100000) throw UsageError("semfuse synth: --frames must be 1 .. 100000");
-  options.frames = static_cast<int>(frame_count);
-  parse_size(size, options.width, options.height);
-  options.seed = static_cast<uint64_t>(parse_number("--seed", seed));
-  const double quality = parse_number("--jpeg-quality", jpeg_quality);
-  if (quality < 1 || quality > 100) throw UsageError("semfuse synth: --jpeg-quality must be 1 .. 100");
-  options.jpeg_quality = static_cast<int>(quality);
-  options.sensor_noise = !no_noise;
-  options.overwrite = force;
-
+int write_scan(synth::SynthOptions options, const std::string& size, bool quiet) {
+  std::tie(options.width, options.height) = parse_image_size(size);
   const std::atomic<bool>& stop = install_interrupt_handler();
   engine::vk::ContextOptions context_options;
   context_options.log_device = !quiet;
@@ -95,8 +53,6 @@ int synth_command(int argc, char** argv) {
   synth::SynthSummary summary;
   try {
     summary = synth::write_synthetic_scan(context, options);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(std::string("semfuse ") + e.what());
   } catch (const std::exception&) {
     if (!stop.load()) throw;
     progress.finish();
@@ -109,6 +65,40 @@ int synth_command(int argc, char** argv) {
                  summary.objects, summary.vertices, summary.scene_dir.string().c_str());
   }
   return exit_status_after_validation(context, 0);
+}
+
+}  // namespace
+
+void add_synth_command(CommandLine& semfuse) {
+  struct Args {
+    synth::SynthOptions options;
+    std::string out, size = "640x480";
+    bool no_noise = false, quiet = false;
+  };
+  auto args = std::make_shared<Args>();
+  synth::SynthOptions& o = args->options;
+  CLI::App& cmd =
+      semfuse.add_command("synth", "write a synthetic ScanNet-style scan with exact ground truth", kAbout, [args] {
+        args->options.out_dir = args->out;
+        args->options.sensor_noise = !args->no_noise;
+        return write_scan(args->options, args->size, args->quiet);
+      });
+  cmd.footer("Environment: SEMFUSE_DEVICE=<index|name> picks the Vulkan device.");
+  cmd.add_option("--out", args->out, "folder to write the scene folder into")->type_name("DIR")->required();
+  cmd.add_option("--name", o.name, "scene name")->type_name("NAME")->check(parsed_by(check_scene_name));
+  cmd.add_option("--frames", o.frames, "number of frames (ScanNet scans have 1,000-3,000)")
+      ->type_name("N")
+      ->check(in_range(1, 100000));
+  cmd.add_option("--size", args->size, "image size, e.g. 160x120 for tests")
+      ->type_name("WxH")
+      ->check(parsed_by([](const std::string& text) { parse_image_size(text); }, "16 .. 4096 a side"));
+  cmd.add_option("--seed", o.seed, "random seed for room, path and noise")
+      ->type_name("S")
+      ->check(whole_number<uint64_t>());
+  cmd.add_flag("--no-noise", args->no_noise, "exact depth (rounded to mm) and noise-free colour");
+  cmd.add_option("--jpeg-quality", o.jpeg_quality, "colour JPEG quality")->type_name("Q")->check(in_range(1, 100));
+  cmd.add_flag("--force", o.overwrite, "replace DIR/NAME if it exists");
+  cmd.add_flag("--quiet", args->quiet, "no progress output");
 }
 
 }  // namespace semfuse::host

@@ -117,10 +117,7 @@ void apply_crf_setting(engine::CrfParams& p, const std::string& setting) {
   *target = parse_float(name, value);
 }
 
-engine::CrfParams crf_params_from_options(const ClassSet& classes, const std::string& confusion_file,
-                                          const std::string& settings, bool no_floor_prior) {
-  engine::CrfParams p;
-  if (!confusion_file.empty()) p.confusion = load_crf_confusion(confusion_file, classes);
+void apply_crf_settings(engine::CrfParams& p, const std::string& settings) {
   size_t start = 0;
   while (start < settings.size()) {
     size_t end = settings.find(',', start);
@@ -128,6 +125,13 @@ engine::CrfParams crf_params_from_options(const ClassSet& classes, const std::st
     if (end > start) apply_crf_setting(p, settings.substr(start, end - start));
     start = end + 1;
   }
+}
+
+engine::CrfParams crf_params_from_options(const ClassSet& classes, const std::string& confusion_file,
+                                          const std::string& settings, bool no_floor_prior) {
+  engine::CrfParams p;
+  if (!confusion_file.empty()) p.confusion = load_crf_confusion(confusion_file, classes);
+  apply_crf_settings(p, settings);
   p.floor.floor_class = no_floor_prior ? -1 : floor_class_index(classes);
   p.validate(uint32_t(classes.size()));
   return p;

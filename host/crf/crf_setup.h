@@ -41,6 +41,8 @@ int32_t floor_class_index(const ClassSet& classes);
 // Applies one `name=value` (theta_p, theta_c, theta_n, theta_s, w_a, w_n,
 // w_s, lambda_r, floor_distance, iterations); throws std::invalid_argument.
 void apply_crf_setting(engine::CrfParams& params, const std::string& setting);
+// Applies each of the comma-separated settings of `--crf-set K=V,...`.
+void apply_crf_settings(engine::CrfParams& params, const std::string& settings);
 
 // CrfParams for a run over `classes` from the CLI options: the confusion
 // file (empty: identity), comma-separated --crf-set settings, and the floor

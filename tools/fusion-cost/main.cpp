@@ -15,6 +15,7 @@
 #include <exception>
 #include <map>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -24,7 +25,7 @@
 #include "engine/map/sparse_volume.h"
 #include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
-#include "host/cli/args.h"
+#include "host/cli/command_line.h"
 #include "host/pipeline/reconstruction.h"
 #include "host/pipeline/semantic_input.h"
 #include "host/runtime/memory_reuse.h"
@@ -60,46 +61,33 @@ Sample measure(F&& f) {
   return {wall.elapsed_ms(), process_cpu_ms() - c};
 }
 
-int usage(int code) {
-  std::fprintf(code ? stderr : stdout,
-               "usage: semfuse-fusion-cost SCAN [--semantics SPEC] [--classes SET] [--weights adaptive|naive]\n"
-               "                           [--frames START:END:STEP] [--band VOXELS]\n"
-               "Times the TSDF integration and the semantic integration of each frame of SCAN\n"
-               "(wall and process CPU time), everything decoded and segmented beforehand.\n"
-               "Defaults: --semantics simulated:1, --classes scannet20, --frames 0:100:1,\n"
-               "--band 0 (the semantic band's half-width in voxels; 0: the truncation band).\n");
-  return code;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   semfuse::host::keep_freed_memory_for_reuse();
-  std::string spec = "simulated:1", classes = "scannet20", weights = "adaptive", frames = "0:100:1", band_text;
-  bool help = false;
-  ArgParser args("semfuse-fusion-cost");
-  args.option("--semantics", &spec);
-  args.option("--classes", &classes);
-  args.option("--weights", &weights);
-  args.option("--frames", &frames);
-  args.option("--band", &band_text);
-  args.flag("--help", &help);
+  std::string scan_path, spec = "simulated:1", classes = "scannet20", weights = "adaptive", frames = "0:100:1";
   float band = engine::SemanticParams{}.band_voxels;
-  try {
-    args.parse(argc, argv, 1);
-    if (help) return usage(0);
-    if (args.positionals().size() != 1) throw UsageError("semfuse-fusion-cost: expected one SCAN");
-    if (!band_text.empty()) band = static_cast<float>(parse_number("--band", band_text));
-  } catch (const UsageError& e) {
-    std::fprintf(stderr, "%s\n", e.what());
-    return usage(2);
-  }
-  const std::string scan_path = args.positionals()[0];
+  CommandLine command_line("semfuse-fusion-cost",
+                           "Times the TSDF integration and the semantic integration of each frame of SCAN\n"
+                           "(wall and process CPU time), everything decoded and segmented beforehand.");
+  CLI::App& app = command_line.app();
+  app.add_option("SCAN", scan_path, "the scan whose frames to fuse")->required();
+  app.add_option("--semantics", spec, "the 2D source (as for semfuse reconstruct)")->type_name("SPEC");
+  app.add_option("--classes", classes, "scannet20, nyu40 or a file")->type_name("SET");
+  app.add_option("--weights", weights, "the semantic weights")
+      ->type_name("MODE")
+      ->check(CLI::IsMember({"adaptive", "naive"}));
+  app.add_option("--frames", frames, "which frames to fuse")
+      ->option_text("START:END:STEP")
+      ->check(parsed_by(FrameSelection::parse));
+  app.add_option("--band", band, "the semantic band's half-width in voxels (0: the truncation band)")
+      ->type_name("VOXELS")
+      ->check(in_range(0.0f, 16.0f));
+  if (const std::optional<int> status = command_line.parse(argc, argv)) return *status;
   try {
     const std::unique_ptr<ScanSource> scan = open_scan(scan_path);
     SemanticOptions sem;
     sem.classes = ClassSet::parse(classes);
-    if (weights != "adaptive" && weights != "naive") throw std::invalid_argument("--weights: adaptive or naive");
     sem.naive_weights = weights == "naive";
     sem.band_voxels = band;
     const std::optional<ScanNetLabelMap> label_map = find_scannet_label_map(scan_path);

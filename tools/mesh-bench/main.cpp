@@ -10,6 +10,7 @@
 #include <exception>
 #include <map>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -19,7 +20,7 @@
 #include "engine/mesh/marching_cubes.h"
 #include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
-#include "host/cli/args.h"
+#include "host/cli/command_line.h"
 #include "host/pipeline/reconstruction.h"
 #include "host/runtime/memory_reuse.h"
 #include "host/scan/scan_source.h"
@@ -28,14 +29,6 @@ using namespace semfuse;
 using namespace semfuse::host;
 
 namespace {
-
-int usage(int code) {
-  std::fprintf(code ? stderr : stdout,
-               "usage: semfuse-mesh-bench SCAN [--frames START:END:STEP] [--repeat N] [--samples-in-pool]\n"
-               "Fuses the selected frames of SCAN once, then times N mesh extractions of the\n"
-               "same volume (default: every frame, N = 20).\n");
-  return code;
-}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -47,28 +40,22 @@ double median(std::vector<double> v) {
 
 int main(int argc, char** argv) {
   semfuse::host::keep_freed_memory_for_reuse();
-  std::string frames = "::", repeat_text = "20";
-  bool samples_in_pool = false, help = false;
-  ArgParser args("semfuse-mesh-bench");
-  args.option("--frames", &frames);
-  args.option("--repeat", &repeat_text);
-  args.flag("--samples-in-pool", &samples_in_pool);
-  args.flag("--help", &help);
-  int repeat = 0;
-  try {
-    args.parse(argc, argv, 1);
-    if (help) return usage(0);
-    if (args.positionals().size() != 1) throw UsageError("semfuse-mesh-bench: expected one SCAN");
-    repeat = static_cast<int>(parse_number("--repeat", repeat_text));
-    if (repeat < 1) throw UsageError("semfuse-mesh-bench: --repeat must be at least 1");
-  } catch (const UsageError& e) {
-    std::fprintf(stderr, "%s\n", e.what());
-    return usage(2);
-  } catch (const std::exception& e) {  // a --repeat that is not a number
-    std::fprintf(stderr, "semfuse-mesh-bench: %s\n", e.what());
-    return usage(2);
-  }
-  const std::string scan_path = args.positionals()[0];
+  std::string scan_path, frames = "::";
+  int repeat = 20;
+  bool samples_in_pool = false;
+  CommandLine command_line("semfuse-mesh-bench",
+                           "Fuses the selected frames of SCAN once, then times REPEAT mesh extractions of the\n"
+                           "same volume.");
+  CLI::App& app = command_line.app();
+  app.add_option("SCAN", scan_path, "the scan to fuse")->required();
+  app.add_option("--frames", frames, "which frames to fuse")
+      ->option_text("START:END:STEP")
+      ->check(parsed_by(FrameSelection::parse));
+  app.add_option("--repeat", repeat, "mesh extractions to time")->type_name("N")->check(in_range(1, 100000));
+  app.add_flag("--samples-in-pool", samples_in_pool,
+               "time the path meshing takes when the TSDF samples do not fit one binding (over 65,535 blocks "
+               "on lavapipe)");
+  if (const std::optional<int> status = command_line.parse(argc, argv)) return *status;
   try {
     const std::unique_ptr<ScanSource> scan = open_scan(scan_path);
     engine::vk::ContextOptions context_options;
