@@ -1,12 +1,12 @@
 #include "engine/fusion/tsdf_integrator.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cstddef>
 #include <cstring>
 #include <stdexcept>
 #include <string>
 
+#include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
 
 namespace semfuse::engine {
@@ -233,7 +233,7 @@ void TsdfIntegrator::record_collection(vk::CommandRecorder& rec) {
 }
 
 FrameIntegrationStats TsdfIntegrator::integrate(const FusionFrame& frame) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   if (!frame.camera_to_world.allFinite()) {
     throw std::invalid_argument("fusion frame has a pose with inf or NaN entries");
   }
@@ -305,7 +305,7 @@ FrameIntegrationStats TsdfIntegrator::integrate(const FusionFrame& frame) {
   if (stats.layers_deferred) list_deferred(stats.touched_blocks, stats);
   max_touched_ = std::max(max_touched_, stats.touched_blocks);
   max_new_ = std::max(max_new_, stats.new_blocks);
-  stats.host_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  stats.host_ms = clock.elapsed_ms();
   return stats;
 }
 

@@ -1,7 +1,6 @@
 #include "engine/mesh/marching_cubes.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cstring>
 #include <memory>
 #include <stdexcept>
@@ -10,6 +9,7 @@
 
 #include "engine/mesh/mc_table.h"
 #include "engine/mesh/mesh_passes.h"
+#include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
 
 namespace semfuse::engine {
@@ -167,7 +167,7 @@ vk::Buffer& MarchingCubes::scratch(vk::Buffer& buffer, uint64_t bytes, vk::Memor
 }
 
 TriangleMesh MarchingCubes::extract(const std::vector<VoxelLayer*>& layers, MeshExtractionStats* stats_out) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch clock;
   MeshExtractionStats stats;
   TriangleMesh mesh;
 
@@ -305,7 +305,7 @@ TriangleMesh MarchingCubes::extract(const std::vector<VoxelLayer*>& layers, Mesh
   }
   for (VoxelLayer* layer : layers) layer->begin_mesh(mesh, vertices, chunk_vertices);
   if (vertices == 0) {
-    stats.host_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    stats.host_ms = clock.elapsed_ms();
     if (stats_out) *stats_out = stats;
     return mesh;
   }
@@ -375,7 +375,7 @@ TriangleMesh MarchingCubes::extract(const std::vector<VoxelLayer*>& layers, Mesh
       for (const VoxelLayer* layer : layers) layer->read_vertices(mesh, layer_chunk);
     }
   }
-  stats.host_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  stats.host_ms = clock.elapsed_ms();
   if (stats_out) *stats_out = stats;
   return mesh;
 }

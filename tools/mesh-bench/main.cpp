@@ -6,11 +6,11 @@
 // --samples-in-pool times the path meshing takes for volumes whose TSDF
 // samples would not fit one binding (more than 65,535 blocks on lavapipe).
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <exception>
 #include <map>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -18,8 +18,9 @@
 #include "engine/fusion/tsdf_integrator.h"
 #include "engine/map/sparse_volume.h"
 #include "engine/mesh/marching_cubes.h"
+#include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
-#include "host/cli/args.h"
+#include "host/cli/command_line.h"
 #include "host/pipeline/reconstruction.h"
 #include "host/runtime/memory_reuse.h"
 #include "host/scan/scan_source.h"
@@ -29,49 +30,32 @@ using namespace semfuse::host;
 
 namespace {
 
-int usage(int code) {
-  std::fprintf(code ? stderr : stdout,
-               "usage: semfuse-mesh-bench SCAN [--frames START:END:STEP] [--repeat N] [--samples-in-pool]\n"
-               "Fuses the selected frames of SCAN once, then times N mesh extractions of the\n"
-               "same volume (default: every frame, N = 20).\n");
-  return code;
-}
-
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
-double since_ms(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-}
 
 }  // namespace
 
 int main(int argc, char** argv) {
   semfuse::host::keep_freed_memory_for_reuse();
-  std::string frames = "::", repeat_text = "20";
-  bool samples_in_pool = false, help = false;
-  ArgParser args("semfuse-mesh-bench");
-  args.option("--frames", &frames);
-  args.option("--repeat", &repeat_text);
-  args.flag("--samples-in-pool", &samples_in_pool);
-  args.flag("--help", &help);
-  int repeat = 0;
-  try {
-    args.parse(argc, argv, 1);
-    if (help) return usage(0);
-    if (args.positionals().size() != 1) throw UsageError("semfuse-mesh-bench: expected one SCAN");
-    repeat = static_cast<int>(parse_number("--repeat", repeat_text));
-    if (repeat < 1) throw UsageError("semfuse-mesh-bench: --repeat must be at least 1");
-  } catch (const UsageError& e) {
-    std::fprintf(stderr, "%s\n", e.what());
-    return usage(2);
-  } catch (const std::exception& e) {  // a --repeat that is not a number
-    std::fprintf(stderr, "semfuse-mesh-bench: %s\n", e.what());
-    return usage(2);
-  }
-  const std::string scan_path = args.positionals()[0];
+  std::string scan_path, frames = "::";
+  int repeat = 20;
+  bool samples_in_pool = false;
+  CommandLine command_line("semfuse-mesh-bench",
+                           "Fuses the selected frames of SCAN once, then times REPEAT mesh extractions of the\n"
+                           "same volume.");
+  CLI::App& app = command_line.app();
+  app.add_option("SCAN", scan_path, "the scan to fuse")->required();
+  app.add_option("--frames", frames, "which frames to fuse")
+      ->option_text("START:END:STEP")
+      ->check(parsed_by(FrameSelection::parse));
+  app.add_option("--repeat", repeat, "mesh extractions to time")->type_name("N")->check(in_range(1, 100000));
+  app.add_flag("--samples-in-pool", samples_in_pool,
+               "time the path meshing takes when the TSDF samples do not fit one binding (over 65,535 blocks "
+               "on lavapipe)");
+  if (const std::optional<int> status = command_line.parse(argc, argv)) return *status;
   try {
     const std::unique_ptr<ScanSource> scan = open_scan(scan_path);
     engine::vk::ContextOptions context_options;
@@ -95,9 +79,9 @@ int main(int argc, char** argv) {
     engine::MeshExtractionStats stats;
     double first_ms = 0;
     for (int r = 0; r <= repeat; ++r) {
-      const auto start = std::chrono::steady_clock::now();
+      const engine::Stopwatch clock;
       mesher.extract(&stats);
-      const double ms = since_ms(start);
+      const double ms = clock.elapsed_ms();
       if (r == 0) {
         first_ms = ms;
         continue;
