@@ -79,15 +79,20 @@ Sdf box_room(double x0, double y0, double z0, double x1, double y1, double z1) {
 class MarchingCubesTest : public GpuTest {
  protected:
   engine::TriangleMesh gpu_mesh(const reference::BlockMap& volume, uint64_t chunk_bytes = 64ull << 20,
-                                bool shuffled = false, uint64_t max_samples_bytes = 0) {
+                                bool shuffled = false, uint64_t max_samples_bytes = 0,
+                                engine::PoolAccess access = engine::PoolAccess::Addresses) {
     engine::SparseVolumeParams params;
     params.voxel_size = volume.voxel_size;
     params.initial_blocks = 64;
-    params.blocks_per_page = 64;
+    // Pages of 64 blocks unless another access is asked for: the pool
+    // grows across pages.
+    if (access == engine::PoolAccess::Addresses) params.blocks_per_page = 64;
+    if (access == engine::PoolAccess::TexelsAndAddresses) params.max_bound_page_bytes = 16 * engine::kBlockBytes;
     engine::SparseVolume gpu_volume(ctx(), params);
     auto blocks = reference::to_engine_blocks(volume);
     if (shuffled) std::shuffle(blocks.begin(), blocks.end(), std::mt19937(7));
     gpu_volume.write_blocks(blocks);
+    last_access_ = gpu_volume.voxel_access();
     engine::MarchingCubes mc(ctx(), gpu_volume, chunk_bytes, max_samples_bytes);
     engine::MeshExtractionStats stats;
     engine::TriangleMesh mesh = mc.extract(&stats);
@@ -110,6 +115,7 @@ class MarchingCubesTest : public GpuTest {
   }
 
   uint32_t last_chunks_ = 0;
+  engine::PoolAccess last_access_ = engine::PoolAccess::Bound;
 };
 
 TEST_F(MarchingCubesTest, MatchesReferenceOnSphere) {
@@ -117,6 +123,20 @@ TEST_F(MarchingCubesTest, MatchesReferenceOnSphere) {
   const auto expected = reference::marching_cubes(as_stored(volume));
   ASSERT_GT(expected.triangle_count(), 1000u);
   expect_same_mesh(gpu_mesh(volume), expected);
+}
+
+// The voxel pool reached through one page's bindings and through one page
+// larger than a binding: the same mesh as through page addresses.
+TEST_F(MarchingCubesTest, MatchesReferenceInEveryPoolAccess) {
+  const auto volume = analytic_volume(0.02f, sphere(0.05, -0.03, 0.02, 0.23), -3, 3);
+  const auto expected = reference::marching_cubes(as_stored(volume));
+  for (const auto access : {engine::PoolAccess::Bound, engine::PoolAccess::TexelsAndAddresses,
+                            engine::PoolAccess::Addresses}) {
+    expect_same_mesh(gpu_mesh(volume, 64ull << 20, false, 0, access), expected);
+    EXPECT_EQ(last_access_, access);
+    // And with the TSDF samples read from the pool.
+    expect_same_mesh(gpu_mesh(volume, 64ull << 20, false, 1, access), expected);
+  }
 }
 
 // A sphere with random holes (unobserved voxels) and missing blocks:

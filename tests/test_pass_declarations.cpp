@@ -140,35 +140,40 @@ TEST(PassDeclarations, CoverEveryComputeShaderOnce) {
 TEST(PassDeclarations, PlantedMismatchesAreReported) {
   using engine::vk::storage;
   using engine::vk::texels;
-  using engine::vk::uniform;
   namespace fp = engine::fusion_passes;
   const PassDeclaration& good = fp::kFindSurfaceBlocks;
   ASSERT_TRUE(mismatches(good).empty());
 
-  const PassBinding swapped[] = {storage("MapCounters"), uniform("VoxelPool"), storage("Slots"), storage("Candidates")};
-  const std::string swapped_text = joined(mismatches({good.shader, swapped, good.push_constant_bytes}));
+  const std::vector<PassBinding> bindings(good.bindings.begin(), good.bindings.end());
+  auto check = [&](const std::vector<PassBinding>& planted) {
+    return joined(mismatches({good.shader, planted, good.push_constant_bytes}));
+  };
+
+  std::vector<PassBinding> swapped = bindings;
+  std::swap(swapped[0], swapped[1]);  // VoxelPool, MapCounters
+  const std::string swapped_text = check(swapped);
   EXPECT_NE(swapped_text.find("binding 0 'MapCounters' is 'VoxelPool' in the shader"), std::string::npos)
       << swapped_text;
   EXPECT_NE(swapped_text.find("declared a storage buffer, the shader's is a uniform buffer"), std::string::npos)
       << swapped_text;
 
-  const PassBinding missing[] = {uniform("VoxelPool"), storage("MapCounters"), storage("Slots")};
-  EXPECT_NE(joined(mismatches({good.shader, missing, good.push_constant_bytes})).find("binding 3 'Candidates' is not declared"),
+  std::vector<PassBinding> missing = bindings;
+  missing.pop_back();
+  EXPECT_NE(check(missing).find("binding " + std::to_string(bindings.size() - 1) + " '" +
+                                std::string(bindings.back().name) + "' is not declared"),
             std::string::npos);
 
-  const PassBinding extra[] = {uniform("VoxelPool"), storage("MapCounters"), storage("Slots"), storage("Candidates"),
-                               storage("Touched")};
-  EXPECT_NE(joined(mismatches({good.shader, extra, good.push_constant_bytes})).find("the shader has no binding 4"),
-            std::string::npos);
+  std::vector<PassBinding> extra = bindings;
+  extra.push_back(storage("Touched"));
+  EXPECT_NE(check(extra).find("the shader has no binding " + std::to_string(bindings.size())), std::string::npos);
 
-  const PassBinding arrayed[] = {uniform("VoxelPool"), storage("MapCounters", 2), storage("Slots"),
-                                 storage("Candidates")};
-  EXPECT_NE(joined(mismatches({good.shader, arrayed, good.push_constant_bytes})).find("the shader's array 1"),
-            std::string::npos);
+  std::vector<PassBinding> arrayed = bindings;
+  arrayed[1].count = 2;
+  EXPECT_NE(check(arrayed).find("the shader's array 1"), std::string::npos);
 
-  const PassBinding as_texels[] = {uniform("VoxelPool"), storage("MapCounters"), texels("Slots"), storage("Candidates")};
-  EXPECT_NE(joined(mismatches({good.shader, as_texels, good.push_constant_bytes})).find("uniform texel buffer"),
-            std::string::npos);
+  std::vector<PassBinding> as_texels = bindings;
+  as_texels[2] = texels(as_texels[2].name);
+  EXPECT_NE(check(as_texels).find("uniform texel buffer"), std::string::npos);
 
   EXPECT_NE(joined(mismatches({good.shader, good.bindings, 8})).find("declared 8 bytes, the shader's block is 4"),
             std::string::npos);

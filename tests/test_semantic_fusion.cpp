@@ -33,12 +33,14 @@ struct Totals {
   uint32_t freed_blocks = 0;
   uint32_t semantic_pages = 0;  // at the end
   uint32_t voxel_pages = 0;
+  engine::PoolAccess semantic_access = engine::PoolAccess::Bound;
+  engine::PoolAccess voxel_access = engine::PoolAccess::Bound;
 };
 
 class SemanticFusion : public GpuTest {
  protected:
   Totals fuse_and_compare(const TsdfParams& tsdf, const SemanticParams& sem, int frames, double noise,
-                          uint32_t voxel_blocks_per_page = 0) {
+                          uint32_t voxel_blocks_per_page = 0, uint64_t voxel_max_bound_bytes = 0) {
     const auto scene = simulation::AnalyticScene::box_room();
     const auto camera = simulation::PinholeCamera::with_fov(160, 120, 60.0);
     const auto poses = simulation::handheld_trajectory(scene, frames, 11);
@@ -48,6 +50,7 @@ class SemanticFusion : public GpuTest {
       vp.blocks_per_page = voxel_blocks_per_page;
       vp.initial_blocks = voxel_blocks_per_page / 2;
     }
+    vp.max_bound_page_bytes = voxel_max_bound_bytes;
     engine::SparseVolume volume(ctx(), vp);
     engine::SemanticFusion gpu_sem(ctx(), volume, sem);
     engine::TsdfIntegrator gpu_tsdf(ctx(), volume, tsdf, {&gpu_sem});
@@ -103,6 +106,8 @@ class SemanticFusion : public GpuTest {
     }
     totals.semantic_pages = gpu_sem.page_count();
     totals.voxel_pages = volume.page_count();
+    totals.semantic_access = gpu_sem.access();
+    totals.voxel_access = volume.voxel_access();
     return totals;
   }
 
@@ -181,7 +186,25 @@ TEST_F(SemanticFusion, StateAcrossPagesMatchesTheReference) {
   constexpr uint32_t kOldPageLimit = 8;
   EXPECT_GT(t.semantic_pages, kOldPageLimit);
   EXPECT_GT(t.voxel_pages, kOldPageLimit);
+  EXPECT_EQ(t.semantic_access, engine::PoolAccess::Addresses);
+  EXPECT_EQ(t.voxel_access, engine::PoolAccess::Addresses);
   EXPECT_GT(t.freed_blocks, 0u);
+  EXPECT_GT(t.observed_voxels, 10000u);
+}
+
+// Both pools of one page larger than a storage binding (the class state of
+// a large scan at 20 classes is, past 5,041 blocks on lavapipe): reads
+// through the page's texel view, writes through its address.
+TEST_F(SemanticFusion, StateInOneLargePageMatchesTheReference) {
+  TsdfParams tsdf;
+  tsdf.voxel_size = 0.04f;
+  tsdf.gc_every_frames = 2;
+  SemanticParams sem = twenty_classes();
+  sem.max_bound_page_bytes = 16 * engine::SemanticFusion::block_bytes_for(sem);
+  const Totals t = fuse_and_compare(tsdf, sem, 5, 1.0, 0, 16 * engine::kBlockBytes);
+  EXPECT_EQ(t.semantic_pages, 1u);
+  EXPECT_EQ(t.semantic_access, engine::PoolAccess::TexelsAndAddresses);
+  EXPECT_EQ(t.voxel_access, engine::PoolAccess::TexelsAndAddresses);
   EXPECT_GT(t.observed_voxels, 10000u);
 }
 
@@ -300,9 +323,11 @@ TEST_F(SemanticFusion, IntegrationChecksTheStagedSemantics) {
 // Marching cubes carries the confidences to the vertices: each vertex's
 // class confidences and reliability are its edge's two voxels' interpolated
 // like its position (checked against the downloaded voxel state), read from
-// one page of class state or several, and the geometry is that of the plain
+// one page of class state through its bindings, one page larger than a
+// binding, or several pages, and the geometry is that of the plain
 // extraction.
-class SemanticMesh : public SemanticFusion, public ::testing::WithParamInterface<uint32_t> {};
+enum class MeshPages { One, OneLarge, Several };
+class SemanticMesh : public SemanticFusion, public ::testing::WithParamInterface<MeshPages> {};
 
 TEST_P(SemanticMesh, VerticesInterpolateTheirEdgesVoxels) {
   TsdfParams tsdf;
@@ -310,13 +335,14 @@ TEST_P(SemanticMesh, VerticesInterpolateTheirEdgesVoxels) {
   tsdf.gc_every_frames = 0;
   SemanticParams sem;
   sem.class_count = 7;
-  sem.blocks_per_page = GetParam();
+  if (GetParam() == MeshPages::Several) sem.blocks_per_page = 150;
+  if (GetParam() == MeshPages::OneLarge) sem.max_bound_page_bytes = 16 * engine::SemanticFusion::block_bytes_for(sem);
   const auto scene = simulation::AnalyticScene::box_room();
   const auto camera = simulation::PinholeCamera::with_fov(160, 120, 60.0);
   const auto poses = simulation::handheld_trajectory(scene, 3, 4);
   engine::SparseVolumeParams vp;
   vp.voxel_size = tsdf.voxel_size;
-  if (GetParam() > 0) vp.initial_blocks = GetParam();  // the pool grows over the pages
+  if (GetParam() == MeshPages::Several) vp.initial_blocks = 150;  // the pool grows over the pages
   engine::SparseVolume volume(ctx(), vp);
   engine::SemanticFusion gpu_sem(ctx(), volume, sem);
   engine::TsdfIntegrator gpu_tsdf(ctx(), volume, tsdf, {&gpu_sem});
@@ -343,10 +369,13 @@ TEST_P(SemanticMesh, VerticesInterpolateTheirEdgesVoxels) {
   engine::MeshExtractionStats stats;
   const engine::TriangleMesh mesh = mc.extract({&gpu_sem}, &stats);
   EXPECT_GT(stats.chunks, 1u);
-  if (GetParam() > 0) {
+  if (GetParam() == MeshPages::Several) {
     EXPECT_GE(gpu_sem.page_count(), 3u);
+    EXPECT_EQ(gpu_sem.access(), engine::PoolAccess::Addresses);
   } else {
     EXPECT_EQ(gpu_sem.page_count(), 1u);
+    EXPECT_EQ(gpu_sem.access(), GetParam() == MeshPages::One ? engine::PoolAccess::Bound
+                                                             : engine::PoolAccess::TexelsAndAddresses);
   }
   ASSERT_GT(mesh.vertex_count(), 1000u);
   EXPECT_EQ(mesh.positions, plain.positions);
@@ -398,9 +427,11 @@ TEST_P(SemanticMesh, VerticesInterpolateTheirEdgesVoxels) {
   EXPECT_GT(labelled, checked / 2) << "most surface vertices should carry observed semantics";
 }
 
-INSTANTIATE_TEST_SUITE_P(Pages, SemanticMesh, ::testing::Values(0u, 150u),
-                         [](const ::testing::TestParamInfo<uint32_t>& info) {
-                           return info.param == 0 ? std::string("OnePage") : std::string("SeveralPages");
+INSTANTIATE_TEST_SUITE_P(Pages, SemanticMesh, ::testing::Values(MeshPages::One, MeshPages::OneLarge, MeshPages::Several),
+                         [](const ::testing::TestParamInfo<MeshPages>& info) {
+                           return info.param == MeshPages::One        ? std::string("OnePage")
+                                  : info.param == MeshPages::OneLarge ? std::string("OneLargePage")
+                                                                      : std::string("SeveralPages");
                          });
 
 // --max-memory bounds the volume with its semantics: the class state of

@@ -93,6 +93,7 @@ class TsdfFusion : public GpuTest {
     engine::SparseVolume volume(ctx(), volume_params);
     engine::TsdfIntegrator gpu_fusion(ctx(), volume, params);
     reference::TsdfFusionReference cpu_fusion(params);
+    last_access_ = volume.voxel_access();
     engine::FrameIntegrationStats totals;
 
     for (int i = 0; i < frames; ++i) {
@@ -117,8 +118,11 @@ class TsdfFusion : public GpuTest {
       if (HasFailure()) break;
     }
     EXPECT_GT(totals.new_blocks, 0u);
+    last_access_ = volume.voxel_access();
     return totals;
   }
+
+  engine::PoolAccess last_access_ = engine::PoolAccess::Bound;  // the voxel pool's, after the last frame
 
   void compare(const engine::SparseVolume& volume, const reference::BlockMap& truth, int frame) {
     const auto blocks = volume.download_blocks();
@@ -190,6 +194,27 @@ TEST_F(TsdfFusion, MatchesReferenceWhileTableAndPoolGrow) {
   vp.blocks_per_page = 2048;  // the frames' blocks span several pages
   const auto totals = fuse_and_compare(params, 3, 0.0, vp);
   EXPECT_GT(totals.rehashes, 0u) << "the first frame should overflow the 64-entry table";
+}
+
+// The voxel pool reached each way the pools allow (engine/map/block_pool.h):
+// one page through its bindings, one page larger than a binding (texel
+// reads, writes by address) and many pages by address, with collection.
+TEST_F(TsdfFusion, MatchesReferenceInEveryPoolAccess) {
+  TsdfParams params;
+  params.voxel_size = 0.01f;
+  params.gc_every_frames = 2;
+  engine::SparseVolumeParams bound;
+  fuse_and_compare(params, 4, 0.002, bound);
+  EXPECT_EQ(last_access_, engine::PoolAccess::Bound);
+  engine::SparseVolumeParams one_large_page;
+  one_large_page.max_bound_page_bytes = 64 * engine::kBlockBytes;  // the first page is past it
+  fuse_and_compare(params, 4, 0.002, one_large_page);
+  EXPECT_EQ(last_access_, engine::PoolAccess::TexelsAndAddresses);
+  engine::SparseVolumeParams many_pages;
+  many_pages.blocks_per_page = 128;
+  many_pages.initial_blocks = 64;
+  fuse_and_compare(params, 4, 0.002, many_pages);
+  EXPECT_EQ(last_access_, engine::PoolAccess::Addresses);
 }
 
 TEST_F(TsdfFusion, RunFailsClearlyPastTheMemoryBudget) {

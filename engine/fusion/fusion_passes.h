@@ -37,15 +37,17 @@ inline constexpr vk::PassBinding kAllocateBindings[] = {storage("BlockHashTable"
 inline constexpr vk::PassDeclaration kAllocateBlocks{"fusion/allocate_blocks", kAllocateBindings, 0};
 
 inline constexpr vk::PassBinding kIntegrateBindings[] = {
-    storage("BlockHashTable"), uniform("VoxelPool"), uniform("FrameBlock"), texels("pixel_texels"),
-    storage("Work"),           storage("MapCounters"), storage("Slots"),    storage("Candidates")};
+    storage("BlockHashTable"), uniform("VoxelPool"),   uniform("FrameBlock"), texels("pixel_texels"),
+    storage("Work"),           storage("MapCounters"), storage("Slots"),      storage("Candidates"),
+    storage("VoxelPage"),      texels("voxel_texels")};
 inline constexpr vk::PassDeclaration kIntegrateTsdf{"fusion/integrate_tsdf", kIntegrateBindings, sizeof(WorkPush)};
 
 // The same, listing the quads whose voxel-layer state changes.
 inline constexpr vk::PassBinding kIntegrateLayersBindings[] = {
     storage("BlockHashTable"), uniform("VoxelPool"),   uniform("FrameBlock"), texels("pixel_texels"),
     storage("Work"),           storage("MapCounters"), storage("Slots"),      storage("Candidates"),
-    uniform("LayerRows"),      storage("LayerWork")};
+    storage("VoxelPage"),      texels("voxel_texels"), uniform("LayerRows"),  storage("LayerRowsPage"),
+    storage("LayerWork")};
 inline constexpr vk::PassDeclaration kIntegrateTsdfLayers{"fusion/integrate_tsdf_layers", kIntegrateLayersBindings,
                                                           sizeof(WorkPush)};
 
@@ -59,8 +61,9 @@ inline constexpr vk::PassDeclaration kPlanLayerUpdate{"fusion/plan_layer_update"
 inline constexpr vk::PassBinding kPlanCollectionBindings[] = {storage("MapCounters")};
 inline constexpr vk::PassDeclaration kPlanCollection{"fusion/plan_collection", kPlanCollectionBindings, 0};
 
-inline constexpr vk::PassBinding kSurfaceBindings[] = {uniform("VoxelPool"), storage("MapCounters"),
-                                                       storage("Slots"), storage("Candidates")};
+inline constexpr vk::PassBinding kSurfaceBindings[] = {uniform("VoxelPool"),  storage("MapCounters"),
+                                                       storage("Slots"),      storage("Candidates"),
+                                                       storage("VoxelPage"),  texels("voxel_texels")};
 inline constexpr vk::PassDeclaration kFindSurfaceBlocks{"fusion/find_surface_blocks", kSurfaceBindings,
                                                         sizeof(EpochPush)};
 inline constexpr vk::PassDeclaration kFreeEmptyBlocks{"fusion/free_empty_blocks", kSurfaceBindings,

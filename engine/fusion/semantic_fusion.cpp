@@ -19,7 +19,7 @@ namespace {
 constexpr uint32_t kQuads = 128;
 constexpr uint32_t kWOther = 0, kWLayout = 1, kCount = 2, kClasses = 3;
 // Specialisation constants of common/layer_rows.glsl.
-constexpr uint32_t kRowsBlocksPerPageConstant = 11, kRowsPageCountConstant = 12;
+constexpr uint32_t kRowsBlocksPerPageConstant = 11, kRowsAccessConstant = 12;
 
 uint32_t class_pairs(uint32_t classes) { return (classes + 1) / 2; }
 // A record is whole two-word texels, padded with a zero word where needed:
@@ -113,12 +113,12 @@ SemanticFusion::SemanticFusion(vk::Context& context, SparseVolume& volume, const
   block_bytes_ = block_bytes_for(params_);
   volume_.attach_layer_rows();
   volume_.attach_block_state(block_bytes_);
-  state_ = BlockPool(context, "semantic", block_bytes_, params_.blocks_per_page);
+  state_ = BlockPool(context, "semantic", block_bytes_, params_.blocks_per_page, params_.max_bound_page_bytes);
   ensure_capacity(volume_.block_capacity());
 }
 
 std::vector<vk::SpecializationConstant> SemanticFusion::pool_constants() const {
-  return {{3, params_.class_count}, {4, state_.blocks_per_page()}, {5, state_.page_count()},
+  return {{3, params_.class_count}, {4, state_.blocks_per_page()}, {5, static_cast<uint32_t>(state_.access())},
           {6, params_.wall_class < 0 ? 0xFFFFFFFFu : uint32_t(params_.wall_class)},
           {7, params_.floor_class < 0 ? 0xFFFFFFFFu : uint32_t(params_.floor_class)}};
 }
@@ -126,14 +126,14 @@ std::vector<vk::SpecializationConstant> SemanticFusion::pool_constants() const {
 void SemanticFusion::ensure_capacity(uint32_t blocks) {
   state_.grow(blocks);
   const BlockPool& rows = *volume_.layer_rows();
-  if (pipelines_pages_ == state_.page_count() && pipelines_row_pages_ == rows.page_count()) return;
+  if (update_.valid() && pipelines_access_ == state_.access() && pipelines_rows_ == rows.access()) return;
   update_ = vk::ComputePipeline(context_, semantic_passes::kUpdateSemantics, pool_constants());
   std::vector<vk::SpecializationConstant> constants = pool_constants();
   constants.push_back({kRowsBlocksPerPageConstant, rows.blocks_per_page()});
-  constants.push_back({kRowsPageCountConstant, rows.page_count()});
+  constants.push_back({kRowsAccessConstant, static_cast<uint32_t>(rows.access())});
   vertices_ = vk::ComputePipeline(context_, semantic_passes::kSemanticVertices, constants);
-  pipelines_pages_ = state_.page_count();
-  pipelines_row_pages_ = rows.page_count();
+  pipelines_access_ = state_.access();
+  pipelines_rows_ = rows.access();
 }
 
 uint32_t* SemanticFusion::pixel_memory(VkDeviceSize bytes) {
@@ -177,7 +177,7 @@ void SemanticFusion::record_upload(vk::CommandRecorder& rec) const {
 
 vk::PassResources SemanticFusion::own_resources() const {
   vk::PassResources r;
-  r.set("SemanticPool", state_.page_table());
+  state_.bind(r, "SemanticPool", "SemanticPage", "semantic_texels");
   if (pixel_texels_.binding().view != VK_NULL_HANDLE) r.set("pixel_records", pixel_texels_.binding());
   return r;
 }

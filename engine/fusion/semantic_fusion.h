@@ -50,9 +50,12 @@ struct SemanticParams {
   // band is cheaper and keeps labels to the voxels at the surface, but
   // scores lower (docs/benchmarks.md).
   float band_voxels = 0.0f;
-  // Blocks of class state per page; 0: as many as one page holds (39,945 at
-  // 20 classes, BlockPool). Smaller only to test the pages.
+  // Blocks of class state per page; 0: as many as one page holds (40,329 at
+  // 20 classes, BlockPool); and the largest page shaders reach through its
+  // bindings, 0: one storage binding (5,041 blocks at 20 classes on
+  // lavapipe). Smaller only to test the pages and the accesses.
   uint32_t blocks_per_page = 0;
+  uint64_t max_bound_page_bytes = 0;
   void validate() const;
 };
 
@@ -111,6 +114,7 @@ class SemanticFusion : public VoxelLayer {
   // Bytes a voxel of class state takes with its share of the row generations.
   double bytes_per_voxel() const { return static_cast<double>(block_bytes_ + kLayerRowBytes) / kBlockVoxels; }
   uint32_t page_count() const { return state_.page_count(); }
+  PoolAccess access() const { return state_.access(); }
 
   // Every live block's state (rows whose state is stale read as zero).
   std::vector<SemanticBlock> download_blocks() const;
@@ -148,8 +152,8 @@ class SemanticFusion : public VoxelLayer {
   SemanticParams params_;
   uint32_t block_bytes_ = 0;
   BlockPool state_;
-  uint32_t pipelines_pages_ = 0;
-  uint32_t pipelines_row_pages_ = 0;
+  PoolAccess pipelines_access_ = PoolAccess::Bound;
+  PoolAccess pipelines_rows_ = PoolAccess::Bound;
   vk::ComputePipeline update_;
   vk::ComputePipeline vertices_;
   vk::StagedBuffer pixels_;

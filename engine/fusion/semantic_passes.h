@@ -19,12 +19,14 @@ struct VertexPush {
 };
 
 inline constexpr vk::PassBinding kUpdateBindings[] = {uniform("SemanticPool"), texels("pixel_records"),
-                                                      storage("LayerWork")};
+                                                      storage("LayerWork"), storage("SemanticPage"),
+                                                      texels("semantic_texels")};
 inline constexpr vk::PassDeclaration kUpdateSemantics{"fusion/update_semantics", kUpdateBindings, 0};
 
-inline constexpr vk::PassBinding kVertexBindings[] = {uniform("SemanticPool"), uniform("LayerRows"),
-                                                      storage("Slots"),        storage("VertexEdges"),
-                                                      storage("Confidences"),  storage("Reliability")};
+inline constexpr vk::PassBinding kVertexBindings[] = {
+    uniform("SemanticPool"), uniform("LayerRows"),   storage("Slots"),        storage("VertexEdges"),
+    storage("Confidences"),  storage("Reliability"), storage("SemanticPage"), texels("semantic_texels"),
+    storage("LayerRowsPage")};
 inline constexpr vk::PassDeclaration kSemanticVertices{"mesh/semantic_vertices", kVertexBindings,
                                                        sizeof(VertexPush)};
 

@@ -24,7 +24,7 @@ constexpr uint32_t kAllocationRun = 32;
 constexpr uint64_t kMaxListedPixels = 0xFFFFFF;
 // Specialisation constants of common/tsdf_integration.glsl.
 constexpr uint32_t kColorConstant = 1, kUpdateTsdfConstant = 14;
-constexpr uint32_t kRowsBlocksPerPageConstant = 11, kRowsPageCountConstant = 12;
+constexpr uint32_t kRowsBlocksPerPageConstant = 11, kRowsAccessConstant = 12;
 
 }  // namespace
 
@@ -70,8 +70,8 @@ uint32_t TsdfIntegrator::layer_bytes_per_block() const {
 
 void TsdfIntegrator::prepare_pipelines() {
   for (VoxelLayer* layer : layers_) layer->ensure_capacity(volume_.block_capacity());
-  const uint32_t row_pages = layer_work_ ? volume_.layer_rows()->page_count() : 0;
-  if (pipelines_voxel_pages_ == volume_.page_count() && pipelines_row_pages_ == row_pages) return;
+  const PoolAccess rows = layer_work_ ? volume_.layer_rows()->access() : PoolAccess::Bound;
+  if (pipelines_built_ && pipelines_voxels_ == volume_.voxel_access() && pipelines_rows_ == rows) return;
   const std::vector<vk::SpecializationConstant> pool = volume_.voxel_pool_constants();
   for (uint32_t color = 0; color < 2; ++color) {
     std::vector<vk::SpecializationConstant> constants = pool;
@@ -79,7 +79,7 @@ void TsdfIntegrator::prepare_pipelines() {
     integrate_[color] = vk::ComputePipeline(context_, fusion_passes::kIntegrateTsdf, constants);
     if (layer_work_) {
       constants.push_back({kRowsBlocksPerPageConstant, volume_.layer_rows()->blocks_per_page()});
-      constants.push_back({kRowsPageCountConstant, row_pages});
+      constants.push_back({kRowsAccessConstant, static_cast<uint32_t>(rows)});
       integrate_layers_[color] = vk::ComputePipeline(context_, fusion_passes::kIntegrateTsdfLayers, constants);
       if (color == 0) {
         constants.push_back({kUpdateTsdfConstant, 0});
@@ -89,8 +89,9 @@ void TsdfIntegrator::prepare_pipelines() {
   }
   find_surface_ = vk::ComputePipeline(context_, fusion_passes::kFindSurfaceBlocks, pool);
   free_empty_ = vk::ComputePipeline(context_, fusion_passes::kFreeEmptyBlocks, pool);
-  pipelines_voxel_pages_ = volume_.page_count();
-  pipelines_row_pages_ = row_pages;
+  pipelines_built_ = true;
+  pipelines_voxels_ = volume_.voxel_access();
+  pipelines_rows_ = rows;
 }
 
 uint64_t TsdfIntegrator::allocation_invocations() const {

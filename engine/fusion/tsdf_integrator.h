@@ -122,8 +122,9 @@ class TsdfIntegrator {
   std::unique_ptr<LayerWork> layer_work_;  // with layers only
   float layer_band_ = 0.0f;                 // metres
 
-  uint32_t pipelines_voxel_pages_ = 0;
-  uint32_t pipelines_row_pages_ = 0;
+  bool pipelines_built_ = false;
+  PoolAccess pipelines_voxels_ = PoolAccess::Bound;
+  PoolAccess pipelines_rows_ = PoolAccess::Bound;
   vk::ComputePipeline allocate_;
   vk::ComputePipeline integrate_[2];         // without, with colour
   vk::ComputePipeline integrate_layers_[2];  // the same, listing the layers' quads

@@ -8,13 +8,18 @@
 
 namespace semfuse::engine {
 
-BlockPool::BlockPool(vk::Context& context, std::string name, uint32_t block_bytes, uint32_t blocks_per_page)
-    : context_(&context), name_(std::move(name)), block_bytes_(block_bytes) {
+BlockPool::BlockPool(vk::Context& context, std::string name, uint32_t block_bytes, uint32_t blocks_per_page,
+                     uint64_t max_bound_bytes)
+    : context_(&context),
+      name_(std::move(name)),
+      block_bytes_(block_bytes),
+      max_bound_bytes_(vk::max_binding_bytes(context, max_bound_bytes)) {
   if (block_bytes == 0 || block_bytes % 16 != 0) {
     throw std::invalid_argument("block pool '" + name_ + "': a block of " + std::to_string(block_bytes) +
                                 " bytes is not a whole number of 16-byte quads");
   }
-  const uint64_t page_bytes = std::min({context.limits().max_memory_allocation_size,
+  const uint64_t page_bytes = std::min({uint64_t(context.limits().max_texel_buffer_elements) * 16,
+                                        context.limits().max_memory_allocation_size,
                                         context.limits().max_buffer_size, kMaxPageBytes});
   blocks_per_page_ = static_cast<uint32_t>(page_bytes / block_bytes);
   if (blocks_per_page > 0) blocks_per_page_ = std::min(blocks_per_page_, blocks_per_page);
@@ -24,11 +29,11 @@ BlockPool::BlockPool(vk::Context& context, std::string name, uint32_t block_byte
   }
   // Two 64-bit addresses a uvec4 of the std140 table.
   table_ = vk::Buffer(context, kMaxPages * sizeof(uint64_t), vk::MemoryUse::Device, name_ + " page table");
-  write_page_table();
 }
 
 void BlockPool::grow(uint32_t blocks) {
   if (blocks <= capacity_) return;
+  first_texels_ = vk::TexelView();  // the view goes before its buffer
   vk::CommandRecorder rec(*context_, 0);
   rec.begin();
   while (capacity_ < blocks) {
@@ -58,13 +63,31 @@ void BlockPool::grow(uint32_t blocks) {
   }
   rec.barrier();
   rec.submit_and_wait();
-  write_page_table();
+  refresh_views();
 }
 
-void BlockPool::write_page_table() {
+void BlockPool::refresh_views() {
   std::vector<uint64_t> addresses(kMaxPages, 0);
   for (size_t i = 0; i < pages_.size(); ++i) addresses[i] = pages_[i].device_address();
   vk::upload(*context_, table_, addresses.data(), addresses.size() * sizeof(uint64_t));
+  first_texels_ = vk::TexelView(*context_, pages_.front(), VK_FORMAT_R32G32B32A32_UINT, 16);
+}
+
+PoolAccess BlockPool::access() const {
+  if (pages_.size() > 1) return PoolAccess::Addresses;
+  const bool fits_binding = pages_.empty() || pages_.front().size() <= max_bound_bytes_;
+  return fits_binding ? PoolAccess::Bound : PoolAccess::TexelsAndAddresses;
+}
+
+vk::BufferRange BlockPool::first_page() const {
+  const vk::Buffer& page = pages_.front();
+  return page.range(0, std::min<uint64_t>(page.size(), context_->limits().max_storage_buffer_range));
+}
+
+void BlockPool::bind(vk::PassResources& resources, std::string_view table, std::string_view page,
+                     std::string_view texel_view) const {
+  if (pages_.empty()) throw std::logic_error("block pool '" + name_ + "' bound before it holds a page");
+  resources.set(table, page_table()).set(page, first_page()).set(texel_view, first_page_texels());
 }
 
 void BlockPool::read(uint32_t slot, uint32_t offset, void* out, uint32_t bytes) const {

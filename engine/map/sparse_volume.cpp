@@ -42,7 +42,7 @@ SparseVolume::SparseVolume(vk::Context& context, const SparseVolumeParams& param
   if (budget_ == 0) budget_ = context.limits().device_local_heap_bytes / 4 * 3;
   attached_bytes_per_block_ = params.attached_bytes_per_block;
 
-  voxels_ = BlockPool(context, "voxel", kBlockBytes, params.blocks_per_page);
+  voxels_ = BlockPool(context, "voxel", kBlockBytes, params.blocks_per_page, params.max_bound_page_bytes);
   max_blocks_ = static_cast<uint32_t>(std::min<uint64_t>(
       {uint64_t(BlockPool::kMaxPages) * voxels_.blocks_per_page(),
        context.limits().max_storage_buffer_range / sizeof(SlotRecord), kMaxSlots}));
@@ -74,7 +74,7 @@ SparseVolume::SparseVolume(vk::Context& context, const SparseVolumeParams& param
 }
 
 std::vector<vk::SpecializationConstant> SparseVolume::voxel_pool_constants() const {
-  return {{0, voxels_.blocks_per_page()}, {2, voxels_.page_count()}};
+  return {{0, voxels_.blocks_per_page()}, {2, static_cast<uint32_t>(voxels_.access())}};
 }
 
 vk::PassResources SparseVolume::resources() const {
@@ -85,9 +85,9 @@ vk::PassResources SparseVolume::resources() const {
       .set("Touched", touched_.whole())
       .set("Slots", slots_.whole())
       .set("FreeSlots", free_slots_.whole())
-      .set("Candidates", candidates_.whole())
-      .set("VoxelPool", voxels_.page_table());
-  if (layer_rows_) r.set("LayerRows", layer_rows_->page_table());
+      .set("Candidates", candidates_.whole());
+  voxels_.bind(r, "VoxelPool", "VoxelPage", "voxel_texels");
+  if (layer_rows_) r.set("LayerRows", layer_rows_->page_table()).set("LayerRowsPage", layer_rows_->first_page());
   return r;
 }
 

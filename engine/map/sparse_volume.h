@@ -33,6 +33,7 @@ struct SparseVolumeParams {
   uint32_t initial_blocks = 8192;    // pool capacity at start; grows on demand
   uint32_t initial_table_entries = 1u << 15;  // rounded up to a power of two
   uint32_t blocks_per_page = 0;      // blocks per voxel page; 0: as many as one page holds (BlockPool)
+  uint64_t max_bound_page_bytes = 0; // the largest voxel page reached through its bindings; 0: one binding
   uint64_t max_memory_bytes = 0;     // 0: 75% of the largest device-local heap
   // Bytes that attached state (the voxel layers': semantic fusion's class
   // confidences, their row generations) will keep per pool block, all of it,
@@ -79,9 +80,11 @@ class SparseVolume {
   // semantic work items keep a slot in 24 bits.
   uint32_t max_blocks() const { return max_blocks_; }
   uint32_t blocks_per_page() const { return voxels_.blocks_per_page(); }
-  // Voxel pages in use. Shaders are specialised on it (VOXEL_PAGE_COUNT),
-  // so passes rebuild their pipelines when it changes.
+  // Voxel pages in use.
   uint32_t page_count() const { return voxels_.page_count(); }
+  // How shaders reach the voxels now (specialisation constant 2): passes
+  // rebuild their pipelines when it changes.
+  PoolAccess voxel_access() const { return voxels_.access(); }
   // Specialisation constants every pass over the voxels needs.
   std::vector<vk::SpecializationConstant> voxel_pool_constants() const;
 

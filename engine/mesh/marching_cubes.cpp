@@ -117,8 +117,8 @@ void MarchingCubes::warm_up() {
 
 vk::PassResources MarchingCubes::resources() const {
   vk::PassResources r;
-  r.set("VoxelPool", volume_.voxel_pool().page_table())
-      .set("MeshBlocks", mesh_blocks_.whole())
+  volume_.voxel_pool().bind(r, "VoxelPool", "VoxelPage", "voxel_texels");
+  r.set("MeshBlocks", mesh_blocks_.whole())
       .set("Neighbors", neighbors_.whole())
       .set("Occupancy", occupancy_rows_.whole())
       .set("Samples", samples_.whole())
@@ -138,7 +138,10 @@ vk::PassResources MarchingCubes::resources() const {
 }
 
 void MarchingCubes::build_voxel_pipelines(bool samples_in_pool) {
-  if (pipelines_page_count_ == volume_.page_count() && pipelines_samples_in_pool_ == samples_in_pool) return;
+  if (occupancy_.valid() && pipelines_access_ == volume_.voxel_access() &&
+      pipelines_samples_in_pool_ == samples_in_pool) {
+    return;
+  }
   std::vector<vk::SpecializationConstant> pool = volume_.voxel_pool_constants();
   pool.push_back({10, samples_in_pool ? 1u : 0u});
   // Every pass reads the voxel pool's page table, so every one is
@@ -151,7 +154,7 @@ void MarchingCubes::build_voxel_pipelines(bool samples_in_pool) {
   std::vector<vk::SpecializationConstant> with_edges = pool;
   with_edges.push_back({9, 1});
   emit_vertices_edges_ = vk::ComputePipeline(context_, mesh_passes::kEmitVertices, with_edges);
-  pipelines_page_count_ = volume_.page_count();
+  pipelines_access_ = volume_.voxel_access();
   pipelines_samples_in_pool_ = samples_in_pool;
 }
 
@@ -323,7 +326,9 @@ TriangleMesh MarchingCubes::extract(const std::vector<VoxelLayer*>& layers, Mesh
   vk::PassResources layer_resources;
   if (!layers.empty()) {
     layer_resources.set("VertexEdges", vertex_edges_.whole()).set("Slots", volume_.slot_records().whole());
-    if (volume_.layer_rows()) layer_resources.set("LayerRows", volume_.layer_rows()->page_table());
+    if (const BlockPool* rows = volume_.layer_rows()) {
+      layer_resources.set("LayerRows", rows->page_table()).set("LayerRowsPage", rows->first_page());
+    }
   }
 
   for (const Chunk& ch : chunks) {

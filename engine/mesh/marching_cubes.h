@@ -63,7 +63,7 @@ class MarchingCubes {
   const SparseVolume& volume_;
   uint64_t max_chunk_bytes_;
   uint64_t max_samples_bytes_;
-  // The passes that read voxels, for the page count and the samples choice.
+  // The passes, for the voxel pool's access and the samples choice.
   void build_voxel_pipelines(bool samples_in_pool);
   // Runs every pass once over nothing (see the definition).
   void warm_up();
@@ -72,7 +72,7 @@ class MarchingCubes {
   // `buffer` with at least `bytes`, reallocated (with headroom) when smaller.
   vk::Buffer& scratch(vk::Buffer& buffer, uint64_t bytes, vk::MemoryUse use, const char* name);
 
-  uint32_t pipelines_page_count_ = 0;
+  PoolAccess pipelines_access_ = PoolAccess::Bound;
   bool pipelines_samples_in_pool_ = false;
   vk::ComputePipeline occupancy_;
   vk::ComputePipeline cubes_;

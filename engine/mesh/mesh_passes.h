@@ -1,7 +1,7 @@
 #pragma once
 // Marching cubes' compute passes (shaders/mesh), each declared once
 // (engine/vk/pass.h), with the host mirror of their push constants. Every
-// pass binds the arrays of shaders/common/mesh_volume.glsl (bindings 0-10);
+// pass binds the arrays of shaders/common/mesh_volume.glsl (bindings 0-12);
 // emit and emit_vertices bind their outputs after them. Binding names are
 // the shaders' block names.
 
@@ -12,6 +12,7 @@
 namespace semfuse::engine::mesh_passes {
 
 using vk::storage;
+using vk::texels;
 using vk::uniform;
 
 // The push constants every pass shares (shaders/common/mesh_volume.glsl).
@@ -27,7 +28,8 @@ struct MeshPush {
 #define SEMFUSE_MESH_VOLUME_BINDINGS                                                                 \
   uniform("VoxelPool"), storage("MeshBlocks"), storage("Neighbors"), storage("Occupancy"),         \
       storage("Samples"), storage("CubeMasks"), storage("VertexRows"), storage("BlockOffsets"),    \
-      storage("BlockTotals"), uniform("McTable"), storage("CubeConfigs")
+      storage("BlockTotals"), uniform("McTable"), storage("CubeConfigs"), storage("VoxelPage"),      \
+      texels("voxel_texels")
 
 inline constexpr vk::PassBinding kVolumeBindings[] = {SEMFUSE_MESH_VOLUME_BINDINGS};
 inline constexpr vk::PassDeclaration kOccupancy{"mesh/occupancy", kVolumeBindings, sizeof(MeshPush)};

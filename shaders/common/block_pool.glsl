@@ -1,19 +1,31 @@
-// Block pools (engine/map/block_pool.h): per-block state in pages reached
-// through buffer device addresses, which the shader reads from the pool's
-// page table, a uniform buffer of 64-bit page addresses (two a uvec4, as
-// std140 lays them out). A block is a run of 16-byte quads at
-// (slot % blocks per page) * quads per block in its page.
-//
-// lavapipe runs a device-address access as one loop over the SIMD lanes per
-// component (docs/lavapipe.md), so a quad moves as two 64-bit components,
-// not four 32-bit ones: integration-shaped accesses (one block per
-// workgroup) then cost about what storage-buffer ones did, and a pool of
-// many pages costs no more per access than a pool of one.
+// Block pools (engine/map/block_pool.h): per-block state in pages of whole
+// blocks, a block a run of 16-byte quads at (slot % blocks per page) *
+// quads per block in its page. A pool's include (voxel_pool.glsl,
+// semantic_pool.glsl, layer_rows.glsl) reaches it as its access, a
+// specialisation constant (PoolAccess), says:
+//   - POOL_BOUND, one page within one storage binding: read through the
+//     page's texel view, written through its storage binding (a fetch is
+//     lavapipe's fastest read; a storage-buffer access runs one lane loop
+//     however many components it has);
+//   - POOL_TEXELS_AND_ADDRESSES, one larger page: read through its texel
+//     view, written through its device address;
+//   - POOL_ADDRESSES, several pages: read and written through each page's
+//     device address, which the shader reads from the pool's page table, a
+//     uniform buffer of 64-bit page addresses (two a uvec4, as std140 lays
+//     them out).
+// lavapipe runs a device-address access as one lane loop per component
+// (docs/lavapipe.md), so a quad moves as two 64-bit components, not four
+// 32-bit ones; the pages present cost nothing more per access, where a
+// chain of bindings cost a masked access per page.
 
 #ifndef BLOCK_POOL_GLSL
 #define BLOCK_POOL_GLSL
 
 const uint MAX_POOL_PAGES = 2048u;  // BlockPool::kMaxPages
+// PoolAccess.
+const uint POOL_BOUND = 0u;
+const uint POOL_TEXELS_AND_ADDRESSES = 1u;
+const uint POOL_ADDRESSES = 2u;
 
 layout(buffer_reference, std430, buffer_reference_align = 16) buffer PoolQuads { u64vec2 quads[]; };
 layout(buffer_reference, std430, buffer_reference_align = 4) buffer PoolWords { uint words[]; };

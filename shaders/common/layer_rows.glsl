@@ -3,9 +3,11 @@
 // generation) the layers' state of x-row r (y = r % 8, z = r / 8) belongs
 // to. A row whose word holds another generation is stale and reads as zero.
 //
-// Before including, define LAYER_ROWS_BINDING, the binding of the pool's
-// page table. Specialisation constants 11 and 12: the pool's blocks per
-// page and page count.
+// Before including, define LAYER_ROWS_BINDING (the page table) and
+// LAYER_ROWS_PAGE_BINDING (page 0 as a storage buffer). Specialisation
+// constants 11 and 12: the pool's blocks per page and its access
+// (common/block_pool.glsl; Bound up to 524,288 blocks on lavapipe; a word
+// moves as one component, so the other accesses use addresses only).
 
 #ifndef LAYER_ROWS_GLSL
 #define LAYER_ROWS_GLSL
@@ -14,17 +16,29 @@
 #include "common/no_pixel.glsl"
 
 layout(constant_id = 11) const uint LAYER_ROWS_BLOCKS_PER_PAGE = 65536u;
-layout(constant_id = 12) const uint LAYER_ROWS_PAGE_COUNT = 1u;
+layout(constant_id = 12) const uint LAYER_ROWS_ACCESS = 0u;  // POOL_BOUND
+
+const bool LAYER_ROWS_BOUND = LAYER_ROWS_ACCESS == POOL_BOUND;
 
 DECLARE_BLOCK_POOL(LayerRows, LAYER_ROWS_BINDING, layer_rows_pages, layer_rows_page, LAYER_ROWS_BLOCKS_PER_PAGE,
-                   LAYER_ROWS_PAGE_COUNT == 1u)
+                   LAYER_ROWS_ACCESS != POOL_ADDRESSES)
+layout(std430, set = 0, binding = LAYER_ROWS_PAGE_BINDING) buffer LayerRowsPage { uint layer_row_words[]; };
 
 uint layer_row_word(uint slot, uint row) { return (slot % LAYER_ROWS_BLOCKS_PER_PAGE) * 64u + row; }
 
 // The generation x-row `row` of the block in `slot` belongs to.
-uint load_row_generation(uint slot, uint row) { return load_pool_word(layer_rows_page(slot), layer_row_word(slot, row)); }
+uint load_row_generation(uint slot, uint row) {
+  uint w = layer_row_word(slot, row);
+  if (LAYER_ROWS_BOUND) return layer_row_words[w];
+  return load_pool_word(layer_rows_page(slot), w);
+}
 void store_row_generation(uint slot, uint row, uint generation) {
-  store_pool_word(layer_rows_page(slot), layer_row_word(slot, row), generation);
+  uint w = layer_row_word(slot, row);
+  if (LAYER_ROWS_BOUND) {
+    layer_row_words[w] = generation;
+  } else {
+    store_pool_word(layer_rows_page(slot), w, generation);
+  }
 }
 
 // What a frame changes in x-row `row` of the block in `slot` (generation

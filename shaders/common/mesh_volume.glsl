@@ -21,7 +21,7 @@
 //                that carry a vertex (they cross and lie on a complete cube),
 //                bits 24-31 how many; y = vertices (bits 0-15) and triangles
 //                (bits 16-31) in earlier rows of the block
-// Every pass binds these (bindings 0-10, engine/mesh/mesh_passes.h); emit
+// Every pass binds these (bindings 0-12, engine/mesh/mesh_passes.h); emit
 // and emit_vertices bind their outputs after them. The per-block arrays
 // must each fit one binding (128 MiB on lavapipe): at 512 bytes a block or
 // less that is 262,143 blocks; the samples (2 KiB a block) fit 65,535, so
@@ -32,6 +32,8 @@
 #define MESH_VOLUME_GLSL
 
 #define VOXEL_POOL_BINDING 0
+#define VOXEL_PAGE_BINDING 11
+#define VOXEL_TEXELS_BINDING 12
 #include "common/voxel_pool.glsl"
 
 // What samples hold for an unobserved voxel; observed TSDF values lie in

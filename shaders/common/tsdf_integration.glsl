@@ -22,6 +22,8 @@
 #define BLOCK_HASH_READONLY
 #include "common/block_hash.glsl"
 #define VOXEL_POOL_BINDING 1
+#define VOXEL_PAGE_BINDING 8
+#define VOXEL_TEXELS_BINDING 9
 #include "common/voxel_pool.glsl"
 #define FRAME_BINDING 2
 #define PIXEL_SAMPLES_BINDING 3
@@ -30,9 +32,10 @@
 #define MAP_COUNTERS_BINDING 5
 #include "common/map_state.glsl"
 #ifdef LIST_LAYER_QUADS
-#define LAYER_ROWS_BINDING 8
+#define LAYER_ROWS_BINDING 10
+#define LAYER_ROWS_PAGE_BINDING 11
 #include "common/layer_rows.glsl"
-#define LAYER_WORK_BINDING 9
+#define LAYER_WORK_BINDING 12
 #include "common/layer_work.glsl"
 #endif
 

@@ -3,12 +3,12 @@
 // 512 RGBA8 colours, each in local order (x fastest), read and written as
 // quads of 4 voxels along x, since lavapipe pays per memory access, not per
 // byte: one word for TSDF and weight is one access fewer per quad than two.
-// Blocks live in a block pool (common/block_pool.glsl): pages reached
-// through their device addresses.
+// Blocks live in a block pool (common/block_pool.glsl).
 //
-// Before including, define VOXEL_POOL_BINDING, the binding of the pool's
-// page table. Specialization constant 0 is the blocks per page, 2 the
-// pool's page count.
+// Before including, define VOXEL_POOL_BINDING (the page table),
+// VOXEL_PAGE_BINDING (page 0 as a storage buffer) and VOXEL_TEXELS_BINDING
+// (page 0 as uvec4 texels). Specialization constant 0 is the blocks per
+// page, 2 the pool's access (common/block_pool.glsl).
 
 #ifndef VOXEL_POOL_GLSL
 #define VOXEL_POOL_GLSL
@@ -37,12 +37,17 @@ uvec4 pack_samples(vec4 tsdf, vec4 weight) {
 #include "common/block_pool.glsl"
 
 layout(constant_id = 0) const uint BLOCKS_PER_PAGE = 4096u;
-// Pages the pool has now: a pass over a one-page pool reads its page's
-// address with one load for all lanes (users rebuild their pipelines when
-// the page count changes, SparseVolume::page_count).
-layout(constant_id = 2) const uint VOXEL_PAGE_COUNT = 1u;
+// How the passes reach the pool now (SparseVolume::voxel_access; users
+// rebuild their pipelines when it changes).
+layout(constant_id = 2) const uint VOXEL_POOL_ACCESS = POOL_BOUND;
+const bool VOXEL_READ_TEXELS = VOXEL_POOL_ACCESS != POOL_ADDRESSES;
 
-DECLARE_BLOCK_POOL(VoxelPool, VOXEL_POOL_BINDING, voxel_pool_pages, voxel_page, BLOCKS_PER_PAGE, VOXEL_PAGE_COUNT == 1u)
+DECLARE_BLOCK_POOL(VoxelPool, VOXEL_POOL_BINDING, voxel_pool_pages, voxel_page, BLOCKS_PER_PAGE,
+                   VOXEL_POOL_ACCESS != POOL_ADDRESSES)
+layout(std430, set = 0, binding = VOXEL_PAGE_BINDING) buffer VoxelPage { uvec4 voxel_quads[]; };
+// Read a quad through the texel view only where no other invocation of the
+// pass writes it (each pass gives a block to one workgroup).
+layout(set = 0, binding = VOXEL_TEXELS_BINDING) uniform usamplerBuffer voxel_texels;
 
 uint local_voxel_index(uvec3 v) { return v.x + BLOCK_SIDE * (v.y + BLOCK_SIDE * v.z); }
 
@@ -51,16 +56,27 @@ uint voxel_quad_index(uint slot, uint field, uint quad) {
 }
 
 // `quad` is local_voxel_index / 4: voxels 4q .. 4q+3 of the block.
+// (The access is a specialisation constant: the pipeline keeps one side of
+// each test.)
 uvec4 load_voxel_quad(uint slot, uint field, uint quad) {
-  return load_pool_quad(voxel_page(slot), voxel_quad_index(slot, field, quad));
+  uint i = voxel_quad_index(slot, field, quad);
+  if (VOXEL_READ_TEXELS) return texelFetch(voxel_texels, int(i));
+  return load_pool_quad(voxel_page(slot), i);
 }
 
 uint load_voxel_word(uint slot, uint field, uint voxel) {
-  return load_pool_word(voxel_page(slot), 4u * voxel_quad_index(slot, field, voxel >> 2) + (voxel & 3u));
+  uint i = voxel_quad_index(slot, field, voxel >> 2);
+  if (VOXEL_READ_TEXELS) return texelFetch(voxel_texels, int(i))[voxel & 3u];
+  return load_pool_word(voxel_page(slot), 4u * i + (voxel & 3u));
 }
 
 void store_voxel_quad(uint slot, uint field, uint quad, uvec4 value) {
-  store_pool_quad(voxel_page(slot), voxel_quad_index(slot, field, quad), value);
+  uint i = voxel_quad_index(slot, field, quad);
+  if (VOXEL_POOL_ACCESS == POOL_BOUND) {
+    voxel_quads[i] = value;
+  } else {
+    store_pool_quad(voxel_page(slot), i, value);
+  }
 }
 
 #endif  // VOXEL_POOL_GLSL

@@ -9,6 +9,8 @@
 // candidate, one invocation per x-row of the block.
 
 #define VOXEL_POOL_BINDING 0
+#define VOXEL_PAGE_BINDING 4
+#define VOXEL_TEXELS_BINDING 5
 #include "common/voxel_pool.glsl"
 #define MAP_COUNTERS_BINDING 1
 #include "common/map_state.glsl"

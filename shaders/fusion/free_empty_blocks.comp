@@ -7,6 +7,8 @@
 // bookkeeping after this one, so no invocation races another's writes.
 
 #define VOXEL_POOL_BINDING 0
+#define VOXEL_PAGE_BINDING 4
+#define VOXEL_TEXELS_BINDING 5
 #include "common/voxel_pool.glsl"
 #define MAP_COUNTERS_BINDING 1
 #include "common/map_state.glsl"

@@ -8,6 +8,8 @@
 // starts over (its row held an earlier block's state).
 #define SEMANTIC_POOL_BINDING 0
 #define PIXELS_BINDING 1
+#define SEMANTIC_PAGE_BINDING 3
+#define SEMANTIC_TEXELS_BINDING 4
 #include "common/semantic_update.glsl"
 #define LAYER_WORK_BINDING 2
 #include "common/layer_work.glsl"

@@ -11,13 +11,13 @@
 
 // Four blocks a workgroup: lavapipe pays per workgroup too.
 layout(local_size_x = 256) in;
-layout(std430, set = 0, binding = 11) writeonly buffer VertexList { uint vertex_list[]; };
+layout(std430, set = 0, binding = 13) writeonly buffer VertexList { uint vertex_list[]; };
 // Per triangle: its three vertex indices and a pad, one store (the host
 // drops the pad).
-layout(std430, set = 0, binding = 12) writeonly buffer Triangles { uvec4 triangles_out[]; };
+layout(std430, set = 0, binding = 14) writeonly buffer Triangles { uvec4 triangles_out[]; };
 // The blocks that have vertices or triangles, in mesh order (the host
 // knows them from the counts); pc.first_block and block_count index it.
-layout(std430, set = 0, binding = 13) readonly buffer EmitBlocks { uint emit_blocks[]; };
+layout(std430, set = 0, binding = 15) readonly buffer EmitBlocks { uint emit_blocks[]; };
 
 // Global index of the vertex on edge e of the cube anchored at (x, y, z) in
 // block b: edge e runs along axis e / 4 from the voxel at the cube origin

@@ -11,15 +11,15 @@
 #include "common/mesh_volume.glsl"
 
 layout(local_size_x = 64) in;
-layout(std430, set = 0, binding = 11) readonly buffer VertexList { uint vertex_list[]; };
+layout(std430, set = 0, binding = 13) readonly buffer VertexList { uint vertex_list[]; };
 // Per vertex: position (float bits) and RGBA8 colour; the normal and a pad.
-layout(std430, set = 0, binding = 12) writeonly buffer Vertices { uvec4 vertices_out[]; };
-layout(std430, set = 0, binding = 13) writeonly buffer Normals { vec4 normals_out[]; };
+layout(std430, set = 0, binding = 14) writeonly buffer Vertices { uvec4 vertices_out[]; };
+layout(std430, set = 0, binding = 15) writeonly buffer Normals { vec4 normals_out[]; };
 // For semantic meshes, each vertex's edge: both voxels' slots and local
 // indices and the interpolation parameter, which mesh/semantic_vertices
 // reads to interpolate the class confidences (a variant, not a branch).
 layout(constant_id = 9) const bool WRITE_EDGES = false;
-layout(std430, set = 0, binding = 14) writeonly buffer VertexEdges { uvec4 vertex_edges[]; };
+layout(std430, set = 0, binding = 16) writeonly buffer VertexEdges { uvec4 vertex_edges[]; };
 
 ivec3 unit_axis(uint a) { return ivec3(a == 0u ? 1 : 0, a == 1u ? 1 : 0, a == 2u ? 1 : 0); }
 

@@ -9,8 +9,11 @@
 // whose state is stale (common/layer_rows.glsl) or never observed count as
 // zero.
 #define SEMANTIC_POOL_BINDING 0
+#define SEMANTIC_PAGE_BINDING 6
+#define SEMANTIC_TEXELS_BINDING 7
 #include "common/semantic_pool.glsl"
 #define LAYER_ROWS_BINDING 1
+#define LAYER_ROWS_PAGE_BINDING 8
 #include "common/layer_rows.glsl"
 #include "common/map_state.glsl"
 
