@@ -1,9 +1,11 @@
 // ScanNet ground truth: the NYU40 / ScanNet-20 tables, every writer read back
-// by its reader, hand-written files in the shapes other tools produce, the
-// aggregation + segs + tsv composition against a labels.ply, and one error
-// naming the file for each kind of bad input. CPU only, milliseconds.
+// by its reader, hand-written files in the shapes other tools produce (and a
+// file the PLY reader cannot map), the aggregation + segs + tsv composition
+// against a labels.ply, and one error naming the file for each kind of bad
+// input. CPU only, milliseconds.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cstring>
@@ -13,6 +15,7 @@
 #include <iterator>
 #include <set>
 #include <string>
+#include <thread>
 #include <tuple>
 #include <vector>
 
@@ -397,6 +400,28 @@ TEST(ScanNetMeshPly, SkipsAnElementWithoutPropertiesWhateverItsCount) {
                              "element vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n" +
                                  raw(1.0f) + raw(2.0f) + raw(3.0f));
   const ScanNetMesh m = read_scannet_mesh_ply(dir / "e.ply");
+  EXPECT_EQ(m.positions, (std::vector<float>{1, 2, 3}));
+}
+
+TEST(PlyReader, ReadsAFileThatCannotBeMapped) {
+  // A named pipe has no size to map: its bytes come through a stream.
+  const fs::path dir = fresh_dir("pipe");
+  const fs::path pipe = dir / "p.ply";
+  ASSERT_EQ(::mkfifo(pipe.c_str(), 0600), 0);
+  const std::string bytes =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n" +
+      raw(1.0f) + raw(2.0f) + raw(3.0f);
+  std::thread writer([&] { std::ofstream(pipe, std::ios::binary) << bytes; });
+  ScanNetMesh m;
+  try {
+    m = read_scannet_mesh_ply(pipe);
+  } catch (...) {
+    std::ifstream release(pipe);  // the writer waits for a reader to open the pipe
+    writer.join();
+    throw;
+  }
+  writer.join();
   EXPECT_EQ(m.positions, (std::vector<float>{1, 2, 3}));
 }
 

@@ -40,25 +40,14 @@ std::optional<PlyType> parse_type(const std::string& word) {
   return std::nullopt;
 }
 
-std::string read_whole_file(const std::filesystem::path& path) {
-  std::error_code ec;
-  // A folder opens as a stream, and reading it throws a message naming nothing.
-  if (std::filesystem::is_directory(path, ec)) throw ScanError(path.string() + ": is a folder, not a PLY file");
+// The bytes of a file that cannot be mapped (a pipe, a device, an empty
+// file), through the stream's own buffering.
+std::string read_through_stream(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ScanError(path.string() + ": cannot open");
   std::string bytes;
-  // A regular file is read in one piece into one allocation: a string grown
-  // as the stream hands over bytes copies a large mesh several times over
-  // (read_ply of a 25 MB mesh.ply took 15% longer so). Anything else, or a
-  // file that grew meanwhile, comes through the stream's own buffering.
   try {
-    const uintmax_t size = std::filesystem::file_size(path, ec);
-    if (!ec && size < bytes.max_size()) {
-      bytes.resize(static_cast<size_t>(size));
-      in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-      bytes.resize(static_cast<size_t>(in.gcount()));
-    }
-    if (in) bytes.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   } catch (const std::ios_base::failure& e) {  // the stream buffer's own read errors
     throw ScanError(path.string() + ": read failed: " + e.what());
   }
@@ -67,15 +56,15 @@ std::string read_whole_file(const std::filesystem::path& path) {
 }
 
 // Parses the header; `data_start` receives the offset of the first data byte.
-PlyHeader parse_header(const std::filesystem::path& path, const std::string& bytes, size_t& data_start) {
+PlyHeader parse_header(const std::filesystem::path& path, std::string_view bytes, size_t& data_start) {
   const std::string where = path.string() + ": bad PLY header: ";
   size_t pos = 0;
   size_t line_number = 0;
   auto next_line = [&](std::string& line) {
     if (pos >= bytes.size()) return false;
     size_t end = bytes.find('\n', pos);
-    if (end == std::string::npos) end = bytes.size();
-    line.assign(bytes, pos, end - pos);
+    if (end == std::string_view::npos) end = bytes.size();
+    line.assign(bytes.substr(pos, end - pos));
     if (!line.empty() && line.back() == '\r') line.pop_back();
     pos = std::min(end + 1, bytes.size());
     ++line_number;
@@ -160,7 +149,7 @@ PlyHeader parse_header(const std::filesystem::path& path, const std::string& byt
 // The data after the header, one value at a time, in either encoding.
 class ValueStream {
  public:
-  ValueStream(const std::string& bytes, size_t start, bool ascii) : bytes_(bytes), pos_(start), ascii_(ascii) {}
+  ValueStream(std::string_view bytes, size_t start, bool ascii) : bytes_(bytes), pos_(start), ascii_(ascii) {}
 
   // False when the data ended; throws (via `fail`) on a malformed token.
   template <typename Fail>
@@ -201,7 +190,7 @@ class ValueStream {
     // from_chars rejects a leading '+', which some writers emit.
     if (*first == '+') ++first;
     const auto [stop, ec] = std::from_chars(first, last, out);
-    if (ec != std::errc() || stop != last) fail("'" + std::string(bytes_.data() + pos_, end - pos_) + "' is not a number");
+    if (ec != std::errc() || stop != last) fail("'" + std::string(bytes_.substr(pos_, end - pos_)) + "' is not a number");
     pos_ = end;
     return true;
   }
@@ -213,7 +202,7 @@ class ValueStream {
     return static_cast<double>(v);
   }
 
-  const std::string& bytes_;
+  std::string_view bytes_;
   size_t pos_;
   bool ascii_;
 };
@@ -238,7 +227,19 @@ const PlyElement* PlyHeader::find(const std::string& element) const {
 
 const char* ply_type_name(PlyType type) { return info_of(type).name; }
 
-PlyFile::PlyFile(const std::filesystem::path& path) : path_(path), bytes_(read_whole_file(path)) {
+PlyFile::PlyFile(const std::filesystem::path& path) : path_(path) {
+  std::error_code ec;
+  // A folder opens as a stream, and reading it throws a message naming nothing.
+  if (std::filesystem::is_directory(path, ec)) throw ScanError(path.string() + ": is a folder, not a PLY file");
+  // A regular file is mapped, not copied: the copy's fresh pages cost more
+  // than decoding it (host/runtime/mapped_file.h).
+  mapped_ = MappedFile::map(path);
+  if (mapped_) {
+    bytes_ = mapped_->bytes();
+  } else {
+    read_ = read_through_stream(path);
+    bytes_ = read_;
+  }
   header_ = parse_header(path_, bytes_, data_start_);
 }
 

@@ -26,8 +26,12 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
+
+#include "host/runtime/mapped_file.h"
 
 namespace semfuse::host {
 
@@ -70,13 +74,17 @@ struct PlyContents {
 // element name -> the properties wanted from it.
 using PlyRequest = std::map<std::string, std::vector<std::string>>;
 
-// A PLY file read into memory with its header parsed, for callers that check
-// the header before they decide what to decode.
+// A PLY file in memory (mapped where it is a regular file, else read) with
+// its header parsed, for callers that check the header before they decide
+// what to decode.
 class PlyFile {
  public:
   // Reads `path` (ascii or binary little endian) and parses its header;
   // throws ScanError naming the file when it cannot.
   explicit PlyFile(const std::filesystem::path& path);
+  // bytes_ may point into read_, which a move could relocate.
+  PlyFile(const PlyFile&) = delete;
+  PlyFile& operator=(const PlyFile&) = delete;
 
   const std::filesystem::path& path() const { return path_; }
   const PlyHeader& header() const { return header_; }
@@ -86,7 +94,9 @@ class PlyFile {
 
  private:
   std::filesystem::path path_;
-  std::string bytes_;
+  std::optional<MappedFile> mapped_;
+  std::string read_;  // the bytes of a file that could not be mapped
+  std::string_view bytes_;
   size_t data_start_ = 0;
   PlyHeader header_;
 };
