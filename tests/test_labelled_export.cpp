@@ -333,6 +333,54 @@ TEST_F(LabelledExport, ReadPlyRefusesCountsTheFileCannotHold) {
   }
 }
 
+// Coordinates, normals and confidences in double (as Open3D writes them), an
+// int label, a property read_ply does not take, int face indices: each comes
+// out in the mesh's own types, and a negative index is named as such.
+TEST_F(LabelledExport, ReadPlyConvertsOtherTypes) {
+  auto raw = [](const auto& v) { return std::string(reinterpret_cast<const char*>(&v), sizeof(v)); };
+  const std::string header =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\n"
+      "property double x\nproperty double y\nproperty double z\nproperty short flags\n"
+      "property double nx\nproperty double ny\nproperty double nz\n"
+      "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+      "property int label\nproperty double confidence\nelement face 1\n"
+      "property list uchar int vertex_indices\nend_header\n";
+  std::string vertices;
+  for (int v = 0; v < 3; ++v) {
+    for (double c : {0.1 * v, -1.0 * v, 1e-3}) vertices += raw(c);
+    vertices += raw(int16_t(-1));
+    for (double c : {0.0, 0.6, -0.8}) vertices += raw(c);
+    for (int c = 1; c <= 3; ++c) vertices += raw(uint8_t(c * v));
+    vertices += raw(int32_t(7 * v));
+    vertices += raw(0.5 + 0.25 * v);
+  }
+  auto face = [&](int32_t a, int32_t b, int32_t c) { return raw(uint8_t(3)) + raw(a) + raw(b) + raw(c); };
+  const fs::path path = dir_ / "doubles.ply";
+  std::ofstream(path, std::ios::binary) << header << vertices << face(2, 1, 0);
+
+  host::VertexLabels labels;
+  const engine::TriangleMesh mesh = host::read_ply(path, &labels);
+  std::vector<float> positions, normals;
+  for (int v = 0; v < 3; ++v) {
+    for (double c : {0.1 * v, -1.0 * v, 1e-3}) positions.push_back(static_cast<float>(c));
+    for (float c : {0.0f, 0.6f, -0.8f}) normals.push_back(c);
+  }
+  EXPECT_EQ(mesh.positions, positions);
+  EXPECT_EQ(mesh.normals, normals);
+  EXPECT_EQ(mesh.colors, (std::vector<uint8_t>{0, 0, 0, 1, 2, 3, 2, 4, 6}));
+  EXPECT_EQ(mesh.indices, (std::vector<uint32_t>{2, 1, 0}));
+  EXPECT_EQ(labels.ids, (std::vector<uint16_t>{0, 7, 14}));
+  EXPECT_EQ(labels.confidences, (std::vector<float>{0.5f, 0.75f, 1.0f}));
+
+  std::ofstream(path, std::ios::binary) << header << vertices << face(2, -1, 0);
+  try {
+    host::read_ply(path);
+    ADD_FAILURE() << "expected an error";
+  } catch (const host::ScanError& e) {
+    EXPECT_EQ(std::string(e.what()), path.string() + ": face 0: index -1 out of range (3 vertices)");
+  }
+}
+
 // --- glTF -------------------------------------------------------------------
 
 TEST_F(LabelledExport, GlbRoundTripsWithOneNodePerClass) {

@@ -1,8 +1,8 @@
 // ScanNet ground truth: the NYU40 / ScanNet-20 tables, every writer read back
-// by its reader, hand-written files in the shapes other tools produce (and a
-// file the PLY reader cannot map), the aggregation + segs + tsv composition
-// against a labels.ply, and one error naming the file for each kind of bad
-// input. CPU only, milliseconds.
+// by its reader, hand-written files in the shapes other tools produce, the
+// PLY reader's columns and a file it cannot map, the aggregation + segs + tsv
+// composition against a labels.ply, and one error naming the file for each
+// kind of bad input. CPU only, milliseconds.
 #include <gtest/gtest.h>
 
 #include <sys/stat.h>
@@ -13,6 +13,7 @@
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <map>
 #include <set>
 #include <string>
 #include <thread>
@@ -20,6 +21,7 @@
 #include <vector>
 
 #include "host/scan/class_names.h"
+#include "host/scan/ply_reader.h"
 #include "host/scan/scan_source.h"
 #include "host/scan/scannet_annotations.h"
 #include "host/scan/scannet_label_map.h"
@@ -401,6 +403,59 @@ TEST(ScanNetMeshPly, SkipsAnElementWithoutPropertiesWhateverItsCount) {
                                  raw(1.0f) + raw(2.0f) + raw(3.0f));
   const ScanNetMesh m = read_scannet_mesh_ply(dir / "e.ply");
   EXPECT_EQ(m.positions, (std::vector<float>{1, 2, 3}));
+}
+
+// What the reader hands back: binary columns in the file's own types, ascii
+// ones in double, where a token outside its declared type (300 in a uchar)
+// is kept for the caller to judge; both read as double exactly.
+TEST(PlyReader, BinaryColumnsKeepTheirTypesAsciiColumnsAreDouble) {
+  const fs::path dir = fresh_dir("column-types");
+  const std::string header =
+      "element vertex 2\nproperty short s\nproperty uchar u\nproperty float f\nproperty double d\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  write_bytes(dir / "b.ply", "ply\nformat binary_little_endian 1.0\n" + header + raw(int16_t(-7)) + raw(uint8_t(200)) +
+                                 raw(0.1f) + raw(1e300) + raw(int16_t(8)) + raw(uint8_t(1)) + raw(-2.5f) + raw(-0.25) +
+                                 raw(uint8_t(3)) + raw(int32_t(1)) + raw(int32_t(-1)) + raw(int32_t(0)));
+  write_bytes(dir / "a.ply", "ply\nformat ascii 1.0\n" + header + "-7 300 0.1 1e300\n8 1 -2.5 -0.25\n3 1 -1 0\n");
+  const PlyRequest request = {{"vertex", {"s", "u", "f", "d"}}, {"face", {"vertex_indices"}}};
+
+  const PlyContents binary = read_ply_contents(dir / "b.ply", request);
+  const auto& columns = binary.scalars.at("vertex");
+  ASSERT_EQ(columns.size(), 4u);
+  EXPECT_EQ(columns.at("s").type(), PlyType::Int16);
+  EXPECT_EQ(columns.at("u").type(), PlyType::UInt8);
+  EXPECT_EQ(columns.at("f").type(), PlyType::Float32);
+  EXPECT_EQ(columns.at("d").type(), PlyType::Float64);
+  ASSERT_TRUE(columns.at("s").get_if<int16_t>());
+  EXPECT_EQ(*columns.at("s").get_if<int16_t>(), (std::vector<int16_t>{-7, 8}));
+  ASSERT_TRUE(columns.at("u").get_if<uint8_t>());
+  EXPECT_EQ(*columns.at("u").get_if<uint8_t>(), (std::vector<uint8_t>{200, 1}));
+  EXPECT_EQ(columns.at("u").get_if<double>(), nullptr);
+  ASSERT_TRUE(columns.at("f").get_if<float>());
+  EXPECT_EQ(*columns.at("f").get_if<float>(), (std::vector<float>{0.1f, -2.5f}));
+  EXPECT_EQ(columns.at("f")[0], static_cast<double>(0.1f));
+  EXPECT_EQ(columns.at("d")[0], 1e300);
+  EXPECT_EQ(columns.at("d")[1], -0.25);
+  EXPECT_EQ(columns.at("s")[0], -7.0);
+  const PlyList& faces = binary.lists.at("face").at("vertex_indices");
+  EXPECT_EQ(faces.offsets, (std::vector<size_t>{0, 3}));
+  ASSERT_TRUE(faces.items.get_if<int32_t>());
+  EXPECT_EQ(*faces.items.get_if<int32_t>(), (std::vector<int32_t>{1, -1, 0}));
+
+  const PlyContents ascii = read_ply_contents(dir / "a.ply", request);
+  const std::map<std::string, std::vector<double>> expected = {
+      {"s", {-7, 8}}, {"u", {300, 1}}, {"f", {0.1, -2.5}}, {"d", {1e300, -0.25}}};
+  for (const auto& [name, values] : expected) {
+    SCOPED_TRACE(name);
+    const PlyColumn& column = ascii.scalars.at("vertex").at(name);
+    EXPECT_EQ(column.type(), PlyType::Float64);
+    ASSERT_TRUE(column.get_if<double>());
+    EXPECT_EQ(*column.get_if<double>(), values);
+  }
+  const PlyList& ascii_faces = ascii.lists.at("face").at("vertex_indices");
+  EXPECT_EQ(ascii_faces.offsets, (std::vector<size_t>{0, 3}));
+  ASSERT_TRUE(ascii_faces.items.get_if<double>());
+  EXPECT_EQ(*ascii_faces.items.get_if<double>(), (std::vector<double>{1, -1, 0}));
 }
 
 TEST(PlyReader, ReadsAFileThatCannotBeMapped) {

@@ -11,7 +11,7 @@ namespace semfuse::host {
 
 namespace {
 
-const std::vector<double>* column(const PlyContents& c, const std::string& property) {
+const PlyColumn* column(const PlyContents& c, const std::string& property) {
   const auto e = c.scalars.find("vertex");
   if (e == c.scalars.end()) return nullptr;
   const auto p = e->second.find(property);

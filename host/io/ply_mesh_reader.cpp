@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <initializer_list>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "host/scan/ply_reader.h"
@@ -30,34 +31,35 @@ class MeshPlyReader {
     check_layout();
     PlyRequest request = {{"vertex", {"x", "y", "z", "nx", "ny", "nz", "red", "green", "blue", "label", "confidence"}}};
     if (face_ && !face_->properties.empty()) request["face"] = {face_->properties[0].name};
-    const PlyContents contents = file_.decode(request);
+    PlyContents contents = file_.decode(request);
 
+    // The columns come in the file's own types (check_layout fixed which):
+    // each is converted or moved into the mesh's arrays in one pass.
     const size_t nv = vertex_->count;
     engine::TriangleMesh mesh;
-    mesh.positions = floats(contents, {"x", "y", "z"}, nv);
-    mesh.normals = floats(contents, {"nx", "ny", "nz"}, nv);
-    const std::vector<const std::vector<double>*> rgb = columns(contents, {"red", "green", "blue"});
-    if (!rgb.empty()) {
-      mesh.colors.resize(3 * nv);
-      // uchar columns (check_layout), so every value is a byte.
-      for (size_t v = 0; v < nv; ++v) {
-        for (size_t k = 0; k < 3; ++k) mesh.colors[3 * v + k] = static_cast<uint8_t>((*rgb[k])[v]);
-      }
-    }
+    mesh.positions = interleaved<float>(columns(contents, {"x", "y", "z"}), nv);
+    mesh.normals = interleaved<float>(columns(contents, {"nx", "ny", "nz"}), nv);
+    mesh.colors = interleaved<uint8_t>(columns(contents, {"red", "green", "blue"}), nv);  // uchar: every value a byte
     if (labels) {
-      if (const std::vector<double>* label = column(contents, "vertex", "label")) {
+      if (const PlyColumn* label = column(contents, "vertex", "label")) {
         labels->ids.resize(nv);
-        for (size_t v = 0; v < nv; ++v) {
-          const double id = (*label)[v];
-          if (id < 0 || id > 65535) {
-            fail("vertex " + std::to_string(v) + ": label " + std::to_string(static_cast<long long>(id)) +
-                 " is not 0..65535");
+        label->visit([&](const auto& values) {
+          for (size_t v = 0; v < nv; ++v) {
+            const double id = values[v];
+            if (id < 0 || id > 65535) {
+              fail("vertex " + std::to_string(v) + ": label " + std::to_string(static_cast<long long>(id)) +
+                   " is not 0..65535");
+            }
+            labels->ids[v] = static_cast<uint16_t>(id);
           }
-          labels->ids[v] = static_cast<uint16_t>(id);
-        }
+        });
       }
-      if (const std::vector<double>* confidence = column(contents, "vertex", "confidence")) {
-        labels->confidences.assign(confidence->begin(), confidence->end());
+      if (PlyColumn* confidence = column(contents, "vertex", "confidence")) {
+        if (std::vector<float>* floats = confidence->get_if<float>()) {
+          labels->confidences = std::move(*floats);
+        } else {
+          confidence->visit([&](const auto& values) { labels->confidences.assign(values.begin(), values.end()); });
+        }
       }
     }
     if (face_ && face_->count > 0) {
@@ -123,7 +125,7 @@ class MeshPlyReader {
     }
   }
 
-  static const std::vector<double>* column(const PlyContents& c, const std::string& element, const std::string& name) {
+  static PlyColumn* column(PlyContents& c, const std::string& element, const std::string& name) {
     const auto e = c.scalars.find(element);
     if (e == c.scalars.end()) return nullptr;
     const auto p = e->second.find(name);
@@ -131,48 +133,51 @@ class MeshPlyReader {
   }
 
   // The vertex columns `names`, or none unless the file has them all.
-  static std::vector<const std::vector<double>*> columns(const PlyContents& c,
-                                                         std::initializer_list<const char*> names) {
-    std::vector<const std::vector<double>*> found;
+  static std::vector<const PlyColumn*> columns(PlyContents& c, std::initializer_list<const char*> names) {
+    std::vector<const PlyColumn*> found;
     for (const char* name : names) {
-      const std::vector<double>* values = column(c, "vertex", name);
+      const PlyColumn* values = column(c, "vertex", name);
       if (!values) return {};
       found.push_back(values);
     }
     return found;
   }
 
-  // Interleaved x y z (or nx ny nz) per vertex; empty unless the file has all three.
-  static std::vector<float> floats(const PlyContents& c, std::initializer_list<const char*> names, size_t nv) {
-    const std::vector<const std::vector<double>*> xyz = columns(c, names);
-    std::vector<float> out;
-    if (xyz.empty()) return out;
-    out.resize(3 * nv);
-    for (size_t v = 0; v < nv; ++v) {
-      for (size_t k = 0; k < 3; ++k) out[3 * v + k] = static_cast<float>((*xyz[k])[v]);
+  // The columns interleaved per vertex as T (x y z, nx ny nz, red green
+  // blue); empty when there are none.
+  template <typename T>
+  static std::vector<T> interleaved(const std::vector<const PlyColumn*>& columns, size_t nv) {
+    std::vector<T> out(columns.size() * nv);
+    for (size_t k = 0; k < columns.size(); ++k) {
+      columns[k]->visit([&](const auto& values) {
+        for (size_t v = 0; v < nv; ++v) out[columns.size() * v + k] = static_cast<T>(values[v]);
+      });
     }
     return out;
   }
 
-  std::vector<uint32_t> triangles(const PlyList& list, size_t nv) const {
+  // The faces' indices, checked face by face (the first fault reported is
+  // the first in the file); uint indices are moved out, not copied.
+  std::vector<uint32_t> triangles(PlyList& list, size_t nv) const {
     const size_t nf = face_->count;
-    std::vector<uint32_t> indices;
-    indices.reserve(3 * nf);
-    for (size_t f = 0; f < nf; ++f) {
-      const size_t n = list.offsets[f + 1] - list.offsets[f];
-      if (n != 3) {
-        fail("face " + std::to_string(f) + " has " + std::to_string(n) + " vertices; faces must be triangles");
-      }
-      for (size_t k = 0; k < 3; ++k) {
-        const double i = list.items[list.offsets[f] + k];
-        if (i < 0 || i >= static_cast<double>(nv)) {
-          fail("face " + std::to_string(f) + ": index " + std::to_string(static_cast<long long>(i)) +
-               " out of range (" + std::to_string(nv) + " vertices)");
+    list.items.visit([&](const auto& items) {
+      for (size_t f = 0; f < nf; ++f) {
+        const size_t n = list.offsets[f + 1] - list.offsets[f];
+        if (n != 3) {
+          fail("face " + std::to_string(f) + " has " + std::to_string(n) + " vertices; faces must be triangles");
         }
-        indices.push_back(static_cast<uint32_t>(i));
+        for (size_t k = 0; k < 3; ++k) {
+          const double i = items[list.offsets[f] + k];
+          if (i < 0 || i >= static_cast<double>(nv)) {
+            fail("face " + std::to_string(f) + ": index " + std::to_string(static_cast<long long>(i)) +
+                 " out of range (" + std::to_string(nv) + " vertices)");
+          }
+        }
       }
-    }
-    return indices;
+    });
+    // Every face holds 3 indices, so the items are the index array.
+    if (std::vector<uint32_t>* indices = list.items.get_if<uint32_t>()) return std::move(*indices);
+    return list.items.visit([](const auto& items) { return std::vector<uint32_t>(items.begin(), items.end()); });
   }
 
   PlyFile file_;

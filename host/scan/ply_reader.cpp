@@ -1,6 +1,7 @@
 #include "host/scan/ply_reader.h"
 
 #include <algorithm>
+#include <bit>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -146,6 +147,9 @@ PlyHeader parse_header(const std::filesystem::path& path, std::string_view bytes
   return header;
 }
 
+// Binary values are copied byte for byte into the host's types.
+static_assert(std::endian::native == std::endian::little, "PLY data is little endian, and so must the host be");
+
 // The data after the header, one value at a time, in either encoding.
 class ValueStream {
  public:
@@ -157,14 +161,21 @@ class ValueStream {
     return ascii_ ? next_token(out, fail) : next_binary(type, out);
   }
 
+  // Binary only: the next n bytes, or nullptr (consuming nothing) where
+  // fewer are left.
+  const char* take(size_t n) {
+    if (remaining() < n) return nullptr;
+    const char* p = bytes_.data() + pos_;
+    pos_ += n;
+    return p;
+  }
+
   size_t remaining() const { return bytes_.size() - pos_; }
 
  private:
   bool next_binary(PlyType type, double& out) {
-    const size_t n = info_of(type).size;
-    if (bytes_.size() - pos_ < n) return false;
-    const char* p = bytes_.data() + pos_;
-    pos_ += n;
+    const char* p = take(info_of(type).size);
+    if (!p) return false;
     switch (type) {
       case PlyType::Int8: out = load<int8_t>(p); break;
       case PlyType::UInt8: out = load<uint8_t>(p); break;
@@ -198,7 +209,7 @@ class ValueStream {
   template <typename T>
   static double load(const char* p) {
     T v;
-    std::memcpy(&v, p, sizeof(T));  // PLY data is unaligned and little endian, like x86 and ARM
+    std::memcpy(&v, p, sizeof(T));  // PLY data is unaligned
     return static_cast<double>(v);
   }
 
@@ -206,6 +217,47 @@ class ValueStream {
   size_t pos_;
   bool ascii_;
 };
+
+// Appends n binary values of the column's type, copied from p.
+void append_binary(PlyColumn& column, const char* p, size_t n) {
+  std::visit(
+      [&](auto& values) {
+        const size_t old = values.size();
+        values.resize(old + n);
+        std::memcpy(values.data() + old, p, n * sizeof(values[0]));
+      },
+      column.values());
+}
+
+// Fills the column with `count` binary values of its type, the first at p
+// and each `stride` bytes after the one before: one property of a
+// fixed-size element, all its records at once.
+void fill_binary_strided(PlyColumn& column, const char* p, size_t count, size_t stride) {
+  std::visit(
+      [&](auto& values) {
+        values.resize(count);
+        for (size_t r = 0; r < count; ++r) std::memcpy(&values[r], p + r * stride, sizeof(values[0]));
+      },
+      column.values());
+}
+
+void reserve_values(PlyColumn& column, size_t n) {
+  std::visit([n](auto& values) { values.reserve(n); }, column.values());
+}
+
+PlyColumn::Values values_of_type(PlyType type) {
+  switch (type) {
+    case PlyType::Int8: return std::vector<int8_t>();
+    case PlyType::UInt8: return std::vector<uint8_t>();
+    case PlyType::Int16: return std::vector<int16_t>();
+    case PlyType::UInt16: return std::vector<uint16_t>();
+    case PlyType::Int32: return std::vector<int32_t>();
+    case PlyType::UInt32: return std::vector<uint32_t>();
+    case PlyType::Float32: return std::vector<float>();
+    case PlyType::Float64: break;
+  }
+  return std::vector<double>();
+}
 
 bool is_integer_type(PlyType t) { return t != PlyType::Float32 && t != PlyType::Float64; }
 
@@ -226,6 +278,16 @@ const PlyElement* PlyHeader::find(const std::string& element) const {
 }
 
 const char* ply_type_name(PlyType type) { return info_of(type).name; }
+
+PlyColumn::PlyColumn(PlyType type) : values_(values_of_type(type)) {}
+
+size_t PlyColumn::size() const {
+  return visit([](const auto& values) { return values.size(); });
+}
+
+double PlyColumn::operator[](size_t i) const {
+  return visit([i](const auto& values) { return static_cast<double>(values[i]); });
+}
 
 PlyFile::PlyFile(const std::filesystem::path& path) : path_(path) {
   std::error_code ec;
@@ -289,20 +351,39 @@ PlyContents PlyFile::decode(const PlyRequest& request) const {
     // An ascii record takes at least two characters (a digit and a space).
     const size_t reserve = std::min(element.count, values.remaining() / (out.header.ascii ? 2 : min_bytes) + 1);
 
-    // Where each wanted property's values go (nullptr: skipped).
-    std::vector<std::vector<double>*> scalar_sink(element.properties.size(), nullptr);
+    // Where each wanted property's values go (nullptr: skipped), held in
+    // the property's own type from binary data, as double from ascii.
+    std::vector<PlyColumn*> scalar_sink(element.properties.size(), nullptr);
     std::vector<PlyList*> list_sink(element.properties.size(), nullptr);
     for (size_t i = 0; i < element.properties.size(); ++i) {
       const PlyProperty& p = element.properties[i];
       if (!wanted.count(p.name)) continue;
+      const PlyColumn column(out.header.ascii ? PlyType::Float64 : p.type);
       if (p.is_list) {
-        list_sink[i] = &out.lists[element.name][p.name];
+        list_sink[i] = &out.lists[element.name].emplace(p.name, PlyList{{}, column}).first->second;
         list_sink[i]->offsets.reserve(reserve + 1);
         list_sink[i]->offsets.push_back(0);
+        // A binary record's items take what its properties' minimum leaves.
+        if (!out.header.ascii && element.count <= values.remaining() / min_bytes) {
+          reserve_values(list_sink[i]->items,
+                         (values.remaining() - element.count * min_bytes) / info_of(p.type).size);
+        }
       } else {
-        scalar_sink[i] = &out.scalars[element.name][p.name];
-        scalar_sink[i]->reserve(reserve);
+        scalar_sink[i] = &out.scalars[element.name].emplace(p.name, column).first->second;
+        if (!fixed) reserve_values(*scalar_sink[i], reserve);
       }
+    }
+
+    if (fixed) {
+      // Every record is there (checked above) and at the same offsets:
+      // each wanted property is copied out in one strided pass.
+      const char* first = values.take(element.count * min_bytes);
+      size_t offset = 0;
+      for (size_t i = 0; i < element.properties.size(); ++i) {
+        if (scalar_sink[i]) fill_binary_strided(*scalar_sink[i], first + offset, element.count, min_bytes);
+        offset += info_of(element.properties[i].type).size;
+      }
+      continue;
     }
 
     for (record = 0; record < element.count; ++record) {
@@ -310,8 +391,14 @@ PlyContents PlyFile::decode(const PlyRequest& request) const {
         const PlyProperty& p = element.properties[i];
         double v = 0;
         if (!p.is_list) {
-          if (!values.next(p.type, v, fail)) truncated();
-          if (scalar_sink[i]) scalar_sink[i]->push_back(v);
+          if (out.header.ascii) {
+            if (!values.next(p.type, v, fail)) truncated();
+            if (scalar_sink[i]) scalar_sink[i]->get_if<double>()->push_back(v);
+          } else {
+            const char* bytes = values.take(info_of(p.type).size);
+            if (!bytes) truncated();
+            if (scalar_sink[i]) append_binary(*scalar_sink[i], bytes, 1);
+          }
           continue;
         }
         double count = 0;
@@ -320,17 +407,23 @@ PlyContents PlyFile::decode(const PlyRequest& request) const {
           fail("list '" + p.name + "' has a bad item count");
         }
         const size_t n = static_cast<size_t>(count);
-        if (!out.header.ascii && n > values.remaining() / info_of(p.type).size) truncated();
-        for (size_t k = 0; k < n; ++k) {
-          if (!values.next(p.type, v, fail)) truncated();
-          if (out.header.ascii && is_integer_type(p.type) && v != std::floor(v)) {
-            std::ostringstream text;
-            text << std::setprecision(10) << v;
-            fail("list '" + p.name + "' item " + text.str() + " is not an integer");
+        PlyList* list = list_sink[i];
+        if (out.header.ascii) {
+          for (size_t k = 0; k < n; ++k) {
+            if (!values.next(p.type, v, fail)) truncated();
+            if (is_integer_type(p.type) && v != std::floor(v)) {
+              std::ostringstream text;
+              text << std::setprecision(10) << v;
+              fail("list '" + p.name + "' item " + text.str() + " is not an integer");
+            }
+            if (list) list->items.get_if<double>()->push_back(v);
           }
-          if (list_sink[i]) list_sink[i]->items.push_back(v);
+        } else {
+          if (n > values.remaining() / info_of(p.type).size) truncated();
+          const char* items = values.take(n * info_of(p.type).size);
+          if (list) append_binary(list->items, items, n);
         }
-        if (list_sink[i]) list_sink[i]->offsets.push_back(list_sink[i]->items.size());
+        if (list) list->offsets.push_back(list->items.size());
       }
     }
   }

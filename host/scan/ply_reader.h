@@ -4,9 +4,12 @@
 // hand-written ascii files, anything that adds properties or elements we
 // have no use for, and semfuse's own mesh.ply read back
 // (host/io/ply_mesh_reader.h). It walks every element in file order,
-// skipping by type what the caller did not ask for, and hands back the
-// requested properties decoded to double (exact for every PLY scalar type, so
-// callers check ranges on the values themselves).
+// skipping by type what the caller did not ask for, and hands back each
+// requested property as a column: in the property's own type from a binary
+// file (a float stays 4 bytes, not the 8 of a double: decoding a large mesh
+// is mostly memory traffic), in double from an ascii one (a token may lie
+// outside its declared type, so callers check ranges on the values
+// themselves). Either way a column's values read as double exactly.
 //
 // It lives in host/scan, the lowest of its users: host/io reads meshes
 // through it and sits above host/scan (host/io -> host/semantics ->
@@ -29,6 +32,8 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <variant>
 #include <vector>
 
 #include "host/runtime/mapped_file.h"
@@ -57,17 +62,47 @@ struct PlyHeader {
   const PlyElement* find(const std::string& element) const;
 };
 
+// One property's values, record after record, held as `type()`: the
+// property's own type from a binary file, Float64 from an ascii one.
+class PlyColumn {
+ public:
+  // The alternatives in PlyType's order, so that index() is the type.
+  using Values = std::variant<std::vector<int8_t>, std::vector<uint8_t>, std::vector<int16_t>, std::vector<uint16_t>,
+                              std::vector<int32_t>, std::vector<uint32_t>, std::vector<float>, std::vector<double>>;
+
+  explicit PlyColumn(PlyType type = PlyType::Float64);
+
+  PlyType type() const { return static_cast<PlyType>(values_.index()); }
+  size_t size() const;
+  // Value i as double, exact for every type.
+  double operator[](size_t i) const;
+  // The values when held as T, else nullptr: for callers that take the
+  // common layout without converting (or move it out).
+  template <typename T>
+  const std::vector<T>* get_if() const { return std::get_if<std::vector<T>>(&values_); }
+  template <typename T>
+  std::vector<T>* get_if() { return std::get_if<std::vector<T>>(&values_); }
+  // Calls f with the values as the std::vector<T> they are held in.
+  template <typename F>
+  decltype(auto) visit(F&& f) const { return std::visit(std::forward<F>(f), values_); }
+
+  Values& values() { return values_; }
+
+ private:
+  Values values_;
+};
+
 // All the items of one list property, record after record.
 struct PlyList {
   std::vector<size_t> offsets;  // record r's items are items[offsets[r] .. offsets[r+1])
-  std::vector<double> items;
+  PlyColumn items;
 };
 
 struct PlyContents {
   PlyHeader header;
   // element -> property -> one value per record; only requested properties
   // that the file declares appear.
-  std::map<std::string, std::map<std::string, std::vector<double>>> scalars;
+  std::map<std::string, std::map<std::string, PlyColumn>> scalars;
   std::map<std::string, std::map<std::string, PlyList>> lists;
 };
 

@@ -35,7 +35,7 @@ std::string number_text(double v) {
   return s.str();
 }
 
-const std::vector<double>* column(const PlyContents& c, const std::string& element, const std::string& property) {
+const PlyColumn* column(const PlyContents& c, const std::string& element, const std::string& property) {
   const auto e = c.scalars.find(element);
   if (e == c.scalars.end()) return nullptr;
   const auto p = e->second.find(property);
@@ -68,7 +68,7 @@ ScanNetMesh read_mesh(const fs::path& path, std::vector<uint16_t>* labels) {
   const auto* a = column(c, "vertex", "alpha");
   if (r && g && b) {
     mesh.colors.resize(4 * nv);
-    const std::vector<double>* channels[4] = {r, g, b, a};
+    const PlyColumn* channels[4] = {r, g, b, a};
     const char* names[4] = {"red", "green", "blue", "alpha"};
     for (size_t v = 0; v < nv; ++v) {
       for (int k = 0; k < 4; ++k) {
