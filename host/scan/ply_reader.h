@@ -86,6 +86,7 @@ class PlyColumn {
   template <typename F>
   decltype(auto) visit(F&& f) const { return std::visit(std::forward<F>(f), values_); }
 
+  // For the reader, which fills the column in place.
   Values& values() { return values_; }
 
  private:
