@@ -1,8 +1,11 @@
 #include "engine/map/block_pool.h"
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 
+#include "engine/util/stopwatch.h"
 #include "engine/vk/commands.h"
 #include "engine/vk/context.h"
 
@@ -33,6 +36,8 @@ BlockPool::BlockPool(vk::Context& context, std::string name, uint32_t block_byte
 
 void BlockPool::grow(uint32_t blocks) {
   if (blocks <= capacity_) return;
+  const Stopwatch clock;
+  const uint32_t before = capacity_;
   first_texels_ = vk::TexelView();  // the view goes before its buffer
   vk::CommandRecorder rec(*context_, 0);
   rec.begin();
@@ -64,6 +69,12 @@ void BlockPool::grow(uint32_t blocks) {
   rec.barrier();
   rec.submit_and_wait();
   refresh_views();
+  // Growth allocates and first touches memory (2-3 ms a MiB on the VMs
+  // measured, docs/benchmarks.md): SEMFUSE_LOG_POOLS=1 prints what it cost.
+  if (const char* log = std::getenv("SEMFUSE_LOG_POOLS"); log && *log && *log != '0') {
+    std::fprintf(stderr, "semfuse: %s pool %u -> %u blocks (%u pages) in %.1f ms\n", name_.c_str(), before, capacity_,
+                 page_count(), clock.elapsed_ms());
+  }
 }
 
 void BlockPool::refresh_views() {

@@ -285,7 +285,12 @@ void SparseVolume::record_plan_and_assign(vk::CommandRecorder& rec) const {
 int32_t SparseVolume::reserve_headroom(uint32_t wanted, int32_t free_now) {
   if (free_now >= static_cast<int64_t>(wanted)) return free_now;
   const uint64_t limit = max_blocks_;
-  uint64_t target = std::min<uint64_t>(block_capacity_ + (wanted - std::max(free_now, 0)), limit);
+  // Geometrically, as reserve_free_blocks grows: growing by the shortfall
+  // alone grew the pool a few blocks nearly every frame (389 times on a
+  // 1,500-frame scan), and each growth reallocates a pool's last page.
+  const uint64_t shortfall = wanted - std::max(free_now, 0);
+  uint64_t target =
+      std::min<uint64_t>(std::max<uint64_t>(block_capacity_ + shortfall, uint64_t(block_capacity_) * 3 / 2), limit);
   while (target > block_capacity_ && bytes_for(target, table_capacity_) > budget_) {
     target = block_capacity_ + (target - block_capacity_) / 2;
   }

@@ -108,7 +108,7 @@ class SparseVolume {
   // after growth. Device must be idle.
   int32_t reserve_free_blocks(uint32_t needed, int32_t free_now);
   // The same for headroom ahead of need: grows only as far as the budget
-  // and page limit allow, and never throws for lack of room.
+  // and max_blocks() allow, and never throws for lack of room.
   int32_t reserve_headroom(uint32_t wanted, int32_t free_now);
 
   // Slot assignment planned on the device, without a host round trip:
