@@ -61,13 +61,6 @@ TsdfIntegrator::TsdfIntegrator(vk::Context& context, SparseVolume& volume, const
   free_blocks_ = static_cast<int32_t>(volume.block_capacity() - volume.live_blocks());
 }
 
-uint32_t TsdfIntegrator::layer_bytes_per_block() const {
-  if (layers_.empty()) return 0;
-  uint32_t bytes = kLayerRowBytes;  // the row generations
-  for (const VoxelLayer* layer : layers_) bytes += layer->bytes_per_block();
-  return bytes;
-}
-
 void TsdfIntegrator::prepare_pipelines() {
   for (VoxelLayer* layer : layers_) layer->ensure_capacity(volume_.block_capacity());
   const PoolAccess rows = layer_work_ ? volume_.layer_rows()->access() : PoolAccess::Bound;

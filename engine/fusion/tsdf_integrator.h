@@ -74,9 +74,6 @@ class TsdfIntegrator {
   const TsdfParams& params() const { return params_; }
   uint32_t frames_integrated() const { return frames_; }
   const std::vector<VoxelLayer*>& layers() const { return layers_; }
-  // Device bytes a block of all the layers' state takes, their row
-  // generations included (0 without layers).
-  uint32_t layer_bytes_per_block() const;
 
   // GPU stage times (FrameIntegrationStats::gpu_stages) are measured on
   // frames 1, 1 + n, 1 + 2n, ... (n = 1: every frame; 0: none). They cost a
