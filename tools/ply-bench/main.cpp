@@ -3,45 +3,34 @@
 // first call is the one `semfuse render-labels` pays: it faults in fresh
 // memory for everything it decodes; later calls reuse the heap the earlier
 // ones freed (host/runtime/memory_reuse.h), so they time the decoding itself.
-#include <chrono>
 #include <cstdio>
-#include <cstdlib>
 #include <exception>
+#include <optional>
 #include <string>
 
+#include "engine/util/stopwatch.h"
+#include "host/cli/command_line.h"
 #include "host/io/ply_mesh_reader.h"
 #include "host/runtime/memory_reuse.h"
 
-namespace {
-
-void usage(std::FILE* out) {
-  std::fprintf(out,
-               "usage: semfuse-ply-bench MESH.ply [--repeat N]\n"
-               "Times read_ply of MESH.ply (labels included) N times (default 1) in this process,\n"
-               "one line per call: milliseconds, vertices, faces, labels.\n");
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
-  semfuse::host::keep_freed_memory_for_reuse();
-  if (argc == 2 && std::string(argv[1]) == "--help") {
-    usage(stdout);
-    return 0;
-  }
-  const bool repeat_given = argc == 4 && std::string(argv[2]) == "--repeat";
-  const int repeat = repeat_given ? std::atoi(argv[3]) : 1;
-  if ((argc != 2 && !repeat_given) || repeat < 1) {
-    usage(stderr);
-    return 2;
-  }
+  using namespace semfuse::host;
+  keep_freed_memory_for_reuse();
+  std::string mesh_path;
+  int repeat = 1;
+  CommandLine command_line("semfuse-ply-bench",
+                           "Times read_ply of MESH.ply (labels included) N times in this process, one line per\n"
+                           "call: milliseconds, vertices, faces, labels.");
+  CLI::App& app = command_line.app();
+  app.add_option("MESH.ply", mesh_path, "the labelled mesh to read")->required();
+  app.add_option("--repeat", repeat, "calls to time")->type_name("N")->check(in_range(1, 100000));
+  if (const std::optional<int> status = command_line.parse(argc, argv)) return *status;
   try {
     for (int i = 0; i < repeat; ++i) {
-      semfuse::host::VertexLabels labels;
-      const auto start = std::chrono::steady_clock::now();
-      const semfuse::engine::TriangleMesh mesh = semfuse::host::read_ply(argv[1], &labels);
-      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-      std::printf("read_ply %.1f ms: %zu vertices, %zu faces, %zu labels\n", ms, mesh.vertex_count(),
+      VertexLabels labels;
+      const semfuse::engine::Stopwatch clock;
+      const semfuse::engine::TriangleMesh mesh = read_ply(mesh_path, &labels);
+      std::printf("read_ply %.1f ms: %zu vertices, %zu faces, %zu labels\n", clock.elapsed_ms(), mesh.vertex_count(),
                   mesh.triangle_count(), labels.ids.size());
     }
   } catch (const std::exception& e) {
