@@ -80,7 +80,8 @@ class MarchingCubesTest : public GpuTest {
  protected:
   engine::TriangleMesh gpu_mesh(const reference::BlockMap& volume, uint64_t chunk_bytes = 64ull << 20,
                                 bool shuffled = false, uint64_t max_samples_bytes = 0,
-                                engine::PoolAccess access = engine::PoolAccess::Addresses) {
+                                engine::PoolAccess access = engine::PoolAccess::Addresses,
+                                uint64_t max_array_bytes = 0) {
     engine::SparseVolumeParams params;
     params.voxel_size = volume.voxel_size;
     params.initial_blocks = 64;
@@ -93,7 +94,7 @@ class MarchingCubesTest : public GpuTest {
     if (shuffled) std::shuffle(blocks.begin(), blocks.end(), std::mt19937(7));
     gpu_volume.write_blocks(blocks);
     last_access_ = gpu_volume.voxel_access();
-    engine::MarchingCubes mc(ctx(), gpu_volume, chunk_bytes, max_samples_bytes);
+    engine::MarchingCubes mc(ctx(), gpu_volume, chunk_bytes, max_samples_bytes, max_array_bytes);
     engine::MeshExtractionStats stats;
     engine::TriangleMesh mesh = mc.extract(&stats);
     last_chunks_ = stats.chunks;
@@ -137,6 +138,18 @@ TEST_F(MarchingCubesTest, MatchesReferenceInEveryPoolAccess) {
     // And with the TSDF samples read from the pool.
     expect_same_mesh(gpu_mesh(volume, 64ull << 20, false, 1, access), expected);
   }
+}
+
+// A block list too long for one binding of its row arrays (262,143 blocks
+// on lavapipe): the passes reach those arrays and the neighbour lists by
+// device address, and mesh alike, in several emit chunks too.
+TEST_F(MarchingCubesTest, MatchesReferenceWithArraysByAddress) {
+  const auto volume = analytic_volume(0.02f, sphere(0.05, -0.03, 0.02, 0.23), -3, 3);
+  const auto expected = reference::marching_cubes(as_stored(volume));
+  const uint64_t two_blocks = 2 * 64 * 2 * sizeof(uint32_t);  // every list is longer
+  expect_same_mesh(gpu_mesh(volume, 64ull << 20, false, 0, engine::PoolAccess::Bound, two_blocks), expected);
+  expect_same_mesh(gpu_mesh(volume, 1ull << 16, true, 1, engine::PoolAccess::Addresses, two_blocks), expected);
+  EXPECT_GT(last_chunks_, 1u);
 }
 
 // A sphere with random holes (unobserved voxels) and missing blocks:

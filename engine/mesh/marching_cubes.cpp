@@ -78,12 +78,13 @@ std::vector<uint32_t> link_neighbors(const std::vector<BlockCoord>& coords) {
 }  // namespace
 
 MarchingCubes::MarchingCubes(vk::Context& context, const SparseVolume& volume, uint64_t max_chunk_bytes,
-                             uint64_t max_samples_bytes)
+                             uint64_t max_samples_bytes, uint64_t max_array_bytes)
     : context_(context),
       volume_(volume),
       max_chunk_bytes_(max_chunk_bytes),
-      max_samples_bytes_(vk::max_binding_bytes(context, max_samples_bytes)) {
-  build_voxel_pipelines(false);
+      max_samples_bytes_(vk::max_binding_bytes(context, max_samples_bytes)),
+      max_array_bytes_(vk::max_binding_bytes(context, max_array_bytes)) {
+  build_voxel_pipelines(false, false);
   const std::vector<int32_t> table = mc_table_for_gpu();
   static_assert(kMcGpuRowWidth == 16, "the mesh shaders index the case table in rows of 16");
   mc_table_ = vk::Buffer(context, table.size() * sizeof(int32_t), vk::MemoryUse::Device, "marching cubes table");
@@ -105,7 +106,7 @@ void MarchingCubes::warm_up() {
     scratch(*b, 256, vk::MemoryUse::Readback, "mesh output");
   }
   const vk::PassResources r = resources();
-  const MeshPush nothing{0, 0, 0, 0, 0, volume_.voxel_size()};
+  const MeshPush nothing = push(0, 0, 0, 0, 0);
   vk::CommandRecorder& rec = *recorder_;
   rec.begin();
   for (const vk::ComputePipeline* p : {&occupancy_, &cubes_, &vertices_, &emit_, &emit_vertices_, &emit_vertices_edges_}) {
@@ -115,19 +116,36 @@ void MarchingCubes::warm_up() {
   rec.submit_and_wait();
 }
 
+mesh_passes::MeshPush MarchingCubes::push(uint32_t first, uint32_t count, uint32_t empty_block,
+                                          uint32_t vertex_base, uint32_t triangle_base) const {
+  return MeshPush{first,
+                  count,
+                  empty_block,
+                  vertex_base,
+                  triangle_base,
+                  volume_.voxel_size(),
+                  {occupancy_rows_.device_address(), neighbors_.device_address(), cube_masks_.device_address(),
+                   cube_configs_.device_address(), vertex_rows_.device_address()}};
+}
+
 vk::PassResources MarchingCubes::resources() const {
+  // An array larger than one binding is bound in part (the passes that
+  // read it by address need a valid binding all the same).
+  auto bound = [&](const vk::Buffer& b) {
+    return b.range(0, std::min<uint64_t>(b.size(), context_.limits().max_storage_buffer_range));
+  };
   vk::PassResources r;
   volume_.voxel_pool().bind(r, "VoxelPool", "VoxelPage", "voxel_texels");
   r.set("MeshBlocks", mesh_blocks_.whole())
-      .set("Neighbors", neighbors_.whole())
-      .set("Occupancy", occupancy_rows_.whole())
+      .set("Neighbors", bound(neighbors_))
+      .set("Occupancy", bound(occupancy_rows_))
       .set("Samples", samples_.whole())
-      .set("CubeMasks", cube_masks_.whole())
-      .set("VertexRows", vertex_rows_.whole())
+      .set("CubeMasks", bound(cube_masks_))
+      .set("VertexRows", bound(vertex_rows_))
       .set("BlockOffsets", block_offsets_.whole())
       .set("BlockTotals", block_totals_.whole())
       .set("McTable", mc_table_.whole())
-      .set("CubeConfigs", cube_configs_.whole())
+      .set("CubeConfigs", bound(cube_configs_))
       .set("VertexList", vertex_list_.whole())
       .set("Triangles", triangles_out_.whole())
       .set("EmitBlocks", emit_blocks_.whole())
@@ -137,15 +155,16 @@ vk::PassResources MarchingCubes::resources() const {
   return r;
 }
 
-void MarchingCubes::build_voxel_pipelines(bool samples_in_pool) {
+void MarchingCubes::build_voxel_pipelines(bool samples_in_pool, bool arrays_by_address) {
   if (occupancy_.valid() && pipelines_access_ == volume_.voxel_access() &&
-      pipelines_samples_in_pool_ == samples_in_pool) {
+      pipelines_samples_in_pool_ == samples_in_pool && pipelines_arrays_by_address_ == arrays_by_address) {
     return;
   }
   std::vector<vk::SpecializationConstant> pool = volume_.voxel_pool_constants();
   pool.push_back({10, samples_in_pool ? 1u : 0u});
-  // Every pass reads the voxel pool's page table, so every one is
-  // specialised on its page count.
+  pool.push_back({15, arrays_by_address ? 1u : 0u});
+  // Every pass reads the voxel pool, so every one is specialised on its
+  // access.
   occupancy_ = vk::ComputePipeline(context_, mesh_passes::kOccupancy, pool);
   cubes_ = vk::ComputePipeline(context_, mesh_passes::kCubes, pool);
   vertices_ = vk::ComputePipeline(context_, mesh_passes::kVertices, pool);
@@ -156,6 +175,7 @@ void MarchingCubes::build_voxel_pipelines(bool samples_in_pool) {
   emit_vertices_edges_ = vk::ComputePipeline(context_, mesh_passes::kEmitVertices, with_edges);
   pipelines_access_ = volume_.voxel_access();
   pipelines_samples_in_pool_ = samples_in_pool;
+  pipelines_arrays_by_address_ = arrays_by_address;
 }
 
 vk::Buffer& MarchingCubes::scratch(vk::Buffer& buffer, uint64_t bytes, vk::MemoryUse use, const char* name) {
@@ -199,15 +219,14 @@ TriangleMesh MarchingCubes::extract(const std::vector<VoxelLayer*>& layers, Mesh
   // while they fit their bound; past it the passes read the pool. The other
   // per-block arrays take at most 512 bytes a block and must fit a binding.
   const uint64_t m = uint64_t(n) + 1;
-  const uint64_t range = context_.limits().max_storage_buffer_range;
-  if (m * kRowsPerBlock * 2 * sizeof(uint32_t) > range) {
-    throw std::runtime_error("meshing " + std::to_string(n) + " blocks needs " +
-                             std::to_string(m * kRowsPerBlock * 2 * sizeof(uint32_t) >> 20) +
-                             " MiB of row records in one binding; this device allows " + std::to_string(range >> 20) +
-                             " MiB (use a larger voxel size)");
-  }
+  // Past one binding the row arrays (512 bytes a block) and the neighbour
+  // lists (108) are reached by address; every other per-block array takes
+  // 16 bytes a block or less, within one binding at any count the volume
+  // allows.
+  const bool arrays_by_address = m * kRowsPerBlock * 2 * sizeof(uint32_t) > max_array_bytes_ ||
+                                 m * kNeighbors * sizeof(uint32_t) > max_array_bytes_;
   const bool samples_in_pool = m * 512 * sizeof(float) > max_samples_bytes_;
-  build_voxel_pipelines(samples_in_pool);
+  build_voxel_pipelines(samples_in_pool, arrays_by_address);
 
   std::vector<BlockCoord> coords(n);
   std::vector<uint32_t> list(4 * m, 0);
@@ -242,7 +261,7 @@ TriangleMesh MarchingCubes::extract(const std::vector<VoxelLayer*>& layers, Mesh
   const uint64_t max_vertices = max_chunk_bytes_ / vertex_bytes;
   const uint64_t max_triangles = max_chunk_bytes_ / 16;
 
-  const MeshPush all{0, static_cast<uint32_t>(m), n, 0, 0, volume_.voxel_size()};
+  const MeshPush all = push(0, static_cast<uint32_t>(m), n, 0, 0);
 
   vk::CommandRecorder& rec = *recorder_;
   rec.set_timing(timing_);
@@ -337,13 +356,13 @@ TriangleMesh MarchingCubes::extract(const std::vector<VoxelLayer*>& layers, Mesh
     const uint32_t vertex_base = static_cast<uint32_t>(ch.vertex_base);
     const uint32_t triangle_base = static_cast<uint32_t>(ch.triangle_base);
     rec.dispatch(emit_, emitting,
-                 MeshPush{ch.emit_first, ch.emit_count, n, vertex_base, triangle_base, volume_.voxel_size()},
+                 push(ch.emit_first, ch.emit_count, n, vertex_base, triangle_base),
                  vk::grid_for(context_, ch.emit_count, 4));
     if (ch.vertices > 0) {
       rec.barrier();
       rec.mark("mesh vertices");
       rec.dispatch(layers.empty() ? emit_vertices_ : emit_vertices_edges_, emitting,
-                   MeshPush{0, static_cast<uint32_t>(ch.vertices), n, vertex_base, triangle_base, volume_.voxel_size()},
+                   push(0, static_cast<uint32_t>(ch.vertices), n, vertex_base, triangle_base),
                    vk::grid_for(context_, ch.vertices, 64));
     }
     const LayerVertices layer_chunk{layer_resources, ch.vertex_base, static_cast<uint32_t>(ch.vertices)};

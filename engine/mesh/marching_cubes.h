@@ -24,6 +24,7 @@
 
 #include "engine/fusion/voxel_layer.h"
 #include "engine/map/sparse_volume.h"
+#include "engine/mesh/mesh_passes.h"
 #include "engine/mesh/triangle_mesh.h"
 #include "engine/vk/commands.h"
 #include "engine/vk/pipeline.h"
@@ -43,10 +44,12 @@ class MarchingCubes {
  public:
   // `max_chunk_bytes` bounds each output buffer of one emit chunk;
   // `max_samples_bytes` (0: the device's binding limit) bounds the TSDF
-  // samples array, past which the passes read the pool instead (tests set
-  // it low to run that path on small volumes).
+  // samples array, past which the passes read the pool instead;
+  // `max_array_bytes` (0: the binding limit) the other per-block arrays,
+  // past which the passes reach them by device address. Tests set both low
+  // to run those paths on small volumes.
   MarchingCubes(vk::Context& context, const SparseVolume& volume, uint64_t max_chunk_bytes = 64ull << 20,
-                uint64_t max_samples_bytes = 0);
+                uint64_t max_samples_bytes = 0, uint64_t max_array_bytes = 0);
 
   TriangleMesh extract(MeshExtractionStats* stats = nullptr) { return extract({}, stats); }
   // The same mesh with each layer's per-vertex attributes (SemanticFusion:
@@ -63,8 +66,12 @@ class MarchingCubes {
   const SparseVolume& volume_;
   uint64_t max_chunk_bytes_;
   uint64_t max_samples_bytes_;
+  uint64_t max_array_bytes_;
   // The passes, for the voxel pool's access and the samples choice.
-  void build_voxel_pipelines(bool samples_in_pool);
+  void build_voxel_pipelines(bool samples_in_pool, bool arrays_by_address);
+  // The push constants of a dispatch: the range, and the arrays' addresses.
+  mesh_passes::MeshPush push(uint32_t first, uint32_t count, uint32_t empty_block, uint32_t vertex_base,
+                             uint32_t triangle_base) const;
   // Runs every pass once over nothing (see the definition).
   void warm_up();
   // The buffers the passes bind, by name.
@@ -74,6 +81,7 @@ class MarchingCubes {
 
   PoolAccess pipelines_access_ = PoolAccess::Bound;
   bool pipelines_samples_in_pool_ = false;
+  bool pipelines_arrays_by_address_ = false;
   vk::ComputePipeline occupancy_;
   vk::ComputePipeline cubes_;
   vk::ComputePipeline vertices_;

@@ -23,7 +23,12 @@ struct MeshPush {
   uint32_t vertex_base;
   uint32_t triangle_base;
   float voxel_size;
+  // The per-block arrays' device addresses (read by the ARRAYS_BY_ADDRESS
+  // variant only): occupancy, neighbours, cube masks, cube configurations,
+  // vertex rows.
+  uint64_t array_addresses[5];
 };
+static_assert(sizeof(MeshPush) == 64);
 
 #define SEMFUSE_MESH_VOLUME_BINDINGS                                                                 \
   uniform("VoxelPool"), storage("MeshBlocks"), storage("Neighbors"), storage("Occupancy"),         \

@@ -22,10 +22,13 @@
 //                bits 24-31 how many; y = vertices (bits 0-15) and triangles
 //                (bits 16-31) in earlier rows of the block
 // Every pass binds these (bindings 0-12, engine/mesh/mesh_passes.h); emit
-// and emit_vertices bind their outputs after them. The per-block arrays
-// must each fit one binding (128 MiB on lavapipe): at 512 bytes a block or
-// less that is 262,143 blocks; the samples (2 KiB a block) fit 65,535, so
-// past that the passes run the SAMPLES_IN_POOL variant, which reads TSDF
+// and emit_vertices bind their outputs after them. The per-block arrays fit
+// one binding (128 MiB on lavapipe) up to 262,143 blocks (512 bytes a block
+// at most); past that the passes run the ARRAYS_BY_ADDRESS variant, which
+// reaches the row arrays and the neighbour lists through the device
+// addresses in the push constants (a binding of each array's first part
+// is still bound, unread). The samples (2 KiB a block) fit 65,535 blocks,
+// so past that the passes run the SAMPLES_IN_POOL variant, which reads TSDF
 // and weight from the pool instead.
 
 #ifndef MESH_VOLUME_GLSL
@@ -65,7 +68,61 @@ layout(push_constant) uniform Push {
   uint vertex_base;   // the chunk's first vertex and triangle
   uint triangle_base;
   float voxel_size;
+  // The arrays' device addresses, read with ARRAYS_BY_ADDRESS only.
+  uvec2 occupancy_address, neighbors_address, cube_masks_address, cube_configs_address, vertex_rows_address;
 } pc;
+
+layout(constant_id = 15) const bool ARRAYS_BY_ADDRESS = false;
+layout(buffer_reference, std430, buffer_reference_align = 4) buffer MeshWords { uint words[]; };
+// A uvec2 record as one 64-bit component: one lane loop a load on lavapipe.
+layout(buffer_reference, std430, buffer_reference_align = 8) buffer MeshPairs { uint64_t pairs[]; };
+
+// (ARRAYS_BY_ADDRESS is a specialisation constant: the pipeline keeps one
+// side of each test.)
+uint load_occupancy(uint i) {
+  if (ARRAYS_BY_ADDRESS) return MeshWords(pc.occupancy_address).words[i];
+  return occupancy[i];
+}
+void store_occupancy(uint i, uint v) {
+  if (ARRAYS_BY_ADDRESS) {
+    MeshWords(pc.occupancy_address).words[i] = v;
+  } else {
+    occupancy[i] = v;
+  }
+}
+uvec2 load_cube_mask(uint i) {
+  if (ARRAYS_BY_ADDRESS) return unpack32(MeshPairs(pc.cube_masks_address).pairs[i]);
+  return cube_masks[i];
+}
+void store_cube_mask(uint i, uvec2 v) {
+  if (ARRAYS_BY_ADDRESS) {
+    MeshPairs(pc.cube_masks_address).pairs[i] = pack64(v);
+  } else {
+    cube_masks[i] = v;
+  }
+}
+uvec2 load_cube_config(uint i) {
+  if (ARRAYS_BY_ADDRESS) return unpack32(MeshPairs(pc.cube_configs_address).pairs[i]);
+  return cube_configs[i];
+}
+void store_cube_config(uint i, uvec2 v) {
+  if (ARRAYS_BY_ADDRESS) {
+    MeshPairs(pc.cube_configs_address).pairs[i] = pack64(v);
+  } else {
+    cube_configs[i] = v;
+  }
+}
+uvec2 load_vertex_row(uint i) {
+  if (ARRAYS_BY_ADDRESS) return unpack32(MeshPairs(pc.vertex_rows_address).pairs[i]);
+  return vertex_rows[i];
+}
+void store_vertex_row(uint i, uvec2 v) {
+  if (ARRAYS_BY_ADDRESS) {
+    MeshPairs(pc.vertex_rows_address).pairs[i] = pack64(v);
+  } else {
+    vertex_rows[i] = v;
+  }
+}
 
 // The sample of voxel i (local index) of list block `block`: UNOBSERVED for
 // the empty stand-in and where the weight is 0, else the TSDF.
@@ -77,7 +134,11 @@ float sample_of(uint block, uint i) {
 }
 
 uint neighbor_code(ivec3 d) { return uint((d.x + 1) + 3 * (d.y + 1) + 9 * (d.z + 1)); }
-uint neighbor_of(uint b, ivec3 d) { return neighbors[b * 27u + neighbor_code(d)]; }
+uint neighbor_of(uint b, ivec3 d) {
+  uint i = b * 27u + neighbor_code(d);
+  if (ARRAYS_BY_ADDRESS) return MeshWords(pc.neighbors_address).words[i];
+  return neighbors[i];
+}
 
 int mc_entry(uint config, uint k) { return mc_table[config * 4u + (k >> 2)][k & 3u]; }
 

@@ -13,8 +13,8 @@ layout(local_size_x = 8) in;
 // Row (y, z) of block `here` as 9-bit masks, bit 8 from the same row of
 // block `next` (the +x neighbour).
 void row9(uint here, uint next, uint row, out uint observed, out uint inside) {
-  uint h = occupancy[here * 64u + row];
-  uint n = occupancy[next * 64u + row];
+  uint h = load_occupancy(here * 64u + row);
+  uint n = load_occupancy(next * 64u + row);
   observed = (h & 0xFFu) | ((n & 1u) << 8);
   inside = ((h >> 8) & 0xFFu) | (((n >> 8) & 1u) << 8);
 }
@@ -64,9 +64,9 @@ void main() {
         triangles += ((meshed >> x) & 1u) * uint(mc_entry(c_lo, 0u)) +
                      ((meshed >> (x + 4u)) & 1u) * uint(mc_entry(c_hi, 0u));
       }
-      cube_masks[b * 64u + y + 8u * z] =
-          uvec2(complete | (cross_x << 8) | (cross_y << 16) | (cross_z << 24), triangles | (meshed << 8));
-      cube_configs[b * 64u + y + 8u * z] = uvec2(lo, hi);
+      store_cube_mask(b * 64u + y + 8u * z,
+                      uvec2(complete | (cross_x << 8) | (cross_y << 16) | (cross_z << 24), triangles | (meshed << 8)));
+      store_cube_config(b * 64u + y + 8u * z, uvec2(lo, hi));
       o00 = o10;
       i00 = i10;
       o01 = o11;

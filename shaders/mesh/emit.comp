@@ -32,7 +32,7 @@ uint edge_vertex(uint b, uvec3 l, uint e) {
                           axis == 2u ? 0u : hi_bit);
   uint nb = neighbor_of(b, ivec3(owner >> 3));  // a complete cube's owners always exist
   uvec3 local = owner & 7u;
-  uvec2 row = vertex_rows[nb * 64u + local.y + 8u * local.z];
+  uvec2 row = load_vertex_row(nb * 64u + local.y + 8u * local.z);
   uint vx = row.x & 0xFFu, vy = (row.x >> 8) & 0xFFu, vz = (row.x >> 16) & 0xFFu;
   uint x = local.x;
   uint before = bits_below(vx, x) + bits_below(vy, x) + bits_below(vz, x);
@@ -46,9 +46,9 @@ void main() {
   uint b = emit_blocks[pc.first_block + item];
   uint r = gl_LocalInvocationID.x % 64u;
   uint y = r & 7u, z = r >> 3;
-  uvec2 row = vertex_rows[b * 64u + r];
-  uint meshed = cube_masks[b * 64u + r].y >> 8;
-  uvec2 configs = cube_configs[b * 64u + r];
+  uvec2 row = load_vertex_row(b * 64u + r);
+  uint meshed = load_cube_mask(b * 64u + r).y >> 8;
+  uvec2 configs = load_cube_config(b * 64u + r);
   uvec2 offsets = block_offsets[b];
 
   // Loops run over set bits only: lavapipe executes a loop body for every

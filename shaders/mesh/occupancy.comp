@@ -30,7 +30,7 @@ void main() {
   }
   uint observed = bits_of(o0) | (bits_of(o1) << 4);
   uint inside = bits_of(lessThan(t0, vec4(0.0))) | (bits_of(lessThan(t1, vec4(0.0))) << 4);
-  occupancy[b * 64u + r] = observed | ((inside & observed) << 8);
+  store_occupancy(b * 64u + r, observed | ((inside & observed) << 8));
   if (!SAMPLES_IN_POOL) {
     samples[b * 128u + 2u * r] = mix(vec4(UNOBSERVED), t0, o0);
     samples[b * 128u + 2u * r + 1u] = mix(vec4(UNOBSERVED), t1, o1);

@@ -12,7 +12,7 @@
 
 layout(local_size_x = 8) in;
 
-uint complete_in(uint block, uint row) { return cube_masks[block * 64u + row].x & 0xFFu; }
+uint complete_in(uint block, uint row) { return load_cube_mask(block * 64u + row).x & 0xFFu; }
 
 void main() {
   uint item = flat_invocation_index();
@@ -32,7 +32,7 @@ void main() {
     uint l10 = complete_in(mxy, 7u + 8u * z) >> 7;
     for (uint y = 0u; y < 8u; ++y) {
       uint r = y + 8u * z;
-      uvec2 own = cube_masks[b * 64u + r];
+      uvec2 own = load_cube_mask(b * 64u + r);
       // Complete cubes anchored at rows (y - dy, z - dz), here and in the
       // -x block (whose bit 7 is the cube left of x = 0).
       uint c00 = own.x & 0xFFu;
@@ -48,7 +48,7 @@ void main() {
       uint vy = (own.x >> 16) & 0xFFu & near_y;
       uint vz = (own.x >> 24) & 0xFFu & near_z;
       uint count = bitCount(vx) + bitCount(vy) + bitCount(vz);
-      vertex_rows[b * 64u + r] = uvec2(vx | (vy << 8) | (vz << 16) | (count << 24), vertices | (triangles << 16));
+      store_vertex_row(b * 64u + r, uvec2(vx | (vy << 8) | (vz << 16) | (count << 24), vertices | (triangles << 16)));
       vertices += count;
       triangles += own.y & 0xFFu;
       c10 = c00;
