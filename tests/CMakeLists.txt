@@ -221,6 +221,29 @@ echo exit=$rc; ls -A '${reconstruct_interrupt_dir}/out' 2>/dev/null | wc -l | se
 set_tests_properties(cli.reconstruct_interrupt PROPERTIES FIXTURES_REQUIRED interrupt_scan
                      PASS_REGULAR_EXPRESSION "exit=130[^0-9]*left=0" TIMEOUT 120 ENVIRONMENT "${test_env}")
 
+# Output folders published whole or not at all (host/runtime/output_folder.h),
+# through the CLI on a 12-frame 80x60 synthetic scan: one folder, one run at
+# a time; a run removes what an earlier one wrote and it does not; a bad OUT
+# is refused before any work; a failure (a full disk too) or a second
+# Ctrl-C while writing leaves OUT as it was, one during publishing leaves it
+# whole. tests/scripts/check_output_folder.sh describes each case. The
+# interrupt_on_rename library, preloaded, sends the two Ctrl-Cs right after
+# a given rename.
+add_library(semfuse_interrupt_on_rename SHARED tools/interrupt_on_rename.cpp)
+target_link_libraries(semfuse_interrupt_on_rename PRIVATE ${CMAKE_DL_LIBS})
+set(publish_dir "${CMAKE_CURRENT_BINARY_DIR}/publish")
+add_test(NAME publish.make_scan
+         COMMAND semfuse synth --out "${publish_dir}" --frames 12 --size 80x60 --force --quiet)
+set_tests_properties(publish.make_scan PROPERTIES FIXTURES_SETUP publish_scan TIMEOUT 60 ENVIRONMENT "${test_env}")
+foreach(case locked concurrent stale late_failure disk_full file_size_limit read_only crf_checks_first
+             double_interrupt render_labels_stale)
+  add_test(NAME publish.${case}
+           COMMAND sh "${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_output_folder.sh" ${case} $<TARGET_FILE:semfuse>
+                   "${publish_dir}/scene0000_00" "${publish_dir}/${case}" $<TARGET_FILE:semfuse_interrupt_on_rename>)
+  set_tests_properties(publish.${case} PROPERTIES FIXTURES_REQUIRED publish_scan TIMEOUT 120
+                       ENVIRONMENT "${test_env}" SKIP_RETURN_CODE 77 PASS_REGULAR_EXPRESSION "ok ${case}")
+endforeach()
+
 # semfuse eval: help, one clear error (and a non-zero exit) for a missing
 # prediction, a PLY without labels and a scan without ground truth, and a
 # synthetic scan's ground-truth labels scored against themselves (mIoU 1).
@@ -244,15 +267,15 @@ set(eval_scene "${eval_dir}/scene0000_00")
 add_test(NAME cli.eval_ground_truth_scores_one
          COMMAND semfuse eval "${eval_dir}/out" --gt "${eval_scene}"
                  --pred "${eval_scene}/scene0000_00_vh_clean_2.labels.ply")
-set_tests_properties(cli.eval_ground_truth_scores_one PROPERTIES FIXTURES_REQUIRED eval_scan TIMEOUT 60
+set_tests_properties(cli.eval_ground_truth_scores_one PROPERTIES FIXTURES_REQUIRED eval_scan RESOURCE_LOCK eval_check_out TIMEOUT 60
                      PASS_REGULAR_EXPRESSION "ScanNet benchmark: mIoU 1.000 over 20 classes")
 add_test(NAME cli.eval_no_label
          COMMAND sh -c "$<TARGET_FILE:semfuse> eval '${eval_dir}/out' --gt '${eval_scene}' --pred '${eval_scene}/scene0000_00_vh_clean_2.ply' 2>&1; echo exit=$?")
-set_tests_properties(cli.eval_no_label PROPERTIES FIXTURES_REQUIRED eval_scan TIMEOUT 60
+set_tests_properties(cli.eval_no_label PROPERTIES FIXTURES_REQUIRED eval_scan RESOURCE_LOCK eval_check_out TIMEOUT 60
                      PASS_REGULAR_EXPRESSION "vh_clean_2.ply: no vertex property 'label'[^\n]*\nexit=1")
 add_test(NAME cli.eval_no_ground_truth
          COMMAND sh -c "mkdir -p '${eval_dir}/empty' && $<TARGET_FILE:semfuse> eval '${eval_dir}/out' --gt '${eval_dir}/empty' --pred '${eval_scene}/scene0000_00_vh_clean_2.labels.ply' 2>&1; echo exit=$?")
-set_tests_properties(cli.eval_no_ground_truth PROPERTIES FIXTURES_REQUIRED eval_scan TIMEOUT 60
+set_tests_properties(cli.eval_no_ground_truth PROPERTIES FIXTURES_REQUIRED eval_scan RESOURCE_LOCK eval_check_out TIMEOUT 60
                      PASS_REGULAR_EXPRESSION "empty: no ground-truth mesh[^\n]*\nexit=1")
 add_test(NAME cli.eval_bad_distance COMMAND sh -c "$<TARGET_FILE:semfuse> eval x --gt y --max-distance -1 2>&1; echo exit=$?")
 set_tests_properties(cli.eval_bad_distance PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION
@@ -281,7 +304,7 @@ set_tests_properties(semantic.reconstruct_labels PROPERTIES FIXTURES_REQUIRED se
                      FIXTURES_SETUP semantic_mesh TIMEOUT 120 ENVIRONMENT "${test_env}")
 add_test(NAME semantic.eval_labels
          COMMAND semfuse eval "${semantic_e2e_dir}/out" --gt "${semantic_e2e_dir}/scene0000_00")
-set_tests_properties(semantic.eval_labels PROPERTIES FIXTURES_REQUIRED semantic_mesh TIMEOUT 120
+set_tests_properties(semantic.eval_labels PROPERTIES FIXTURES_REQUIRED semantic_mesh RESOURCE_LOCK semantic_e2e_out TIMEOUT 120
                      PASS_REGULAR_EXPRESSION "seed 002 voxels [^\n]* mIoU (0\\.[89]|1\\.0)")
 add_test(NAME semantic.reconstruct_bad_spec
          COMMAND sh -c "$<TARGET_FILE:semfuse> reconstruct '${semantic_e2e_dir}/scene0000_00' -o '${semantic_e2e_dir}/bad' --semantics nonsense 2>&1; true")
@@ -300,7 +323,7 @@ set_tests_properties(semantic.render_labels_ground_truth PROPERTIES FIXTURES_REQ
 add_test(NAME semantic.render_labels_fused
          COMMAND semfuse render-labels "${semantic_e2e_dir}/out" "${semantic_e2e_dir}/scene0000_00"
                  -o "${semantic_e2e_dir}/render" --every 5 --semantics simulated --quiet)
-set_tests_properties(semantic.render_labels_fused PROPERTIES FIXTURES_REQUIRED semantic_mesh TIMEOUT 120
+set_tests_properties(semantic.render_labels_fused PROPERTIES FIXTURES_REQUIRED semantic_mesh RESOURCE_LOCK semantic_e2e_out TIMEOUT 120
                      ENVIRONMENT "${test_env}" PASS_REGULAR_EXPRESSION "projected from 3D .*raw 2D input")
 add_test(NAME cli.render_labels_help COMMAND semfuse render-labels --help)
 set_tests_properties(cli.render_labels_help PROPERTIES PASS_REGULAR_EXPRESSION "usage: semfuse render-labels" TIMEOUT 30)
@@ -426,7 +449,7 @@ set_tests_properties(cli.crf_missing_input PROPERTIES TIMEOUT 30
                      PASS_REGULAR_EXPRESSION "/nonexistent/out: no such folder[^\n]*\nexit=1")
 add_test(NAME cli.crf_needs_rgb
          COMMAND sh -c "$<TARGET_FILE:semfuse> crf '${semantic_e2e_dir}/out' -o '${crf_e2e_dir}/bad' 2>&1; echo exit=$?")
-set_tests_properties(cli.crf_needs_rgb PROPERTIES FIXTURES_REQUIRED semantic_mesh TIMEOUT 60
+set_tests_properties(cli.crf_needs_rgb PROPERTIES FIXTURES_REQUIRED semantic_mesh RESOURCE_LOCK semantic_e2e_out TIMEOUT 60
                      PASS_REGULAR_EXPRESSION "mesh.glb: its vertex colours are the classes palette[^\n]*--color rgb[^\n]*\nexit=1")
 add_test(NAME cli.crf_bad_setting COMMAND sh -c "$<TARGET_FILE:semfuse> crf x -o y --crf-set w_z=3 2>&1; echo exit=$?")
 set_tests_properties(cli.crf_bad_setting PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "engine/crf/dense_crf.h"
@@ -15,11 +16,14 @@
 #include "host/cli/commands.h"
 #include "host/cli/crf_options.h"
 #include "host/cli/interrupt.h"
+#include "host/cli/output_sets.h"
 #include "host/cli/progress.h"
 #include "host/cli/validation_status.h"
 #include "host/crf/crf_setup.h"
 #include "host/io/labelled_outputs.h"
 #include "host/runtime/atomic_file.h"
+#include "host/runtime/folder_lock.h"
+#include "host/runtime/output_folder.h"
 #include "host/runtime/peak_memory.h"
 #include "host/version.h"
 
@@ -39,12 +43,19 @@ struct CrfArgs {
 };
 
 int refine_folder(const CrfArgs& args) {
-  const engine::Stopwatch read_clock;
   const std::filesystem::path in = args.in, out = args.out;
   const bool quiet = args.quiet;
   if (std::filesystem::exists(out) && std::filesystem::exists(in) && std::filesystem::equivalent(in, out)) {
     throw UsageError("OUT must differ from IN");
   }
+  const std::atomic<bool>& stop = install_interrupt_handler();
+  // OUT checked, locked and ready to be written before any work; IN held
+  // against a run that would rewrite it while it is read (a missing IN is
+  // reported by its reader).
+  OutputFolder output(out, mesh_folder_outputs("semfuse crf"));
+  std::optional<FolderLock> reading;
+  if (std::filesystem::is_directory(in)) reading.emplace(in, FolderLock::Mode::shared);
+  const engine::Stopwatch read_clock;
   // lambda_r is needed to read the folder (W = 1 / lambda_r without a reliability file).
   engine::CrfParams probe;
   apply_crf_settings(probe, args.crf.settings);
@@ -52,7 +63,6 @@ int refine_folder(const CrfArgs& args) {
   const engine::CrfParams params = args.crf.params_for(folder.classes);
   const double read_ms = read_clock.elapsed_ms();
 
-  const std::atomic<bool>& stop = install_interrupt_handler();
   engine::vk::ContextOptions context_options;
   context_options.log_device = !quiet;
   engine::vk::Context context(context_options);
@@ -80,8 +90,7 @@ int refine_folder(const CrfArgs& args) {
   double write_ms = 0.0;
   {
     const engine::ScopedTimer timer(write_ms, engine::ScopedTimer::Mode::store);
-    std::filesystem::create_directories(out);
-    write_labelled_outputs(out, folder.mesh, folder.classes, options, extras);
+    write_labelled_outputs(output.staging(), folder.mesh, folder.classes, options, extras);
   }
 
   nlohmann::json report;
@@ -93,7 +102,11 @@ int refine_folder(const CrfArgs& args) {
   report["crf"] = crf_report_with_timings(params, stats, confusion_source);
   report["timings_ms"] = {{"read", read_ms}, {"crf", stats.total_ms}, {"write", write_ms}};
   report["memory"] = peak_memory_report(context);
-  write_file_atomically(out / "report.json", report.dump(2) + "\n");
+  write_file_atomically(output.staged("report.json"), report.dump(2) + "\n");
+  if (!output.publish([&] { return stop.load(); })) {
+    std::fprintf(stderr, "semfuse crf: interrupted; nothing written to %s\n", out.string().c_str());
+    return 130;
+  }
   if (!quiet) {
     std::fprintf(stderr, "semfuse crf: %zu vertices, %u iterations, %llu lattice points, %.0f ms -> %s\n",
                  folder.mesh.vertex_count(), stats.iterations, static_cast<unsigned long long>(stats.lattice_points()),

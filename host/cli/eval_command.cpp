@@ -6,7 +6,9 @@
 #include <string>
 
 #include "host/cli/commands.h"
+#include "host/cli/output_sets.h"
 #include "host/eval/scene_evaluation.h"
+#include "host/runtime/output_folder.h"
 
 namespace semfuse::host {
 namespace {
@@ -33,9 +35,14 @@ columns prediction, row-normalised).)";
 
 int evaluate(const std::filesystem::path& out_dir, SceneEvalOptions options, const std::string& pred, bool quiet) {
   options.prediction = pred.empty() ? out_dir / "mesh.ply" : std::filesystem::path(pred);
+  // OUT holds the prediction unless --pred names one: its absence is the
+  // error to report, before OUT is opened as the output folder.
+  if (pred.empty()) check_prediction_exists(options.prediction);
+  OutputFolder folder(out_dir, evaluation_outputs());
   const SceneEvaluation evaluation = evaluate_scene(options);
   const SceneEvalOutputs outputs = scene_eval_outputs(out_dir, evaluation.scene);
-  write_scene_evaluation(evaluation, outputs);
+  write_scene_evaluation(evaluation, outputs, scene_eval_outputs(folder.staging(), evaluation.scene));
+  folder.publish();
   if (!quiet) {
     std::fputs(scene_evaluation_table(evaluation).c_str(), stdout);
     std::printf("wrote %s, %s, %s\n", outputs.json.string().c_str(), outputs.benchmark_labels.string().c_str(),

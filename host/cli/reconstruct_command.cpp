@@ -1,7 +1,8 @@
 // semfuse reconstruct SCAN -o OUT: fuse a scan's RGB-D frames into a TSDF
 // volume on the GPU, mesh it, write OUT/mesh.ply, OUT/mesh.glb and
 // OUT/report.json (host/cli/reconstruct_report.h). Here: the options, what
-// the reconstruction is given from them, and the order of the outputs.
+// the reconstruction is given from them, and the order of the outputs,
+// published together (host/runtime/output_folder.h).
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -14,6 +15,7 @@
 #include "host/cli/commands.h"
 #include "host/cli/crf_options.h"
 #include "host/cli/interrupt.h"
+#include "host/cli/output_sets.h"
 #include "host/cli/progress.h"
 #include "host/cli/reconstruct_report.h"
 #include "host/cli/validation_status.h"
@@ -22,6 +24,7 @@
 #include "host/pipeline/mesh_preview.h"
 #include "host/pipeline/reconstruction.h"
 #include "host/runtime/atomic_file.h"
+#include "host/runtime/output_folder.h"
 #include "host/segmenters/segmenter_factory.h"
 
 namespace semfuse::host {
@@ -159,12 +162,12 @@ std::shared_ptr<SemanticOptions> semantic_options(const ReconstructArgs& args, S
 }
 
 // mesh.ply, mesh.glb and with --export-probs the probabilities, through one
-// writer, put in place together. "write" (and end_to_end, which the
-// benchmark compares) ends once the mesh is written: a labelled mesh's
+// writer, into `staging` (OUT's staging folder). "write" (and end_to_end,
+// which the benchmark compares) ends once the mesh is written: a labelled mesh's
 // whole set, which is its result; for a plain mesh mesh.ply, as the
 // benchmark's Open3D runs write one PLY, its .glb copy timed apart after
 // end_to_end as "write_glb".
-void write_meshes(const fs::path& out_dir, const ReconstructArgs& args, const ReconstructOptions& options,
+void write_meshes(const fs::path& staging, const ReconstructArgs& args, const ReconstructOptions& options,
                   const ReconstructReport& report, ReconstructResult& result) {
   const bool labelled = options.semantics != nullptr;
   LabelledOutputOptions out;
@@ -178,7 +181,7 @@ void write_meshes(const fs::path& out_dir, const ReconstructArgs& args, const Re
   };
   {
     const auto timed = result.timings.scope("write");
-    writer.emplace(out_dir, result.mesh, labelled ? options.semantics->classes : ClassSet::scannet20(), out,
+    writer.emplace(staging, result.mesh, labelled ? options.semantics->classes : ClassSet::scannet20(), out,
                    report.glb_extras());
     writer->write_ply();
     if (labelled) write_rest();
@@ -196,6 +199,8 @@ int reconstruct(const ReconstructArgs& args, const engine::Stopwatch& command_cl
   const fs::path out_dir = args.out;
   ReconstructOptions options = geometry_options(args);
   const std::atomic<bool>& stop = install_interrupt_handler();
+  // Checked, locked and ready to be written before any work.
+  OutputFolder folder(out_dir, mesh_folder_outputs("semfuse reconstruct"));
   const std::unique_ptr<ScanSource> scan = open_scan(args.scan);
   // The frames' 2-D annotations are decoded only where the segmenter reads
   // them: a run without semantics, or with a network's, has no use for them.
@@ -207,7 +212,6 @@ int reconstruct(const ReconstructArgs& args, const engine::Stopwatch& command_cl
   engine::vk::ContextOptions context_options;
   context_options.log_device = !args.quiet;
   engine::vk::Context context(context_options);
-  fs::create_directories(out_dir);
 
   Reconstruction reconstruction(context, options);
   Progress progress("fusing", args.quiet);
@@ -240,13 +244,17 @@ int reconstruct(const ReconstructArgs& args, const engine::Stopwatch& command_cl
                                      .colors = parse_color_mode(args.color),
                                      .crf_confusion = args.crf_options.confusion_source()};
   const ReconstructReport report(settings, options, result);
-  write_meshes(out_dir, args, options, report, result);
+  write_meshes(folder.staging(), args, options, report, result);
   result.timings.add("setup", command_clock.ms_until(result.since_first_frame.started()));
   if (args.preview) {
     const auto timed = result.timings.scope("preview");
-    write_mesh_preview(context, result.mesh, out_dir / "preview.png");
+    write_mesh_preview(context, result.mesh, folder.staged("preview.png"));
   }
-  write_file_atomically(out_dir / "report.json", report.report(context).dump(2) + "\n");
+  write_file_atomically(folder.staged("report.json"), report.report(context).dump(2) + "\n");
+  if (!folder.publish([&] { return stop.load(); })) {
+    std::fprintf(stderr, "semfuse reconstruct: interrupted; nothing written to %s\n", out_dir.string().c_str());
+    return 130;
+  }
 
   if (result.out_of_range_blocks > 0) {
     std::fprintf(stderr,

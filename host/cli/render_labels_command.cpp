@@ -15,11 +15,14 @@
 #include "engine/vk/context.h"
 #include "host/cli/commands.h"
 #include "host/cli/interrupt.h"
+#include "host/cli/output_sets.h"
 #include "host/cli/progress.h"
 #include "host/cli/validation_status.h"
 #include "host/io/ply_mesh_reader.h"
 #include "host/io/vertex_labels.h"
 #include "host/runtime/atomic_file.h"
+#include "host/runtime/folder_lock.h"
+#include "host/runtime/output_folder.h"
 #include "host/scan/scan_source.h"
 #include "host/segmenters/label_classes.h"
 #include "host/segmenters/segmentation_score.h"
@@ -91,6 +94,13 @@ int render_labels(const RenderLabelsArgs& args) {
   const size_t stride = args.every;
   const bool quiet = args.quiet;
   std::string classes_spec = args.classes, semantics = args.semantics;
+  const std::atomic<bool>& stop = install_interrupt_handler();
+  // DIR checked, locked and ready to be written before any work; OUT held
+  // against a run that would rewrite it while it is read (DIR's lock holds
+  // it when they are one folder).
+  OutputFolder folder(dir, rendered_label_outputs());
+  std::optional<FolderLock> reading;
+  if (fs::is_directory(out) && !fs::equivalent(out, dir)) reading.emplace(out, FolderLock::Mode::shared);
 
   // The reconstruction's own choices, where its report has them.
   nlohmann::json report;
@@ -109,7 +119,6 @@ int render_labels(const RenderLabelsArgs& args) {
     throw ScanError(mesh_path.string() + ": its vertices carry no `label` property (not a labelled mesh)");
   }
 
-  const std::atomic<bool>& stop = install_interrupt_handler();
   const std::unique_ptr<ScanSource> scan = open_scan(scan_path);
   const ScanInfo& info = scan->info();
   const std::optional<ScanNetLabelMap> label_map = find_scannet_label_map(scan_path);
@@ -142,8 +151,8 @@ int render_labels(const RenderLabelsArgs& args) {
   view.indices = mesh.indices;
   const engine::RenderMesh gpu_mesh(context, view);
 
-  fs::create_directories(dir / "label");
-  fs::create_directories(dir / "color");
+  fs::create_directories(folder.staged("label"));
+  fs::create_directories(folder.staged("color"));
   std::unique_ptr<engine::MeshRenderer> renderer;
   const LabelClassTable by_scannet_id =
       label_map ? LabelClassTable::from_scannet_ids(*label_map, classes) : LabelClassTable::from_class_ids(classes);
@@ -153,7 +162,8 @@ int render_labels(const RenderLabelsArgs& args) {
   const size_t total = (info.frame_count + stride - 1) / stride;
   for (size_t pos = 0; pos < info.frame_count; pos += stride) {
     if (stop.load()) {
-      std::fprintf(stderr, "semfuse render-labels: interrupted after %zu frames\n", rendered);
+      std::fprintf(stderr, "semfuse render-labels: interrupted after %zu frames; nothing written to %s\n", rendered,
+                   dir.string().c_str());
       return 130;
     }
     const Frame frame = scan->read_frame(pos);
@@ -183,8 +193,8 @@ int render_labels(const RenderLabelsArgs& args) {
       for (int c = 0; c < 3; ++c) color_png.ptr<uint8_t>()[3 * p + c] = image.rgba[4 * p + 2 - c];  // BGR
       if (const auto k = classes.index_of(image.label[p]); k && image.label[p] != 0) projected[p] = static_cast<int16_t>(*k);
     }
-    write_png(dir / "label" / (std::to_string(frame.index) + ".png"), label_png);
-    write_png(dir / "color" / (std::to_string(frame.index) + ".png"), color_png);
+    write_png(folder.staged("label") / (std::to_string(frame.index) + ".png"), label_png);
+    write_png(folder.staged("color") / (std::to_string(frame.index) + ".png"), color_png);
     if (at_labels) {
       const std::vector<int16_t> truth = by_scannet_id.classes_of(frame.labels, scan_path.string() + " frame " +
                                                                                    std::to_string(frame.index));
@@ -215,7 +225,11 @@ int render_labels(const RenderLabelsArgs& args) {
     std::fprintf(stderr, "semfuse render-labels: %s has no 2D label images (or no label map): nothing to score\n",
                  scan_path.string().c_str());
   }
-  write_file_atomically(dir / "render_labels.json", result.dump(2) + "\n");
+  write_file_atomically(folder.staged("render_labels.json"), result.dump(2) + "\n");
+  if (!folder.publish([&] { return stop.load(); })) {
+    std::fprintf(stderr, "semfuse render-labels: interrupted; nothing written to %s\n", dir.string().c_str());
+    return 130;
+  }
   if (!quiet) std::fprintf(stderr, "semfuse render-labels: %zu frames -> %s\n", rendered, dir.string().c_str());
   return exit_status_after_validation(context, 0);
 }

@@ -13,6 +13,7 @@
 #include "host/cli/interrupt.h"
 #include "host/cli/progress.h"
 #include "host/cli/validation_status.h"
+#include "host/runtime/output_folder.h"
 #include "host/synth/synthetic_scan.h"
 
 namespace semfuse::host {
@@ -44,6 +45,8 @@ void check_scene_name(const std::string& name) {
 int write_scan(synth::SynthOptions options, const std::string& size, bool quiet) {
   std::tie(options.width, options.height) = parse_image_size(size);
   const std::atomic<bool>& stop = install_interrupt_handler();
+  // DIR checked, locked and ready to be written before any work.
+  const std::unique_ptr<OutputFolder> folder = synth::open_synthetic_scan_folder(options);
   engine::vk::ContextOptions context_options;
   context_options.log_device = !quiet;
   engine::vk::Context context(context_options);
@@ -52,7 +55,7 @@ int write_scan(synth::SynthOptions options, const std::string& size, bool quiet)
   options.interrupted = [&]() { return stop.load(); };
   synth::SynthSummary summary;
   try {
-    summary = synth::write_synthetic_scan(context, options);
+    summary = synth::write_synthetic_scan(context, options, *folder);
   } catch (const std::exception&) {
     if (!stop.load()) throw;
     progress.finish();

@@ -124,6 +124,13 @@ std::vector<std::string> scored_class_names(const SemanticConfusion& confusion) 
   return names;
 }
 
+void check_prediction_exists(const fs::path& prediction) {
+  std::error_code ec;
+  if (!fs::exists(prediction, ec)) {
+    throw ScanError(prediction.string() + ": no such file (the prediction: a PLY whose vertices carry x y z and label)");
+  }
+}
+
 SceneEvaluation evaluate_scene(const SceneEvalOptions& options) {
   check_length("the distance bound", options.max_distance);
   check_length("the voxel size", options.voxel_size);
@@ -132,11 +139,7 @@ SceneEvaluation evaluate_scene(const SceneEvalOptions& options) {
   e.options = options;
 
   engine::Stopwatch clock;
-  std::error_code ec;
-  if (!fs::exists(options.prediction, ec)) {
-    throw ScanError(options.prediction.string() +
-                    ": no such file (the prediction: a PLY whose vertices carry x y z and label)");
-  }
+  check_prediction_exists(options.prediction);
   const LabelledPoints prediction = read_labelled_points_ply(options.prediction);
   e.scan_dir = scan_folder(options.scan);
   e.scene = options.scene.empty() ? e.scan_dir.filename().string() : options.scene;
@@ -171,16 +174,21 @@ SceneEvalOutputs scene_eval_outputs(const fs::path& out_dir, const std::string& 
 }
 
 void write_scene_evaluation(const SceneEvaluation& e, const SceneEvalOutputs& outputs) {
-  fs::create_directories(outputs.benchmark_labels.parent_path());
-  fs::create_directories(outputs.confusion_png.parent_path());
-  write_benchmark_labels(outputs.benchmark_labels, e.transfer.labels);
+  write_scene_evaluation(e, outputs, outputs);
+}
+
+void write_scene_evaluation(const SceneEvaluation& e, const SceneEvalOutputs& outputs,
+                            const SceneEvalOutputs& written_to) {
+  fs::create_directories(written_to.benchmark_labels.parent_path());
+  fs::create_directories(written_to.confusion_png.parent_path());
+  write_benchmark_labels(written_to.benchmark_labels, e.transfer.labels);
   const std::vector<std::string> names = scored_class_names(*e.benchmark);
   char title[256];
   std::snprintf(title, sizeof(title), "%s: ScanNet benchmark protocol, rows ground truth, columns prediction (%% of row)",
                 e.scene.c_str());
-  write_confusion_png(outputs.confusion_png, *e.benchmark, names, title);
+  write_confusion_png(written_to.confusion_png, *e.benchmark, names, title);
   // Last, so a complete eval.json means every other file is in place.
-  write_file_atomically(outputs.json, scene_evaluation_json(e, outputs).dump(2) + "\n");
+  write_file_atomically(written_to.json, scene_evaluation_json(e, outputs).dump(2) + "\n");
 }
 
 Json scene_evaluation_json(const SceneEvaluation& e, const SceneEvalOutputs& outputs) {

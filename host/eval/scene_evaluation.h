@@ -58,9 +58,17 @@ std::vector<std::string> scored_class_names(const SemanticConfusion& confusion);
 struct SceneEvalOutputs {
   std::filesystem::path json, benchmark_labels, confusion_png;
 };
-// The paths under `out_dir`, and writing them (eval/ is created).
+// The paths under `out_dir`, and writing them (eval/ is created). eval.json
+// names the files `outputs`; they are written at `written_to` (by default
+// the same), which `semfuse eval` points at its output folder's staging
+// folder (host/runtime/output_folder.h).
 SceneEvalOutputs scene_eval_outputs(const std::filesystem::path& out_dir, const std::string& scene);
 void write_scene_evaluation(const SceneEvaluation& evaluation, const SceneEvalOutputs& outputs);
+void write_scene_evaluation(const SceneEvaluation& evaluation, const SceneEvalOutputs& outputs,
+                            const SceneEvalOutputs& written_to);
+// The check evaluate_scene makes first: ScanError naming `prediction` when
+// there is no such file.
+void check_prediction_exists(const std::filesystem::path& prediction);
 
 // eval.json's contents (NaN scores are null).
 nlohmann::ordered_json scene_evaluation_json(const SceneEvaluation& evaluation, const SceneEvalOutputs& outputs);

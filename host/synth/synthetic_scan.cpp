@@ -8,6 +8,7 @@
 #include <system_error>
 
 #include "engine/render/mesh_renderer.h"
+#include "host/runtime/output_folder.h"
 #include "host/scan/scannet_annotations.h"
 #include "host/scan/scannet_label_map.h"
 #include "host/scan/sens_file.h"
@@ -99,31 +100,35 @@ void write_png(const fs::path& path, const cv::Mat& image) {
 
 }  // namespace
 
-SynthSummary write_synthetic_scan(engine::vk::Context& context, const SynthOptions& options) {
+std::unique_ptr<OutputFolder> open_synthetic_scan_folder(const SynthOptions& options) {
   if (options.frames < 1) throw std::invalid_argument("synth: --frames must be at least 1");
   if (options.width < 16 || options.height < 16 || options.width > 4096 || options.height > 4096) {
     throw std::invalid_argument("synth: --size must be between 16x16 and 4096x4096");
   }
-  if (options.name.empty() || options.name.find('/') != std::string::npos) {
+  if (options.name.empty() || options.name.find('/') != std::string::npos || options.name == "." ||
+      options.name == ".." || options.name == kStagingFolderName) {
     throw std::invalid_argument("synth: --name must be a plain folder name");
   }
+  auto folder = std::make_unique<OutputFolder>(options.out_dir, OutputSet{"semfuse synth", {{options.name, true}}});
+  // Asked under the lock, so no other run can make the answer wrong.
   const fs::path scene_dir = options.out_dir / options.name;
-  const fs::path partial = options.out_dir / (options.name + ".partial");
   if (fs::exists(scene_dir) && !options.overwrite) {
     throw std::runtime_error(scene_dir.string() + " already exists (use --force to replace it)");
   }
-  fs::remove_all(partial);
+  return folder;
+}
+
+SynthSummary write_synthetic_scan(engine::vk::Context& context, const SynthOptions& options) {
+  const std::unique_ptr<OutputFolder> folder = open_synthetic_scan_folder(options);
+  return write_synthetic_scan(context, options, *folder);
+}
+
+SynthSummary write_synthetic_scan(engine::vk::Context& context, const SynthOptions& options, OutputFolder& folder) {
+  // Written into the staging folder; whatever happens before publish(), a
+  // half-written scan never shows (OutputFolder removes it).
+  const fs::path partial = folder.staged(options.name);
   fs::create_directories(partial / "label-filt");
   fs::create_directories(partial / "instance-filt");
-  // Whatever happens below, a half-written scan never stays behind.
-  struct RemoveOnFailure {
-    fs::path path;
-    bool keep = false;
-    ~RemoveOnFailure() {
-      std::error_code ec;
-      if (!keep) fs::remove_all(path, ec);
-    }
-  } cleanup{partial};
 
   RoomOptions room_options;
   room_options.max_edge = options.max_edge;
@@ -205,13 +210,10 @@ SynthSummary write_synthetic_scan(engine::vk::Context& context, const SynthOptio
     if (options.progress) options.progress(i + 1, poses.size());
   }
   sens.finish();
-
-  if (fs::exists(scene_dir)) fs::remove_all(scene_dir);
-  fs::rename(partial, scene_dir);
-  cleanup.keep = true;
+  if (!folder.publish(options.interrupted)) throw std::runtime_error("synth: interrupted");
 
   SynthSummary summary;
-  summary.scene_dir = scene_dir;
+  summary.scene_dir = folder.path() / options.name;
   summary.frames = poses.size();
   summary.objects = room.objects.size();
   summary.vertices = m.mesh.vertex_count();

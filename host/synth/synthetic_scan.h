@@ -13,16 +13,23 @@
 //   <out>/<name>/scannetv2-labels.combined.tsv             label map
 //   <out>/<name>/label-filt/<i>.png, instance-filt/<i>.png 2D ground truth
 //
-// Everything is written under <name>.partial and renamed when complete.
-// Same options and seed give the same bytes on the same device.
+// <out> is an output folder (host/runtime/output_folder.h) whose one entry
+// is the folder <name>: written whole in <out>'s staging folder and renamed
+// into place when complete (an existing one, with `overwrite`, moved aside
+// first). Same options and seed give the same bytes on the same device.
 
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <string>
 
 namespace semfuse::engine::vk {
 class Context;
+}
+
+namespace semfuse::host {
+class OutputFolder;
 }
 
 namespace semfuse::host::synth {
@@ -50,7 +57,16 @@ struct SynthSummary {
   size_t vertices = 0, triangles = 0;
 };
 
-// Throws std::runtime_error (std::invalid_argument for bad options).
+// Checks the options and opens `options.out_dir` for the scan (created,
+// locked, writable), refusing an existing scene folder without `overwrite`:
+// what can fail before any work. Throws std::invalid_argument for bad
+// options, std::runtime_error for the folder.
+std::unique_ptr<OutputFolder> open_synthetic_scan_folder(const SynthOptions& options);
+
+// Renders and writes the scan into `folder` (from open_synthetic_scan_folder
+// for the same options) and publishes it. Throws std::runtime_error.
+SynthSummary write_synthetic_scan(engine::vk::Context& context, const SynthOptions& options, OutputFolder& folder);
+// Both in one call.
 SynthSummary write_synthetic_scan(engine::vk::Context& context, const SynthOptions& options);
 
 }  // namespace semfuse::host::synth
