@@ -347,6 +347,49 @@ TEST_F(GltfExport, ReadsHandMadeFilesWithTransforms) {
   EXPECT_EQ(moved.mesh.indices, (std::vector<uint32_t>{0, 2, 1}));
 }
 
+// A scene root with a chain of 100,000 child nodes (issue 21: 10,000 ran the
+// recursive walk out of stack, exit 139) reads back, every translation
+// applied; and the walk keeps its order, each node before its children,
+// children in order, with a mesh on the way down and one at each end.
+TEST_F(GltfExport, DeepNodeChainsReadBack) {
+  constexpr int kDepth = 100000;
+  auto name = [](int i) {
+    std::string n = "n";
+    return n += std::to_string(i);
+  };
+  json doc = one_triangle();
+  json nodes = json::array();
+  for (int i = 0; i < kDepth; ++i) {
+    json node = {{"translation", {1, 0, 0}}, {"name", name(i)}};
+    if (i + 1 < kDepth) node["children"] = {i + 1};
+    if (i == 1 || i + 1 == kDepth) node["mesh"] = 0;
+    nodes.push_back(node);
+  }
+  // A sibling of the chain's head, after it in the scene: gathered last.
+  nodes.push_back({{"mesh", 0}, {"name", "sibling"}});
+  doc["nodes"] = nodes;
+  doc["scenes"][0]["nodes"] = {0, kDepth};
+  const fs::path path = dir_ / "deep.glb";
+  write_glb_bytes(path, doc.dump(), one_triangle_bin());
+  const host::GlbContents deep = host::read_glb(path);
+  ASSERT_EQ(deep.nodes.size(), 3u);
+  EXPECT_EQ(deep.nodes[0].name, "n1");
+  EXPECT_EQ(deep.nodes[1].name, name(kDepth - 1));
+  EXPECT_EQ(deep.nodes[2].name, "sibling");
+  ASSERT_EQ(deep.mesh.vertex_count(), 9u);
+  EXPECT_EQ(std::vector<float>(deep.mesh.positions.begin(), deep.mesh.positions.begin() + 9),
+            (std::vector<float>{2, 0, 0, 3, 0, 0, 2, 1, 0}));
+  EXPECT_EQ(std::vector<float>(deep.mesh.positions.begin() + 9, deep.mesh.positions.begin() + 18),
+            (std::vector<float>{kDepth, 0, 0, kDepth + 1, 0, 0, kDepth, 1, 0}));
+  EXPECT_EQ(std::vector<float>(deep.mesh.positions.begin() + 18, deep.mesh.positions.end()),
+            (std::vector<float>{0, 0, 0, 1, 0, 0, 0, 1, 0}));
+
+  // A cycle deep down is still found.
+  doc["nodes"][kDepth - 1]["children"] = {5};
+  write_glb_bytes(path, doc.dump(), one_triangle_bin());
+  expect_error(path, "node 5 appears twice");
+}
+
 TEST_F(GltfExport, BadFilesNameTheFile) {
   expect_error(dir_ / "missing.glb", "cannot open");
 

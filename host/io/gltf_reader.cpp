@@ -63,7 +63,7 @@ class GlbReader {
       }
     }
     visited_.assign(m_.nodes.size(), false);
-    for (int r : roots) visit(r, Eigen::Matrix4d::Identity());
+    walk(roots);
     out.mesh = std::move(mesh_);
     if (!all_normals_) out.mesh.normals.clear();
     if (!all_colors_) out.mesh.colors.clear();
@@ -74,7 +74,29 @@ class GlbReader {
   }
 
  private:
-  void visit(int index, const Eigen::Matrix4d& parent) {
+  // Depth first, each node before its children and children in order, as
+  // a recursive walk would go, but with a stack of its own: a chain of
+  // nodes as deep as the file likes (10,000 overflowed the call stack)
+  // costs heap memory, one entry per node waiting its turn.
+  void walk(const std::vector<int>& roots) {
+    struct Pending {
+      int index;
+      Eigen::Matrix4d parent;  // the world transform of its parent
+    };
+    std::vector<Pending> stack;
+    for (auto r = roots.rbegin(); r != roots.rend(); ++r) stack.push_back({*r, Eigen::Matrix4d::Identity()});
+    while (!stack.empty()) {
+      const Pending next = std::move(stack.back());
+      stack.pop_back();
+      const Eigen::Matrix4d world = visit(next.index, next.parent);
+      const std::vector<int>& children = m_.nodes[static_cast<size_t>(next.index)].children;
+      for (auto c = children.rbegin(); c != children.rend(); ++c) stack.push_back({*c, world});
+    }
+  }
+
+  // Gathers node `index` (its mesh, if any) under its parent's world
+  // transform; returns its own, which its children are gathered under.
+  Eigen::Matrix4d visit(int index, const Eigen::Matrix4d& parent) {
     if (index < 0 || static_cast<size_t>(index) >= m_.nodes.size()) fail("node " + std::to_string(index) + " does not exist");
     // glTF node graphs are trees; a node reached twice means a cycle or a
     // shared child, both invalid.
@@ -101,7 +123,7 @@ class GlbReader {
       shown.triangle_count = mesh_.triangle_count() - shown.first_triangle;
       nodes_.push_back(std::move(shown));
     }
-    for (int child : node.children) visit(child, world);
+    return world;
   }
 
   Eigen::Matrix4d local_transform(const tinygltf::Node& n, int index) const {
