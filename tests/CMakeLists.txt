@@ -103,10 +103,17 @@ endforeach()
 # status 2: a value out of range, not a number, a whole number written as
 # a real one (1e20 used to become 0), a negative count (used to wrap to
 # 4294967295), an unknown option, a missing required one, an unknown command.
+# The decode thread counts of issue 21 (-1, 1e12, 100000 and 50000 aborted
+# in std::terminate, 30000 did not return) are each refused so.
 foreach(entry "range|reconstruct x -o y --voxel-size 0.5|semfuse reconstruct: --voxel-size: 0\\.5 not in range 0\\.005 \\.\\. 0\\.1"
               "number|synth --out x --seed abc|semfuse synth: --seed: 'abc' is not a whole number"
               "real|reconstruct x -o y --gc-every 1e20|semfuse reconstruct: --gc-every: '1e20' is not a whole number"
+              "gc_negative|reconstruct x -o y --gc-every -1|semfuse reconstruct: --gc-every: -1 not in range 0 \\.\\. 1000000"
               "negative|reconstruct x -o y --decode-threads -1|semfuse reconstruct: --decode-threads: -1 not in range 0 \\.\\. 64"
+              "threads_real|reconstruct x -o y --decode-threads 1e12|semfuse reconstruct: --decode-threads: '1e12' is not a whole number"
+              "threads_100000|reconstruct x -o y --decode-threads 100000|semfuse reconstruct: --decode-threads: 100000 not in range 0 \\.\\. 64"
+              "threads_50000|reconstruct x -o y --decode-threads 50000|semfuse reconstruct: --decode-threads: 50000 not in range 0 \\.\\. 64"
+              "threads_30000|reconstruct x -o y --decode-threads 30000|semfuse reconstruct: --decode-threads: 30000 not in range 0 \\.\\. 64"
               "unknown|eval x --gt y --bogus 3|semfuse eval: The following arguments were not expected: 3 --bogus"
               "required|reconstruct x|semfuse reconstruct: --output is required"
               "command|reconstrukt x|semfuse: unknown command 'reconstrukt'")

@@ -6,6 +6,7 @@
 // a small .sens reconstructed end to end. Frames are small (64x48) so all of
 // this runs in a few seconds.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <unistd.h>
 #include <zip.h>
 #include <zlib.h>
@@ -26,6 +27,7 @@
 #include "host/cli/commands.h"
 #include "host/io/ply_mesh_reader.h"
 #include "host/pipeline/reconstruction.h"
+#include "host/scan/frame_prefetcher.h"
 #include "host/scan/scan_source.h"
 #include "host/scan/sens_file.h"
 #include "host/simulation/analytic_scene.h"
@@ -639,6 +641,59 @@ TEST(FrameSelection, SelectsPositionsOfNewSources) {
   ASSERT_EQ(every_other, (std::vector<size_t>{0, 2, 4}));
   for (size_t p : every_other) EXPECT_EQ(sens->read_frame(p).depth, depth_pattern(64, 48, int(p)));
   fs::remove_all(dir.parent_path());
+}
+
+// ------------------------------------------------------- frame prefetcher
+
+// A scan of `frames` tiny frames that cost nothing to decode.
+class TinySource : public host::ScanSource {
+ public:
+  explicit TinySource(size_t frames) { info_.frame_count = frames; }
+  const host::ScanInfo& info() const override { return info_; }
+  host::Frame read_frame(size_t i) const override {
+    host::Frame f;
+    f.index = static_cast<uint32_t>(i);
+    return f;
+  }
+
+ private:
+  host::ScanInfo info_;
+};
+
+// Decoding threads the system refuses to start (here: an address space
+// with room for a few thread stacks) are one error saying so, after the
+// threads already started are stopped; they used to be std::terminate
+// (issue 21: --decode-threads 1e12 aborted, exit 134).
+TEST(FramePrefetcherDeathTest, ThreadsThatCannotStartAreAnError) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  auto run = [] {
+    std::ifstream status("/proc/self/status");
+    uint64_t vm_kib = 0;
+    for (std::string line; std::getline(status, line);) {
+      if (line.rfind("VmSize:", 0) == 0) vm_kib = std::stoull(line.substr(7));
+    }
+    // Room for about four 8 MiB thread stacks beyond what is mapped now.
+    const rlim_t limit = (vm_kib << 10) + (uint64_t(36) << 20);
+    const rlimit as{limit, limit};
+    if (vm_kib == 0 || setrlimit(RLIMIT_AS, &as) != 0) std::_Exit(2);
+    const TinySource source(100);
+    std::vector<size_t> positions(100);
+    for (size_t i = 0; i < positions.size(); ++i) positions[i] = i;
+    try {
+      // Depth 1: the threads that start wait for room, so none ends (and
+      // gives its stack back) before the last one is asked for.
+      host::FramePrefetcher prefetcher(source, positions, 64, 1);
+    } catch (const std::runtime_error& e) {
+      const std::string what = e.what();
+      const bool named = what.find("cannot start frame decoding thread ") == 0 &&
+                         what.find(" of 64 (") != std::string::npos && what.find("--decode-threads") != std::string::npos &&
+                         what.find("thread 1 of") == std::string::npos;
+      std::fprintf(stderr, "%s\n", what.c_str());
+      std::_Exit(named ? 3 : 4);
+    }
+    std::_Exit(5);
+  };
+  EXPECT_EXIT(run(), testing::ExitedWithCode(3), "cannot start frame decoding thread [0-9]+ of 64");
 }
 
 // ------------------------------------------------------- semfuse info

@@ -1,6 +1,9 @@
 #include "host/scan/frame_prefetcher.h"
 
 #include <algorithm>
+#include <stdexcept>
+#include <string>
+#include <system_error>
 
 #include "engine/util/stopwatch.h"
 
@@ -9,10 +12,24 @@ namespace semfuse::host {
 FramePrefetcher::FramePrefetcher(const ScanSource& source, std::vector<size_t> positions, unsigned threads,
                                  size_t depth)
     : source_(source), positions_(std::move(positions)), depth_(std::max<size_t>(1, depth)) {
-  for (unsigned i = 0; i < threads; ++i) workers_.emplace_back([this] { work(); });
+  workers_.reserve(threads);
+  for (unsigned i = 0; i < threads; ++i) {
+    try {
+      workers_.emplace_back([this] { work(); });
+    } catch (const std::system_error& e) {
+      // The destructor does not run for a constructor that throws, and a
+      // started thread left joinable would end the program (std::terminate).
+      stop_workers();
+      throw std::runtime_error("cannot start frame decoding thread " + std::to_string(i + 1) + " of " +
+                               std::to_string(threads) + " (" + e.what() +
+                               "): the system gives no more threads; decode with fewer (--decode-threads)");
+    }
+  }
 }
 
-FramePrefetcher::~FramePrefetcher() {
+FramePrefetcher::~FramePrefetcher() { stop_workers(); }
+
+void FramePrefetcher::stop_workers() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stopping_ = true;

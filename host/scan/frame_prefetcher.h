@@ -4,6 +4,8 @@
 // the slower of decoding and fusion rather than by their sum. A decode error
 // is re-thrown to the consumer at that frame. With no threads, next()
 // decodes in the caller, so nothing runs beside the GPU work (for timing).
+// A thread that cannot be started is a std::runtime_error saying so, with
+// the threads already started stopped first.
 
 #include <condition_variable>
 #include <cstddef>
@@ -31,6 +33,8 @@ class FramePrefetcher {
 
  private:
   void work();
+  // Tells the workers to stop and joins them.
+  void stop_workers();
 
   const ScanSource& source_;
   std::vector<size_t> positions_;
