@@ -140,6 +140,17 @@ set_tests_properties(export.make_scan PROPERTIES FIXTURES_SETUP export_scan TIME
 add_test(NAME export.reconstruct COMMAND semfuse reconstruct "${export_dir}/scan" -o "${export_dir}/out" --quiet)
 set_tests_properties(export.reconstruct PROPERTIES FIXTURES_REQUIRED export_scan FIXTURES_SETUP export_mesh
                      TIMEOUT 120 ENVIRONMENT "${test_env}")
+# A selection of no frames is one error naming the scan's frame count,
+# exit 2, before any work (issue 21: 0 frames fused, exit 0).
+foreach(entry "past_end|6:" "backwards|5:2")
+  string(REGEX MATCH "^([^|]*)\\|(.*)$" entry "${entry}")
+  set(frames "${CMAKE_MATCH_2}")
+  add_test(NAME cli.frames_select_none_${CMAKE_MATCH_1}
+           COMMAND sh -c "out=$($<TARGET_FILE:semfuse> reconstruct '${export_dir}/scan' -o '${export_dir}/none' \
+--frames ${frames} 2>&1); rc=$?; printf '%s\\n' \"$out\" | awk 'END { print NR \": \" $0 }'; echo exit=$rc")
+  set_tests_properties(cli.frames_select_none_${CMAKE_MATCH_1} PROPERTIES FIXTURES_REQUIRED export_scan TIMEOUT 60
+                       PASS_REGULAR_EXPRESSION "^1: semfuse reconstruct: --frames '${frames}' selects none of the scan's 6 frames \\(positions 0 \\.\\. 5\\) \\(see --help\\)\nexit=2")
+endforeach()
 add_executable(semfuse_gltf_samples tools/gltf_samples.cpp)
 target_link_libraries(semfuse_gltf_samples PRIVATE semfuse_host)
 add_test(NAME export.gltf_samples COMMAND semfuse_gltf_samples "${export_dir}/samples")

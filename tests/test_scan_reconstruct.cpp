@@ -9,6 +9,7 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 
 #include "host/cli/commands.h"
@@ -184,6 +185,33 @@ TEST(FrameSelection, ParsesRanges) {
   EXPECT_EQ(host::FrameSelection::parse("7").positions(100), (std::vector<size_t>{7}));
   EXPECT_THROW(host::FrameSelection::parse("1:2:0"), std::invalid_argument);
   EXPECT_THROW(host::FrameSelection::parse("a:b"), std::invalid_argument);
+}
+
+// Issue 21: a STEP near SIZE_MAX wrapped round and walked the scan
+// backwards; numbers past SIZE_MAX said only "stoul"; a selection of no
+// frames fused nothing and exited 0.
+TEST(FrameSelection, NeitherWrapsNorSelectsNothing) {
+  EXPECT_EQ(host::FrameSelection::parse("11::18446744073709551615").positions(12), (std::vector<size_t>{11}));
+  EXPECT_EQ(host::FrameSelection::parse("0::18446744073709551614").positions(SIZE_MAX),
+            (std::vector<size_t>{0, SIZE_MAX - 1}));
+  EXPECT_EQ(host::FrameSelection::parse("3:18446744073709551615:4").positions(12), (std::vector<size_t>{3, 7, 11}));
+  auto message = [](const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message([] { host::FrameSelection::parse("99999999999999999999"); }),
+            "--frames '99999999999999999999': 99999999999999999999 is out of range (at most 18446744073709551615)");
+  EXPECT_EQ(message([] { host::FrameSelection::parse("1::99999999999999999999"); }),
+            "--frames '1::99999999999999999999': 99999999999999999999 is out of range (at most 18446744073709551615)");
+  for (const char* text : {"5:2", "12:", "12", "18446744073709551615", "12:100:3"}) {
+    EXPECT_EQ(message([&] { host::FrameSelection::parse(text).positions(12); }),
+              "--frames '" + std::string(text) + "' selects none of the scan's 12 frames (positions 0 .. 11)");
+  }
+  EXPECT_EQ(message([] { host::FrameSelection().positions(0); }), "the scan has no frames");
 }
 
 }  // namespace

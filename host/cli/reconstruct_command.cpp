@@ -202,6 +202,9 @@ int reconstruct(const ReconstructArgs& args, const engine::Stopwatch& command_cl
   // Checked, locked and ready to be written before any work.
   OutputFolder folder(out_dir, mesh_folder_outputs("semfuse reconstruct"));
   const std::unique_ptr<ScanSource> scan = open_scan(args.scan);
+  // Fusing no frames is surely a mistake: say so before any work.
+  if (scan->info().frame_count == 0) throw ScanError(args.scan + ": holds no frames");
+  usage_checked([&] { options.frames.positions(scan->info().frame_count); });
   // The frames' 2-D annotations are decoded only where the segmenter reads
   // them: a run without semantics, or with a network's, has no use for them.
   scan->set_read_annotations(false, false);

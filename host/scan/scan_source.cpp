@@ -1,6 +1,8 @@
 #include "host/scan/scan_source.h"
 
 #include <algorithm>
+#include <charconv>
+#include <stdexcept>
 
 #include "host/scan/frame_folder_source.h"
 #include "host/scan/scannet_export_source.h"
@@ -67,6 +69,7 @@ std::unique_ptr<ScanSource> open_scan(const std::filesystem::path& path) {
 
 FrameSelection FrameSelection::parse(const std::string& text) {
   FrameSelection s;
+  s.text = text;
   std::vector<std::string> parts(1);
   for (char c : text) {
     if (c == ':') {
@@ -79,11 +82,17 @@ FrameSelection FrameSelection::parse(const std::string& text) {
     if (p.empty() || !std::all_of(p.begin(), p.end(), [](unsigned char c) { return std::isdigit(c); })) {
       throw std::invalid_argument("--frames '" + text + "': expected START:END:STEP with whole numbers");
     }
-    return std::stoull(p);
+    size_t value = 0;
+    if (std::from_chars(p.data(), p.data() + p.size(), value).ec != std::errc()) {
+      throw std::invalid_argument("--frames '" + text + "': " + p + " is out of range (at most " +
+                                  std::to_string(SIZE_MAX) + ")");
+    }
+    return value;
   };
   if (parts.size() > 3) throw std::invalid_argument("--frames '" + text + "': expected START:END:STEP");
   if (!parts[0].empty()) s.start = number(parts[0]);
-  if (parts.size() == 1 && !parts[0].empty()) s.end = s.start + 1;  // a single frame
+  // A single frame; the last position there is selects nothing.
+  if (parts.size() == 1 && !parts[0].empty()) s.end = s.start == SIZE_MAX ? SIZE_MAX : s.start + 1;
   if (parts.size() > 1 && !parts[1].empty()) s.end = number(parts[1]);
   if (parts.size() > 2 && !parts[2].empty()) s.step = number(parts[2]);
   if (s.step == 0) throw std::invalid_argument("--frames '" + text + "': STEP must be at least 1");
@@ -92,7 +101,18 @@ FrameSelection FrameSelection::parse(const std::string& text) {
 
 std::vector<size_t> FrameSelection::positions(size_t frame_count) const {
   std::vector<size_t> out;
-  for (size_t i = start; i < std::min(end, frame_count); i += step) out.push_back(i);
+  const size_t end_here = std::min(end, frame_count);
+  // i + step may pass SIZE_MAX (a STEP of 18446744073709551615 wrapped
+  // round and walked the scan backwards): stop before it would.
+  for (size_t i = start; i < end_here; i += step) {
+    out.push_back(i);
+    if (step >= end_here - i) break;
+  }
+  if (out.empty()) {
+    if (frame_count == 0) throw std::invalid_argument("the scan has no frames");
+    throw std::invalid_argument("--frames '" + text + "' selects none of the scan's " + std::to_string(frame_count) +
+                                " frames (positions 0 .. " + std::to_string(frame_count - 1) + ")");
+  }
   return out;
 }
 

@@ -89,12 +89,18 @@ class ScanSource {
 std::unique_ptr<ScanSource> open_scan(const std::filesystem::path& path);
 
 // Which frames to use: START:END:STEP over positions, END exclusive, any part
-// optional ("100:", ":500", "::5").
+// optional ("100:", ":500", "::5"); one number is one frame. Any whole
+// number up to SIZE_MAX is taken (an END past the scan ends with it).
 struct FrameSelection {
   size_t start = 0;
   size_t end = SIZE_MAX;
   size_t step = 1;
+  std::string text;  // as parsed, for messages; empty: every frame
+  // Throws std::invalid_argument naming the option and why.
   static FrameSelection parse(const std::string& text);
+  // The positions selected from a scan of `frame_count` frames, in order.
+  // A selection of no frames is surely a mistake: std::invalid_argument
+  // naming the selection and the scan's frame count.
   std::vector<size_t> positions(size_t frame_count) const;
 };
 
