@@ -1007,6 +1007,40 @@ TEST(ExportErrors, CorruptZip) {
   fs::remove_all(dir.parent_path());
 }
 
+// A frame number past 2^32 - 1 in a file name is one error naming the file
+// (issue 21: "semfuse: stoul" for 99999999999999999999; 4294967296 became
+// frame 0), in each layout that numbers its files.
+TEST(ScanErrors, FrameNumbersPastUint32NameTheFile) {
+  const fs::path root = fresh_dir("numbers");
+  const auto camera = simulation::PinholeCamera::with_fov(64, 48, 60.0);
+  simulation::RgbdFrame frame;
+  frame.width = 64;
+  frame.height = 48;
+  frame.depth_mm = depth_pattern(64, 48, 0);
+  frame.rgb = busy_rgb(64, 48, 0);
+  simulation::write_frame_folder(root / "frames", camera, {frame});
+  for (const char* number : {"99999999999999999999", "4294967296"}) {
+    const fs::path depth = root / "frames" / ("frame-" + std::string(number) + ".depth.png");
+    fs::copy_file(root / "frames" / "frame-000000.depth.png", depth);
+    expect_scan_error(root / "frames", {depth.string(), std::string("frame number ") + number,
+                                        "out of range (at most 4294967295)"});
+    fs::remove(depth);
+  }
+  EXPECT_NO_THROW(host::open_scan(root / "frames"));
+
+  const fs::path dir = write_export("numbers-export");
+  fs::copy_file(dir / "depth" / "2.png", dir / "depth" / "4294967296.png");
+  expect_scan_error(dir, {(dir / "depth" / "4294967296.png").string(), "frame number 4294967296"});
+  fs::remove(dir / "depth" / "4294967296.png");
+  write_label_folders(dir);
+  fs::copy_file(dir / "label-filt" / "0.png", dir / "label-filt" / "99999999999999999999.png");
+  expect_scan_error(dir, {(dir / "label-filt" / "99999999999999999999.png").string(), "frame number"});
+  zip_folder(dir, "label-filt");
+  expect_scan_error(dir, {"scene0042_00_2d-label-filt.zip: label-filt/99999999999999999999.png", "frame number"});
+  fs::remove_all(root);
+  fs::remove_all(dir.parent_path());
+}
+
 // ------------------------------------------------------- end to end
 
 class SensReconstruct : public GpuTest {

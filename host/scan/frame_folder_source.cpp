@@ -28,7 +28,7 @@ FrameFolderSource::FrameFolderSource(const fs::path& dir) : dir_(dir) {
     const std::string name = e.path().filename().string();
     if (!std::regex_match(name, m, depth_name)) continue;
     Entry entry;
-    entry.number = static_cast<uint32_t>(std::stoul(m[1].str()));
+    entry.number = frame_number_in_name(m[1].str(), e.path().string());
     const std::string stem = "frame-" + m[1].str();
     entry.depth = e.path();
     entry.pose = dir / (stem + ".pose.txt");

@@ -20,7 +20,7 @@ std::unique_ptr<LabelImageSet> LabelImageSet::find(const fs::path& dir, const st
       std::smatch m;
       const std::string name = e.path().filename().string();
       if (!std::regex_match(name, m, png_name)) continue;
-      set->entries_[static_cast<uint32_t>(std::stoul(m[1].str()))] = e.path().string();
+      set->entries_[frame_number_in_name(m[1].str(), e.path().string())] = e.path().string();
     }
     return set;
   }
@@ -45,7 +45,9 @@ std::unique_ptr<LabelImageSet> LabelImageSet::find(const fs::path& dir, const st
   const std::regex member("(?:.*/)?" + kind + R"(/(\d+)\.png)");
   for (const std::string& name : set->archive_->names()) {
     std::smatch m;
-    if (std::regex_match(name, m, member)) set->entries_.emplace(static_cast<uint32_t>(std::stoul(m[1].str())), name);
+    if (std::regex_match(name, m, member)) {
+      set->entries_.emplace(frame_number_in_name(m[1].str(), zip.string() + ": " + name), name);
+    }
   }
   return set;
 }

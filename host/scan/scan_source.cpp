@@ -67,6 +67,16 @@ std::unique_ptr<ScanSource> open_scan(const std::filesystem::path& path) {
                   ") and a frame folder (frame-NNNNNN.depth.png, .color.png|jpg, .pose.txt, intrinsics.K.txt)");
 }
 
+uint32_t frame_number_in_name(const std::string& digits, const std::string& file) {
+  uint32_t number = 0;
+  const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), number);
+  if (ec != std::errc() || end != digits.data() + digits.size()) {
+    throw ScanError(file + ": frame number " + digits + " is out of range (at most " +
+                    std::to_string(UINT32_MAX) + ")");
+  }
+  return number;
+}
+
 FrameSelection FrameSelection::parse(const std::string& text) {
   FrameSelection s;
   s.text = text;

@@ -84,6 +84,12 @@ class ScanSource {
   bool read_labels_ = true, read_instances_ = true;
 };
 
+// The frame number a file name spells in decimal (`digits`, from
+// "frame-000042.depth.png" or "42.png"), as Frame::index holds it; throws
+// ScanError naming `file` when it is past 4294967295 (it used to say only
+// "stoul", or wrap to another frame's number).
+uint32_t frame_number_in_name(const std::string& digits, const std::string& file);
+
 // Detects the layout of `path` and opens it; throws ScanError when it is
 // not a scan semfuse can read.
 std::unique_ptr<ScanSource> open_scan(const std::filesystem::path& path);

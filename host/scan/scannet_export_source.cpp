@@ -19,7 +19,7 @@ std::map<uint32_t, fs::path> numbered_files(const fs::path& dir, const std::rege
   for (const auto& e : fs::directory_iterator(dir, ec)) {
     std::smatch m;
     const std::string file = e.path().filename().string();
-    if (std::regex_match(file, m, name)) out[static_cast<uint32_t>(std::stoul(m[1].str()))] = e.path();
+    if (std::regex_match(file, m, name)) out[frame_number_in_name(m[1].str(), e.path().string())] = e.path();
   }
   return out;
 }
