@@ -15,10 +15,12 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#include <Eigen/Geometry>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <thread>
@@ -27,6 +29,7 @@
 #include "host/cli/commands.h"
 #include "host/io/ply_mesh_reader.h"
 #include "host/pipeline/reconstruction.h"
+#include "host/scan/camera_checks.h"
 #include "host/scan/frame_prefetcher.h"
 #include "host/scan/scan_source.h"
 #include "host/scan/sens_file.h"
@@ -361,6 +364,125 @@ TEST(SensSource, InvalidPosesAreCountedAndFlagged) {
   fs::remove_all(dir);
 }
 
+// Poses that are not rigid within camera_checks.h's tolerance (issue 21:
+// fused as if rigid) are invalid poses, each with its reason; poses off by
+// float32 or six-digit rounding are not.
+TEST(CameraChecks, PosesMustBeRigid) {
+  Eigen::Matrix4d rotated = Eigen::Matrix4d::Identity();
+  rotated.topLeftCorner<3, 3>() = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  rotated.topRightCorner<3, 1>() = Eigen::Vector3d(1.5, -2, 0.25);
+  EXPECT_EQ(host::why_not_rigid(rotated, host::kMaxPoseTranslation), "");
+  EXPECT_TRUE(host::is_usable_pose(rotated.cast<float>().cast<double>()));
+  Eigen::Matrix4d rounded = rotated;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) rounded(r, c) = std::round(rotated(r, c) * 1e6) / 1e6;
+  }
+  EXPECT_TRUE(host::is_usable_pose(rounded));
+
+  struct Case {
+    const char* name;
+    Eigen::Matrix4d pose;
+    const char* why;
+  };
+  Eigen::Matrix4d scaled = rotated, mirrored = rotated, projective = rotated, far = rotated, lost = rotated;
+  scaled.topLeftCorner<3, 3>() *= 1.1;
+  mirrored.col(0) *= -1.0;
+  projective(3, 2) = 0.5;
+  far(0, 3) = 3.4e38;
+  lost(1, 1) = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<Case> cases = {
+      {"zeros", Eigen::Matrix4d::Zero(), "last row is not 0 0 0 1"},
+      {"zero rotation", Eigen::Matrix4d(Eigen::Vector4d(0, 0, 0, 1).asDiagonal()), "not a rotation"},
+      {"scaled", scaled, "not a rotation (R^T R differs from the identity by 0.21"},
+      {"mirrored", mirrored, "mirrored (det R = -1)"},
+      {"projective", projective, "last row is not 0 0 0 1"},
+      {"far", far, "translation of 3.4e+38 m is past 1e+06 m"},
+      {"lost", lost, "holds inf or NaN"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    EXPECT_FALSE(host::is_usable_pose(c.pose));
+    EXPECT_NE(host::why_not_rigid(c.pose, host::kMaxPoseTranslation).find(c.why), std::string::npos)
+        << host::why_not_rigid(c.pose, host::kMaxPoseTranslation);
+  }
+
+  // In a .sens: counted at open and flagged per frame, like lost tracking.
+  const fs::path dir = fresh_dir("rigid");
+  const host::SensHeader h = small_header(64, 48, 64, 48, SensColorCompression::png, SensDepthCompression::zlib);
+  {
+    host::SensWriter writer(dir / "r.sens", h, 95);
+    const std::vector<Eigen::Matrix4d> poses = {rotated, scaled, mirrored, projective, far, Eigen::Matrix4d::Zero()};
+    for (size_t i = 0; i < poses.size(); ++i) {
+      writer.add_frame(busy_rgb(64, 48, int(i)), depth_pattern(64, 48, int(i)), poses[i]);
+    }
+    writer.finish();
+  }
+  const auto scan = host::open_scan(dir / "r.sens");
+  EXPECT_EQ(scan->info().invalid_pose_count, 5u);
+  for (size_t i = 0; i < 6; ++i) EXPECT_EQ(scan->read_frame(i).pose_valid, i == 0) << i;
+  fs::remove_all(dir);
+}
+
+// The .sens header's numbers: a depth shift outside 1 .. 100000 (issue 21:
+// 1e-30 and 1e30 gave "0 vertices", exit 0), extrinsics that are not rigid
+// or lie 3.4e38 m apart, intrinsics that do not fit the image (cy = -1e6
+// made fusion's rays cross more blocks than a walk takes).
+TEST(SensErrors, HeaderNumbersOutOfRange) {
+  const fs::path dir = fresh_dir("header-numbers");
+  const fs::path file = dir / "h.sens";
+  auto expect_header_error = [&](const host::SensHeader& h, const std::vector<std::string>& parts) {
+    write_sens(file, h, 1);
+    std::vector<std::string> all = {file.string()};
+    all.insert(all.end(), parts.begin(), parts.end());
+    expect_scan_error(file, all);
+  };
+  const host::SensHeader good = small_header(64, 48, 64, 48, SensColorCompression::png, SensDepthCompression::zlib);
+  for (const float shift : {1e-30f, 1e30f, 0.5f, 2e5f}) {
+    host::SensHeader h = good;
+    h.depth_shift = shift;
+    std::ostringstream text;
+    text.precision(6);
+    text << shift;
+    expect_header_error(h, {"depth shift " + text.str() + " (depth units per metre) is outside 1 .. 100000"});
+  }
+  for (const float shift : {1.0f, 1000.0f, 5000.0f, 1e5f}) {
+    host::SensHeader h = good;
+    h.depth_shift = shift;
+    write_sens(file, h, 1);
+    EXPECT_NO_THROW(host::open_scan(file)) << shift;
+  }
+
+  host::SensHeader h = good;
+  h.depth_extrinsic(0, 3) = 3.4e38f;
+  expect_header_error(h, {"depth extrinsic: not a rigid 4x4 transform", "translation of 3.4e+38 m is past 10 m"});
+  h = good;
+  h.color_extrinsic.topLeftCorner<3, 3>() *= 2.0f;
+  expect_header_error(h, {"colour extrinsic: not a rigid 4x4 transform", "not a rotation"});
+  h = good;
+  h.color_extrinsic(0, 0) = -1.0f;
+  expect_header_error(h, {"colour extrinsic", "mirrored"});
+
+  h = good;
+  h.depth_intrinsic(1, 2) = -1e6f;
+  expect_header_error(h, {"depth intrinsic: principal point (31.5, -1e+06) lies outside the 64x48 image"});
+  h = good;
+  h.depth_intrinsic(0, 0) = h.depth_intrinsic(1, 1) = 5.0f;
+  expect_header_error(h, {"depth intrinsic: the 64x48 image's corner rays lie 82.", "do the intrinsics belong"});
+  h = good;
+  h.color_intrinsic(0, 0) = 1e9f;
+  expect_header_error(h, {"colour intrinsic: focal lengths fx 1e+09, fy 60 are implausible for a 64x48 image"});
+  // A depth image of 1x19200 with the intrinsics of a 64x48 one: its
+  // principal point lies outside it, and moved inside, its last rows lie
+  // nearly 90 degrees off the axis.
+  h = good;
+  h.depth_width = 1;
+  h.depth_height = 19200;
+  expect_header_error(h, {"depth intrinsic: principal point (31.5, 23.5) lies outside the 1x19200 image"});
+  h.depth_intrinsic(0, 2) = 0.0f;
+  expect_header_error(h, {"depth intrinsic: the 1x19200 image's corner rays lie 89.8", "(at most 75)"});
+  fs::remove_all(dir);
+}
+
 // ------------------------------------------------------ exported folders
 
 void write_png(const fs::path& file, const cv::Mat& image) {
@@ -572,6 +694,41 @@ TEST(ScanNetExport, InvalidPosesAreCounted) {
   EXPECT_FALSE(scan->read_frame(1).pose_valid);
   EXPECT_TRUE(scan->read_frame(2).pose_valid);
   EXPECT_FALSE(scan->read_frame(3).pose_valid);
+  // Poses that are not rigid count the same: all zeros, scaled.
+  write_text(dir / "pose" / "0.txt", "0 0 0 0\n0 0 0 0\n0 0 0 0\n0 0 0 0\n");
+  write_text(dir / "pose" / "10.txt", "2 0 0 0\n0 2 0 0\n0 0 2 0\n0 0 0 1\n");
+  const auto broken = host::open_scan(dir);
+  EXPECT_EQ(broken->info().invalid_pose_count, 4u);
+  for (size_t i = 0; i < 4; ++i) EXPECT_FALSE(broken->read_frame(i).pose_valid) << i;
+  fs::remove_all(dir.parent_path());
+}
+
+// The intrinsic/ folder's numbers, checked against the images they belong
+// to: one error naming the file.
+TEST(ExportErrors, CameraNumbersOutOfRange) {
+  const fs::path dir = write_export("camera-numbers");
+  const fs::path kd = dir / "intrinsic" / "intrinsic_depth.txt", kc = dir / "intrinsic" / "intrinsic_color.txt";
+  const fs::path ed = dir / "intrinsic" / "extrinsic_depth.txt", ec = dir / "intrinsic" / "extrinsic_color.txt";
+  const std::string good_depth = matrix_text(pinhole4(60.0f, 60.0f, 31.5f, 23.5f).cast<double>());
+  write_text(kd, matrix_text(pinhole4(60.0f, 60.0f, 31.5f, -1e6f).cast<double>()));
+  expect_scan_error(dir, {kd.string(), "principal point (31.5, -1e+06) lies outside the 64x48 image"});
+  write_text(kd, good_depth);
+  write_text(kc, matrix_text(pinhole4(120.0f, 120.0f, 200.0f, 47.5f).cast<double>()));
+  expect_scan_error(dir, {kc.string(), "principal point (200, 47.5) lies outside the 128x96 image"});
+  write_text(kc, matrix_text(pinhole4(8.0f, 8.0f, 63.5f, 47.5f).cast<double>()));
+  expect_scan_error(dir, {kc.string(), "corner rays lie 84.", "do the intrinsics belong to this image size?"});
+  write_text(kc, matrix_text(pinhole4(120.0f, 120.0f, 63.5f, 47.5f).cast<double>()));
+  Eigen::Matrix4d far = Eigen::Matrix4d::Identity();
+  far(2, 3) = 3.4e38;
+  write_text(ec, matrix_text(far));
+  expect_scan_error(dir, {ec.string(), "not a rigid 4x4 transform", "3.4e+38 m is past 10 m"});
+  write_text(ec, "0 0 0 0\n0 0 0 0\n0 0 0 0\n0 0 0 1\n");
+  expect_scan_error(dir, {ec.string(), "not a rigid 4x4 transform", "not a rotation"});
+  write_text(ec, matrix_text(Eigen::Matrix4d::Identity()));
+  write_text(ed, "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0.5 1\n");
+  expect_scan_error(dir, {ed.string(), "last row is not 0 0 0 1"});
+  write_text(ed, matrix_text(Eigen::Matrix4d::Identity()));
+  EXPECT_NO_THROW(host::open_scan(dir));
   fs::remove_all(dir.parent_path());
 }
 

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "host/cli/commands.h"
 #include "host/io/gltf_reader.h"
@@ -142,6 +143,32 @@ TEST_F(ScanReconstruct, InvalidPosesAreSkippedAndCounted) {
   fs::remove_all(dir);
 }
 
+// Poses that are not rigid (issue 21: fused as if rigid) are skipped and
+// counted like lost tracking: in report.json and in the summary line.
+TEST_F(ScanReconstruct, NonRigidPosesAreSkippedAndCounted) {
+  const fs::path dir = write_small_scan("nonrigid", 5);
+  const std::vector<std::pair<std::string, std::string>> poses = {
+      {"frame-000001.pose.txt", "0 0 0 0\n0 0 0 0\n0 0 0 0\n0 0 0 0\n"},             // all zeros
+      {"frame-000002.pose.txt", "1.5 0 0 0\n0 1.5 0 0\n0 0 1.5 1\n0 0 0 1\n"},         // scaled
+      {"frame-000003.pose.txt", "-1 0 0 0\n0 1 0 0\n0 0 1 1\n0 0 0 1\n"},             // mirrored
+      {"frame-000004.pose.txt", "1 0 0 0\n0 1 0 0\n0 0 1 1\n0 0 0.25 1\n"}};         // projective
+  for (const auto& [name, text] : poses) std::ofstream(dir / name, std::ios::trunc) << text;
+  const std::string scan_arg = dir.string(), out_arg = (dir / "out").string();
+  const char* argv[] = {"semfuse", "reconstruct", scan_arg.c_str(), "-o", out_arg.c_str(), "--voxel-size", "0.04"};
+  testing::internal::CaptureStderr();
+  const int rc = host::run_semfuse(7, const_cast<char**>(argv));
+  const std::string err = testing::internal::GetCapturedStderr();
+  ASSERT_EQ(rc, 0) << err;
+  EXPECT_NE(err.find("semfuse: 1 frames fused (4 skipped)"), std::string::npos) << err;
+  nlohmann::json report;
+  std::ifstream(dir / "out" / "report.json") >> report;
+  EXPECT_EQ(report["frames"]["total"], 5);
+  EXPECT_EQ(report["frames"]["integrated"], 1);
+  EXPECT_EQ(report["frames"]["skipped"], 4);
+  EXPECT_EQ(host::open_scan(dir)->info().invalid_pose_count, 4u);
+  fs::remove_all(dir);
+}
+
 // Bad input: one clear error that names the file.
 void expect_scan_error(const fs::path& dir, const std::string& file_part, const std::string& what_part) {
   try {
@@ -176,6 +203,25 @@ TEST(ScanErrors, BrokenFilesAreNamed) {
   fs::remove(dir2 / "frame-000000.pose.txt");
   expect_scan_error(dir2, "frame-000000.pose.txt", "missing");
   fs::remove_all(dir2);
+}
+
+// Intrinsics checked against the depth images where the scan is opened
+// (issue 21: cy = -1e6, or a 1x19200 depth image, reached fusion as
+// "allocation: 210056 rays crossed more blocks than one walk takes").
+TEST(ScanErrors, IntrinsicsMustFitTheDepthImages) {
+  const fs::path dir = write_small_scan("intrinsics-fit", 2);
+  const fs::path k = dir / "intrinsics.K.txt";
+  const auto camera = simulation::PinholeCamera::with_fov(160, 120, 60.0);
+  std::ofstream(k, std::ios::trunc) << camera.fx << " 0 " << camera.cx << "\n0 " << camera.fy << " -1e6\n0 0 1\n";
+  expect_scan_error(dir, k.string(), "principal point (79.5, -1e+06) lies outside the 160x120 image");
+  simulation::write_intrinsics(dir, camera);
+  EXPECT_NO_THROW(host::open_scan(dir));
+  const cv::Mat tall(19200, 1, CV_16UC1, cv::Scalar(1000));
+  ASSERT_TRUE(cv::imwrite((dir / "frame-000000.depth.png").string(), tall));
+  expect_scan_error(dir, k.string(), "principal point (79.5, 59.5) lies outside the 1x19200 image");
+  std::ofstream(k, std::ios::trunc) << camera.fx << " 0 0\n0 " << camera.fy << " " << camera.cy << "\n0 0 1\n";
+  expect_scan_error(dir, k.string(), "the 1x19200 image's corner rays lie 89.");
+  fs::remove_all(dir);
 }
 
 TEST(FrameSelection, ParsesRanges) {

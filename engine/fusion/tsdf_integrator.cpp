@@ -280,8 +280,11 @@ FrameIntegrationStats TsdfIntegrator::integrate(const FusionFrame& frame) {
 
   const MapCounters c = volume_.last_counters();
   if (c.ray_overflows != 0) {
-    throw std::logic_error("allocation: " + std::to_string(c.ray_overflows) +
-                           " rays crossed more blocks than one walk takes");
+    // Rays within 75 degrees of the optical axis of a rigid pose never do
+    // (host/scan/camera_checks.h keeps the scans' frames so).
+    throw std::invalid_argument("allocation: " + std::to_string(c.ray_overflows) +
+                                " rays crossed more blocks than one walk takes: rays more than 75 degrees off the "
+                                "optical axis (intrinsics that do not fit the image?) or a pose that is not rigid");
   }
   stats.out_of_range_blocks = c.out_of_range;
   stats.touched_blocks = c.touched_count;

@@ -1,6 +1,5 @@
 #include "host/scan/camera_files.h"
 
-#include <Eigen/LU>
 #include <cmath>
 #include <fstream>
 
@@ -61,14 +60,6 @@ engine::PinholeIntrinsics pinhole_from(const Eigen::Matrix3d& K, const std::stri
   }
   return {static_cast<float>(K(0, 0)), static_cast<float>(K(1, 1)), static_cast<float>(K(0, 2)),
           static_cast<float>(K(1, 2))};
-}
-
-void check_rigid_transform(const Eigen::Matrix4d& m, const std::string& context) {
-  // Colour registration inverts the colour camera's extrinsic.
-  if (!m.allFinite() || m.row(3) != Eigen::RowVector4d(0, 0, 0, 1) ||
-      std::abs(m.topLeftCorner<3, 3>().determinant()) < 1e-9) {
-    throw ScanError(context + ": not a rigid 4x4 transform (invertible, last row 0 0 0 1)");
-  }
 }
 
 }  // namespace semfuse::host

@@ -2,7 +2,8 @@
 // The small text files scan folders keep their cameras in: whitespace-
 // separated numbers for a 4x4 pose or extrinsic, and a pinhole intrinsic
 // matrix as 3x3 (intrinsics.K.txt) or 4x4 (ScanNet's intrinsic_*.txt).
-// Errors name the file and what is wrong.
+// Errors name the file and what is wrong. What the numbers must be to be
+// fused (rigid, within ranges) is host/scan/camera_checks.h.
 
 #include <Eigen/Core>
 #include <filesystem>
@@ -27,10 +28,5 @@ Eigen::Matrix3d read_intrinsic_matrix(const std::filesystem::path& file);
 // Throws ScanError("<context>: ...") unless K is a pinhole matrix with
 // positive focal lengths.
 engine::PinholeIntrinsics pinhole_from(const Eigen::Matrix3d& K, const std::string& context);
-
-// Throws ScanError("<context>: ...") unless m is finite with a last row of
-// 0 0 0 1 and an invertible 3x3 part (a rigid transform as the calibration
-// files store it).
-void check_rigid_transform(const Eigen::Matrix4d& m, const std::string& context);
 
 }  // namespace semfuse::host

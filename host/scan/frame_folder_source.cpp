@@ -6,6 +6,7 @@
 #include <regex>
 
 #include "engine/util/stopwatch.h"
+#include "host/scan/camera_checks.h"
 #include "host/scan/camera_files.h"
 
 namespace semfuse::host {
@@ -57,12 +58,14 @@ FrameFolderSource::FrameFolderSource(const fs::path& dir) : dir_(dir) {
   for (Entry& e : entries_) {
     if (!fs::exists(e.pose)) throw ScanError(e.pose.string() + ": missing pose file");
     e.camera_to_world = read_matrix4(e.pose);
-    if (!e.camera_to_world.allFinite()) ++info_.invalid_pose_count;
+    if (!is_usable_pose(e.camera_to_world)) ++info_.invalid_pose_count;
   }
   const cv::Mat first = cv::imread(entries_.front().depth.string(), cv::IMREAD_UNCHANGED);
   if (first.empty()) throw ScanError(entries_.front().depth.string() + ": not a readable PNG image");
   info_.depth_width = static_cast<uint32_t>(first.cols);
   info_.depth_height = static_cast<uint32_t>(first.rows);
+  check_image_size(info_.depth_width, info_.depth_height, "depth", entries_.front().depth.string());
+  check_intrinsics_fit(info_.depth_intrinsics, info_.depth_width, info_.depth_height, intrinsics.string());
   if (!entries_.front().color.empty()) {
     const cv::Mat color = cv::imread(entries_.front().color.string(), cv::IMREAD_COLOR);
     if (color.empty()) throw ScanError(entries_.front().color.string() + ": not a readable image");
@@ -109,7 +112,7 @@ Frame FrameFolderSource::read_frame(size_t i) const {
   }
 
   f.camera_to_world = e.camera_to_world;
-  f.pose_valid = f.camera_to_world.allFinite();
+  f.pose_valid = is_usable_pose(f.camera_to_world);
   f.decode_ms = clock.elapsed_ms();
   return f;
 }

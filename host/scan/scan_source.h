@@ -32,7 +32,7 @@ struct Frame {
   std::vector<uint32_t> rgba;    // RGBA8 (R in the low byte) at depth resolution, or empty
   engine::PinholeIntrinsics intrinsics;  // of the depth image
   Eigen::Matrix4d camera_to_world = Eigen::Matrix4d::Identity();
-  bool pose_valid = true;        // false where the pose holds inf or NaN
+  bool pose_valid = true;        // false where the pose holds inf or NaN or is not rigid (camera_checks.h)
   // 2-D annotations (ScanNet's label-filt / instance-filt images) at their
   // own native resolution, label_width x label_height; empty when the scan
   // (or this frame) has none.
@@ -57,7 +57,7 @@ struct ScanInfo {
   std::optional<engine::PinholeIntrinsics> color_intrinsics;  // where the layout records them
   std::string color_compression, depth_compression;  // .sens only, e.g. "jpeg", "zlib"
   std::string sensor_name;                           // .sens only
-  size_t invalid_pose_count = 0;  // frames whose pose holds inf or NaN (counted at open)
+  size_t invalid_pose_count = 0;  // frames whose pose is not usable (counted at open): inf or NaN, not rigid
   bool has_labels = false;        // label-filt images present
   bool has_instances = false;     // instance-filt images present
   size_t labelled_frame_count = 0;  // frames with a label or an instance image

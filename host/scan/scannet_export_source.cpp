@@ -6,6 +6,7 @@
 #include <regex>
 
 #include "engine/util/stopwatch.h"
+#include "host/scan/camera_checks.h"
 #include "host/scan/camera_files.h"
 
 namespace semfuse::host {
@@ -66,7 +67,7 @@ ScanNetExportSource::ScanNetExportSource(const fs::path& dir) : dir_(dir) {
     std::error_code ec;
     if (!fs::exists(pose, ec)) throw ScanError(pose.string() + ": missing pose file (frame " + stem + ")");
     e.camera_to_world = read_matrix4(pose);
-    if (!e.camera_to_world.allFinite()) ++info_.invalid_pose_count;
+    if (!is_usable_pose(e.camera_to_world)) ++info_.invalid_pose_count;
     entries_.push_back(std::move(e));
   }
 
@@ -91,6 +92,10 @@ ScanNetExportSource::ScanNetExportSource(const fs::path& dir) : dir_(dir) {
   depth.height = static_cast<uint32_t>(first_depth.rows);
   color.width = static_cast<uint32_t>(first_color.cols);
   color.height = static_cast<uint32_t>(first_color.rows);
+  check_image_size(depth.width, depth.height, "depth", entries_.front().depth.string());
+  check_image_size(color.width, color.height, "colour", entries_.front().color.string());
+  check_intrinsics_fit(depth.intrinsics, depth.width, depth.height, (intrinsic / "intrinsic_depth.txt").string());
+  check_intrinsics_fit(color.intrinsics, color.width, color.height, (intrinsic / "intrinsic_color.txt").string());
   registration_.emplace(depth, color);
 
   info_.layout = "scannet export";
@@ -141,7 +146,7 @@ Frame ScanNetExportSource::read_frame(size_t i) const {
   f.rgba = registration_->apply(rgb.ptr<uint8_t>(), f.depth.data(), f.depth_unit);
 
   f.camera_to_world = e.camera_to_world;
-  f.pose_valid = f.camera_to_world.allFinite();
+  f.pose_valid = is_usable_pose(f.camera_to_world);
   labels_.read_into(f.index, f, reads_labels(), reads_instances());
   f.decode_ms = clock.elapsed_ms();
   return f;

@@ -15,6 +15,7 @@
 #include <stdexcept>
 
 #include "host/runtime/atomic_file.h"
+#include "host/scan/camera_checks.h"
 #include "host/scan/scan_source.h"
 
 namespace semfuse::host {
@@ -29,9 +30,8 @@ constexpr uint32_t kVersion = 4;
 // A frame's fixed part: float32[16] pose, four uint64 (two timestamps, two byte counts).
 constexpr size_t kFrameHeaderBytes = 16 * 4 + 4 * 8;
 constexpr size_t kImuRecordBytes = 128;
-// Past these, a header is corrupt rather than from a sensor: 2^28 pixels is
-// a 16k x 16k image, and no sensor name runs to a megabyte.
-constexpr uint64_t kMaxPixels = uint64_t(1) << 28;
+// Past this, a header is corrupt rather than from a sensor: no sensor name
+// runs to a megabyte. (Image sizes and the depth shift: camera_checks.h.)
 constexpr uint64_t kMaxSensorName = uint64_t(1) << 20;
 
 std::string size_text(uint32_t w, uint32_t h) { return std::to_string(w) + "x" + std::to_string(h); }
@@ -42,12 +42,6 @@ Eigen::Matrix4f matrix_from_row_major(const float* v) {
     for (int c = 0; c < 4; ++c) m(r, c) = v[r * 4 + c];
   }
   return m;
-}
-
-void check_size(const std::string& file, const char* what, uint32_t w, uint32_t h) {
-  if (w == 0 || h == 0 || uint64_t(w) * h > kMaxPixels) {
-    throw ScanError(file + ": " + what + " size " + size_text(w, h) + " is not plausible (corrupt header?)");
-  }
 }
 
 template <typename T>
@@ -143,11 +137,9 @@ SensReader::SensReader(fs::path path) : path_(std::move(path)) {
       throw ScanError(file + ": depth compression " + sens_compression_name(dc) + " (" +
                       std::to_string(compression[1]) + ") is not supported (raw 0, zlib 1 are)");
     }
-    check_size(file, "colour", header_.color_width, header_.color_height);
-    check_size(file, "depth", header_.depth_width, header_.depth_height);
-    if (!(header_.depth_shift > 0) || !std::isfinite(header_.depth_shift)) {
-      throw ScanError(file + ": depth shift " + std::to_string(header_.depth_shift) + " is not a positive number");
-    }
+    check_image_size(header_.color_width, header_.color_height, "colour", file);
+    check_image_size(header_.depth_width, header_.depth_height, "depth", file);
+    check_depth_shift(header_.depth_shift, file);
 
     // One pass over the frames: keep the fixed part, seek past the images.
     // The count is only trusted as far as the file reaches.
@@ -297,7 +289,7 @@ SensWriter::SensWriter(fs::path path, SensHeader header, int jpeg_quality)
   if (jpeg_quality < 1 || jpeg_quality > 100) throw std::invalid_argument("SensWriter: JPEG quality outside 1..100");
   for (const auto& [w, h] : {std::pair{header_.color_width, header_.color_height},
                             std::pair{header_.depth_width, header_.depth_height}}) {
-    if (w == 0 || h == 0 || uint64_t(w) * h > kMaxPixels) throw std::invalid_argument("SensWriter: bad image size");
+    if (w == 0 || h == 0 || uint64_t(w) * h > kMaxImagePixels) throw std::invalid_argument("SensWriter: bad image size");
   }
   if (!(header_.depth_shift > 0)) throw std::invalid_argument("SensWriter: depth shift must be positive");
   header_.version = kVersion;

@@ -1,6 +1,7 @@
 #include "host/scan/sens_source.h"
 
 #include "engine/util/stopwatch.h"
+#include "host/scan/camera_checks.h"
 #include "host/scan/camera_files.h"
 
 namespace semfuse::host {
@@ -14,11 +15,13 @@ SensSource::SensSource(const std::filesystem::path& file, std::string layout, co
   depth.width = h.depth_width;
   depth.height = h.depth_height;
   depth.intrinsics = pinhole_from(h.depth_intrinsic.topLeftCorner<3, 3>().cast<double>(), name + ": depth intrinsic");
+  check_intrinsics_fit(depth.intrinsics, depth.width, depth.height, name + ": depth intrinsic");
   depth.camera_to_rig = h.depth_extrinsic.cast<double>();
   check_rigid_transform(depth.camera_to_rig, name + ": depth extrinsic");
   color.width = h.color_width;
   color.height = h.color_height;
   color.intrinsics = pinhole_from(h.color_intrinsic.topLeftCorner<3, 3>().cast<double>(), name + ": colour intrinsic");
+  check_intrinsics_fit(color.intrinsics, color.width, color.height, name + ": colour intrinsic");
   color.camera_to_rig = h.color_extrinsic.cast<double>();
   check_rigid_transform(color.camera_to_rig, name + ": colour extrinsic");
   registration_.emplace(depth, color);
@@ -37,7 +40,7 @@ SensSource::SensSource(const std::filesystem::path& file, std::string layout, co
   info_.depth_compression = sens_compression_name(h.depth_compression);
   info_.sensor_name = h.sensor_name;
   for (size_t i = 0; i < reader_.frame_count(); ++i) {
-    if (!reader_.frame(i).camera_to_world.allFinite()) ++info_.invalid_pose_count;
+    if (!is_usable_pose(reader_.frame(i).camera_to_world.cast<double>())) ++info_.invalid_pose_count;
   }
   if (!labels_dir.empty()) labels_ = FrameLabels(labels_dir, scene);
   labels_.describe(info_);
@@ -55,7 +58,7 @@ Frame SensSource::read_frame(size_t i) const {
   f.rgba = registration_->apply(images.rgb.data(), images.depth.data(), f.depth_unit);
   f.depth = std::move(images.depth);
   f.camera_to_world = reader_.frame(i).camera_to_world.cast<double>();
-  f.pose_valid = f.camera_to_world.allFinite();
+  f.pose_valid = is_usable_pose(f.camera_to_world);
   labels_.read_into(f.index, f, reads_labels(), reads_instances());
   f.decode_ms = clock.elapsed_ms();
   return f;
