@@ -20,6 +20,7 @@
 #include <set>
 #include <span>
 
+#include "host/crf/crf_setup.h"
 #include "host/io/gltf_builder.h"
 #include "host/io/gltf_labelled_writer.h"
 #include "host/io/gltf_reader.h"
@@ -710,6 +711,84 @@ TEST_F(LabelledExport, OutputsAreOneSetWithProbabilities) {
   options.probs_type = host::NpyFloat::float16;
   host::write_labelled_outputs(out, mesh, classes, options);
   EXPECT_EQ(fs::file_size(files.probs), host::npy_header(500, 20, host::NpyFloat::float16).size() + 500 * 20 * 2);
+}
+
+// Overwrites one float of a .glb's attribute `name` (the first primitive
+// showing it): element `element`, component `component`.
+void patch_glb_float(const fs::path& path, const std::string& name, size_t element, int component, float value) {
+  std::string glb = read_bytes(path);
+  uint32_t json_length = 0;
+  std::memcpy(&json_length, glb.data() + 12, 4);
+  const json doc = json::parse(glb.substr(20, json_length));
+  const int accessor = doc["meshes"][0]["primitives"][0]["attributes"][name].get<int>();
+  const json& a = doc["accessors"][accessor];
+  const json& view = doc["bufferViews"][a["bufferView"].get<int>()];
+  const size_t stride = view.value("byteStride", size_t(12));
+  const size_t at = 20 + json_length + 8 + view.value("byteOffset", size_t(0)) + a.value("byteOffset", size_t(0)) +
+                    element * stride + 4 * size_t(component);
+  std::memcpy(glb.data() + at, &value, 4);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << glb;
+}
+
+// semfuse crf's input folder, checked as it is read (issue 21: NaN, -5 and
+// 1e30 probabilities were refined; a NaN weight ran the whole CRF and then
+// blamed the output folder; a NORMAL of 1e30 said "CRF features out of
+// range"): one line naming the file, the row and what is wrong.
+TEST_F(LabelledExport, CrfInputValuesAreCheckedWhereRead) {
+  const ClassSet classes = three_classes();
+  const engine::TriangleMesh mesh = labelled_mesh(40, 60, classes, 5);
+  host::LabelledOutputOptions options;
+  options.colors = host::ColorMode::rgb;
+  options.export_probs = true;
+  const fs::path in = dir_ / "in";
+  auto write_folder = [&] { host::write_labelled_outputs(in, mesh, classes, options, {{"semantics", {{"color", "rgb"}}}}); };
+  write_folder();
+  const host::LabelledFolder good = host::read_labelled_folder(in, 0.5f);
+  EXPECT_EQ(good.mesh.class_confidences, mesh.class_confidences);
+  EXPECT_EQ(good.mesh.reliability, mesh.reliability);
+
+  auto expect_error = [&](const fs::path& file, const std::string& what) {
+    try {
+      host::read_labelled_folder(in, 0.5f);
+      ADD_FAILURE() << "expected an error for " << what;
+    } catch (const host::ScanError& e) {
+      const std::string message = e.what();
+      EXPECT_EQ(message.find(file.string() + ": "), 0u) << message;
+      EXPECT_NE(message.find(what), std::string::npos) << message;
+      EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+    }
+  };
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (const auto& [value, text] : {std::pair{nan, "nan"}, std::pair{-5.0f, "-5"}, std::pair{1e30f, "1e+30"},
+                                    std::pair{1.5f, "1.5"}}) {
+    std::vector<float> probs = mesh.class_confidences;
+    probs[7 * 3 + 1] = value;
+    host::write_npy(in / "mesh.probs.npy", probs, 40, 3, host::NpyFloat::float32);
+    expect_error(in / "mesh.probs.npy",
+                 std::string("row 7 (a vertex of mesh.glb), column 1 (class window): ") + text +
+                     " is not a probability in 0 .. 1");
+  }
+  write_folder();
+  for (const auto& [value, text] : {std::pair{nan, "nan"}, std::pair{-1.0f, "-1"},
+                                    std::pair{std::numeric_limits<float>::infinity(), "inf"}}) {
+    std::vector<float> weights = mesh.reliability;
+    weights[12] = value;
+    host::write_npy(in / "mesh.reliability.npy", weights, 40, 1, host::NpyFloat::float32);
+    expect_error(in / "mesh.reliability.npy",
+                 std::string("row 12 (a vertex of mesh.glb): ") + text + " is not a reliability weight");
+  }
+  write_folder();
+  patch_glb_float(in / "mesh.glb", "NORMAL", 9, 2, 1e30f);
+  expect_error(in / "mesh.glb", "vertex 9's NORMAL (");
+  expect_error(in / "mesh.glb", ", 1e+30) is not of unit length");
+  write_folder();
+  patch_glb_float(in / "mesh.glb", "POSITION", 3, 0, nan);
+  expect_error(in / "mesh.glb", "vertex 3's POSITION (nan, ");
+  write_folder();
+  patch_glb_float(in / "mesh.glb", "POSITION", 3, 1, -2e6f);
+  expect_error(in / "mesh.glb", "vertex 3's POSITION (");
+  expect_error(in / "mesh.glb", ", -2000000, ");
+  expect_error(in / "mesh.glb", ") is not within 1000000 m of the origin");
 }
 
 TEST_F(LabelledExport, FailedSetLeavesEarlierFilesWhole) {

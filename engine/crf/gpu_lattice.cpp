@@ -63,7 +63,12 @@ void key_layout(std::span<const float> features, uint32_t d, uint32_t group_coun
     if (j > 0) add(-double(j) * s[j - 1], j - 1);
     const double margin = 3.0 * (d + 1);
     const double kmin = std::floor(emin - margin), kmax = std::ceil(emax + margin);
-    if (kmin < -1e9 || kmax > 1e9) throw std::invalid_argument("CRF features out of range");
+    if (kmin < -1e9 || kmax > 1e9) {
+      throw std::invalid_argument("the CRF's " + std::to_string(d) + "-D features reach " +
+                                  std::to_string(std::max(-kmin, kmax)) +
+                                  " lattice units, past 1e9: positions, normals or colours far out of range, or a "
+                                  "kernel width (theta) too small");
+    }
     const uint64_t range = uint64_t(kmax - kmin) + 1;
     const uint32_t bits = std::max<uint32_t>(1, uint32_t(std::bit_width(range)));
     p.key_min[j] = int32_t(kmin);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 #include "host/io/gltf_reader.h"
@@ -68,6 +69,69 @@ float parse_float(const std::string& name, const std::string& text) {
   }
   if (used != text.size() || !std::isfinite(v)) throw std::invalid_argument("--crf-set " + name + ": not a number: '" + text + "'");
   return v;
+}
+
+std::string value_text(float v) {
+  std::ostringstream text;
+  text.precision(7);
+  text << v;
+  return text.str();
+}
+
+// The CRF's inputs, checked as they are read: a value out of range is one
+// line naming the file, the row and what is wrong, before any GPU work
+// (issue 21: NaN, -5 and 1e30 probabilities were refined; a NaN weight ran
+// the whole CRF, a NORMAL of 1e30 said only "CRF features out of range").
+
+// A coordinate past this (metres) lies beyond any volume semfuse fuses
+// (camera_checks.h: kMaxPoseTranslation).
+constexpr float kMaxCoordinate = 1e6f;
+// Normals are unit length; write_glb repairs its own to within 1e-4.
+constexpr double kNormalTolerance = 1e-2;
+
+void check_geometry(const engine::TriangleMesh& mesh, const std::filesystem::path& glb) {
+  for (size_t v = 0; v < mesh.vertex_count(); ++v) {
+    const float* p = &mesh.positions[3 * v];
+    const float* n = &mesh.normals[3 * v];
+    for (int k = 0; k < 3; ++k) {
+      if (!(std::fabs(p[k]) <= kMaxCoordinate)) {
+        throw ScanError(glb.string() + ": vertex " + std::to_string(v) + "'s POSITION (" + value_text(p[0]) + ", " +
+                        value_text(p[1]) + ", " + value_text(p[2]) + ") is not within " + value_text(kMaxCoordinate) +
+                        " m of the origin");
+      }
+    }
+    const double length = std::sqrt(double(n[0]) * n[0] + double(n[1]) * n[1] + double(n[2]) * n[2]);
+    if (!(std::fabs(length - 1.0) <= kNormalTolerance)) {
+      throw ScanError(glb.string() + ": vertex " + std::to_string(v) + "'s NORMAL (" + value_text(n[0]) + ", " +
+                      value_text(n[1]) + ", " + value_text(n[2]) + ") is not of unit length");
+    }
+  }
+}
+
+// C(v): `classes` values a row, each a probability (fused averages may
+// pass 1 by a rounding error).
+constexpr float kMaxProbability = 1.0f + 1e-4f;
+
+void check_probabilities(const std::vector<float>& values, const ClassSet& classes, const std::filesystem::path& npy) {
+  const size_t C = classes.size();
+  for (size_t i = 0; i < values.size(); ++i) {
+    const float p = values[i];
+    if (!(p >= 0.0f && p <= kMaxProbability)) {
+      throw ScanError(npy.string() + ": row " + std::to_string(i / C) + " (a vertex of mesh.glb), column " +
+                      std::to_string(i % C) + " (class " + classes[i % C].name + "): " + value_text(p) +
+                      " is not a probability in 0 .. 1");
+    }
+  }
+}
+
+// W(v): one fused weight a row, finite and not negative.
+void check_reliability(const std::vector<float>& values, const std::filesystem::path& npy) {
+  for (size_t i = 0; i < values.size(); ++i) {
+    if (!(values[i] >= 0.0f) || !std::isfinite(values[i])) {
+      throw ScanError(npy.string() + ": row " + std::to_string(i) + " (a vertex of mesh.glb): " +
+                      value_text(values[i]) + " is not a reliability weight (finite, at least 0)");
+    }
+  }
 }
 
 }  // namespace
@@ -190,6 +254,7 @@ LabelledFolder read_labelled_folder(const std::filesystem::path& dir, float lamb
   if (out.mesh.normals.size() != 3 * n || out.mesh.colors.size() != 3 * n) {
     throw ScanError(glb.string() + ": the CRF needs per-vertex normals and colours");
   }
+  check_geometry(out.mesh, glb);
   const std::string color = out.extras.is_object() && out.extras.contains("semantics") &&
                                     out.extras["semantics"].contains("color")
                                 ? out.extras["semantics"]["color"].get<std::string>()
@@ -230,11 +295,13 @@ LabelledFolder read_labelled_folder(const std::filesystem::path& dir, float lamb
     throw ScanError(npy.string() + ": shape is not (" + std::to_string(n) + ", " + std::to_string(C) +
                     "), the vertices of mesh.glb by the classes of mesh.probs.json");
   }
+  check_probabilities(probs.values, out.classes, npy);
   out.mesh.class_count = uint32_t(C);
   out.mesh.class_confidences = std::move(probs.values);
   if (std::filesystem::is_regular_file(rel)) {
     NpyArray r = read_npy(rel);
     if (r.values.size() != n) throw ScanError(rel.string() + ": not one value per vertex of mesh.glb");
+    check_reliability(r.values, rel);
     out.mesh.reliability = std::move(r.values);
     out.had_reliability = true;
   } else {
