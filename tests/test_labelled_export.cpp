@@ -30,6 +30,7 @@
 #include "host/io/ply_mesh_reader.h"
 #include "host/io/ply_writer.h"
 #include "host/io/vertex_labels.h"
+#include "host/scan/ply_reader.h"
 #include "host/scan/scan_source.h"
 #include "host/scan/scannet_annotations.h"
 
@@ -281,6 +282,39 @@ TEST_F(LabelledExport, PlyErrorsNameTheFile) {
     ADD_FAILURE() << "expected an error";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find(path.string() + ": faces must be one list"), std::string::npos) << e.what();
+  }
+}
+
+// A NUL byte (or a line break) in what a PLY says is written escaped in the
+// message, which it used to cut short (issue 21): the whole message
+// arrives, on one line.
+TEST_F(LabelledExport, PlyMessagesEscapeControlBytes) {
+  const std::string header = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                             "property float z\n";
+  struct Case {
+    std::string name, bytes, message_end;
+  };
+  const std::vector<Case> cases = {
+      {"token.ply", header + "end_header\n1 2" + std::string("\0x", 2) + "\a3\n",
+       ": vertex 0 of 1: '2\\x00x\\x073' is not a number"},
+      {"keyword.ply", header + "comm" + std::string(1, '\0') + "ent\x1b[31m red\nend_header\n1 2 3\n",
+       "unknown keyword 'comm\\x00ent\\x1b[31m'"},
+      {"type.ply", header + "property fl\\oat w\nend_header\n1 2 3 4\n", "unknown property type 'fl\\\\oat'"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const fs::path path = dir_ / c.name;
+    std::ofstream(path, std::ios::binary) << c.bytes;
+    try {
+      host::read_ply_contents(path, {{"vertex", {"x", "y", "z"}}});
+      ADD_FAILURE() << "expected an error";
+    } catch (const host::ScanError& e) {
+      const std::string message = e.what();
+      EXPECT_EQ(message.find(path.string() + ": "), 0u) << message;
+      EXPECT_TRUE(message.ends_with(c.message_end)) << message;
+      EXPECT_EQ(std::strlen(e.what()), message.size()) << message;
+      EXPECT_EQ(message.find_first_of(std::string("\n\r\x1b", 3)), std::string::npos) << message;
+    }
   }
 }
 

@@ -1119,6 +1119,9 @@ TEST(ExportErrors, UnreadableIntrinsics) {
   const fs::path k = dir / "intrinsic" / "intrinsic_depth.txt";
   write_text(k, "60 0 31.5\n0 sixty 23.5\n0 0 1\n");
   expect_scan_error(dir, {k.string(), "'sixty' is not a number"});
+  // A NUL byte in the token is written escaped, not cutting the message short.
+  write_text(k, std::string("60 0 31.5\n0 six\0ty 23.5\n0 0 1\n", 30));
+  expect_scan_error(dir, {k.string(), "'six\\x00ty' is not a number"});
   write_text(k, "60 0 31.5 0\n0 60 23.5 0\n");
   expect_scan_error(dir, {k.string(), "3x3 or 4x4"});
   write_text(k, "60 0.5 31.5\n0 60 23.5\n0 0 1\n");

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <fstream>
 
+#include "host/scan/message_text.h"
 #include "host/scan/scan_source.h"
 
 namespace semfuse::host {
@@ -20,7 +21,7 @@ std::vector<double> read_numbers(const fs::path& file) {
       if (used != token.size()) throw std::invalid_argument(token);
     } catch (const std::exception&) {
       // "inf"/"nan" parse through stod; anything else is not a number.
-      throw ScanError(file.string() + ": '" + token + "' is not a number");
+      throw ScanError(file.string() + ": '" + printable(token) + "' is not a number");
     }
   }
   return values;

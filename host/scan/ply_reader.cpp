@@ -13,6 +13,7 @@
 #include <sstream>
 #include <string_view>
 
+#include "host/scan/message_text.h"
 #include "host/scan/scan_source.h"
 
 namespace semfuse::host {
@@ -78,7 +79,7 @@ PlyHeader parse_header(const std::filesystem::path& path, std::string_view bytes
   bool have_format = false;
   while (true) {
     if (!next_line(line)) throw ScanError(where + "no end_header line");
-    const std::string at = "line " + std::to_string(line_number) + " '" + line + "': ";
+    const std::string at = "line " + std::to_string(line_number) + " '" + printable(line) + "': ";
     std::istringstream s(line);
     std::string word;
     s >> word;
@@ -128,18 +129,18 @@ PlyHeader parse_header(const std::filesystem::path& path, std::string_view bytes
       } else {
         s >> p.name;
         const auto t = parse_type(type);
-        if (!t) throw ScanError(where + at + "unknown property type '" + type + "'");
+        if (!t) throw ScanError(where + at + "unknown property type '" + printable(type) + "'");
         if (p.name.empty()) throw ScanError(where + at + "property without a name");
         p.type = *t;
       }
       // Decoded columns are keyed by name, so a second one would mix its
       // values into the first's.
       if (header.elements.back().find(p.name)) {
-        throw ScanError(where + at + "property '" + p.name + "' declared twice");
+        throw ScanError(where + at + "property '" + printable(p.name) + "' declared twice");
       }
       header.elements.back().properties.push_back(std::move(p));
     } else {
-      throw ScanError(where + at + "unknown keyword '" + word + "'");
+      throw ScanError(where + at + "unknown keyword '" + printable(word) + "'");
     }
   }
   if (!have_format) throw ScanError(where + "no format line");
@@ -201,7 +202,7 @@ class ValueStream {
     // from_chars rejects a leading '+', which some writers emit.
     if (*first == '+') ++first;
     const auto [stop, ec] = std::from_chars(first, last, out);
-    if (ec != std::errc() || stop != last) fail("'" + std::string(bytes_.substr(pos_, end - pos_)) + "' is not a number");
+    if (ec != std::errc() || stop != last) fail("'" + printable(bytes_.substr(pos_, end - pos_)) + "' is not a number");
     pos_ = end;
     return true;
   }
@@ -325,11 +326,12 @@ PlyContents PlyFile::decode(const PlyRequest& request) const {
                                              : std::set<std::string>(wanted_it->second.begin(), wanted_it->second.end());
     size_t record = 0;
     auto where = [&]() {
-      return path.string() + ": " + element.name + " " + std::to_string(record) + " of " + std::to_string(element.count);
+      return path.string() + ": " + printable(element.name) + " " + std::to_string(record) + " of " +
+             std::to_string(element.count);
     };
     auto fail = [&](const std::string& what) { throw ScanError(where() + ": " + what); };
     auto truncated = [&]() {
-      throw ScanError(path.string() + ": truncated PLY: the data ends in " + element.name + " " +
+      throw ScanError(path.string() + ": truncated PLY: the data ends in " + printable(element.name) + " " +
                       std::to_string(record) + " of " + std::to_string(element.count));
     };
 
@@ -404,7 +406,7 @@ PlyContents PlyFile::decode(const PlyRequest& request) const {
         double count = 0;
         if (!values.next(p.count_type, count, fail)) truncated();
         if (count < 0 || count > 4294967295.0 || count != std::floor(count)) {
-          fail("list '" + p.name + "' has a bad item count");
+          fail("list '" + printable(p.name) + "' has a bad item count");
         }
         const size_t n = static_cast<size_t>(count);
         PlyList* list = list_sink[i];
@@ -414,7 +416,7 @@ PlyContents PlyFile::decode(const PlyRequest& request) const {
             if (is_integer_type(p.type) && v != std::floor(v)) {
               std::ostringstream text;
               text << std::setprecision(10) << v;
-              fail("list '" + p.name + "' item " + text.str() + " is not an integer");
+              fail("list '" + printable(p.name) + "' item " + text.str() + " is not an integer");
             }
             if (list) list->items.get_if<double>()->push_back(v);
           }
