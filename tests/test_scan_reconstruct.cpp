@@ -169,6 +169,53 @@ TEST_F(ScanReconstruct, NonRigidPosesAreSkippedAndCounted) {
   fs::remove_all(dir);
 }
 
+// An empty mesh from a scan with frames is surely a mistake: a warning on
+// stderr that says why it may be, recorded in report.json (issue 21: depth
+// shifts of 1e-30 and 1e30 gave "0 vertices", exit 0, and nothing else).
+TEST_F(ScanReconstruct, EmptyMeshSaysWhy) {
+  const fs::path dir = write_small_scan("empty-mesh", 3);
+  auto run = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = {"semfuse", "reconstruct", dir.string(), "-o", (dir / "out").string(), "--quiet"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    testing::internal::CaptureStderr();
+    const int rc = host::run_semfuse(static_cast<int>(argv.size()), argv.data());
+    const std::string err = testing::internal::GetCapturedStderr();
+    EXPECT_EQ(rc, 0) << err;
+    nlohmann::json report;
+    std::ifstream(dir / "out" / "report.json") >> report;
+    EXPECT_EQ(report["mesh"]["vertices"], 0);
+    EXPECT_EQ(report["warnings"].size(), 1u) << report["warnings"];
+    const std::string warning = report["warnings"].empty() ? "" : report["warnings"][0].get<std::string>();
+    EXPECT_NE(err.find("semfuse: warning: " + warning + "\n"), std::string::npos) << err;
+    return warning;
+  };
+  // Depth (about 1 to 4 m in the box room) outside the range asked for.
+  EXPECT_EQ(run({"--depth-min", "5", "--depth-max", "6"}).find(
+                "0 vertices: no depth of the 3 fused frames lies within the depth range (--depth-min .. --depth-max: "
+                "5 .. 6 m); it spans "),
+            0u);
+  // No usable pose.
+  for (int i = 0; i < 3; ++i) {
+    std::ofstream(dir / ("frame-00000" + std::to_string(i) + ".pose.txt"), std::ios::trunc)
+        << "2 0 0 0\n0 2 0 0\n0 0 2 0\n0 0 0 1\n";
+  }
+  EXPECT_EQ(run({}), "0 vertices: all 3 selected frames were skipped for invalid poses (inf or NaN, or not rigid)");
+  // No depth at all.
+  const auto poses = simulation::handheld_trajectory(simulation::AnalyticScene::box_room(), 3, 3);
+  const cv::Mat zero(120, 160, CV_16UC1, cv::Scalar(0));
+  for (int i = 0; i < 3; ++i) {
+    std::ofstream pose(dir / ("frame-00000" + std::to_string(i) + ".pose.txt"), std::ios::trunc);
+    pose.precision(17);
+    for (int r = 0; r < 4; ++r) pose << poses[i](r, 0) << " " << poses[i](r, 1) << " " << poses[i](r, 2) << " " << poses[i](r, 3) << "\n";
+    pose.close();
+    ASSERT_TRUE(cv::imwrite((dir / ("frame-00000" + std::to_string(i) + ".depth.png")).string(), zero));
+  }
+  EXPECT_EQ(run({}), "0 vertices: the 3 fused frames hold no depth (every pixel 0)");
+  fs::remove_all(dir);
+}
+
 // Bad input: one clear error that names the file.
 void expect_scan_error(const fs::path& dir, const std::string& file_part, const std::string& what_part) {
   try {

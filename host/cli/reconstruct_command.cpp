@@ -259,12 +259,7 @@ int reconstruct(const ReconstructArgs& args, const engine::Stopwatch& command_cl
     return 130;
   }
 
-  if (result.out_of_range_blocks > 0) {
-    std::fprintf(stderr,
-                 "semfuse: warning: %llu block visits lay more than 2^20 blocks from the origin and were left out "
-                 "(poses far from the origin?)\n",
-                 static_cast<unsigned long long>(result.out_of_range_blocks));
-  }
+  for (const std::string& warning : result.warnings) std::fprintf(stderr, "semfuse: warning: %s\n", warning.c_str());
   if (!args.quiet) {
     std::fprintf(stderr, "semfuse: %zu frames fused (%zu skipped), %zu vertices, %zu triangles -> %s, %s\n",
                  result.frames_integrated, result.frames_skipped, result.mesh.vertex_count(),

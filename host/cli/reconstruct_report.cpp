@@ -66,6 +66,7 @@ nlohmann::json ReconstructReport::report(const engine::vk::Context& context) con
                       {"bytes", result_.volume_bytes},
                       {"out_of_range_blocks", result_.out_of_range_blocks}};
   report["memory"] = peak_memory_report(context);
+  report["warnings"] = result_.warnings;
   return report;
 }
 

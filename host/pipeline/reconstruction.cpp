@@ -1,6 +1,8 @@
 #include "host/pipeline/reconstruction.h"
 
+#include <algorithm>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 
 #include "engine/map/sparse_volume.h"
@@ -34,6 +36,55 @@ engine::SemanticParams semantic_params_for(const SemanticOptions& semantics) {
   p.band_voxels = semantics.band_voxels;
   return p;
 }
+
+namespace {
+
+// Notes what a fused frame's depth holds, until a pixel within the depth
+// range is seen (in a usual scan, among the first frame's first pixels).
+void note_depth(const Frame& frame, const engine::TsdfParams& tsdf, ReconstructResult::DepthSeen& seen) {
+  if (seen.in_range) return;
+  seen.depth_unit = frame.depth_unit;
+  for (const uint16_t raw : frame.depth) {
+    if (raw == 0) continue;
+    // As the allocation pass takes it: float depth, both ends of the range in.
+    const float d = float(raw) * frame.depth_unit;
+    seen.min_m = seen.any ? std::min(seen.min_m, d) : d;
+    seen.max_m = seen.any ? std::max(seen.max_m, d) : d;
+    seen.any = true;
+    if (d >= tsdf.depth_min && d <= tsdf.depth_max) {
+      seen.in_range = true;
+      return;
+    }
+  }
+}
+
+std::string number_text(double v, int precision = 3) {
+  std::ostringstream text;
+  text.precision(precision);
+  text << v;
+  return text.str();
+}
+
+// Why a mesh may have come out empty, from what the frames held.
+std::string empty_mesh_warning(const engine::TsdfParams& tsdf, const ReconstructResult& r) {
+  const std::string fused = std::to_string(r.frames_integrated) + " fused frame" + (r.frames_integrated == 1 ? "" : "s");
+  if (r.frames_integrated == 0) {
+    return "0 vertices: all " + std::to_string(r.frames_total) +
+           " selected frames were skipped for invalid poses (inf or NaN, or not rigid)";
+  }
+  const std::string range = "the depth range (--depth-min .. --depth-max: " + number_text(tsdf.depth_min) + " .. " +
+                            number_text(tsdf.depth_max) + " m)";
+  if (!r.depth_seen.any) return "0 vertices: the " + fused + " hold no depth (every pixel 0)";
+  if (!r.depth_seen.in_range) {
+    return "0 vertices: no depth of the " + fused + " lies within " + range + "; it spans " +
+           number_text(r.depth_seen.min_m) + " .. " + number_text(r.depth_seen.max_m) + " m at a depth shift of " +
+           number_text(1.0 / r.depth_seen.depth_unit, 6) + " units per metre: is the depth shift or the range off?";
+  }
+  return "0 vertices although the " + fused + " hold depth within " + range +
+         ": are the poses right (camera-to-world, in metres)?";
+}
+
+}  // namespace
 
 Reconstruction::Reconstruction(engine::vk::Context& context, ReconstructOptions options)
     : context_(context), options_(std::move(options)) {
@@ -152,6 +203,7 @@ bool Reconstruction::fuse_and_mesh(const ScanSource& source, const ProgressCallb
         const auto timed = result.timings.scope("semantics");
         semantic_fusion->stage_packed(semantic_records.data(), f.width, f.height);
       }
+      note_depth(*frame, options_.tsdf, result.depth_seen);
       const engine::FrameIntegrationStats stats = fusion.integrate(f);
       result.timings.add("integrate", stats.host_ms);
       result.out_of_range_blocks += stats.out_of_range_blocks;
@@ -172,6 +224,12 @@ bool Reconstruction::fuse_and_mesh(const ScanSource& source, const ProgressCallb
   for (const auto& s : mesh_stats.gpu_stages) result.timings.add("gpu_" + s.stage, s.milliseconds);
   result.live_blocks = volume.live_blocks();
   result.volume_bytes = volume.device_bytes();
+  if (result.mesh.vertex_count() == 0) result.warnings.push_back(empty_mesh_warning(options_.tsdf, result));
+  if (result.out_of_range_blocks > 0) {
+    result.warnings.push_back(std::to_string(result.out_of_range_blocks) +
+                              " block visits lay more than 2^20 blocks from the origin and were left out (poses far "
+                              "from the origin?)");
+  }
   return true;
 }
 

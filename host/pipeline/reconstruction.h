@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "engine/crf/dense_crf.h"
 #include "engine/fusion/semantic_fusion.h"
@@ -62,6 +63,20 @@ struct ReconstructResult {
   bool interrupted = false;
   uint32_t live_blocks = 0;
   uint64_t out_of_range_blocks = 0;  // blocks beyond the volume's coordinate range, left out
+  // The fused frames' depth, looked at only as far as needed to say why a
+  // mesh came out empty: frame after frame until a pixel lies within the
+  // depth range.
+  struct DepthSeen {
+    bool any = false;                // some pixel holds depth
+    bool in_range = false;           // some pixel lies within the depth range
+    float min_m = 0.0f, max_m = 0.0f;  // of the pixels with depth looked at
+    float depth_unit = 0.0f;         // metres per unit, of the last frame looked at
+  };
+  DepthSeen depth_seen;
+  // What the run did that is surely not what was meant (an empty mesh from
+  // a scan with frames, blocks left out of the volume), each one line
+  // saying why it may be: for stderr and report.json.
+  std::vector<std::string> warnings;
   uint64_t volume_bytes = 0;
   double semantic_bytes_per_voxel = 0.0;  // with semantics
   std::optional<SegmentationStats> segmenter_stats;  // the 2D source's own scores, where it keeps them
