@@ -103,10 +103,17 @@ endforeach()
 # status 2: a value out of range, not a number, a whole number written as
 # a real one (1e20 used to become 0), a negative count (used to wrap to
 # 4294967295), an unknown option, a missing required one, an unknown command.
+# The decode thread counts of issue 21 (-1, 1e12, 100000 and 50000 aborted
+# in std::terminate, 30000 did not return) are each refused so.
 foreach(entry "range|reconstruct x -o y --voxel-size 0.5|semfuse reconstruct: --voxel-size: 0\\.5 not in range 0\\.005 \\.\\. 0\\.1"
               "number|synth --out x --seed abc|semfuse synth: --seed: 'abc' is not a whole number"
               "real|reconstruct x -o y --gc-every 1e20|semfuse reconstruct: --gc-every: '1e20' is not a whole number"
+              "gc_negative|reconstruct x -o y --gc-every -1|semfuse reconstruct: --gc-every: -1 not in range 0 \\.\\. 1000000"
               "negative|reconstruct x -o y --decode-threads -1|semfuse reconstruct: --decode-threads: -1 not in range 0 \\.\\. 64"
+              "threads_real|reconstruct x -o y --decode-threads 1e12|semfuse reconstruct: --decode-threads: '1e12' is not a whole number"
+              "threads_100000|reconstruct x -o y --decode-threads 100000|semfuse reconstruct: --decode-threads: 100000 not in range 0 \\.\\. 64"
+              "threads_50000|reconstruct x -o y --decode-threads 50000|semfuse reconstruct: --decode-threads: 50000 not in range 0 \\.\\. 64"
+              "threads_30000|reconstruct x -o y --decode-threads 30000|semfuse reconstruct: --decode-threads: 30000 not in range 0 \\.\\. 64"
               "unknown|eval x --gt y --bogus 3|semfuse eval: The following arguments were not expected: 3 --bogus"
               "required|reconstruct x|semfuse reconstruct: --output is required"
               "command|reconstrukt x|semfuse: unknown command 'reconstrukt'")
@@ -133,6 +140,17 @@ set_tests_properties(export.make_scan PROPERTIES FIXTURES_SETUP export_scan TIME
 add_test(NAME export.reconstruct COMMAND semfuse reconstruct "${export_dir}/scan" -o "${export_dir}/out" --quiet)
 set_tests_properties(export.reconstruct PROPERTIES FIXTURES_REQUIRED export_scan FIXTURES_SETUP export_mesh
                      TIMEOUT 120 ENVIRONMENT "${test_env}")
+# A selection of no frames is one error naming the scan's frame count,
+# exit 2, before any work (issue 21: 0 frames fused, exit 0).
+foreach(entry "past_end|6:" "backwards|5:2")
+  string(REGEX MATCH "^([^|]*)\\|(.*)$" entry "${entry}")
+  set(frames "${CMAKE_MATCH_2}")
+  add_test(NAME cli.frames_select_none_${CMAKE_MATCH_1}
+           COMMAND sh -c "out=$($<TARGET_FILE:semfuse> reconstruct '${export_dir}/scan' -o '${export_dir}/none' \
+--frames ${frames} 2>&1); rc=$?; printf '%s\\n' \"$out\" | awk 'END { print NR \": \" $0 }'; echo exit=$rc")
+  set_tests_properties(cli.frames_select_none_${CMAKE_MATCH_1} PROPERTIES FIXTURES_REQUIRED export_scan TIMEOUT 60
+                       PASS_REGULAR_EXPRESSION "^1: semfuse reconstruct: --frames '${frames}' selects none of the scan's 6 frames \\(positions 0 \\.\\. 5\\) \\(see --help\\)\nexit=2")
+endforeach()
 add_executable(semfuse_gltf_samples tools/gltf_samples.cpp)
 target_link_libraries(semfuse_gltf_samples PRIVATE semfuse_host)
 add_test(NAME export.gltf_samples COMMAND semfuse_gltf_samples "${export_dir}/samples")

@@ -20,6 +20,7 @@
 #include <set>
 #include <span>
 
+#include "host/crf/crf_setup.h"
 #include "host/io/gltf_builder.h"
 #include "host/io/gltf_labelled_writer.h"
 #include "host/io/gltf_reader.h"
@@ -29,6 +30,7 @@
 #include "host/io/ply_mesh_reader.h"
 #include "host/io/ply_writer.h"
 #include "host/io/vertex_labels.h"
+#include "host/scan/ply_reader.h"
 #include "host/scan/scan_source.h"
 #include "host/scan/scannet_annotations.h"
 
@@ -280,6 +282,39 @@ TEST_F(LabelledExport, PlyErrorsNameTheFile) {
     ADD_FAILURE() << "expected an error";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find(path.string() + ": faces must be one list"), std::string::npos) << e.what();
+  }
+}
+
+// A NUL byte (or a line break) in what a PLY says is written escaped in the
+// message, which it used to cut short (issue 21): the whole message
+// arrives, on one line.
+TEST_F(LabelledExport, PlyMessagesEscapeControlBytes) {
+  const std::string header = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                             "property float z\n";
+  struct Case {
+    std::string name, bytes, message_end;
+  };
+  const std::vector<Case> cases = {
+      {"token.ply", header + "end_header\n1 2" + std::string("\0x", 2) + "\a3\n",
+       ": vertex 0 of 1: '2\\x00x\\x073' is not a number"},
+      {"keyword.ply", header + "comm" + std::string(1, '\0') + "ent\x1b[31m red\nend_header\n1 2 3\n",
+       "unknown keyword 'comm\\x00ent\\x1b[31m'"},
+      {"type.ply", header + "property fl\\oat w\nend_header\n1 2 3 4\n", "unknown property type 'fl\\\\oat'"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const fs::path path = dir_ / c.name;
+    std::ofstream(path, std::ios::binary) << c.bytes;
+    try {
+      host::read_ply_contents(path, {{"vertex", {"x", "y", "z"}}});
+      ADD_FAILURE() << "expected an error";
+    } catch (const host::ScanError& e) {
+      const std::string message = e.what();
+      EXPECT_EQ(message.find(path.string() + ": "), 0u) << message;
+      EXPECT_TRUE(message.ends_with(c.message_end)) << message;
+      EXPECT_EQ(std::strlen(e.what()), message.size()) << message;
+      EXPECT_EQ(message.find_first_of(std::string("\n\r\x1b", 3)), std::string::npos) << message;
+    }
   }
 }
 
@@ -710,6 +745,84 @@ TEST_F(LabelledExport, OutputsAreOneSetWithProbabilities) {
   options.probs_type = host::NpyFloat::float16;
   host::write_labelled_outputs(out, mesh, classes, options);
   EXPECT_EQ(fs::file_size(files.probs), host::npy_header(500, 20, host::NpyFloat::float16).size() + 500 * 20 * 2);
+}
+
+// Overwrites one float of a .glb's attribute `name` (the first primitive
+// showing it): element `element`, component `component`.
+void patch_glb_float(const fs::path& path, const std::string& name, size_t element, int component, float value) {
+  std::string glb = read_bytes(path);
+  uint32_t json_length = 0;
+  std::memcpy(&json_length, glb.data() + 12, 4);
+  const json doc = json::parse(glb.substr(20, json_length));
+  const int accessor = doc["meshes"][0]["primitives"][0]["attributes"][name].get<int>();
+  const json& a = doc["accessors"][accessor];
+  const json& view = doc["bufferViews"][a["bufferView"].get<int>()];
+  const size_t stride = view.value("byteStride", size_t(12));
+  const size_t at = 20 + json_length + 8 + view.value("byteOffset", size_t(0)) + a.value("byteOffset", size_t(0)) +
+                    element * stride + 4 * size_t(component);
+  std::memcpy(glb.data() + at, &value, 4);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << glb;
+}
+
+// semfuse crf's input folder, checked as it is read (issue 21: NaN, -5 and
+// 1e30 probabilities were refined; a NaN weight ran the whole CRF and then
+// blamed the output folder; a NORMAL of 1e30 said "CRF features out of
+// range"): one line naming the file, the row and what is wrong.
+TEST_F(LabelledExport, CrfInputValuesAreCheckedWhereRead) {
+  const ClassSet classes = three_classes();
+  const engine::TriangleMesh mesh = labelled_mesh(40, 60, classes, 5);
+  host::LabelledOutputOptions options;
+  options.colors = host::ColorMode::rgb;
+  options.export_probs = true;
+  const fs::path in = dir_ / "in";
+  auto write_folder = [&] { host::write_labelled_outputs(in, mesh, classes, options, {{"semantics", {{"color", "rgb"}}}}); };
+  write_folder();
+  const host::LabelledFolder good = host::read_labelled_folder(in, 0.5f);
+  EXPECT_EQ(good.mesh.class_confidences, mesh.class_confidences);
+  EXPECT_EQ(good.mesh.reliability, mesh.reliability);
+
+  auto expect_error = [&](const fs::path& file, const std::string& what) {
+    try {
+      host::read_labelled_folder(in, 0.5f);
+      ADD_FAILURE() << "expected an error for " << what;
+    } catch (const host::ScanError& e) {
+      const std::string message = e.what();
+      EXPECT_EQ(message.find(file.string() + ": "), 0u) << message;
+      EXPECT_NE(message.find(what), std::string::npos) << message;
+      EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+    }
+  };
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (const auto& [value, text] : {std::pair{nan, "nan"}, std::pair{-5.0f, "-5"}, std::pair{1e30f, "1e+30"},
+                                    std::pair{1.5f, "1.5"}}) {
+    std::vector<float> probs = mesh.class_confidences;
+    probs[7 * 3 + 1] = value;
+    host::write_npy(in / "mesh.probs.npy", probs, 40, 3, host::NpyFloat::float32);
+    expect_error(in / "mesh.probs.npy",
+                 std::string("row 7 (a vertex of mesh.glb), column 1 (class window): ") + text +
+                     " is not a probability in 0 .. 1");
+  }
+  write_folder();
+  for (const auto& [value, text] : {std::pair{nan, "nan"}, std::pair{-1.0f, "-1"},
+                                    std::pair{std::numeric_limits<float>::infinity(), "inf"}}) {
+    std::vector<float> weights = mesh.reliability;
+    weights[12] = value;
+    host::write_npy(in / "mesh.reliability.npy", weights, 40, 1, host::NpyFloat::float32);
+    expect_error(in / "mesh.reliability.npy",
+                 std::string("row 12 (a vertex of mesh.glb): ") + text + " is not a reliability weight");
+  }
+  write_folder();
+  patch_glb_float(in / "mesh.glb", "NORMAL", 9, 2, 1e30f);
+  expect_error(in / "mesh.glb", "vertex 9's NORMAL (");
+  expect_error(in / "mesh.glb", ", 1e+30) is not of unit length");
+  write_folder();
+  patch_glb_float(in / "mesh.glb", "POSITION", 3, 0, nan);
+  expect_error(in / "mesh.glb", "vertex 3's POSITION (nan, ");
+  write_folder();
+  patch_glb_float(in / "mesh.glb", "POSITION", 3, 1, -2e6f);
+  expect_error(in / "mesh.glb", "vertex 3's POSITION (");
+  expect_error(in / "mesh.glb", ", -2000000, ");
+  expect_error(in / "mesh.glb", ") is not within 1000000 m of the origin");
 }
 
 TEST_F(LabelledExport, FailedSetLeavesEarlierFilesWhole) {

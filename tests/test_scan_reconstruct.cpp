@@ -9,7 +9,9 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "host/cli/commands.h"
 #include "host/io/gltf_reader.h"
@@ -141,6 +143,79 @@ TEST_F(ScanReconstruct, InvalidPosesAreSkippedAndCounted) {
   fs::remove_all(dir);
 }
 
+// Poses that are not rigid (issue 21: fused as if rigid) are skipped and
+// counted like lost tracking: in report.json and in the summary line.
+TEST_F(ScanReconstruct, NonRigidPosesAreSkippedAndCounted) {
+  const fs::path dir = write_small_scan("nonrigid", 5);
+  const std::vector<std::pair<std::string, std::string>> poses = {
+      {"frame-000001.pose.txt", "0 0 0 0\n0 0 0 0\n0 0 0 0\n0 0 0 0\n"},             // all zeros
+      {"frame-000002.pose.txt", "1.5 0 0 0\n0 1.5 0 0\n0 0 1.5 1\n0 0 0 1\n"},         // scaled
+      {"frame-000003.pose.txt", "-1 0 0 0\n0 1 0 0\n0 0 1 1\n0 0 0 1\n"},             // mirrored
+      {"frame-000004.pose.txt", "1 0 0 0\n0 1 0 0\n0 0 1 1\n0 0 0.25 1\n"}};         // projective
+  for (const auto& [name, text] : poses) std::ofstream(dir / name, std::ios::trunc) << text;
+  const std::string scan_arg = dir.string(), out_arg = (dir / "out").string();
+  const char* argv[] = {"semfuse", "reconstruct", scan_arg.c_str(), "-o", out_arg.c_str(), "--voxel-size", "0.04"};
+  testing::internal::CaptureStderr();
+  const int rc = host::run_semfuse(7, const_cast<char**>(argv));
+  const std::string err = testing::internal::GetCapturedStderr();
+  ASSERT_EQ(rc, 0) << err;
+  EXPECT_NE(err.find("semfuse: 1 frames fused (4 skipped)"), std::string::npos) << err;
+  nlohmann::json report;
+  std::ifstream(dir / "out" / "report.json") >> report;
+  EXPECT_EQ(report["frames"]["total"], 5);
+  EXPECT_EQ(report["frames"]["integrated"], 1);
+  EXPECT_EQ(report["frames"]["skipped"], 4);
+  EXPECT_EQ(host::open_scan(dir)->info().invalid_pose_count, 4u);
+  fs::remove_all(dir);
+}
+
+// An empty mesh from a scan with frames is surely a mistake: a warning on
+// stderr that says why it may be, recorded in report.json (issue 21: depth
+// shifts of 1e-30 and 1e30 gave "0 vertices", exit 0, and nothing else).
+TEST_F(ScanReconstruct, EmptyMeshSaysWhy) {
+  const fs::path dir = write_small_scan("empty-mesh", 3);
+  auto run = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = {"semfuse", "reconstruct", dir.string(), "-o", (dir / "out").string(), "--quiet"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    testing::internal::CaptureStderr();
+    const int rc = host::run_semfuse(static_cast<int>(argv.size()), argv.data());
+    const std::string err = testing::internal::GetCapturedStderr();
+    EXPECT_EQ(rc, 0) << err;
+    nlohmann::json report;
+    std::ifstream(dir / "out" / "report.json") >> report;
+    EXPECT_EQ(report["mesh"]["vertices"], 0);
+    EXPECT_EQ(report["warnings"].size(), 1u) << report["warnings"];
+    const std::string warning = report["warnings"].empty() ? "" : report["warnings"][0].get<std::string>();
+    EXPECT_NE(err.find("semfuse: warning: " + warning + "\n"), std::string::npos) << err;
+    return warning;
+  };
+  // Depth (about 1 to 4 m in the box room) outside the range asked for.
+  EXPECT_EQ(run({"--depth-min", "5", "--depth-max", "6"}).find(
+                "0 vertices: no depth of the 3 fused frames lies within the depth range (--depth-min .. --depth-max: "
+                "5 .. 6 m); it spans "),
+            0u);
+  // No usable pose.
+  for (int i = 0; i < 3; ++i) {
+    std::ofstream(dir / ("frame-00000" + std::to_string(i) + ".pose.txt"), std::ios::trunc)
+        << "2 0 0 0\n0 2 0 0\n0 0 2 0\n0 0 0 1\n";
+  }
+  EXPECT_EQ(run({}), "0 vertices: all 3 selected frames were skipped for invalid poses (inf or NaN, or not rigid)");
+  // No depth at all.
+  const auto poses = simulation::handheld_trajectory(simulation::AnalyticScene::box_room(), 3, 3);
+  const cv::Mat zero(120, 160, CV_16UC1, cv::Scalar(0));
+  for (int i = 0; i < 3; ++i) {
+    std::ofstream pose(dir / ("frame-00000" + std::to_string(i) + ".pose.txt"), std::ios::trunc);
+    pose.precision(17);
+    for (int r = 0; r < 4; ++r) pose << poses[i](r, 0) << " " << poses[i](r, 1) << " " << poses[i](r, 2) << " " << poses[i](r, 3) << "\n";
+    pose.close();
+    ASSERT_TRUE(cv::imwrite((dir / ("frame-00000" + std::to_string(i) + ".depth.png")).string(), zero));
+  }
+  EXPECT_EQ(run({}), "0 vertices: the 3 fused frames hold no depth (every pixel 0)");
+  fs::remove_all(dir);
+}
+
 // Bad input: one clear error that names the file.
 void expect_scan_error(const fs::path& dir, const std::string& file_part, const std::string& what_part) {
   try {
@@ -177,6 +252,25 @@ TEST(ScanErrors, BrokenFilesAreNamed) {
   fs::remove_all(dir2);
 }
 
+// Intrinsics checked against the depth images where the scan is opened
+// (issue 21: cy = -1e6, or a 1x19200 depth image, reached fusion as
+// "allocation: 210056 rays crossed more blocks than one walk takes").
+TEST(ScanErrors, IntrinsicsMustFitTheDepthImages) {
+  const fs::path dir = write_small_scan("intrinsics-fit", 2);
+  const fs::path k = dir / "intrinsics.K.txt";
+  const auto camera = simulation::PinholeCamera::with_fov(160, 120, 60.0);
+  std::ofstream(k, std::ios::trunc) << camera.fx << " 0 " << camera.cx << "\n0 " << camera.fy << " -1e6\n0 0 1\n";
+  expect_scan_error(dir, k.string(), "principal point (79.5, -1e+06) lies outside the 160x120 image");
+  simulation::write_intrinsics(dir, camera);
+  EXPECT_NO_THROW(host::open_scan(dir));
+  const cv::Mat tall(19200, 1, CV_16UC1, cv::Scalar(1000));
+  ASSERT_TRUE(cv::imwrite((dir / "frame-000000.depth.png").string(), tall));
+  expect_scan_error(dir, k.string(), "principal point (79.5, 59.5) lies outside the 1x19200 image");
+  std::ofstream(k, std::ios::trunc) << camera.fx << " 0 0\n0 " << camera.fy << " " << camera.cy << "\n0 0 1\n";
+  expect_scan_error(dir, k.string(), "the 1x19200 image's corner rays lie 89.");
+  fs::remove_all(dir);
+}
+
 TEST(FrameSelection, ParsesRanges) {
   EXPECT_EQ(host::FrameSelection::parse("2:10:3").positions(100), (std::vector<size_t>{2, 5, 8}));
   EXPECT_EQ(host::FrameSelection::parse("::40").positions(100), (std::vector<size_t>{0, 40, 80}));
@@ -184,6 +278,33 @@ TEST(FrameSelection, ParsesRanges) {
   EXPECT_EQ(host::FrameSelection::parse("7").positions(100), (std::vector<size_t>{7}));
   EXPECT_THROW(host::FrameSelection::parse("1:2:0"), std::invalid_argument);
   EXPECT_THROW(host::FrameSelection::parse("a:b"), std::invalid_argument);
+}
+
+// Issue 21: a STEP near SIZE_MAX wrapped round and walked the scan
+// backwards; numbers past SIZE_MAX said only "stoul"; a selection of no
+// frames fused nothing and exited 0.
+TEST(FrameSelection, NeitherWrapsNorSelectsNothing) {
+  EXPECT_EQ(host::FrameSelection::parse("11::18446744073709551615").positions(12), (std::vector<size_t>{11}));
+  EXPECT_EQ(host::FrameSelection::parse("0::18446744073709551614").positions(SIZE_MAX),
+            (std::vector<size_t>{0, SIZE_MAX - 1}));
+  EXPECT_EQ(host::FrameSelection::parse("3:18446744073709551615:4").positions(12), (std::vector<size_t>{3, 7, 11}));
+  auto message = [](const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message([] { host::FrameSelection::parse("99999999999999999999"); }),
+            "--frames '99999999999999999999': 99999999999999999999 is out of range (at most 18446744073709551615)");
+  EXPECT_EQ(message([] { host::FrameSelection::parse("1::99999999999999999999"); }),
+            "--frames '1::99999999999999999999': 99999999999999999999 is out of range (at most 18446744073709551615)");
+  for (const char* text : {"5:2", "12:", "12", "18446744073709551615", "12:100:3"}) {
+    EXPECT_EQ(message([&] { host::FrameSelection::parse(text).positions(12); }),
+              "--frames '" + std::string(text) + "' selects none of the scan's 12 frames (positions 0 .. 11)");
+  }
+  EXPECT_EQ(message([] { host::FrameSelection().positions(0); }), "the scan has no frames");
 }
 
 }  // namespace

@@ -32,7 +32,7 @@ struct Frame {
   std::vector<uint32_t> rgba;    // RGBA8 (R in the low byte) at depth resolution, or empty
   engine::PinholeIntrinsics intrinsics;  // of the depth image
   Eigen::Matrix4d camera_to_world = Eigen::Matrix4d::Identity();
-  bool pose_valid = true;        // false where the pose holds inf or NaN
+  bool pose_valid = true;        // false where the pose holds inf or NaN or is not rigid (camera_checks.h)
   // 2-D annotations (ScanNet's label-filt / instance-filt images) at their
   // own native resolution, label_width x label_height; empty when the scan
   // (or this frame) has none.
@@ -57,7 +57,7 @@ struct ScanInfo {
   std::optional<engine::PinholeIntrinsics> color_intrinsics;  // where the layout records them
   std::string color_compression, depth_compression;  // .sens only, e.g. "jpeg", "zlib"
   std::string sensor_name;                           // .sens only
-  size_t invalid_pose_count = 0;  // frames whose pose holds inf or NaN (counted at open)
+  size_t invalid_pose_count = 0;  // frames whose pose is not usable (counted at open): inf or NaN, not rigid
   bool has_labels = false;        // label-filt images present
   bool has_instances = false;     // instance-filt images present
   size_t labelled_frame_count = 0;  // frames with a label or an instance image
@@ -84,17 +84,29 @@ class ScanSource {
   bool read_labels_ = true, read_instances_ = true;
 };
 
+// The frame number a file name spells in decimal (`digits`, from
+// "frame-000042.depth.png" or "42.png"), as Frame::index holds it; throws
+// ScanError naming `file` when it is past 4294967295 (it used to say only
+// "stoul", or wrap to another frame's number).
+uint32_t frame_number_in_name(const std::string& digits, const std::string& file);
+
 // Detects the layout of `path` and opens it; throws ScanError when it is
 // not a scan semfuse can read.
 std::unique_ptr<ScanSource> open_scan(const std::filesystem::path& path);
 
 // Which frames to use: START:END:STEP over positions, END exclusive, any part
-// optional ("100:", ":500", "::5").
+// optional ("100:", ":500", "::5"); one number is one frame. Any whole
+// number up to SIZE_MAX is taken (an END past the scan ends with it).
 struct FrameSelection {
   size_t start = 0;
   size_t end = SIZE_MAX;
   size_t step = 1;
+  std::string text;  // as parsed, for messages; empty: every frame
+  // Throws std::invalid_argument naming the option and why.
   static FrameSelection parse(const std::string& text);
+  // The positions selected from a scan of `frame_count` frames, in order.
+  // A selection of no frames is surely a mistake: std::invalid_argument
+  // naming the selection and the scan's frame count.
   std::vector<size_t> positions(size_t frame_count) const;
 };
 
