@@ -146,7 +146,7 @@ foreach(entry "past_end|6:" "backwards|5:2")
   string(REGEX MATCH "^([^|]*)\\|(.*)$" entry "${entry}")
   set(frames "${CMAKE_MATCH_2}")
   add_test(NAME cli.frames_select_none_${CMAKE_MATCH_1}
-           COMMAND sh -c "out=$($<TARGET_FILE:semfuse> reconstruct '${export_dir}/scan' -o '${export_dir}/none' \
+           COMMAND sh -c "out=$($<TARGET_FILE:semfuse> reconstruct '${export_dir}/scan' -o '${export_dir}/none_${CMAKE_MATCH_1}' \
 --frames ${frames} 2>&1); rc=$?; printf '%s\\n' \"$out\" | awk 'END { print NR \": \" $0 }'; echo exit=$rc")
   set_tests_properties(cli.frames_select_none_${CMAKE_MATCH_1} PROPERTIES FIXTURES_REQUIRED export_scan TIMEOUT 60
                        PASS_REGULAR_EXPRESSION "^1: semfuse reconstruct: --frames '${frames}' selects none of the scan's 6 frames \\(positions 0 \\.\\. 5\\) \\(see --help\\)\nexit=2")
