@@ -99,6 +99,36 @@ size_t TensorView::element_count() const {
   return n;
 }
 
+std::vector<TensorView> decode_sidecar_tensors(const nlohmann::json& descriptions, const uint8_t* data,
+                                               uint64_t data_bytes) {
+  std::vector<TensorView> views;
+  try {
+    for (const nlohmann::json& d : descriptions) {
+      TensorView t;
+      t.name = d.at("name").get<std::string>();
+      t.type = parse_tensor_type(d.at("type").get<std::string>());
+      t.dims = d.at("dims").get<std::vector<int64_t>>();
+      const uint64_t offset = d.at("offset").get<uint64_t>();
+      t.bytes = d.at("bytes").get<size_t>();
+      if (offset % 8 != 0 || offset + t.bytes > data_bytes) {
+        throw SidecarProtocolError("output '" + t.name + "' outside its data");
+      }
+      for (int64_t dim : t.dims) {
+        if (dim < 0) throw SidecarProtocolError("output '" + t.name + "' of negative size " + t.shape_text());
+      }
+      if (t.element_count() * tensor_element_bytes(t.type) != t.bytes) {
+        throw SidecarProtocolError("output '" + t.name + "' of " + std::to_string(t.bytes) + " bytes for " +
+                                   t.shape_text() + " " + tensor_type_name(t.type));
+      }
+      t.data = data + offset;
+      views.push_back(std::move(t));
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw SidecarProtocolError(std::string("malformed output descriptions: ") + e.what());
+  }
+  return views;
+}
+
 std::string TensorView::shape_text() const {
   std::string s = "[";
   for (size_t i = 0; i < dims.size(); ++i) {

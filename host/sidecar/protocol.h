@@ -3,11 +3,13 @@
 // the tests' fake sidecar; tools/sidecar/protocol.mjs is the Node side.
 // A message is a 24-byte little-endian header, `json_bytes` of UTF-8 JSON
 // (what the message says), then `data_bytes` of binary data (the tensors
-// the JSON describes by offset and length, each 8-byte aligned).
+// the JSON describes by offset and length, each 8-byte aligned). Decoding
+// works on bytes in memory, so tests/fuzz feeds it messages directly.
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -68,5 +70,13 @@ struct TensorView {
   template <typename T>
   const T* as() const { return static_cast<const T*>(data); }
 };
+
+// The tensors a message's JSON describes (`descriptions`: an array of
+// {"name", "type", "dims", "offset", "bytes"}) as views into its data part,
+// `data` of `data_bytes`. Throws SidecarProtocolError naming the output when
+// a description is malformed, lies outside the data, or its byte count is
+// not what its shape and type need.
+std::vector<TensorView> decode_sidecar_tensors(const nlohmann::json& descriptions, const uint8_t* data,
+                                               uint64_t data_bytes);
 
 }  // namespace semfuse::host

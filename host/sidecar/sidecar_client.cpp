@@ -253,26 +253,8 @@ const SidecarInferResult& SidecarClient::infer(const std::vector<TensorView>& in
   result_.round_trip_ms = clock.elapsed_ms();
   try {
     result_.inference_ms = a.json.value("inference_ms", 0.0);
-    for (const nlohmann::json& d : a.json.at("outputs")) {
-      TensorView t;
-      t.name = d.at("name").get<std::string>();
-      t.type = parse_tensor_type(d.at("type").get<std::string>());
-      t.dims = d.at("dims").get<std::vector<int64_t>>();
-      const uint64_t offset = d.at("offset").get<uint64_t>();
-      t.bytes = d.at("bytes").get<size_t>();
-      if (offset % 8 != 0 || offset + t.bytes > a.header.data_bytes) {
-        fail("answered with output '" + t.name + "' outside its data");
-      }
-      for (int64_t dim : t.dims) {
-        if (dim < 0) fail("answered with output '" + t.name + "' of negative size " + t.shape_text());
-      }
-      if (t.element_count() * tensor_element_bytes(t.type) != t.bytes) {
-        fail("answered with output '" + t.name + "' of " + std::to_string(t.bytes) + " bytes for " +
-             t.shape_text() + " " + tensor_type_name(t.type));
-      }
-      t.data = reinterpret_cast<const uint8_t*>(receive_buffer_.data()) + offset;
-      result_.outputs.push_back(std::move(t));
-    }
+    const auto* data = reinterpret_cast<const uint8_t*>(receive_buffer_.data());
+    result_.outputs = decode_sidecar_tensors(a.json.at("outputs"), data, a.header.data_bytes);
   } catch (const nlohmann::json::exception& e) {
     fail(std::string("answered an inference with malformed output descriptions: ") + e.what());
   } catch (const SidecarProtocolError& e) {
