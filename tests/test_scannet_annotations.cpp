@@ -604,6 +604,10 @@ TEST(ScanNetBadInput, PlyFiles) {
       {"twice.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float x\n"
                     "end_header\n",
        "line 6 'property float x': property 'x' declared twice"},
+      {"element-twice.ply", "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                            "property float z\nproperty ushort label\nelement vertex 1\nproperty float x\nend_header\n"
+                            "0 0 0 1\n1 0 0 2\n5\n",
+       "line 8 'element vertex 1': element 'vertex' declared twice"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);

@@ -108,6 +108,9 @@ PlyHeader parse_header(const std::filesystem::path& path, std::string_view bytes
         throw ScanError(where + at + "expected 'element NAME COUNT'");
       }
       e.count = n;
+      // Decoded columns are keyed by element name as well: a second element
+      // of the name would mix its records into the first's columns.
+      if (header.find(e.name)) throw ScanError(where + at + "element '" + e.name + "' declared twice");
       header.elements.push_back(std::move(e));
     } else if (word == "property") {
       if (header.elements.empty()) throw ScanError(where + at + "property before any element");
