@@ -221,8 +221,11 @@ class ValueStream {
   bool ascii_;
 };
 
-// Appends n binary values of the column's type, copied from p.
+// Appends n binary values of the column's type, copied from p. An empty
+// list appends nothing (and an empty column's data() may be null, which
+// memcpy must not be given even for no bytes).
 void append_binary(PlyColumn& column, const char* p, size_t n) {
+  if (n == 0) return;
   std::visit(
       [&](auto& values) {
         const size_t old = values.size();
