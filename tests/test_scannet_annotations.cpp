@@ -634,6 +634,8 @@ TEST(ScanNetBadInput, JsonFiles) {
       {"s-fraction.json", "{\"segIndices\": [0.5]}", "segIndices[0] is 0.5", false},
       {"s-scene.json", "{\"sceneId\": 7, \"segIndices\": []}", "\"sceneId\" is 7, expected a string", false},
       {"s-params.json", "{\"params\": 1, \"segIndices\": []}", "\"params\" is not an object", false},
+      {"s-overflow.json", "{\"segIndices\": [1e999]}", "malformed JSON: number overflow parsing '1e999'", false},
+      {"a-overflow.json", "{\"segGroups\": [], \"appId\": -1e400}", "malformed JSON: number overflow", true},
       {"a-malformed.json", "{\"segGroups\": [}", "malformed JSON", true},
       {"a-missing.json", "{\"sceneId\": \"scannet.x\"}", "no \"segGroups\"", true},
       {"a-group.json", "{\"segGroups\": [3]}", "segGroups[0] is not an object", true},

@@ -198,8 +198,9 @@ Json read_json(const fs::path& path) {
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   try {
     return Json::parse(text);
-  } catch (const Json::parse_error& e) {
-    // e.byte says where; the message after the library's tag says what.
+  } catch (const Json::exception& e) {
+    // A parse error, or a number too large for a double (out_of_range):
+    // the message after the library's tag says what, a parse error's where.
     std::string what = e.what();
     const size_t tag = what.find("] ");
     if (tag != std::string::npos) what = what.substr(tag + 2);
