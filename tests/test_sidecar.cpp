@@ -302,6 +302,18 @@ TEST(ModelContract, RefusesBadFilesNamingTheField) {
   refused(R"({"semfuse_model_contract": 1, "task": "instance", )" + inputs + R"(, "outputs": {"boxes": "b"}, )" +
               classes + "}",
           "no \"classes\"");
+  // Optional fields of the wrong type (found by tests/fuzz/fuzz_model_contract:
+  // they threw the JSON library's type_error, naming neither file nor field).
+  refused(R"({"semfuse_model_contract": "1", "task": "semantic"})", "\"semfuse_model_contract\" must be 1");
+  refused(head + R"("inputs": [{"name": "rgb", "kind": "rgb", "layout": 5}], )" + outputs + ", " + classes + "}",
+          "inputs[0] \"layout\" must be a string");
+  refused(head + R"("inputs": [{"name": "rgb", "kind": "rgb", "channel_order": true}], )" + outputs + ", " + classes +
+              "}",
+          "inputs[0] \"channel_order\" must be a string");
+  refused(head + inputs + R"(, "outputs": {"scores": {"name": "x", "kind": "logits", "layout": [1]}}, )" + classes +
+              "}",
+          "outputs.scores \"layout\" must be a string");
+  refused(head + inputs + ", " + outputs + R"(, "classes": [{"id": 1, "name": 3}]})", "classes[0] \"name\" must be a string");
 }
 
 TEST(ModelContract, FoundBesideTheModel) {

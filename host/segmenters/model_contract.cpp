@@ -28,6 +28,16 @@ std::string text_field(const json& object, const char* key, const fs::path& file
   return v.get<std::string>();
 }
 
+// An optional text field: `fallback` where it is absent. json::value would
+// throw the library's own type_error, naming neither the file nor the field.
+std::string optional_text(const json& object, const char* key, const std::string& fallback, const fs::path& file,
+                          const std::string& where) {
+  if (!object.contains(key)) return fallback;
+  const json& v = object.at(key);
+  if (!v.is_string()) bad(file, where + " \"" + key + "\" must be a string");
+  return v.get<std::string>();
+}
+
 TensorLayout parse_layout(const std::string& text, const fs::path& file, const std::string& where) {
   if (text == "NCHW") return TensorLayout::nchw;
   if (text == "NHWC") return TensorLayout::nhwc;
@@ -72,8 +82,8 @@ ModelInput parse_input(const json& j, size_t i, const fs::path& file) {
   } else {
     bad(file, where + " kind \"" + kind + "\" is not rgb, depth or rgbd");
   }
-  in.layout = parse_layout(j.value("layout", std::string("NCHW")), file, where);
-  const std::string order = j.value("channel_order", std::string("RGB"));
+  in.layout = parse_layout(optional_text(j, "layout", "NCHW", file, where), file, where);
+  const std::string order = optional_text(j, "channel_order", "RGB", file, where);
   if (order != "RGB" && order != "BGR") bad(file, where + " channel_order \"" + order + "\" is not RGB or BGR");
   in.bgr = order == "BGR";
   if (j.contains("scale")) {
@@ -128,7 +138,8 @@ ModelContract ModelContract::parse(const std::string& text, const fs::path& file
     bad(file, std::string("not valid JSON: ") + e.what());
   }
   if (!root.is_object()) bad(file, "the model contract must be a JSON object");
-  if (root.value("semfuse_model_contract", 0) != 1) {
+  const auto version = root.find("semfuse_model_contract");
+  if (version == root.end() || !version->is_number() || *version != 1) {
     bad(file, "\"semfuse_model_contract\" must be 1 (the contract format version)");
   }
   ModelContract c;
@@ -166,7 +177,7 @@ ModelContract ModelContract::parse(const std::string& text, const fs::path& file
     const std::string where = "classes[" + std::to_string(i) + "]";
     const json& id = field(classes[i], "id", file, where);
     if (!id.is_number_unsigned() || id.get<uint64_t>() > 65535) bad(file, where + " \"id\" must be 0 .. 65535");
-    c.classes.push_back({id.get<uint16_t>(), classes[i].value("name", std::string())});
+    c.classes.push_back({id.get<uint16_t>(), optional_text(classes[i], "name", "", file, where)});
   }
 
   const json& outputs = field(root, "outputs", file, "the contract");
@@ -177,7 +188,8 @@ ModelContract ModelContract::parse(const std::string& text, const fs::path& file
     const std::string kind = text_field(scores, "kind", file, "outputs.scores");
     if (kind != "logits" && kind != "probabilities") bad(file, "outputs.scores kind \"" + kind + "\" is not logits or probabilities");
     c.scores_are_logits = kind == "logits";
-    c.scores_layout = parse_layout(scores.value("layout", std::string("NCHW")), file, "outputs.scores");
+    const std::string layout = optional_text(scores, "layout", "NCHW", file, "outputs.scores");
+    c.scores_layout = parse_layout(layout, file, "outputs.scores");
   } else {
     c.boxes_output = text_field(outputs, "boxes", file, "outputs");
     c.classes_output = text_field(outputs, "classes", file, "outputs");
