@@ -167,6 +167,38 @@ TEST(SidecarProtocol, HeaderRoundTripAndRefusals) {
   EXPECT_THROW(parse_tensor_type("complex64"), SidecarProtocolError);
 }
 
+// What a result message's "outputs" may say (found by
+// tests/fuzz/fuzz_sidecar_protocol): an offset that wraps past zero when
+// added to the byte count, a shape whose element count overflows, and
+// numbers that are not integers were taken as they came.
+TEST(SidecarProtocol, TensorDescriptionsStayInsideTheData) {
+  const std::vector<uint64_t> buffer(4, 0);  // 32 bytes, 8-byte aligned
+  const auto* data = reinterpret_cast<const uint8_t*>(buffer.data());
+  auto describe = [](const std::string& dims, const std::string& offset, const std::string& bytes) {
+    return nlohmann::json::parse(R"([{"name": "x", "type": "float32", "dims": )" + dims + R"(, "offset": )" + offset +
+                                 R"(, "bytes": )" + bytes + "}]");
+  };
+  const auto views = decode_sidecar_tensors(describe("[1, 2]", "8", "8"), data, 32);
+  ASSERT_EQ(views.size(), 1u);
+  EXPECT_EQ(views[0].data, data + 8);
+  EXPECT_EQ(views[0].element_count(), 2u);
+  auto refused = [&](const nlohmann::json& descriptions, const std::string& expect) {
+    try {
+      decode_sidecar_tensors(descriptions, data, 32);
+      ADD_FAILURE() << "accepted: " << descriptions.dump();
+    } catch (const SidecarProtocolError& e) {
+      EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << e.what();
+    }
+  };
+  refused(describe("[4]", "18446744073709551608", "16"), "output 'x' outside its data");
+  refused(describe("[4611686018427387904, 4]", "0", "0"), "more elements than memory holds");
+  refused(describe("[2]", "8.18447e21", "8"), "\"offset\" holds 8.18447e+21, not a whole number");
+  refused(describe("[2.5]", "0", "8"), "\"dims\" holds 2.5, not an integer");
+  refused(describe("[-2]", "0", "8"), "negative size [-2]");
+  refused(describe("[3]", "0", "8"), "8 bytes for [3] float32");
+  refused(nlohmann::json::parse(R"([{"name": "x"}])"), "malformed output descriptions");
+}
+
 // --- child process ----------------------------------------------------------
 
 TEST(ChildProcess, EchoesThroughPipesAndReportsExit) {

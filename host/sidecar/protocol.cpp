@@ -1,6 +1,9 @@
 #include "host/sidecar/protocol.h"
 
+#include <cstdint>
 #include <cstring>
+#include <limits>
+#include <type_traits>
 
 namespace semfuse::host {
 namespace {
@@ -26,6 +29,20 @@ constexpr TypeInfo kTypes[] = {
     {TensorType::int64, "int64", 8},     {TensorType::int32, "int32", 4},     {TensorType::int8, "int8", 1},
     {TensorType::uint8, "uint8", 1},     {TensorType::boolean, "bool", 1},
 };
+
+// An integer field of a tensor description, in T's range. The JSON
+// library's get<> would convert a fraction or a negative number silently,
+// and a number beyond T's range (undefined behaviour) to anything.
+template <typename T>
+T integer(const nlohmann::json& v, const char* key, const std::string& tensor) {
+  constexpr uint64_t max = static_cast<uint64_t>(std::numeric_limits<T>::max());
+  const bool in_range = v.is_number_unsigned() ? v.get<uint64_t>() <= max : std::is_signed_v<T> && v.is_number_integer();
+  if (!in_range) {
+    throw SidecarProtocolError("output '" + tensor + "': \"" + key + "\" holds " + v.dump() + ", not " +
+                               (std::is_signed_v<T> ? "an integer" : "a whole number"));
+  }
+  return v.get<T>();
+}
 
 }  // namespace
 
@@ -107,16 +124,27 @@ std::vector<TensorView> decode_sidecar_tensors(const nlohmann::json& description
       TensorView t;
       t.name = d.at("name").get<std::string>();
       t.type = parse_tensor_type(d.at("type").get<std::string>());
-      t.dims = d.at("dims").get<std::vector<int64_t>>();
-      const uint64_t offset = d.at("offset").get<uint64_t>();
-      t.bytes = d.at("bytes").get<size_t>();
-      if (offset % 8 != 0 || offset + t.bytes > data_bytes) {
+      const nlohmann::json& dims = d.at("dims");
+      if (!dims.is_array()) throw SidecarProtocolError("output '" + t.name + "': \"dims\" is not an array");
+      for (const nlohmann::json& dim : dims) t.dims.push_back(integer<int64_t>(dim, "dims", t.name));
+      const uint64_t offset = integer<uint64_t>(d.at("offset"), "offset", t.name);
+      t.bytes = integer<size_t>(d.at("bytes"), "bytes", t.name);
+      // Compared without adding: offset + bytes could wrap past zero.
+      if (offset % 8 != 0 || offset > data_bytes || t.bytes > data_bytes - offset) {
         throw SidecarProtocolError("output '" + t.name + "' outside its data");
       }
+      // The shape's byte count, multiplied out without wrapping, so that
+      // element_count() of every view handed back is exact.
+      uint64_t need = tensor_element_bytes(t.type);
       for (int64_t dim : t.dims) {
         if (dim < 0) throw SidecarProtocolError("output '" + t.name + "' of negative size " + t.shape_text());
+        if (dim != 0 && need > std::numeric_limits<uint64_t>::max() / static_cast<uint64_t>(dim)) {
+          throw SidecarProtocolError("output '" + t.name + "' of size " + t.shape_text() +
+                                     ", more elements than memory holds");
+        }
+        need *= static_cast<uint64_t>(dim);
       }
-      if (t.element_count() * tensor_element_bytes(t.type) != t.bytes) {
+      if (need != t.bytes) {
         throw SidecarProtocolError("output '" + t.name + "' of " + std::to_string(t.bytes) + " bytes for " +
                                    t.shape_text() + " " + tensor_type_name(t.type));
       }
