@@ -3,7 +3,8 @@
 # `make bench-accuracy` seed 002's Table 1 on synthetic scans, `make bench-crf`
 # the GPU CRF against a single-threaded CPU one, `make device-check` what a lent
 # GPU machine needs to run scripts/device-check.sh, `make test-sanitize` the
-# suite built with AddressSanitizer and UndefinedBehaviorSanitizer.
+# suite built with AddressSanitizer and UndefinedBehaviorSanitizer, `make fuzz`
+# each reader's libFuzzer harness for FUZZ_SECONDS (results in out/fuzz/).
 # Every target first installs missing Debian packages (scripts/install-deps.sh).
 
 BUILD ?= build
@@ -11,7 +12,7 @@ JOBS ?= $(shell nproc)
 SHARED ?= $(abspath ../shared)
 PYTHON ?= /usr/bin/python3
 
-.PHONY: all deps build test test-sanitize demo bench bench-accuracy bench-crf device-check models test-models clean
+.PHONY: all deps build test test-sanitize fuzz demo bench bench-accuracy bench-crf device-check models test-models clean
 
 all: build
 
@@ -44,6 +45,15 @@ test-sanitize: deps
 	cmake --build $(SANITIZE_BUILD) -j $(JOBS)
 	cd $(SANITIZE_BUILD) && ASAN_OPTIONS=detect_leaks=0:halt_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --output-on-failure -j 2 --timeout 1200 -E '^(crf|fusion)\.bench_portable$$'
+
+# Every reader's fuzz harness (tests/fuzz, built with clang in $(BUILD)/fuzz/)
+# for FUZZ_SECONDS each, one at a time, from seeds made afresh from synthetic
+# scans; FUZZ_ONLY="ply sens" picks some. Prints executions, coverage (cov,
+# ft) and findings per harness; corpora, logs and reproducers in out/fuzz/.
+FUZZ_SECONDS ?= 60
+FUZZ_ONLY ?=
+fuzz: build
+	PYTHON=$(PYTHON) tests/fuzz/fuzz_all.sh $(BUILD) $(FUZZ_SECONDS) out/fuzz $(FUZZ_ONLY)
 
 bench: build
 	@scripts/install-deps.sh bench

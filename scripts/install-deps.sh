@@ -22,6 +22,10 @@ packages=(
   libgtest-dev zlib1g-dev libminizip-dev libdeflate-dev libcli11-dev
   # ply.open3d checks that Open3D reads our PLY; make bench compares with it.
   python3-open3d python3-numpy
+  # The fuzz harnesses (tests/fuzz; ctest fuzz.*, make fuzz): clang with
+  # libFuzzer and the sanitizer runtimes, and llvm-symbolizer for their
+  # stack traces.
+  clang-14 libclang-rt-14-dev llvm-14
 )
 # Node.js for the ONNX sidecar and the glTF-Validator: Debian's, unless a
 # node is already installed (another build, e.g. NodeSource's, which bundles

@@ -507,6 +507,9 @@ echo exit=$rc; ls -A '${reconstruct_interrupt_dir}/onnx-out' 2>/dev/null | wc -l
 set_tests_properties(semantic.onnx_interrupt PROPERTIES FIXTURES_REQUIRED interrupt_scan
                      PASS_REGULAR_EXPRESSION "exit=130[^0-9]*left=0" TIMEOUT 120 ENVIRONMENT "${test_env}")
 
+# The readers under libFuzzer: fuzz.seeds and one fuzz.<reader> per harness.
+include("${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz.cmake")
+
 # The command-line entries fail on any report of the Vulkan validation
 # layer (their programs print "Vulkan validation: ..."), also those judged by
 # their output alone, whose exit status ctest does not look at. The
