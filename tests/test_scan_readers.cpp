@@ -952,6 +952,58 @@ TEST(ExportErrors, CorruptZip) {
   fs::remove_all(dir.parent_path());
 }
 
+// Images whose bytes are another format than their name or the .sens
+// header says. OpenCV picks its decoder from the bytes, and decoded a BMP or
+// TIFF as readily as a PNG (found by tests/fuzz/fuzz_frame_folder: a DICOM
+// file named frame-000000.color.png made OpenCV's GDCM reader ask for 3.2
+// GB); each is refused now, before any decoder sees it.
+TEST(ImageErrors, AnotherFormatUnderAnImageName) {
+  auto encoded = [](const std::string& ext, const cv::Mat& image) {
+    std::vector<uint8_t> bytes;
+    EXPECT_TRUE(cv::imencode(ext, image, bytes));
+    return std::vector<char>(bytes.begin(), bytes.end());
+  };
+  const cv::Mat bgr(48, 64, CV_8UC3, cv::Scalar(10, 20, 30));
+  const cv::Mat depth(48, 64, CV_16UC1, cv::Scalar(1000));
+  const fs::path root = fresh_dir("other-format");
+
+  // A frame folder: a BMP as the colour PNG, then a TIFF as the depth PNG.
+  simulation::RgbdFrame frame;
+  frame.width = 64;
+  frame.height = 48;
+  frame.depth_mm = depth_pattern(64, 48, 0);
+  frame.rgb = busy_rgb(64, 48, 0);
+  simulation::write_frame_folder(root / "frames", simulation::PinholeCamera::with_fov(64, 48, 60.0), {frame});
+  const fs::path color = root / "frames" / "frame-000000.color.png";
+  const fs::path depth_png = root / "frames" / "frame-000000.depth.png";
+  write_bytes(color, encoded(".bmp", bgr));
+  expect_scan_error(root / "frames", {color.string(), "not a readable PNG image", "PNG signature"});
+  write_png(color, bgr);
+  write_bytes(depth_png, encoded(".tiff", depth));
+  expect_scan_error(root / "frames", {depth_png.string(), "not a readable PNG image", "PNG signature"});
+
+  // A .sens whose header says PNG colour, holding a BMP.
+  SensBytes b;
+  b.header(small_header(64, 48, 64, 48, SensColorCompression::png, SensDepthCompression::raw), 1);
+  b.frame(Eigen::Matrix4f::Identity(), 0, 0, encoded(".bmp", bgr), as_bytes(depth_pattern(64, 48, 0)));
+  b.put(uint64_t(0));
+  write_bytes(root / "bmp.sens", b.bytes);
+  expect_scan_error(root / "bmp.sens", {(root / "bmp.sens").string(), "frame 0", "colour PNG does not decode",
+                                        "no PNG signature"});
+
+  // A label image that is a TIFF, in a folder and in ScanNet's zip.
+  const fs::path scene = write_export("other-format-labels");
+  write_label_folders(scene);
+  auto labels = label_pattern(128, 96, 0, 1000);
+  write_bytes(scene / "label-filt" / "0.png", encoded(".tiff", mat16(labels, 128, 96)));
+  expect_scan_error(scene, {(scene / "label-filt" / "0.png").string(), "not a readable PNG image"});
+  zip_folder(scene, "label-filt");
+  expect_scan_error(scene, {(scene / "scene0042_00_2d-label-filt.zip").string(), "label-filt/0.png",
+                            "not a readable PNG image"});
+  fs::remove_all(scene.parent_path());
+  fs::remove_all(root);
+}
+
 // ------------------------------------------------------- end to end
 
 class SensReconstruct : public GpuTest {

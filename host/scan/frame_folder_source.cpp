@@ -7,6 +7,7 @@
 
 #include "engine/util/stopwatch.h"
 #include "host/scan/camera_files.h"
+#include "host/scan/image_signature.h"
 
 namespace semfuse::host {
 namespace fs = std::filesystem;
@@ -59,11 +60,13 @@ FrameFolderSource::FrameFolderSource(const fs::path& dir) : dir_(dir) {
     e.camera_to_world = read_matrix4(e.pose);
     if (!e.camera_to_world.allFinite()) ++info_.invalid_pose_count;
   }
+  require_image_file(entries_.front().depth, ImageFormat::png);
   const cv::Mat first = cv::imread(entries_.front().depth.string(), cv::IMREAD_UNCHANGED);
   if (first.empty()) throw ScanError(entries_.front().depth.string() + ": not a readable PNG image");
   info_.depth_width = static_cast<uint32_t>(first.cols);
   info_.depth_height = static_cast<uint32_t>(first.rows);
   if (!entries_.front().color.empty()) {
+    require_image_file(entries_.front().color, image_format_of(entries_.front().color));
     const cv::Mat color = cv::imread(entries_.front().color.string(), cv::IMREAD_COLOR);
     if (color.empty()) throw ScanError(entries_.front().color.string() + ": not a readable image");
     info_.color_width = static_cast<uint32_t>(color.cols);
@@ -80,6 +83,7 @@ Frame FrameFolderSource::read_frame(size_t i) const {
   f.depth_unit = info_.depth_unit;
   f.intrinsics = info_.depth_intrinsics;
 
+  require_image_file(e.depth, ImageFormat::png);
   const cv::Mat depth = cv::imread(e.depth.string(), cv::IMREAD_UNCHANGED);
   if (depth.empty()) throw ScanError(e.depth.string() + ": missing or not a readable PNG image");
   if (depth.type() != CV_16UC1) {
@@ -96,6 +100,7 @@ Frame FrameFolderSource::read_frame(size_t i) const {
   f.depth.assign(depth.ptr<uint16_t>(), depth.ptr<uint16_t>() + size_t(f.width) * f.height);
 
   if (!e.color.empty()) {
+    require_image_file(e.color, image_format_of(e.color));
     cv::Mat color = cv::imread(e.color.string(), cv::IMREAD_COLOR);
     if (color.empty()) throw ScanError(e.color.string() + ": not a readable image");
     // Colour at another resolution is assumed to share the depth camera's

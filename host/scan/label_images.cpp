@@ -4,6 +4,8 @@
 #include <regex>
 #include <set>
 
+#include "host/scan/image_signature.h"
+
 namespace semfuse::host {
 namespace fs = std::filesystem;
 
@@ -65,8 +67,12 @@ bool LabelImageSet::read(uint32_t frame_number, std::vector<uint16_t>* pixels, u
   try {
     if (archive_) {
       const std::vector<uint8_t> bytes = archive_->read(it->second);
+      if (!has_image_signature(bytes, ImageFormat::png)) {
+        throw ScanError(where + ": not a readable PNG image (it does not start with the PNG signature)");
+      }
       image = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
     } else {
+      require_image_file(it->second, ImageFormat::png);
       image = cv::imread(it->second, cv::IMREAD_UNCHANGED);
     }
   } catch (const cv::Exception& ex) {

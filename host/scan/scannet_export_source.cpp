@@ -7,6 +7,7 @@
 
 #include "engine/util/stopwatch.h"
 #include "host/scan/camera_files.h"
+#include "host/scan/image_signature.h"
 
 namespace semfuse::host {
 namespace fs = std::filesystem;
@@ -83,8 +84,10 @@ ScanNetExportSource::ScanNetExportSource(const fs::path& dir) : dir_(dir) {
   }
 
   // The sizes come from the first frame; every other frame must match.
+  require_image_file(entries_.front().depth, ImageFormat::png);
   const cv::Mat first_depth = cv::imread(entries_.front().depth.string(), cv::IMREAD_UNCHANGED);
   if (first_depth.empty()) throw ScanError(entries_.front().depth.string() + ": not a readable PNG image");
+  require_image_file(entries_.front().color, image_format_of(entries_.front().color));
   const cv::Mat first_color = cv::imread(entries_.front().color.string(), cv::IMREAD_COLOR);
   if (first_color.empty()) throw ScanError(entries_.front().color.string() + ": not a readable image");
   depth.width = static_cast<uint32_t>(first_depth.cols);
@@ -121,6 +124,7 @@ Frame ScanNetExportSource::read_frame(size_t i) const {
   f.depth_unit = info_.depth_unit;
   f.intrinsics = info_.depth_intrinsics;
 
+  require_image_file(e.depth, ImageFormat::png);
   const cv::Mat depth = cv::imread(e.depth.string(), cv::IMREAD_UNCHANGED);
   if (depth.empty()) throw ScanError(e.depth.string() + ": missing or not a readable PNG image");
   if (depth.type() != CV_16UC1) throw ScanError(e.depth.string() + ": depth must be a 16-bit single-channel PNG");
@@ -130,6 +134,7 @@ Frame ScanNetExportSource::read_frame(size_t i) const {
   }
   f.depth.assign(depth.ptr<uint16_t>(), depth.ptr<uint16_t>() + size_t(f.width) * f.height);
 
+  require_image_file(e.color, image_format_of(e.color));
   const cv::Mat bgr = cv::imread(e.color.string(), cv::IMREAD_COLOR);
   if (bgr.empty()) throw ScanError(e.color.string() + ": missing or not a readable image");
   if (uint32_t(bgr.cols) != info_.color_width || uint32_t(bgr.rows) != info_.color_height) {

@@ -15,6 +15,7 @@
 #include <stdexcept>
 
 #include "host/runtime/atomic_file.h"
+#include "host/scan/image_signature.h"
 #include "host/scan/scan_source.h"
 
 namespace semfuse::host {
@@ -234,7 +235,15 @@ SensImages SensReader::read_frame(size_t i) const {
     }
     out.rgb.assign(color, color + rec.color_bytes);
   } else {
-    const char* kind = h.color_compression == SensColorCompression::jpeg ? "JPEG" : "PNG";
+    const ImageFormat format =
+        h.color_compression == SensColorCompression::jpeg ? ImageFormat::jpeg : ImageFormat::png;
+    const char* kind = image_format_name(format);
+    // Only the decoder the header names: imdecode would pick any of
+    // OpenCV's by the bytes (host/scan/image_signature.h).
+    if (!has_image_signature(std::span<const uint8_t>(color, rec.color_bytes), format)) {
+      throw ScanError(where + ": colour " + kind + " does not decode (not " + kind + " data: no " + kind +
+                      " signature)");
+    }
     cv::Mat bgr;
     try {
       const cv::Mat encoded(1, static_cast<int>(rec.color_bytes), CV_8UC1, const_cast<unsigned char*>(color));

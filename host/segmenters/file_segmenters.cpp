@@ -5,6 +5,8 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "host/scan/image_signature.h"
+
 namespace semfuse::host {
 
 namespace fs = std::filesystem;
@@ -135,6 +137,7 @@ std::string LabelPngSegmenter::describe() const { return "png:" + dir_.string();
 
 ClassConfidences LabelPngSegmenter::segment(const Frame& frame, size_t position) {
   const fs::path file = frame_file(dir_, frame.index, position, ".png");
+  require_image_file(file, ImageFormat::png);
   const cv::Mat image = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
   if (image.empty()) throw ScanError(file.string() + ": not a readable PNG image");
   if (image.channels() != 1 || (image.depth() != CV_8U && image.depth() != CV_16U)) {
