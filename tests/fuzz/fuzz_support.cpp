@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <opencv2/core/utility.hpp>
+#include <opencv2/core/utils/logger.hpp>
 
 namespace semfuse::fuzz {
 namespace fs = std::filesystem;
@@ -74,9 +75,11 @@ void touch(const void* data, size_t size) {
 
 // libFuzzer calls this once before the first input: OpenCV decodes and
 // converts on this thread only (the machine's cores are shared, and a
-// thread pool started inside one input would look like a leak to it).
+// thread pool started inside one input would look like a leak to it), and
+// keeps its log of every refused image out of the fuzzer's output.
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   cv::setNumThreads(0);
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   semfuse::fuzz::scratch_dir();
   return 0;
 }

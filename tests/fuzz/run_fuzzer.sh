@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs one fuzz harness for a while and says how it went, in one line:
 #
-#   fuzz_ply: 123456 runs in 60 s, cov 1234 ft 5678, corpus 321, findings 0
+#   fuzz_ply: 123456 runs in 61 s, cov 1234 ft 5678, corpus 321, findings 0
 #
 #   run_fuzzer.sh HARNESS SECONDS WORKDIR SEEDDIR...
 #
@@ -43,10 +43,12 @@ fi
 
 # 10 s for one input is a hang; 2 GB of memory, or one allocation of more
 # than 1 GB, is a reader trusting a size it read.
+started=$SECONDS
 "$harness" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=1024 \
   -print_final_stats=1 -error_exitcode=1 -timeout_exitcode=1 -artifact_prefix="$work/" "${dict[@]}" \
   "$work/corpus" "${seeds[@]}" >"$work/log.txt" 2>&1
 rc=$?
+elapsed=$((SECONDS - started))
 
 runs=$(awk '/^stat::number_of_executed_units:/ { print $2 }' "$work/log.txt")
 # libFuzzer's last status line: cov (code edges reached) and ft (features).
@@ -59,10 +61,10 @@ artifacts() {
 }
 findings=$(artifacts | wc -l)
 if [[ $rc -ne 0 && $findings -eq 0 ]]; then findings=1; fi
-echo "$name: ${runs:-?} runs in $seconds s, cov ${cov:-?} ft ${ft:-?}, corpus $corpus, findings $findings"
+echo "$name: ${runs:-?} runs in $elapsed s, cov ${cov:-?} ft ${ft:-?}, corpus $corpus, findings $findings"
 if [[ $findings -ne 0 ]]; then
   echo "--- $name: exit status $rc; the report (all of it in $work/log.txt):"
-  grep -m 1 -B 2 -A 30 -E 'ERROR: |runtime error|semfuse fuzz finding|==[0-9]+==' "$work/log.txt" | cut -c 1-240 ||
+  grep -m 1 -B 2 -A 30 -E '==[0-9]+== ?ERROR:|runtime error:|semfuse fuzz finding' "$work/log.txt" | cut -c 1-240 ||
     tail -40 "$work/log.txt"
   artifacts -printf 'reproducer: %p\n'
   exit 1
