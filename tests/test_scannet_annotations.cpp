@@ -604,6 +604,10 @@ TEST(ScanNetBadInput, PlyFiles) {
       {"twice.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float x\n"
                     "end_header\n",
        "line 6 'property float x': property 'x' declared twice"},
+      {"element-twice.ply", "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                            "property float z\nproperty ushort label\nelement vertex 1\nproperty float x\nend_header\n"
+                            "0 0 0 1\n1 0 0 2\n5\n",
+       "line 8 'element vertex 1': element 'vertex' declared twice"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
@@ -630,6 +634,8 @@ TEST(ScanNetBadInput, JsonFiles) {
       {"s-fraction.json", "{\"segIndices\": [0.5]}", "segIndices[0] is 0.5", false},
       {"s-scene.json", "{\"sceneId\": 7, \"segIndices\": []}", "\"sceneId\" is 7, expected a string", false},
       {"s-params.json", "{\"params\": 1, \"segIndices\": []}", "\"params\" is not an object", false},
+      {"s-overflow.json", "{\"segIndices\": [1e999]}", "malformed JSON: number overflow parsing '1e999'", false},
+      {"a-overflow.json", "{\"segGroups\": [], \"appId\": -1e400}", "malformed JSON: number overflow", true},
       {"a-malformed.json", "{\"segGroups\": [}", "malformed JSON", true},
       {"a-missing.json", "{\"sceneId\": \"scannet.x\"}", "no \"segGroups\"", true},
       {"a-group.json", "{\"segGroups\": [3]}", "segGroups[0] is not an object", true},

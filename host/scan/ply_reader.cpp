@@ -109,6 +109,9 @@ PlyHeader parse_header(const std::filesystem::path& path, std::string_view bytes
         throw ScanError(where + at + "expected 'element NAME COUNT'");
       }
       e.count = n;
+      // Decoded columns are keyed by element name as well: a second element
+      // of the name would mix its records into the first's columns.
+      if (header.find(e.name)) throw ScanError(where + at + "element '" + e.name + "' declared twice");
       header.elements.push_back(std::move(e));
     } else if (word == "property") {
       if (header.elements.empty()) throw ScanError(where + at + "property before any element");
@@ -219,8 +222,11 @@ class ValueStream {
   bool ascii_;
 };
 
-// Appends n binary values of the column's type, copied from p.
+// Appends n binary values of the column's type, copied from p. An empty
+// list appends nothing (and an empty column's data() may be null, which
+// memcpy must not be given even for no bytes).
 void append_binary(PlyColumn& column, const char* p, size_t n) {
+  if (n == 0) return;
   std::visit(
       [&](auto& values) {
         const size_t old = values.size();
