@@ -435,6 +435,18 @@ add_test(NAME cli.reconstruct_crf_needs_semantics COMMAND sh -c "$<TARGET_FILE:s
 set_tests_properties(cli.reconstruct_crf_needs_semantics PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION
                      "^semfuse reconstruct: --crf requires --semantics \\(see --help\\)\nexit=2")
 
+# Annotation images past their pixel budget, through the CLI: an 8000x8000
+# label image is refused from its header (it took 5.7 GB and 19 s).
+set(memory_dir "${CMAKE_CURRENT_BINARY_DIR}/memory-budget")
+add_test(NAME memory.synth
+         COMMAND semfuse synth --out "${memory_dir}" --name scene0000_00 --frames 12 --size 80x60 --force --quiet)
+set_tests_properties(memory.synth PROPERTIES FIXTURES_SETUP memory_scan TIMEOUT 60 ENVIRONMENT "${test_env}")
+add_test(NAME memory.label_image_over_budget
+         COMMAND ${python_command} "${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_memory_budget.py" label-image
+                 $<TARGET_FILE:semfuse> "${memory_dir}/scene0000_00" "${memory_dir}/big-label")
+set_tests_properties(memory.label_image_over_budget PROPERTIES FIXTURES_REQUIRED memory_scan TIMEOUT 120
+                     ENVIRONMENT "${test_env}" SKIP_RETURN_CODE 77 PASS_REGULAR_EXPRESSION "memory budget ok")
+
 # The ONNX sidecar's tests (test_sidecar.cpp) run the fake sidecar for the
 # failures and find the committed models and tools/sidecar in the source tree.
 add_executable(semfuse_fake_sidecar tools/fake_sidecar.cpp)

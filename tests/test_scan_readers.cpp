@@ -26,6 +26,7 @@
 #include "host/cli/commands.h"
 #include "host/io/ply_mesh_reader.h"
 #include "host/pipeline/reconstruction.h"
+#include "host/scan/pixel_budget.h"
 #include "host/scan/scan_source.h"
 #include "host/scan/sens_file.h"
 #include "host/simulation/analytic_scene.h"
@@ -558,6 +559,70 @@ TEST(ScanNetExport, LabelZips) {
   for (auto& t : threads) t.join();
   EXPECT_EQ(good.load(), 32);
   fs::remove_all(dir.parent_path());
+}
+
+// Annotation images hold at most 4 x the larger of the depth (64x48) and
+// colour (128x96) images' pixels, 49,152: an image at the budget is read,
+// one past it refused from its PNG header, in a folder and in an archive,
+// naming the file and its size, while the scan's other frames still read.
+TEST(ScanNetExport, AnnotationImagesPastThePixelBudgetAreRefused) {
+  for (const bool zipped : {false, true}) {
+    const fs::path dir = write_export(zipped ? "pixelbudgetzip" : "pixelbudget");
+    write_label_folders(dir);
+    std::vector<uint16_t> at_budget(256 * 192, 1000), over(512 * 512, 1000);
+    write_png(dir / "label-filt" / "2.png", mat16(at_budget, 256, 192));
+    write_png(dir / "label-filt" / "11.png", mat16(over, 512, 512));
+    if (zipped) zip_folder(dir, "label-filt");
+    const auto scan = host::open_scan(dir);
+    EXPECT_EQ(host::PixelBudget::for_annotations(scan->info()).pixels(), 49152u);
+    EXPECT_EQ(scan->read_frame(0).labels, label_pattern(128, 96, 0, 1000));
+    const host::Frame f = scan->read_frame(1);  // frame 2: at the budget
+    EXPECT_EQ(f.label_width, 256u);
+    EXPECT_EQ(f.labels, at_budget);
+    try {
+      scan->read_frame(3);  // frame 11
+      FAIL() << "expected a ScanError";
+    } catch (const host::ScanError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("label-filt/11.png: 512x512 pixels, over the annotation pixel budget of 49152 (4 x the "
+                          "scan's 128x96 colour image)"),
+                std::string::npos)
+          << what;
+      if (zipped) {
+        EXPECT_NE(what.find("_2d-label-filt.zip"), std::string::npos) << what;
+      }
+    }
+    fs::remove_all(dir.parent_path());
+  }
+}
+
+TEST(PixelBudget, ReadsThePngHeaderOnly) {
+  std::vector<uint16_t> pixels(300 * 7, 5);
+  std::vector<uint8_t> png;
+  ASSERT_TRUE(cv::imencode(".png", mat16(pixels, 300, 7), png));
+  const std::optional<host::ImageSize> size = host::png_size(png);
+  ASSERT_TRUE(size);
+  EXPECT_EQ(size->width, 300u);
+  EXPECT_EQ(size->height, 7u);
+  // Only the first 24 bytes are needed; fewer, or another format, give nothing.
+  EXPECT_TRUE(host::png_size(std::span<const uint8_t>(png.data(), 24)));
+  EXPECT_FALSE(host::png_size(std::span<const uint8_t>(png.data(), 23)));
+  std::vector<uint8_t> jpeg;
+  ASSERT_TRUE(cv::imencode(".jpg", cv::Mat(8, 8, CV_8UC3, cv::Scalar(1, 2, 3)), jpeg));
+  EXPECT_FALSE(host::png_size(jpeg));
+  EXPECT_FALSE(host::png_file_size("/nonexistent/image.png"));
+  // No budget passes every size; a budget names its basis when it refuses.
+  EXPECT_NO_THROW(host::PixelBudget().check("x.png", {100000, 100000}));
+  const host::PixelBudget budget(100, "a test's budget");
+  EXPECT_NO_THROW(budget.check("x.png", {10, 10}));
+  try {
+    budget.check("x.png", {11, 10});
+    FAIL() << "expected a ScanError";
+  } catch (const host::ScanError& e) {
+    EXPECT_NE(std::string(e.what()).find("x.png: 11x10 pixels, over the annotation pixel budget of 100 (a test's budget)"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(ScanNetExport, InvalidPosesAreCounted) {

@@ -21,6 +21,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "host/scan/frame_prefetcher.h"
+#include "host/scan/pixel_budget.h"
 #include "host/scan/scan_source.h"
 #include "host/segmenters/confusion_matrix.h"
 #include "host/segmenters/file_segmenters.h"
@@ -354,6 +355,18 @@ TEST(PngSource, ArgmaxIdsBecomeOneHot) {
   expect_source_error(source, 2, (dir / "2.png").string(), "expected a one-channel 8- or 16-bit label image, found 3");
   std::ofstream(dir / "3.png") << "not a png";
   expect_source_error(source, 3, (dir / "3.png").string(), "not a readable PNG");
+}
+
+// A segmentation PNG past the scan's annotation pixel budget is refused
+// from its header, naming the file and its size; one within it is read.
+TEST(PngSource, ImagesPastThePixelBudgetAreRefused) {
+  const fs::path dir = fresh_dir("png-budget");
+  cv::imwrite((dir / "0.png").string(), cv::Mat(2, 3, CV_16UC1, cv::Scalar(1)));
+  cv::imwrite((dir / "1.png").string(), cv::Mat(2, 2, CV_16UC1, cv::Scalar(1)));
+  host::LabelPngSegmenter source(dir, three_classes(), host::PixelBudget(4, "a test's budget"));
+  expect_source_error(source, 0, (dir / "0.png").string(),
+                      "3x2 pixels, over the annotation pixel budget of 4 (a test's budget)");
+  EXPECT_EQ(source.segment(frame_numbered(1), 1).pixel_count(), 4u);
 }
 
 // --- ground-truth labels -------------------------------------------------

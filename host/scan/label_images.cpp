@@ -65,8 +65,10 @@ bool LabelImageSet::read(uint32_t frame_number, std::vector<uint16_t>* pixels, u
   try {
     if (archive_) {
       const std::vector<uint8_t> bytes = archive_->read(it->second);
+      if (const std::optional<ImageSize> size = png_size(bytes)) budget_.check(where, *size);
       image = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
     } else {
+      if (const std::optional<ImageSize> size = png_file_size(it->second)) budget_.check(where, *size);
       image = cv::imread(it->second, cv::IMREAD_UNCHANGED);
     }
   } catch (const cv::Exception& ex) {
@@ -99,6 +101,12 @@ void FrameLabels::read_into(uint32_t frame_number, Frame& frame, bool labels, bo
   }
   frame.label_width = has_labels ? w : has_instances ? iw : 0;
   frame.label_height = has_labels ? h : has_instances ? ih : 0;
+}
+
+void FrameLabels::limit_pixels(const PixelBudget& budget) {
+  for (LabelImageSet* set : {labels_.get(), instances_.get()}) {
+    if (set) set->limit_pixels(budget);
+  }
 }
 
 void FrameLabels::describe(ScanInfo& info) const {

@@ -6,6 +6,8 @@
 // <scene>_2d-instance-filt.zip). Archives are read in place: the index of
 // entries is built once, and each frame inflates only its own PNG.
 // Frames without an image simply have none (ScanNet labels a subset).
+// Each image's size is checked against a pixel budget from its PNG header
+// before it is decoded (host/scan/pixel_budget.h).
 
 #include <cstdint>
 #include <filesystem>
@@ -14,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "host/scan/pixel_budget.h"
 #include "host/scan/scan_source.h"
 #include "host/scan/zip_archive.h"
 
@@ -38,6 +41,9 @@ class LabelImageSet {
   bool contains(uint32_t frame_number) const { return entries_.count(frame_number) != 0; }
   std::vector<uint32_t> frame_numbers() const;
 
+  // Images over `budget` are refused (ScanError) before they are decoded.
+  void limit_pixels(PixelBudget budget) { budget_ = std::move(budget); }
+
   // The image of `frame_number` widened to uint16, row-major; false when the
   // frame has none. Safe to call from several threads at once.
   bool read(uint32_t frame_number, std::vector<uint16_t>* pixels, uint32_t* width, uint32_t* height) const;
@@ -50,6 +56,7 @@ class LabelImageSet {
   // Frame number to the PNG: a file in the folder, or a member's name.
   std::map<uint32_t, std::string> entries_;
   std::unique_ptr<ZipArchive> archive_;
+  PixelBudget budget_;
 };
 
 // Both kinds together, as a scan source uses them.
@@ -65,6 +72,9 @@ class FrameLabels {
   void read_into(uint32_t frame_number, Frame& frame, bool labels, bool instances) const;
   // Sets has_labels, has_instances and labelled_frame_count.
   void describe(ScanInfo& info) const;
+  // Both kinds are refused past `budget` (PixelBudget::for_annotations of
+  // the scan).
+  void limit_pixels(const PixelBudget& budget);
 
  private:
   std::unique_ptr<LabelImageSet> labels_, instances_;

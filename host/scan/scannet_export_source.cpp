@@ -108,6 +108,7 @@ ScanNetExportSource::ScanNetExportSource(const fs::path& dir) : dir_(dir) {
   if (named.filename().empty()) named = named.parent_path();
   labels_ = FrameLabels(dir, named.filename().string());
   labels_.describe(info_);
+  labels_.limit_pixels(PixelBudget::for_annotations(info_));
 }
 
 Frame ScanNetExportSource::read_frame(size_t i) const {

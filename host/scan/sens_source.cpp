@@ -41,6 +41,7 @@ SensSource::SensSource(const std::filesystem::path& file, std::string layout, co
   }
   if (!labels_dir.empty()) labels_ = FrameLabels(labels_dir, scene);
   labels_.describe(info_);
+  labels_.limit_pixels(PixelBudget::for_annotations(info_));
 }
 
 Frame SensSource::read_frame(size_t i) const {

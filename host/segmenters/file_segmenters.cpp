@@ -124,10 +124,11 @@ ClassConfidences NpySegmenter::segment(const Frame& frame, size_t position) {
   return confidences_from_npy(read_npy(file), classes_, logits_, file.string());
 }
 
-LabelPngSegmenter::LabelPngSegmenter(fs::path dir, const ClassSet& classes)
+LabelPngSegmenter::LabelPngSegmenter(fs::path dir, const ClassSet& classes, PixelBudget budget)
     : dir_(std::move(dir)),
       classes_(static_cast<uint32_t>(classes.size())),
-      table_(LabelClassTable::from_class_ids(classes)) {
+      table_(LabelClassTable::from_class_ids(classes)),
+      budget_(std::move(budget)) {
   require_folder(dir_, describe());
 }
 
@@ -135,6 +136,7 @@ std::string LabelPngSegmenter::describe() const { return "png:" + dir_.string();
 
 ClassConfidences LabelPngSegmenter::segment(const Frame& frame, size_t position) {
   const fs::path file = frame_file(dir_, frame.index, position, ".png");
+  if (const std::optional<ImageSize> size = png_file_size(file)) budget_.check(file.string(), *size);
   const cv::Mat image = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
   if (image.empty()) throw ScanError(file.string() + ": not a readable PNG image");
   if (image.channels() != 1 || (image.depth() != CV_8U && image.depth() != CV_16U)) {

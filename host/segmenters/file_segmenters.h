@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <string>
 
+#include "host/scan/pixel_budget.h"
 #include "host/segmenters/label_classes.h"
 #include "host/segmenters/npy_file.h"
 #include "host/segmenters/segmenter.h"
@@ -56,8 +57,10 @@ class NpySegmenter : public Segmenter {
 
 class LabelPngSegmenter : public Segmenter {
  public:
-  // Throws ScanError when `dir` is not a folder.
-  LabelPngSegmenter(std::filesystem::path dir, const ClassSet& classes);
+  // Throws ScanError when `dir` is not a folder. Images over `budget` (the
+  // scan's PixelBudget::for_annotations) are refused before they are
+  // decoded.
+  LabelPngSegmenter(std::filesystem::path dir, const ClassSet& classes, PixelBudget budget = {});
   std::string describe() const override;
   ClassConfidences segment(const Frame& frame, size_t position) override;
 
@@ -65,6 +68,7 @@ class LabelPngSegmenter : public Segmenter {
   std::filesystem::path dir_;
   uint32_t classes_;
   LabelClassTable table_;
+  PixelBudget budget_;
 };
 
 // Confidences one-hot on the class of each pixel (kNoClass: all zero).

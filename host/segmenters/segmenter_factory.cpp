@@ -66,7 +66,9 @@ std::unique_ptr<Segmenter> make_segmenter(const std::string& spec, const ScanInf
   if (starts_with(spec, "npy-logits:")) {
     return std::make_unique<NpySegmenter>(folder_of(spec, "npy-logits:"), classes, true);
   }
-  if (starts_with(spec, "png:")) return std::make_unique<LabelPngSegmenter>(folder_of(spec, "png:"), classes);
+  if (starts_with(spec, "png:")) {
+    return std::make_unique<LabelPngSegmenter>(folder_of(spec, "png:"), classes, PixelBudget::for_annotations(scan));
+  }
   if (starts_with(spec, "onnx:")) {
     return std::make_unique<OnnxSegmenter>(folder_of(spec, "onnx:"), classes, onnx_segmenter_options_from_env());
   }
