@@ -435,8 +435,11 @@ add_test(NAME cli.reconstruct_crf_needs_semantics COMMAND sh -c "$<TARGET_FILE:s
 set_tests_properties(cli.reconstruct_crf_needs_semantics PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION
                      "^semfuse reconstruct: --crf requires --semantics \\(see --help\\)\nexit=2")
 
-# Annotation images past their pixel budget, through the CLI: an 8000x8000
-# label image is refused from its header (it took 5.7 GB and 19 s).
+# The memory budget through the CLI (docs/design.md, "Memory budget"): an
+# 8000x8000 label image refused from its header (it took 5.7 GB and 19 s),
+# a budget too small for the frames in flight refused before the first
+# frame, and the CRF's host arrays, then its device buffers, refused past
+# --max-memory; each one line and exit 1.
 set(memory_dir "${CMAKE_CURRENT_BINARY_DIR}/memory-budget")
 add_test(NAME memory.synth
          COMMAND semfuse synth --out "${memory_dir}" --name scene0000_00 --frames 12 --size 80x60 --force --quiet)
@@ -445,6 +448,17 @@ add_test(NAME memory.label_image_over_budget
          COMMAND ${python_command} "${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_memory_budget.py" label-image
                  $<TARGET_FILE:semfuse> "${memory_dir}/scene0000_00" "${memory_dir}/big-label")
 set_tests_properties(memory.label_image_over_budget PROPERTIES FIXTURES_REQUIRED memory_scan TIMEOUT 120
+                     ENVIRONMENT "${test_env}" SKIP_RETURN_CODE 77 PASS_REGULAR_EXPRESSION "memory budget ok")
+add_test(NAME memory.frames_in_flight_over_budget
+         COMMAND sh -c "$<TARGET_FILE:semfuse> reconstruct '${memory_dir}/scene0000_00' -o '${memory_dir}/small' \
+--semantics labels --max-memory 1M --quiet 2>&1; echo exit=$?")
+set_tests_properties(memory.frames_in_flight_over_budget PROPERTIES FIXTURES_REQUIRED memory_scan TIMEOUT 60
+                     ENVIRONMENT "${test_env}" PASS_REGULAR_EXPRESSION
+                     "^semfuse: the queue of frames in flight needs [0-9.]+ MiB \\(7 frames of [^)]*\\), over the memory budget of 1\\.0 MiB \\(--max-memory\\); raise --max-memory, or decode in turn with fusion \\(--decode-threads 0\\) to hold fewer frames\nexit=1")
+add_test(NAME memory.crf_over_budget
+         COMMAND ${python_command} "${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_memory_budget.py" crf
+                 $<TARGET_FILE:semfuse> "${crf_e2e_dir}/fused" "${memory_dir}/crf")
+set_tests_properties(memory.crf_over_budget PROPERTIES FIXTURES_REQUIRED crf_fused TIMEOUT 120
                      ENVIRONMENT "${test_env}" SKIP_RETURN_CODE 77 PASS_REGULAR_EXPRESSION "memory budget ok")
 
 # The ONNX sidecar's tests (test_sidecar.cpp) run the fake sidecar for the

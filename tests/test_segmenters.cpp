@@ -761,6 +761,25 @@ TEST_F(SyntheticScan, SegmentersDeclareTheAnnotationsTheyRead) {
   }
 }
 
+// What the memory budget counts a source's confidences at: sources made
+// from annotation images their pixel budget, a network's the colour image.
+TEST_F(SyntheticScan, SegmentersSayHowLargeTheirOutputIs) {
+  const auto scan = host::open_scan(scene());
+  const auto map = host::find_scannet_label_map(scene());
+  ASSERT_TRUE(map);
+  const host::ScanInfo& info = scan->info();
+  const uint64_t annotation = host::PixelBudget::for_annotations(info).pixels();
+  EXPECT_EQ(annotation, 4 * uint64_t(std::max(info.color_width * info.color_height, info.depth_width * info.depth_height)));
+  const fs::path dir = fresh_dir("output-pixels");
+  const ClassSet classes = ClassSet::scannet20();
+  for (const std::string spec : {"simulated", "labels"}) {
+    EXPECT_EQ(host::make_segmenter(spec, info, classes, &*map)->output_pixels(info), annotation) << spec;
+  }
+  EXPECT_EQ(host::make_segmenter("png:" + dir.string(), info, classes, nullptr)->output_pixels(info), annotation);
+  EXPECT_EQ(host::make_segmenter("npy:" + dir.string(), info, classes, nullptr)->output_pixels(info),
+            uint64_t(std::max(info.color_width * info.color_height, info.depth_width * info.depth_height)));
+}
+
 TEST_F(SyntheticScan, FactoryMakesEverySource) {
   const auto scan = host::open_scan(scene());
   const auto map = host::find_scannet_label_map(scene());

@@ -65,6 +65,14 @@ ChannelGroups view(const std::vector<vk::Buffer>& b) {
 
 }  // namespace
 
+uint64_t crf_host_bytes(uint64_t vertices, uint32_t classes) {
+  // Two N x C arrays at once (the confidences and the unary while the model
+  // is built, the unary and the marginals at the end), 80 bytes a vertex of
+  // features, groups and packing, and 12 bytes for each of up to 6 lattice
+  // points a vertex while a lattice is built.
+  return vertices * (8 * uint64_t(classes) + 80 + 12 * 6);
+}
+
 DenseCrf::DenseCrf(vk::Context& context) : context_(context), pipelines_(context) {}
 
 std::vector<float> DenseCrf::infer(const CrfModel& model, CrfStats* stats_out) {

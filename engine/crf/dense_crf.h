@@ -51,6 +51,15 @@ struct CrfStats {
   }
 };
 
+// Host memory DenseCrf::refine takes beside the mesh, at most: the model
+// (N x C unary, 60 bytes of features and 4 of group a vertex, the
+// normalised confidences while it is built), the marginals it returns
+// with their packing buffer (N x C and 16 bytes a vertex), and each lattice
+// build's host lists (12 bytes a lattice point, at most 6 points a vertex
+// in the first table). The device buffers come on top of it (on a CPU
+// device they are host memory too).
+uint64_t crf_host_bytes(uint64_t vertices, uint32_t classes);
+
 // Called with (steps done, steps in all) before the first step and after
 // each lattice build and each mean-field iteration; returning false stops
 // the inference there.

@@ -65,7 +65,7 @@ SparseVolume::SparseVolume(vk::Context& context, const SparseVolumeParams& param
   while (initial_blocks > 64 && bytes_for(initial_blocks, table) > budget_) initial_blocks /= 2;
   if (bytes_for(initial_blocks, table) > budget_) {
     throw std::runtime_error("the sparse volume's smallest start (" + mib(bytes_for(initial_blocks, table)) +
-                             ") is over the memory budget of " + mib(budget_) + " (--max-memory)");
+                             ") is over " + budget_text());
   }
   // Start from an empty table, then grow it and the pool to their first sizes.
   table_capacity_ = 0;
@@ -95,6 +95,11 @@ uint64_t SparseVolume::bytes_for(uint64_t blocks, uint64_t table_entries) const 
   return blocks * (kBytesPerBlock + attached_bytes_per_block_) + table_entries * kBytesPerEntry;
 }
 
+std::string SparseVolume::budget_text() const {
+  if (!params_.budget_text.empty()) return params_.budget_text;
+  return "the memory budget of " + mib(budget_) + " (--max-memory)";
+}
+
 std::string SparseVolume::total_bytes_text(uint64_t bytes) const {
   std::string s = mib(bytes) + " in all";
   if (attached_bytes_per_block_ > 0) {
@@ -110,7 +115,7 @@ void SparseVolume::attach_block_state(uint64_t bytes_per_block) {
   if (bytes > budget_) {
     throw std::runtime_error("the sparse volume's " + std::to_string(block_capacity_) + " blocks with " +
                              std::to_string(attached_bytes_per_block_) + " bytes of other state each need " +
-                             mib(bytes) + ", over the memory budget of " + mib(budget_) + " (--max-memory)");
+                             mib(bytes) + ", over " + budget_text());
   }
 }
 
@@ -172,7 +177,7 @@ void SparseVolume::rehash(uint32_t new_capacity) {
   const uint64_t bytes = bytes_for(block_capacity_, new_capacity);
   if (table_capacity_ != 0 && bytes > budget_) {
     throw std::runtime_error("the block hash table must grow to " + std::to_string(new_capacity) +
-                             " entries (" + total_bytes_text(bytes) + "), over the memory budget of " + mib(budget_) +
+                             " entries (" + total_bytes_text(bytes) + "), over " + budget_text() +
                              "; raise --max-memory or use a larger voxel size");
   }
   if (new_capacity * sizeof(HashEntry) > context_->limits().max_storage_buffer_range) {
@@ -217,7 +222,7 @@ int32_t SparseVolume::grow_pool(uint32_t new_capacity, int32_t free_now) {
   const uint64_t bytes = bytes_for(new_capacity, table_capacity_);
   if (bytes > budget_) {
     throw std::runtime_error("the block pool must grow to " + std::to_string(new_capacity) + " blocks (" +
-                             total_bytes_text(bytes) + "), over the memory budget of " + mib(budget_) +
+                             total_bytes_text(bytes) + "), over " + budget_text() +
                              "; raise --max-memory or use a larger voxel size");
   }
   const uint32_t old_capacity = block_capacity_;

@@ -41,6 +41,9 @@ struct SparseVolumeParams {
   // Each attach_block_state adds its part; the larger of the two counts.
   uint64_t attached_bytes_per_block = 0;
   double max_table_load = 0.5;       // rehash before live + tombstones pass this
+  // How errors name the budget, e.g. "the 990.0 MiB the memory budget
+  // leaves the volume"; empty: "the memory budget of N MiB (--max-memory)".
+  std::string budget_text;
 };
 
 // A block as the host sees it after download (tests, debugging, export).
@@ -166,6 +169,8 @@ class SparseVolume {
   // What a pool of `blocks` and a table of `table_entries` cost against the
   // budget, the attached state included.
   uint64_t bytes_for(uint64_t blocks, uint64_t table_entries) const;
+  // How budget errors name the budget (SparseVolumeParams::budget_text).
+  std::string budget_text() const;
   // "N MiB in all", naming the attached state when there is some: how
   // budget errors state what a pool of some size would cost.
   std::string total_bytes_text(uint64_t bytes) const;

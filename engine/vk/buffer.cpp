@@ -79,6 +79,13 @@ Buffer::Buffer(Context& context, VkDeviceSize size, MemoryUse use, std::string n
       preferred = VK_MEMORY_PROPERTY_HOST_CACHED_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
       break;
   }
+  try {
+    context.check_allocation(req.size, "buffer '" + name_ + "'");
+  } catch (...) {
+    vkDestroyBuffer(device, buffer_, nullptr);
+    buffer_ = VK_NULL_HANDLE;
+    throw;
+  }
   const uint32_t type = context.memory_type(req.memoryTypeBits, required, preferred);
   const VkMemoryPropertyFlags flags = context.memory_type_flags(type);
 

@@ -449,6 +449,35 @@ void Context::note_allocation(VkDeviceSize bytes) {
 
 void Context::note_free(VkDeviceSize bytes) { allocated_bytes_.fetch_sub(bytes); }
 
+void Context::set_memory_limit(VkDeviceSize bytes, std::string reason) {
+  std::lock_guard<std::mutex> lock(limit_mutex_);
+  memory_limit_.store(bytes);
+  limit_reason_ = std::move(reason);
+}
+
+void Context::check_allocation(VkDeviceSize bytes, const std::string& what) const {
+  const VkDeviceSize limit = memory_limit_.load();
+  if (limit == 0) return;
+  const VkDeviceSize held = allocated_bytes_.load();
+  if (held <= limit && bytes <= limit - held) return;
+  const std::string reason = memory_limit_reason();
+  throw MemoryLimitError("device memory: " + what + " (" + mib_text(bytes) + ") would take the memory held to " +
+                         mib_text(held + bytes) + ", over the limit of " + mib_text(limit) +
+                         (reason.empty() ? std::string() : " " + reason));
+}
+
+std::string Context::memory_limit_reason() const {
+  std::lock_guard<std::mutex> lock(limit_mutex_);
+  return limit_reason_;
+}
+
+ScopedMemoryLimit::ScopedMemoryLimit(Context& context, VkDeviceSize bytes, std::string reason)
+    : context_(context), previous_bytes_(context.memory_limit()), previous_reason_(context.memory_limit_reason()) {
+  context_.set_memory_limit(bytes, std::move(reason));
+}
+
+ScopedMemoryLimit::~ScopedMemoryLimit() { context_.set_memory_limit(previous_bytes_, previous_reason_); }
+
 std::vector<std::string> Context::validation_messages() const {
   std::lock_guard<std::mutex> lock(messages_mutex_);
   return validation_messages_;

@@ -5,7 +5,8 @@
 // (SEMFUSE_DEVICE), the optional Khronos validation layer (SEMFUSE_VALIDATION)
 // and the limits every other module must respect (maxStorageBufferRange,
 // maxMemoryAllocationSize, workgroup counts). It also keeps the tally of
-// device memory so a run can report and bound its peak.
+// device memory so a run can report its peak, and an optional limit on it
+// that every allocation is checked against before it is made.
 
 #include <vulkan/vulkan.h>
 
@@ -101,6 +102,16 @@ class Context {
   void note_free(VkDeviceSize bytes);
   VkDeviceSize allocated_bytes() const { return allocated_bytes_.load(); }
   VkDeviceSize peak_allocated_bytes() const { return peak_allocated_bytes_.load(); }
+  // A limit on the device memory held at once, 0 for none (the default).
+  // `reason` says whose limit it is and how to raise it; it ends the
+  // message of the MemoryLimitError an allocation past the limit throws.
+  void set_memory_limit(VkDeviceSize bytes, std::string reason);
+  VkDeviceSize memory_limit() const { return memory_limit_.load(); }
+  std::string memory_limit_reason() const;
+  // Throws MemoryLimitError, naming `what`, when `bytes` more would take the
+  // device memory held past the limit. Buffer and Image call it before
+  // they allocate.
+  void check_allocation(VkDeviceSize bytes, const std::string& what) const;
 
   // Validation: warnings and errors the layer reported so far.
   bool validation_enabled() const { return validation_enabled_; }
@@ -137,9 +148,27 @@ class Context {
 
   std::atomic<VkDeviceSize> allocated_bytes_{0};
   std::atomic<VkDeviceSize> peak_allocated_bytes_{0};
+  std::atomic<VkDeviceSize> memory_limit_{0};
+  mutable std::mutex limit_mutex_;
+  std::string limit_reason_;
 
   mutable std::mutex messages_mutex_;
   std::vector<std::string> validation_messages_;
+};
+
+// Holds a Context to a device-memory limit while it lives, then restores
+// the limit there was before.
+class ScopedMemoryLimit {
+ public:
+  ScopedMemoryLimit(Context& context, VkDeviceSize bytes, std::string reason);
+  ~ScopedMemoryLimit();
+  ScopedMemoryLimit(const ScopedMemoryLimit&) = delete;
+  ScopedMemoryLimit& operator=(const ScopedMemoryLimit&) = delete;
+
+ private:
+  Context& context_;
+  VkDeviceSize previous_bytes_;
+  std::string previous_reason_;
 };
 
 // Every physical device the loader reports, with whether semfuse can use it.

@@ -1,5 +1,7 @@
 #include "engine/vk/error.h"
 
+#include <cstdio>
+
 namespace semfuse::engine::vk {
 
 VulkanError::VulkanError(const std::string& what, VkResult result)
@@ -28,6 +30,12 @@ const char* result_name(VkResult result) {
     case VK_ERROR_UNKNOWN: return "VK_ERROR_UNKNOWN";
     default: return "VkResult(other)";
   }
+}
+
+std::string mib_text(uint64_t bytes) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.1f MiB", double(bytes) / double(1u << 20));
+  return text;
 }
 
 void check(VkResult result, const char* call) {

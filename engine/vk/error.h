@@ -5,6 +5,7 @@
 
 #include <vulkan/vulkan.h>
 
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -19,7 +20,17 @@ class VulkanError : public std::runtime_error {
   VkResult result_;
 };
 
+// An allocation the Context's device-memory limit refused before it was
+// made (Context::set_memory_limit).
+class MemoryLimitError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 const char* result_name(VkResult result);
+
+// `bytes` in MiB with one decimal, e.g. "12.5 MiB", for messages.
+std::string mib_text(uint64_t bytes);
 
 // Throws VulkanError when `result` is not VK_SUCCESS.
 void check(VkResult result, const char* call);

@@ -31,6 +31,7 @@ Image::Image(Context& context, const ImageDesc& desc, std::string name)
   try {
     VkMemoryRequirements req;
     vkGetImageMemoryRequirements(device, image_, &req);
+    context.check_allocation(req.size, "image '" + name_ + "'");
     const uint32_t type = context.memory_type(req.memoryTypeBits, 0, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
     VkMemoryDedicatedAllocateInfo dai{VK_STRUCTURE_TYPE_MEMORY_DEDICATED_ALLOCATE_INFO};
     dai.image = image_;

@@ -3,6 +3,8 @@
 // (host/cli/command_line.h) with its options and the work it does with
 // them, and the program that has them all.
 
+#include <string>
+
 #include "host/cli/command_line.h"
 
 namespace semfuse::host {
@@ -21,6 +23,10 @@ void add_fit_depth_weight_command(CommandLine& semfuse);
 void add_eval_command(CommandLine& semfuse);
 // semfuse crf IN -o OUT: the fully connected CRF on a labelled output folder.
 void add_crf_command(CommandLine& semfuse);
+
+// Declares `--max-memory SIZE` on `command` (reconstruct and crf): the
+// run's memory budget, device and host together (host/runtime/memory_budget.h).
+void add_max_memory_option(CLI::App& command, std::string& size);
 
 // `semfuse ARGS...`: every command on one CommandLine, run on argv (see
 // CommandLine::run); a command's errors other than usage errors pass through.

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "engine/crf/dense_crf.h"
@@ -17,9 +18,11 @@
 #include "host/cli/interrupt.h"
 #include "host/cli/progress.h"
 #include "host/cli/validation_status.h"
+#include "host/crf/crf_memory.h"
 #include "host/crf/crf_setup.h"
 #include "host/io/labelled_outputs.h"
 #include "host/runtime/atomic_file.h"
+#include "host/runtime/memory_budget.h"
 #include "host/runtime/peak_memory.h"
 #include "host/version.h"
 
@@ -35,6 +38,7 @@ mesh.probs.json, mesh.reliability.npy and report.json.)";
 struct CrfArgs {
   std::string in, out;
   CrfOptions crf;
+  std::string max_memory;
   bool quiet = false;
 };
 
@@ -56,6 +60,9 @@ int refine_folder(const CrfArgs& args) {
   engine::vk::ContextOptions context_options;
   context_options.log_device = !quiet;
   engine::vk::Context context(context_options);
+  const MemoryBudget budget =
+      MemoryBudget::for_device(context, args.max_memory.empty() ? 0 : parse_memory_size(args.max_memory));
+  std::optional<CrfMemoryGuard> memory(std::in_place, context, budget, folder.mesh);
   engine::DenseCrf crf(context);
   Progress progress("CRF", quiet, "steps", "steps/s");
   crf.set_progress([&](uint32_t done, uint32_t total) {
@@ -63,6 +70,7 @@ int refine_folder(const CrfArgs& args) {
     return !stop.load();
   });
   const engine::CrfStats stats = crf.refine(folder.mesh, params);
+  memory.reset();
   progress.finish();
   if (stats.interrupted) {
     std::fprintf(stderr, "semfuse crf: interrupted; nothing written to %s\n", out.string().c_str());
@@ -93,6 +101,7 @@ int refine_folder(const CrfArgs& args) {
   report["crf"] = crf_report_with_timings(params, stats, confusion_source);
   report["timings_ms"] = {{"read", read_ms}, {"crf", stats.total_ms}, {"write", write_ms}};
   report["memory"] = peak_memory_report(context);
+  report["memory"]["budget_bytes"] = budget.bytes();
   write_file_atomically(out / "report.json", report.dump(2) + "\n");
   if (!quiet) {
     std::fprintf(stderr, "semfuse crf: %zu vertices, %u iterations, %llu lattice points, %.0f ms -> %s\n",
@@ -112,6 +121,7 @@ void add_crf_command(CommandLine& semfuse) {
   cmd.add_option("IN", args->in, "the output folder to refine")->required();
   cmd.add_option("-o,--output", args->out, "output folder, created if needed; not IN")->type_name("OUT")->required();
   add_crf_options(cmd, args->crf);
+  add_max_memory_option(cmd, args->max_memory);
   cmd.add_flag("--quiet", args->quiet, "no summary line");
 }
 

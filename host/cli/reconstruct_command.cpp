@@ -84,11 +84,7 @@ void declare_options(CLI::App& cmd, ReconstructArgs& args) {
   cmd.add_option("--gc-every", tsdf.gc_every_frames, "free blocks without surface every N frames, 0 = never")
       ->type_name("N")
       ->check(in_range<uint32_t>(0, 1000000));
-  cmd.add_option("--max-memory", args.max_memory,
-                 "GPU memory budget for the volume (with --semantics, its class state too), e.g. 2G or 512M "
-                 "(default: 3/4 of the device's memory)")
-      ->type_name("SIZE")
-      ->check(parsed_by(parse_memory_size));
+  add_max_memory_option(cmd, args.max_memory);
   cmd.add_option("--frames", args.frames, "which frames to use (default: all)")
       ->option_text("START:END:STEP")
       ->check(parsed_by(FrameSelection::parse));

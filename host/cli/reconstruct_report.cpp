@@ -66,6 +66,8 @@ nlohmann::json ReconstructReport::report(const engine::vk::Context& context) con
                       {"bytes", result_.volume_bytes},
                       {"out_of_range_blocks", result_.out_of_range_blocks}};
   report["memory"] = peak_memory_report(context);
+  report["memory"]["budget_bytes"] = result_.memory_budget_bytes;
+  report["memory"]["frames_in_flight_bytes"] = result_.frames_in_flight_bytes;
   return report;
 }
 

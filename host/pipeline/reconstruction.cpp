@@ -1,5 +1,6 @@
 #include "host/pipeline/reconstruction.h"
 
+#include <algorithm>
 #include <memory>
 #include <stdexcept>
 
@@ -8,8 +9,12 @@
 #include "engine/util/stopwatch.h"
 #include "engine/vk/context.h"
 #include "engine/fusion/semantic_fusion.h"
-#include "host/scan/frame_prefetcher.h"
+#include "engine/vk/error.h"
+#include "host/crf/crf_memory.h"
+#include "host/pipeline/frame_memory.h"
 #include "host/pipeline/semantic_input.h"
+#include "host/runtime/memory_budget.h"
+#include "host/scan/frame_prefetcher.h"
 #include "host/segmenters/segmenter_prefetcher.h"
 
 namespace semfuse::host {
@@ -51,6 +56,7 @@ ReconstructResult Reconstruction::run(const ScanSource& source, const ProgressCa
   }
   if (options_.semantics && options_.crf && result.mesh.vertex_count() > 0) {
     const engine::Stopwatch crf_clock;
+    const CrfMemoryGuard memory(context_, MemoryBudget::for_device(context_, options_.max_memory_bytes), result.mesh);
     engine::DenseCrf crf(context_);
     crf.set_progress([&](uint32_t done, uint32_t total) {
       if (crf_progress_) crf_progress_(done, total);
@@ -72,9 +78,19 @@ bool Reconstruction::fuse_and_mesh(const ScanSource& source, const ProgressCallb
   const std::vector<size_t> positions = options_.frames.positions(source.info().frame_count);
   result.frames_total = positions.size();
 
+  // The budget holds the frames in flight first, the volume the rest.
+  const MemoryBudget budget = MemoryBudget::for_device(context_, options_.max_memory_bytes);
+  const FramesInFlight in_flight = frames_in_flight(source, options_);
+  budget.require("the queue of frames in flight", in_flight.bytes(), in_flight.describe(),
+                 "raise --max-memory, or decode in turn with fusion (--decode-threads 0) to hold fewer frames");
+  result.memory_budget_bytes = budget.bytes();
+  result.frames_in_flight_bytes = in_flight.bytes();
+
   engine::SparseVolumeParams vp;
   vp.voxel_size = options_.tsdf.voxel_size;
-  vp.max_memory_bytes = options_.max_memory_bytes;
+  vp.max_memory_bytes = std::max<uint64_t>(1, budget.bytes() - in_flight.bytes());
+  vp.budget_text = "the " + engine::vk::mib_text(vp.max_memory_bytes) + " the memory budget of " + budget.describe() +
+                   " leaves the volume beside " + engine::vk::mib_text(in_flight.bytes()) + " of frames in flight";
   // The budget covers the blocks' semantic state too, from the first pool on.
   if (options_.semantics) {
     vp.attached_bytes_per_block =

@@ -2,7 +2,9 @@
 // One scan's reconstruction: frames from a ScanSource, decoded ahead on
 // worker threads, fused into a fresh sparse volume, meshed; with a CRF, the
 // mesh refined once the volume is freed. All state lives in the object, so
-// one process can reconstruct many scans in turn.
+// one process can reconstruct many scans in turn. The memory budget holds
+// the frames in flight first (host/pipeline/frame_memory.h), the volume the
+// rest, and the CRF after it (host/crf/crf_memory.h).
 
 #include <atomic>
 #include <functional>
@@ -45,7 +47,9 @@ struct ReconstructOptions {
   // With semantics: the CRF of seed 002 (eq. 5-11) on the mesh, after
   // meshing; the mesh's class confidences become its marginals.
   std::optional<engine::CrfParams> crf;
-  uint64_t max_memory_bytes = 0;  // 0: the engine's default budget
+  // The run's memory budget, device and host together (host/runtime/
+  // memory_budget.h); 0: the device's default.
+  uint64_t max_memory_bytes = 0;
   FrameSelection frames;
   unsigned decode_threads = 2;
   size_t prefetch_depth = 4;
@@ -63,6 +67,8 @@ struct ReconstructResult {
   uint32_t live_blocks = 0;
   uint64_t out_of_range_blocks = 0;  // blocks beyond the volume's coordinate range, left out
   uint64_t volume_bytes = 0;
+  uint64_t memory_budget_bytes = 0;     // the budget that applied
+  uint64_t frames_in_flight_bytes = 0;  // its part held for the frames in flight (the volume had the rest)
   double semantic_bytes_per_voxel = 0.0;  // with semantics
   std::optional<SegmentationStats> segmenter_stats;  // the 2D source's own scores, where it keeps them
   std::optional<engine::CrfStats> crf_stats;         // with options.crf

@@ -3,7 +3,7 @@
 // label-filt and instance-filt PNGs, a segmenter's argmax PNGs), checked
 // against the size a PNG declares in its header before it is decoded: an
 // 8000x8000 label image is a 568 KB file that takes 128 MB to decode and,
-// one-hot at 20 classes, 5 GB to use. docs/formats.md ("2D annotations").
+// one-hot at 20 classes, 5 GB to use. docs/design.md ("Memory budget").
 //
 // An annotation image may hold at most kAnnotationPixelFactor times the
 // pixels of the larger of the scan's depth and colour images: ScanNet's

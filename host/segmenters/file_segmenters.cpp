@@ -134,6 +134,10 @@ LabelPngSegmenter::LabelPngSegmenter(fs::path dir, const ClassSet& classes, Pixe
 
 std::string LabelPngSegmenter::describe() const { return "png:" + dir_.string(); }
 
+uint64_t LabelPngSegmenter::output_pixels(const ScanInfo& scan) const {
+  return budget_.pixels() ? budget_.pixels() : Segmenter::output_pixels(scan);
+}
+
 ClassConfidences LabelPngSegmenter::segment(const Frame& frame, size_t position) {
   const fs::path file = frame_file(dir_, frame.index, position, ".png");
   if (const std::optional<ImageSize> size = png_file_size(file)) budget_.check(file.string(), *size);

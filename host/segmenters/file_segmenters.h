@@ -63,6 +63,7 @@ class LabelPngSegmenter : public Segmenter {
   LabelPngSegmenter(std::filesystem::path dir, const ClassSet& classes, PixelBudget budget = {});
   std::string describe() const override;
   ClassConfidences segment(const Frame& frame, size_t position) override;
+  uint64_t output_pixels(const ScanInfo& scan) const override;  // the pixel budget
 
  private:
   std::filesystem::path dir_;

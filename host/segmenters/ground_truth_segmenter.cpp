@@ -1,5 +1,6 @@
 #include "host/segmenters/ground_truth_segmenter.h"
 
+#include "host/scan/pixel_budget.h"
 #include "host/segmenters/file_segmenters.h"
 
 namespace semfuse::host {
@@ -9,6 +10,10 @@ GroundTruthSegmenter::GroundTruthSegmenter(const ScanNetLabelMap& map, const Cla
 
 std::string label_image_name(const Frame& frame) {
   return "label-filt/" + std::to_string(frame.index) + ".png (frame " + std::to_string(frame.index) + ")";
+}
+
+uint64_t GroundTruthSegmenter::output_pixels(const ScanInfo& scan) const {
+  return PixelBudget::for_annotations(scan).pixels();
 }
 
 ClassConfidences GroundTruthSegmenter::segment(const Frame& frame, size_t) {

@@ -17,6 +17,7 @@ class GroundTruthSegmenter : public Segmenter {
   std::string describe() const override { return "labels (2D ground truth, one-hot)"; }
   ClassConfidences segment(const Frame& frame, size_t position) override;
   Annotations annotations_read() const override { return {.labels = true, .instances = false}; }
+  uint64_t output_pixels(const ScanInfo& scan) const override;  // the label images' pixel budget
 
  private:
   uint32_t classes_;

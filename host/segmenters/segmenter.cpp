@@ -15,6 +15,10 @@ ClassConfidences ClassConfidences::zeros(uint32_t width, uint32_t height, uint32
   return c;
 }
 
+uint64_t Segmenter::output_pixels(const ScanInfo& scan) const {
+  return std::max(uint64_t(scan.color_width) * scan.color_height, uint64_t(scan.depth_width) * scan.depth_height);
+}
+
 // In integers, so the same sizes always give the same map.
 std::vector<uint32_t> nearest_samples(uint32_t to, uint32_t from) {
   std::vector<uint32_t> map(to);

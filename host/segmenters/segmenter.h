@@ -92,6 +92,12 @@ class Segmenter {
     bool labels = false, instances = false;
   };
   virtual Annotations annotations_read() const { return {}; }
+  // The most pixels segment()'s confidences have for a frame of `scan`,
+  // which the memory budget counts them at (docs/design.md, "Memory
+  // budget"): by default the larger of the colour and depth images (a
+  // network run on the colour image); sources made from annotation images
+  // their pixel budget (host/scan/pixel_budget.h).
+  virtual uint64_t output_pixels(const ScanInfo& scan) const;
   // The source's own 2D scores against ground truth, where it keeps them
   // (the simulated segmenter does). Safe to call while segment() runs.
   virtual std::optional<SegmentationStats> stats() const { return std::nullopt; }

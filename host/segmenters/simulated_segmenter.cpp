@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "host/scan/pixel_budget.h"
 #include "host/segmenters/ground_truth_segmenter.h"
 #include "host/segmenters/noise_fields.h"
 
@@ -77,6 +78,10 @@ double SimulatedSegmenter::error_rate(double z) const {
   if (z <= o.far_depth) return o.mid_error;
   if (z < o.far_full) return lerp(o.mid_error, o.far_error, (z - o.far_depth) / (o.far_full - o.far_depth));
   return o.far_error;
+}
+
+uint64_t SimulatedSegmenter::output_pixels(const ScanInfo& scan) const {
+  return PixelBudget::for_annotations(scan).pixels();
 }
 
 ClassConfidences SimulatedSegmenter::segment(const Frame& frame, size_t) {

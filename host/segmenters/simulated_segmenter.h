@@ -69,6 +69,7 @@ class SimulatedSegmenter : public Segmenter {
   // The labels as the truth it corrupts and scores against, the instances
   // for its per-object errors.
   Annotations annotations_read() const override { return {.labels = true, .instances = true}; }
+  uint64_t output_pixels(const ScanInfo& scan) const override;  // the label images' pixel budget
   std::optional<SegmentationStats> stats() const override { return score_.stats(); }
 
   // The chance that a cell at `depth_m` metres is mislabelled (0: no depth).

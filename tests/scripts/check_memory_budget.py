@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""The memory budget through the CLI (host/scan/pixel_budget.h).
+"""The memory budget through the CLI (docs/design.md, "Memory budget").
 
     check_memory_budget.py label-image SEMFUSE SCAN OUT
+    check_memory_budget.py crf SEMFUSE IN OUT
 
 label-image: SCAN is a `semfuse synth --frames 12 --size 80x60` scene; its
 label-filt/5.png becomes an 8000x8000 16-bit PNG of about 150 KB (mostly
@@ -9,6 +10,11 @@ one label, as in issue 21's 568 KB case, which took 5.7 GB and 19 s).
 `reconstruct SCAN --semantics labels` must refuse it with one line naming
 the file, its size and the pixel budget, exit 1, within 1 GiB of peak
 memory and 30 s.
+
+crf: IN is an --export-probs --color rgb folder. `crf --max-memory 1M`
+must refuse the mesh and the CRF's host arrays ("the CRF on N vertices
+needs X MiB"); with X + 1 MiB they fit and a device buffer is refused
+("device memory: buffer '...'"); each exit 1 with one line.
 
 Prints what it checked; exit status 0 ok, 1 a check failed.
 """
@@ -77,11 +83,28 @@ def check_label_image(semfuse, scan, out):
     print(f"refused ({os.path.getsize(png)} byte PNG) in {seconds:.1f} s at {peak:.0f} MiB: {line}")
 
 
+def check_crf(semfuse, folder, out):
+    status, stderr, _, _ = run([semfuse, "crf", folder, "-o", out, "--max-memory", "1M", "--quiet"])
+    line = one_line(stderr)
+    marker = "needs "
+    if status != 1 or " vertices needs " not in line or "over the memory budget of 1.0 MiB (--max-memory)" not in line:
+        fail(f"exit {status}: {line}")
+    needed = float(line[line.index(marker) + len(marker):].split(" ")[0])
+    print(f"host part refused: {line}")
+    budget = f"{int(needed) + 2}M"
+    status, stderr, _, _ = run([semfuse, "crf", folder, "-o", out, "--max-memory", budget, "--quiet"])
+    line = one_line(stderr)
+    if status != 1 or not line.startswith("semfuse: device memory: buffer '") or \
+            "leaves the CRF's device buffers beside the mesh and its host arrays); raise --max-memory" not in line:
+        fail(f"--max-memory {budget}: exit {status}: {line}")
+    print(f"device part refused at --max-memory {budget}: {line}")
+
+
 def main():
-    if len(sys.argv) != 5 or sys.argv[1] != "label-image":
-        fail("usage: check_memory_budget.py label-image SEMFUSE IN OUT")
-    _, semfuse, source, out = sys.argv[1:]
-    check_label_image(semfuse, source, out)
+    if len(sys.argv) != 5 or sys.argv[1] not in ("label-image", "crf"):
+        fail("usage: check_memory_budget.py label-image|crf SEMFUSE IN OUT")
+    mode, semfuse, source, out = sys.argv[1:]
+    (check_label_image if mode == "label-image" else check_crf)(semfuse, source, out)
     print("memory budget ok")
 
 
