@@ -95,6 +95,12 @@ uint64_t SparseVolume::bytes_for(uint64_t blocks, uint64_t table_entries) const 
   return blocks * (kBytesPerBlock + attached_bytes_per_block_) + table_entries * kBytesPerEntry;
 }
 
+uint64_t SparseVolume::blocks_within_budget() const {
+  const uint64_t table = uint64_t(table_capacity_) * kBytesPerEntry;
+  if (budget_ <= table) return 0;
+  return std::min<uint64_t>((budget_ - table) / (kBytesPerBlock + attached_bytes_per_block_), max_blocks_);
+}
+
 std::string SparseVolume::budget_text() const {
   if (!params_.budget_text.empty()) return params_.budget_text;
   return "the memory budget of " + mib(budget_) + " (--max-memory)";
@@ -269,7 +275,9 @@ int32_t SparseVolume::reserve_free_blocks(uint32_t needed, int32_t free_now) {
   // Grow geometrically so growth stays rare, but never past the budget when
   // the exact need would still fit.
   uint64_t target = std::max<uint64_t>(block_capacity_ + shortfall, uint64_t(block_capacity_) * 3 / 2);
-  if (bytes_for(target, table_capacity_) > budget_) target = block_capacity_ + shortfall;
+  if (bytes_for(target, table_capacity_) > budget_) {
+    target = std::max<uint64_t>(block_capacity_ + shortfall, blocks_within_budget());
+  }
   const uint64_t limit = max_blocks_;
   if (block_capacity_ + shortfall > limit) {
     throw std::runtime_error("the block pool would need " + std::to_string(block_capacity_ + shortfall) +
@@ -296,9 +304,11 @@ int32_t SparseVolume::reserve_headroom(uint32_t wanted, int32_t free_now) {
   const uint64_t shortfall = wanted - std::max(free_now, 0);
   uint64_t target =
       std::min<uint64_t>(std::max<uint64_t>(block_capacity_ + shortfall, uint64_t(block_capacity_) * 3 / 2), limit);
-  while (target > block_capacity_ && bytes_for(target, table_capacity_) > budget_) {
-    target = block_capacity_ + (target - block_capacity_) / 2;
-  }
+  // Near the budget, the most it allows, in one step: halving the step
+  // until it fitted reallocated the last page (hundreds of MB with class
+  // state) six times in a row at the budget's edge, and on lavapipe each
+  // left the heap a page larger.
+  if (bytes_for(target, table_capacity_) > budget_) target = std::min<uint64_t>(target, blocks_within_budget());
   if (target <= block_capacity_) return free_now;
   return grow_pool(static_cast<uint32_t>(target), free_now);
 }

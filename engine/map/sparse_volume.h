@@ -169,6 +169,8 @@ class SparseVolume {
   // What a pool of `blocks` and a table of `table_entries` cost against the
   // budget, the attached state included.
   uint64_t bytes_for(uint64_t blocks, uint64_t table_entries) const;
+  // The most pool blocks the budget holds beside the table as it stands.
+  uint64_t blocks_within_budget() const;
   // How budget errors name the budget (SparseVolumeParams::budget_text).
   std::string budget_text() const;
   // "N MiB in all", naming the attached state when there is some: how
