@@ -61,7 +61,7 @@ target_link_libraries(test_pass_declarations PRIVATE "${SPIRV_CROSS_CORE}")
 # GPU: every upload and readback goes through its staging path, which
 # lavapipe (whose memory is all host-visible) would otherwise never run.
 foreach(name test_vk_smoke test_hash_stress test_tsdf_fusion test_fusion_accuracy test_semantic_fusion
-             test_marching_cubes test_crf test_renderer test_scan_reconstruct)
+             test_marching_cubes test_crf test_renderer test_scan_reconstruct test_memory_budget)
   add_test(NAME ${name}.unmapped_device_memory COMMAND ${name} --gtest_brief=1)
   list(APPEND gtest_entries ${name}.unmapped_device_memory)
   set(timeout ${default_timeout})
