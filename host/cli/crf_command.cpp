@@ -19,10 +19,12 @@
 #include "host/cli/output_sets.h"
 #include "host/cli/progress.h"
 #include "host/cli/validation_status.h"
+#include "host/crf/crf_memory.h"
 #include "host/crf/crf_setup.h"
 #include "host/io/labelled_outputs.h"
 #include "host/runtime/atomic_file.h"
 #include "host/runtime/folder_lock.h"
+#include "host/runtime/memory_budget.h"
 #include "host/runtime/output_folder.h"
 #include "host/runtime/peak_memory.h"
 #include "host/version.h"
@@ -39,6 +41,7 @@ mesh.probs.json, mesh.reliability.npy and report.json.)";
 struct CrfArgs {
   std::string in, out;
   CrfOptions crf;
+  std::string max_memory;
   bool quiet = false;
 };
 
@@ -66,6 +69,9 @@ int refine_folder(const CrfArgs& args) {
   engine::vk::ContextOptions context_options;
   context_options.log_device = !quiet;
   engine::vk::Context context(context_options);
+  const MemoryBudget budget =
+      MemoryBudget::for_device(context, args.max_memory.empty() ? 0 : parse_memory_size(args.max_memory));
+  std::optional<CrfMemoryGuard> memory(std::in_place, context, budget, folder.mesh);
   engine::DenseCrf crf(context);
   Progress progress("CRF", quiet, "steps", "steps/s");
   crf.set_progress([&](uint32_t done, uint32_t total) {
@@ -73,6 +79,7 @@ int refine_folder(const CrfArgs& args) {
     return !stop.load();
   });
   const engine::CrfStats stats = crf.refine(folder.mesh, params);
+  memory.reset();
   progress.finish();
   if (stats.interrupted) {
     std::fprintf(stderr, "semfuse crf: interrupted; nothing written to %s\n", out.string().c_str());
@@ -102,6 +109,7 @@ int refine_folder(const CrfArgs& args) {
   report["crf"] = crf_report_with_timings(params, stats, confusion_source);
   report["timings_ms"] = {{"read", read_ms}, {"crf", stats.total_ms}, {"write", write_ms}};
   report["memory"] = peak_memory_report(context);
+  report["memory"]["budget_bytes"] = budget.bytes();
   write_file_atomically(output.staged("report.json"), report.dump(2) + "\n");
   if (!output.publish([&] { return stop.load(); })) {
     std::fprintf(stderr, "semfuse crf: interrupted; nothing written to %s\n", out.string().c_str());
@@ -125,6 +133,7 @@ void add_crf_command(CommandLine& semfuse) {
   cmd.add_option("IN", args->in, "the output folder to refine")->required();
   cmd.add_option("-o,--output", args->out, "output folder, created if needed; not IN")->type_name("OUT")->required();
   add_crf_options(cmd, args->crf);
+  add_max_memory_option(cmd, args->max_memory);
   cmd.add_flag("--quiet", args->quiet, "no summary line");
 }
 

@@ -67,6 +67,8 @@ nlohmann::json ReconstructReport::report(const engine::vk::Context& context) con
                       {"out_of_range_blocks", result_.out_of_range_blocks}};
   report["memory"] = peak_memory_report(context);
   report["warnings"] = result_.warnings;
+  report["memory"]["budget_bytes"] = result_.memory_budget_bytes;
+  report["memory"]["frames_in_flight_bytes"] = result_.frames_in_flight_bytes;
   return report;
 }
 

@@ -8,6 +8,7 @@
 #include "engine/util/stopwatch.h"
 #include "host/scan/camera_checks.h"
 #include "host/scan/camera_files.h"
+#include "host/scan/frame_number.h"
 #include "host/scan/image_signature.h"
 
 namespace semfuse::host {

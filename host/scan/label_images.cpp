@@ -4,6 +4,7 @@
 #include <regex>
 #include <set>
 
+#include "host/scan/frame_number.h"
 #include "host/scan/image_signature.h"
 
 namespace semfuse::host {
@@ -72,9 +73,11 @@ bool LabelImageSet::read(uint32_t frame_number, std::vector<uint16_t>* pixels, u
       if (!has_image_signature(bytes, ImageFormat::png)) {
         throw ScanError(where + ": not a readable PNG image (it does not start with the PNG signature)");
       }
+      if (const std::optional<ImageSize> size = png_size(bytes)) budget_.check(where, *size);
       image = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
     } else {
       require_image_file(it->second, ImageFormat::png);
+      if (const std::optional<ImageSize> size = png_file_size(it->second)) budget_.check(where, *size);
       image = cv::imread(it->second, cv::IMREAD_UNCHANGED);
     }
   } catch (const cv::Exception& ex) {
@@ -107,6 +110,12 @@ void FrameLabels::read_into(uint32_t frame_number, Frame& frame, bool labels, bo
   }
   frame.label_width = has_labels ? w : has_instances ? iw : 0;
   frame.label_height = has_labels ? h : has_instances ? ih : 0;
+}
+
+void FrameLabels::limit_pixels(const PixelBudget& budget) {
+  for (LabelImageSet* set : {labels_.get(), instances_.get()}) {
+    if (set) set->limit_pixels(budget);
+  }
 }
 
 void FrameLabels::describe(ScanInfo& info) const {

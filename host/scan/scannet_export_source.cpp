@@ -8,6 +8,7 @@
 #include "engine/util/stopwatch.h"
 #include "host/scan/camera_checks.h"
 #include "host/scan/camera_files.h"
+#include "host/scan/frame_number.h"
 #include "host/scan/image_signature.h"
 
 namespace semfuse::host {
@@ -116,6 +117,7 @@ ScanNetExportSource::ScanNetExportSource(const fs::path& dir) : dir_(dir) {
   if (named.filename().empty()) named = named.parent_path();
   labels_ = FrameLabels(dir, named.filename().string());
   labels_.describe(info_);
+  labels_.limit_pixels(PixelBudget::for_annotations(info_));
 }
 
 Frame ScanNetExportSource::read_frame(size_t i) const {

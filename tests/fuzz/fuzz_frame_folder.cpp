@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "fuzz_support.h"
+#include "host/scan/camera_checks.h"
 #include "host/scan/camera_files.h"
 #include "host/scan/frame_folder_source.h"
 #include "host/scan/scan_source.h"
