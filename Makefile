@@ -48,12 +48,13 @@ test-sanitize: deps
 
 # Every reader's fuzz harness (tests/fuzz, built with clang in $(BUILD)/fuzz/)
 # for FUZZ_SECONDS each, one at a time, from seeds made afresh from synthetic
-# scans; FUZZ_ONLY="ply sens" picks some. Prints executions, coverage (cov,
+# scans; FUZZ_RUNS=N also stops each after N executions; FUZZ_ONLY="ply sens" picks some. Prints executions, coverage (cov,
 # ft) and findings per harness; corpora, logs and reproducers in out/fuzz/.
 FUZZ_SECONDS ?= 60
+FUZZ_RUNS ?=
 FUZZ_ONLY ?=
 fuzz: build
-	PYTHON=$(PYTHON) tests/fuzz/fuzz_all.sh $(BUILD) $(FUZZ_SECONDS) out/fuzz $(FUZZ_ONLY)
+	PYTHON=$(PYTHON) FUZZ_RUNS=$(FUZZ_RUNS) tests/fuzz/fuzz_all.sh $(BUILD) $(FUZZ_SECONDS) out/fuzz $(FUZZ_ONLY)
 
 bench: build
 	@scripts/install-deps.sh bench

@@ -5,7 +5,8 @@
 #
 #   run_fuzzer.sh HARNESS SECONDS WORKDIR SEEDDIR...
 #
-# WORKDIR/ is made afresh: corpus/ (the inputs libFuzzer adds, starting from
+# FUZZ_RUNS=N in the environment also stops it after N executions (libFuzzer's
+# -runs), whichever comes first. WORKDIR/ is made afresh: corpus/ (the inputs libFuzzer adds, starting from
 # the seed folders, which it only reads), log.txt (its output), and any
 # finding it saves: crash-*, leak-*, timeout-*, oom-* (libFuzzer stops at the
 # first). A finding, or libFuzzer failing, exits 1 with the report's first
@@ -43,8 +44,10 @@ fi
 
 # 10 s for one input is a hang; 2 GB of memory, or one allocation of more
 # than 1 GB, is a reader trusting a size it read.
+runs_limit=()
+[[ -n "${FUZZ_RUNS:-}" ]] && runs_limit=("-runs=$FUZZ_RUNS")
 started=$SECONDS
-"$harness" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=1024 \
+"$harness" -max_total_time="$seconds" "${runs_limit[@]}" -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=1024 \
   -print_final_stats=1 -error_exitcode=1 -timeout_exitcode=1 -artifact_prefix="$work/" "${dict[@]}" \
   "$work/corpus" "${seeds[@]}" >"$work/log.txt" 2>&1
 rc=$?
