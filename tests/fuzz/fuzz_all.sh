@@ -49,7 +49,7 @@ for reader in "${harnesses[@]}"; do
 done
 
 echo
-printf '%-22s %12s %8s %8s %9s\n' harness executions cov ft findings
-awk '{ gsub(/[,:]/, ""); printf "%-22s %12s %8s %8s %9s\n", $1, $2, $8, $10, $14 }' "$summary"
+printf '%-26s %12s %8s %8s %9s\n' harness executions cov ft findings
+awk '{ gsub(/[,:]/, ""); printf "%-26s %12s %8s %8s %9s\n", $1, $2, $8, $10, $14 }' "$summary"
 [[ $failed -eq 0 ]] || echo "fuzz: findings; reports and reproducers in $out/<harness>/ (all reports: $out/details.txt)"
 exit $failed
