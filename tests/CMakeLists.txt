@@ -352,6 +352,13 @@ add_test(NAME semantic.fit_depth_weight_labels
                  --json "${semantic_e2e_dir}/depth-weight.json" --quiet)
 set_tests_properties(semantic.fit_depth_weight_labels PROPERTIES FIXTURES_REQUIRED semantic_scan TIMEOUT 120
                      PASS_REGULAR_EXPRESSION "W\\^D coefficients \\(c0..c4, metres\\): (1|0\\.99999[0-9]*|1\\.0000[0-9]*),")
+# reconstruct --depth-weight fit / FILE.json: the run's fit is
+# fit-depth-weight's, a file's curve fuses the same mesh, errors name the file.
+add_test(NAME semantic.depth_weight_fit
+         COMMAND ${python_command} "${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_depth_weight.py" $<TARGET_FILE:semfuse>
+                 "${semantic_e2e_dir}/scene0000_00" "${export_dir}/scan" "${semantic_e2e_dir}/depth-weight-check")
+set_tests_properties(semantic.depth_weight_fit PROPERTIES FIXTURES_REQUIRED "semantic_scan;export_scan" TIMEOUT 180
+                     ENVIRONMENT "${test_env}" PASS_REGULAR_EXPRESSION "depth weight ok")
 add_test(NAME cli.fit_depth_weight_needs_semantics COMMAND sh -c "$<TARGET_FILE:semfuse> fit-depth-weight x 2>&1; echo exit=$?")
 set_tests_properties(cli.fit_depth_weight_needs_semantics PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION
                      "^semfuse fit-depth-weight: --semantics is required \\(see --help\\)\nexit=2")

@@ -40,6 +40,31 @@ TEST(DepthAccuracyCurve, PaperLikeShapeAndExactFit) {
   EXPECT_THROW(DepthAccuracyCurve::parse("1,2,x,4,5"), std::invalid_argument);
 }
 
+// A fit holds its end values outside the depths it was fitted on; the text
+// form keeps that range, so `--depth-weight` given what fit-depth-weight
+// prints weighs as the fit does (without it a quartic runs off past 4 m).
+TEST(DepthAccuracyCurve, TextKeepsTheFittedRange) {
+  const DepthAccuracyCurve f = DepthAccuracyCurve::paper_like();
+  const std::string text = f.to_string();
+  EXPECT_NE(text.find('@'), std::string::npos) << text;
+  const DepthAccuracyCurve p = DepthAccuracyCurve::parse(text);
+  EXPECT_NEAR(p.depth_lo, f.depth_lo, 1e-8);
+  EXPECT_NEAR(p.depth_hi, f.depth_hi, 1e-8);
+  for (double d : {0.05, 0.3, 2.0, 4.5, 7.0}) EXPECT_NEAR(p.at(d), f.at(d), 1e-7) << d;
+
+  const DepthAccuracyCurve bare = DepthAccuracyCurve::parse("0.5,0,0,0,0");
+  EXPECT_EQ(bare.depth_lo, 0.0);
+  EXPECT_EQ(bare.depth_hi, 10.0);
+  EXPECT_EQ(bare.to_string(), "0.5,0,0,0,0");
+  const DepthAccuracyCurve ranged = DepthAccuracyCurve::parse("0.5,0.1,0,0,0@0.5:4");
+  EXPECT_DOUBLE_EQ(ranged.at(0.1), 0.55);
+  EXPECT_DOUBLE_EQ(ranged.at(6.0), 0.9);
+  for (const char* bad : {"1,2,3,4,5@", "1,2,3,4,5@1", "1,2,3,4,5@3:2", "1,2,3,4,5@-1:2", "1,2,3,4,5@0:x",
+                          "1,2,3,4,nan", "1,2,3,4,5@0:1e300"}) {
+    EXPECT_THROW(DepthAccuracyCurve::parse(bad), std::invalid_argument) << bad;
+  }
+}
+
 TEST(ReliabilityWeights, BoundarySigmoidAtADepthStep) {
   // Left half 1.0 m, right half 2.0 m, a hole in the far corner.
   const uint32_t w = 40, h = 10;

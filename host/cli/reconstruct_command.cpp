@@ -14,6 +14,7 @@
 #include "engine/vk/context.h"
 #include "host/cli/commands.h"
 #include "host/cli/crf_options.h"
+#include "host/cli/depth_weight_option.h"
 #include "host/cli/interrupt.h"
 #include "host/cli/output_sets.h"
 #include "host/cli/progress.h"
@@ -108,9 +109,11 @@ void declare_options(CLI::App& cmd, ReconstructArgs& args) {
       ->type_name("MODE")
       ->check(CLI::IsMember({"adaptive", "naive"}));
   cmd.add_option("--depth-weight", args.depth_weight,
-                 "the W^D polynomial in metres (default: shaped like the paper's Fig. 4)")
-      ->type_name("C0,..,C4")
-      ->check(parsed_by(DepthAccuracyCurve::parse));
+                 "W^D: the polynomial C0,..,C4[@LO:HI] in metres; fit (fitted for the --semantics source on this "
+                 "scan's 2D ground truth before fusion); or FILE.json from `semfuse fit-depth-weight --json` "
+                 "(default: shaped like the paper's Fig. 4)")
+      ->type_name("W")
+      ->check(parsed_by(check_depth_weight_option));
   cmd.add_option("--semantic-band", args.semantic_band,
                  "voxels within N voxels of a pixel's surface take its confidences, at most the truncation band "
                  "(0: the truncation band; narrower is cheaper but scores lower)")
@@ -139,15 +142,23 @@ ReconstructOptions geometry_options(const ReconstructArgs& args) {
   return options;
 }
 
-// Semantic fusion for `scan`: the classes, weights and the segmenter, which
-// says which of the frames' 2-D annotations the scan is to decode; with
-// --crf, the CRF's parameters for those classes.
-std::shared_ptr<SemanticOptions> semantic_options(const ReconstructArgs& args, ScanSource& scan) {
+// Semantic fusion for `scan`: the classes, weights (a W^D fit runs here,
+// over the selected `positions`) and the segmenter, which says which of the
+// frames' 2-D annotations the scan is to decode. Null when `stop` was set
+// during the fit.
+std::shared_ptr<SemanticOptions> semantic_options(const ReconstructArgs& args, ScanSource& scan,
+                                                  const std::vector<size_t>& positions, const std::atomic<bool>& stop,
+                                                  DepthWeightChoice& depth_weight) {
   auto sem = std::make_shared<SemanticOptions>();
   sem->classes = ClassSet::parse(args.classes);
   usage_checked([&] { check_labelled_classes(sem->classes); });
   sem->naive_weights = args.weights == "naive";
-  if (!args.depth_weight.empty()) sem->depth_weight = DepthAccuracyCurve::parse(args.depth_weight);
+  const DepthWeightRequest request{
+      .option = args.depth_weight, .scan_path = args.scan, .semantics = args.semantics, .quiet = args.quiet};
+  std::optional<DepthWeightChoice> choice = choose_depth_weight(request, scan, sem->classes, positions, stop);
+  if (!choice) return nullptr;
+  depth_weight = std::move(*choice);
+  sem->depth_weight = depth_weight.curve;
   sem->band_voxels = args.semantic_band;
   const std::optional<ScanNetLabelMap> label_map = find_scannet_label_map(args.scan);
   sem->segmenter = usage_checked(
@@ -200,12 +211,17 @@ int reconstruct(const ReconstructArgs& args, const engine::Stopwatch& command_cl
   const std::unique_ptr<ScanSource> scan = open_scan(args.scan);
   // Fusing no frames is surely a mistake: say so before any work.
   if (scan->info().frame_count == 0) throw ScanError(args.scan + ": holds no frames");
-  usage_checked([&] { options.frames.positions(scan->info().frame_count); });
+  const std::vector<size_t> positions = usage_checked([&] { return options.frames.positions(scan->info().frame_count); });
   // The frames' 2-D annotations are decoded only where the segmenter reads
   // them: a run without semantics, or with a network's, has no use for them.
   scan->set_read_annotations(false, false);
+  DepthWeightChoice depth_weight;
   if (!args.semantics.empty()) {
-    options.semantics = semantic_options(args, *scan);
+    options.semantics = semantic_options(args, *scan, positions, stop, depth_weight);
+    if (!options.semantics) {
+      std::fprintf(stderr, "semfuse reconstruct: interrupted; nothing written to %s\n", out_dir.string().c_str());
+      return 130;
+    }
     if (args.crf) options.crf = args.crf_options.params_for(options.semantics->classes);
   }
   engine::vk::ContextOptions context_options;
@@ -241,10 +257,13 @@ int reconstruct(const ReconstructArgs& args, const engine::Stopwatch& command_cl
                                      .semantics = args.semantics,
                                      .classes = args.classes,
                                      .colors = parse_color_mode(args.color),
-                                     .crf_confusion = args.crf_options.confusion_source()};
+                                     .crf_confusion = args.crf_options.confusion_source(),
+                                     .depth_weight_origin = depth_weight.origin};
   const ReconstructReport report(settings, options, result);
   write_meshes(folder.staging(), args, options, report, result);
-  result.timings.add("setup", command_clock.ms_until(result.since_first_frame.started()));
+  // A W^D fit ran before the first frame: its own entry, not setup's.
+  result.timings.add("setup", command_clock.ms_until(result.since_first_frame.started()) - depth_weight.fit_ms);
+  if (depth_weight.fit_ms > 0.0) result.timings.add("fit_depth_weight", depth_weight.fit_ms);
   if (args.preview) {
     const auto timed = result.timings.scope("preview");
     write_mesh_preview(context, result.mesh, folder.staged("preview.png"));

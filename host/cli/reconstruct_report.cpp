@@ -27,6 +27,7 @@ nlohmann::json ReconstructReport::semantics() const {
                             {"class_count", sem.classes.size()},
                             {"weights", sem.naive_weights ? "naive" : "adaptive"},
                             {"depth_weight", sem.depth_weight.to_string()},
+                            {"depth_weight_origin", settings_.depth_weight_origin},
                             {"band_voxels", sem.band_voxels},
                             {"bytes_per_voxel", result_.semantic_bytes_per_voxel},
                             {"color", color_mode_name(settings_.colors)}};

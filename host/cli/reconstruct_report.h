@@ -30,6 +30,7 @@ struct ReconstructSettings {
   std::string classes;    // --classes as given
   ColorMode colors = ColorMode::classes;
   std::string crf_confusion;  // where the CRF's confusion matrix came from
+  nlohmann::json depth_weight_origin;  // how W^D was chosen (host/cli/depth_weight_option.h)
 };
 
 class ReconstructReport {

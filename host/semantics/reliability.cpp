@@ -55,21 +55,38 @@ DepthAccuracyCurve DepthAccuracyCurve::paper_like() {
 
 DepthAccuracyCurve DepthAccuracyCurve::parse(const std::string& text) {
   DepthAccuracyCurve curve;
-  std::istringstream in(text);
+  auto number = [](const std::string& field) {
+    size_t used = 0;
+    double value = 0.0;
+    try {
+      value = std::stod(field, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != field.size() || !std::isfinite(value)) {
+      throw std::invalid_argument("depth weight: '" + field + "' is not a number");
+    }
+    return value;
+  };
+  const size_t at = text.find('@');
+  std::istringstream in(text.substr(0, at));
   std::string field;
   int k = 0;
   while (std::getline(in, field, ',')) {
     if (k >= 5) throw std::invalid_argument("depth weight: expected 5 coefficients c0,c1,c2,c3,c4");
-    size_t used = 0;
-    try {
-      curve.coefficients[k] = std::stod(field, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != field.size()) throw std::invalid_argument("depth weight: '" + field + "' is not a number");
-    ++k;
+    curve.coefficients[k++] = number(field);
   }
   if (k != 5) throw std::invalid_argument("depth weight: expected 5 coefficients c0,c1,c2,c3,c4");
+  if (at != std::string::npos) {
+    const std::string range = text.substr(at + 1);
+    const size_t colon = range.find(':');
+    if (colon == std::string::npos) throw std::invalid_argument("depth weight: expected @LO:HI after the coefficients");
+    curve.depth_lo = number(range.substr(0, colon));
+    curve.depth_hi = number(range.substr(colon + 1));
+    if (!(curve.depth_lo >= 0.0 && curve.depth_lo < curve.depth_hi && curve.depth_hi <= 100.0)) {
+      throw std::invalid_argument("depth weight: the range @LO:HI must have 0 <= LO < HI <= 100 metres");
+    }
+  }
   return curve;
 }
 
@@ -77,6 +94,8 @@ std::string DepthAccuracyCurve::to_string() const {
   std::ostringstream out;
   out.precision(9);
   for (int k = 0; k < 5; ++k) out << (k ? "," : "") << coefficients[k];
+  const DepthAccuracyCurve unbounded;
+  if (depth_lo != unbounded.depth_lo || depth_hi != unbounded.depth_hi) out << "@" << depth_lo << ":" << depth_hi;
   return out.str();
 }
 

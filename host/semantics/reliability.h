@@ -30,8 +30,10 @@ struct DepthAccuracyCurve {
   // Shaped like the paper's Fig. 4: lowest close to the camera, highest at
   // 1.5-2.5 m, falling off slowly beyond.
   static DepthAccuracyCurve paper_like();
-  // "c0,c1,c2,c3,c4"; throws std::invalid_argument.
+  // "c0,c1,c2,c3,c4" or "c0,c1,c2,c3,c4@lo:hi" (the range in metres, as a
+  // fit gives it; without one, 0 .. 10); throws std::invalid_argument.
   static DepthAccuracyCurve parse(const std::string& text);
+  // The form parse() reads, with the range where it is not 0 .. 10.
   std::string to_string() const;
 };
 
