@@ -10,6 +10,7 @@
 #include "host/cli/progress.h"
 #include "host/segmenters/depth_accuracy.h"
 #include "host/segmenters/segmenter_factory.h"
+#include "host/semantics/depth_weight_file.h"
 
 namespace semfuse::host {
 namespace {

@@ -62,17 +62,10 @@ std::optional<DepthAccuracy> measure_depth_accuracy(ScanSource& scan, const std:
                                                     Segmenter& segmenter, const std::vector<size_t>& positions,
                                                     const DepthAccuracyOptions& options);
 
-// A W^D file: the fit, the table it came from and the source it measured.
-struct DepthWeightFile {
-  DepthAccuracyCurve curve;
-  std::string semantics;  // the --semantics SPEC that was measured
-  std::string source;     // its describe()
-};
-
+// What `fit-depth-weight --json` writes (host/semantics/depth_weight_file.h
+// reads it back).
 nlohmann::json depth_weight_json(const DepthAccuracy& accuracy, const DepthAccuracyCurve& curve,
                                  const std::filesystem::path& scan, const std::string& semantics,
                                  const std::string& source);
-// Throws ScanError naming the file and what is wrong with it.
-DepthWeightFile read_depth_weight_file(const std::filesystem::path& path);
 
 }  // namespace semfuse::host

@@ -49,7 +49,8 @@ set(reader_sources
     host/scan/ply_reader.cpp host/scan/scannet_annotations.cpp host/scan/scannet_label_map.cpp
     host/scan/sens_file.cpp host/scan/zip_archive.cpp
     host/segmenters/model_contract.cpp host/segmenters/npy_file.cpp
-    host/semantics/class_set.cpp host/sidecar/protocol.cpp)
+    host/semantics/class_set.cpp host/semantics/depth_weight_file.cpp host/semantics/reliability.cpp
+    host/sidecar/protocol.cpp)
 list(TRANSFORM reader_sources PREPEND "${semfuse_root}/")
 add_library(semfuse_fuzz_readers STATIC ${reader_sources} fuzz_support.cpp)
 target_include_directories(semfuse_fuzz_readers PUBLIC "${semfuse_root}" "${PROJECT_SOURCE_DIR}")

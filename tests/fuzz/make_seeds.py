@@ -283,6 +283,15 @@ def main():
 
         sidecar_seeds(out)
 
+        # A W^D file as fit-depth-weight --json writes it (a real fit needs
+        # more labelled pixels than these tiny frames hold).
+        weight = {"scan": "/scans/" + SCENE, "semantics": "simulated:1", "source": "simulated (seed 1)",
+                  "frames": 60, "bins": [{"depth": 0.375 + 0.25 * k, "accuracy": 0.5 + 0.05 * k, "pixels": 1000}
+                                         for k in range(6)],
+                  "coefficients": [0.64, 0.31, -0.1, 0.012, -0.0005], "depth_range": [0.375, 1.625],
+                  "depth_weight": "0.64,0.31,-0.1,0.012,-0.0005@0.375:1.625"}
+        put(out, "depth_weight", "weight.json", json.dumps(weight, indent=2).encode())
+
         for contract in sorted((args.source / "tests/data/models").glob("*.json")) + [
                 args.source / "tests/data/fake-model/model.json"]:
             put(out, "model_contract", contract.parent.name + "-" + contract.name, contract.read_bytes())
