@@ -61,10 +61,11 @@ bench: build
 	$(PYTHON) tools/bench/bench_fusion.py --semfuse $(BUILD)/semfuse --shared $(SHARED) \
 	  --make-synthetic --frames 300 --repeat 3 --out out/bench
 
-# Seed 002's Table 1 on synthetic ScanNet-style scans (results in out/bench-accuracy/).
+# Seed 002's Table 1 on three synthetic scans at ScanNet's sizes and length
+# (synth's defaults), per 2D source, naive and adaptive, with and without the
+# CRF (results in out/bench-accuracy/; finished steps are reused).
 bench-accuracy: build
-	$(PYTHON) tools/bench/bench_accuracy.py --semfuse $(BUILD)/semfuse --out out/bench-accuracy \
-	  --scans 3 --frames 1000 --size 640x480
+	$(PYTHON) tools/bench/bench_accuracy.py --semfuse $(BUILD)/semfuse --out out/bench-accuracy --scans 3
 
 # The CRF on 300k- and 1M-vertex meshes: GPU mean field against the
 # single-threaded CPU permutohedral mean field, one run (out/bench-crf/).

@@ -1,20 +1,25 @@
 #!/usr/bin/env python3
 """make bench-accuracy: seed 002's Table 1 on synthetic ScanNet-style scans.
 
-For each scan (written by `semfuse synth` unless present), runs semfuse
-reconstruct geometry-only, then with --semantics simulated and naive and
-adaptive weights, scores each labelled mesh with `semfuse eval`, and prints
-the 2D input's mIoU, the fused 3D mIoU (ScanNet protocol and seed 002's
-voxel protocol) per setting, and the per-frame cost of semantic fusion
-against geometry-only integration, measured in the same run. The CRF
-columns: each labelled output (written with --export-probs --color rgb, so
-`semfuse crf` can read it back) refined by `semfuse crf` with its defaults
-(seed 002's kernels, 5 iterations, the floor prior, identity confusion) and
-scored the same way; the CRF's own time is reported beside it. The last
-CRF column gives the semantic kernel a confusion matrix measured on a
-held-out scan (`--confusion-seed`, never one of the scored scans): that
-scan fused with adaptive weights and scored by `semfuse eval`, whose
-eval.json `semfuse crf --crf-confusion` reads.
+Scans: `semfuse synth` with its defaults (ScanNet's sizes and length) unless
+--frames / --size say otherwise, seeds 301.. (the shipped rdfnet_lite trained
+on 101-104), plus one held-out scan (--fit-seed) that is never scored: each
+2D source's W^D is fitted there (`semfuse fit-depth-weight --json`), so the
+adaptive runs weigh with a curve that has not seen the scored scans' truth.
+
+For every scored scan, source (--sources) and weighting (naive: 1; adaptive:
+the held-out W^D times W^B), `semfuse reconstruct --export-probs --color
+rgb`, then `semfuse crf` with its defaults, and for both the fused and the
+refined mesh:
+  2D        the source's raw 2D mIoU on the rendered frames (render-labels)
+  projected the labelled mesh rendered into every --every-th camera (render-labels)
+  ScanNet   `semfuse eval`'s ScanNet protocol (labels moved to the GT vertices)
+  voxel     `semfuse eval`'s seed 002 voxel protocol (5 cm)
+  coverage  share of ground-truth vertices with a reconstructed vertex within 5 cm
+Prints Table 1 (adaptive weights, with and without the CRF, beside seed
+002's figures) and adaptive against naive per scan, and writes every figure
+to OUT/results.json. Finished steps are reused when their outputs exist
+(the folders are published whole, so an existing report.json is complete).
 """
 import argparse
 import json
@@ -24,49 +29,87 @@ import subprocess
 import sys
 import time
 
+SEED_002 = "seed 002 on ScanNet (Table 1 and 3): 3D mIoU 44.0; projected 50.7 against 45.6 single-view"
+
 
 def run(cmd):
     print("  $ " + " ".join(cmd), flush=True)
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
 
 
-def median(report, key):
-    t = report["timings_ms"].get(key)
-    return t["median"] if t else 0.0
+def load(path):
+    with open(path) as f:
+        return json.load(f)
 
 
 def synth(args, name, seed):
-    scan = os.path.join(args.out, name)
+    scan = os.path.join(args.out, "scans", name)
     if not os.path.exists(os.path.join(scan, name + ".sens")):
-        run([args.semfuse, "synth", "--out", args.out, "--name", name, "--frames", str(args.frames),
-             "--size", args.size, "--seed", str(seed), "--force", "--quiet"])
+        cmd = [args.semfuse, "synth", "--out", os.path.join(args.out, "scans"), "--name", name, "--seed", str(seed),
+               "--force", "--quiet"]
+        if args.frames:
+            cmd += ["--frames", str(args.frames)]
+        if args.size:
+            cmd += ["--size", args.size]
+        run(cmd)
     return scan
 
 
-def held_out_confusion(args):
-    """eval.json of the held-out scan fused with adaptive weights: what the
-    2D source confuses, measured where no scored scan's ground truth is."""
-    name = "heldout_00"
-    print(f"== {name}: the confusion matrix's scan, synth seed {args.confusion_seed}", flush=True)
-    scan = synth(args, name, args.confusion_seed)
-    out = os.path.join(args.out, name + "-adaptive")
-    run([args.semfuse, "reconstruct", scan, "-o", out, "--quiet", "--semantics", f"simulated:{args.segmenter_seed}"])
-    run([args.semfuse, "eval", out, "--gt", scan, "--quiet"])
-    return os.path.join(out, "eval.json")
+def source_tag(source):
+    return source.replace("onnx:", "").replace("/", "_").replace(".onnx", "").replace(":", "-")
 
 
-def refine_and_score(args, out, refined, scan, extra=()):
-    run([args.semfuse, "crf", out, "-o", refined, "--quiet", *extra])
-    run([args.semfuse, "eval", refined, "--gt", scan, "--quiet"])
-    c = json.load(open(os.path.join(refined, "report.json")))
-    ec = json.load(open(os.path.join(refined, "eval.json")))
+def fit_depth_weight(args, scan, source):
+    path = os.path.join(args.out, f"depth-weight-{source_tag(source)}.json")
+    if not os.path.exists(path):
+        run([args.semfuse, "fit-depth-weight", scan, "--semantics", source, "--json", path, "--quiet"])
+    return path
+
+
+def score(args, out, scan):
+    """eval and render-labels on one labelled output folder."""
+    if not os.path.exists(os.path.join(out, "eval.json")):
+        run([args.semfuse, "eval", out, "--gt", scan, "--quiet"])
+    rendered = out + "-rendered"
+    if not os.path.exists(os.path.join(rendered, "render_labels.json")):
+        run([args.semfuse, "render-labels", out, scan, "-o", rendered, "--every", str(args.every), "--quiet"])
+    e = load(os.path.join(out, "eval.json"))
+    r = load(os.path.join(rendered, "render_labels.json"))
+    transfer = e["scannet"]["transfer"]
     return {
-        "scannet_miou": ec["scannet"]["miou"],
-        "voxel_miou": ec["voxel"]["miou"],
-        "voxel_accuracy": ec["voxel"].get("global_accuracy"),
-        "crf_ms": c["crf"]["time_ms"]["total"],
-        "lattice_points": c["crf"]["lattice_points"]["total"],
+        # A CRF folder does not say which 2D source made it: the fused one's raw 2D stands for both.
+        "miou_2d": r["raw_2d"]["mean_iou"] if "raw_2d" in r else None,
+        "projected": r["projected"]["mean_iou"],
+        "scannet": e["scannet"]["miou"],
+        "voxel": e["voxel"]["miou"],
+        "coverage": transfer["matched"] / max(1, transfer["matched"] + transfer["unmatched"]),
     }
+
+
+def fuse(args, scan, out, source, weights, depth_weight):
+    if not os.path.exists(os.path.join(out, "report.json")):
+        cmd = [args.semfuse, "reconstruct", scan, "-o", out, "--semantics", source, "--weights", weights,
+               "--export-probs", "--color", "rgb", "--quiet"]
+        if weights == "adaptive":
+            cmd += ["--depth-weight", depth_weight]
+        run(cmd)
+    refined = out + "-crf"
+    if not os.path.exists(os.path.join(refined, "report.json")):
+        run([args.semfuse, "crf", out, "-o", refined, "--quiet"])
+    report = load(os.path.join(out, "report.json"))
+    fused, crf = score(args, out, scan), score(args, refined, scan)
+    crf["miou_2d"] = fused["miou_2d"]
+    return {
+        "fused": fused,
+        "crf": crf,
+        "vertices": report["mesh"]["vertices"],
+        "fusion_s": report["timings_ms"]["end_to_end"]["total"] / 1000.0,
+        "crf_s": load(os.path.join(refined, "report.json"))["crf"]["time_ms"]["total"] / 1000.0,
+    }
+
+
+def pct(x):
+    return f"{100 * x:.1f}"
 
 
 def main():
@@ -74,82 +117,68 @@ def main():
     ap.add_argument("--semfuse", default="build/semfuse")
     ap.add_argument("--out", default="out/bench-accuracy")
     ap.add_argument("--scans", type=int, default=3)
-    ap.add_argument("--frames", type=int, default=1000)
-    ap.add_argument("--size", default="640x480")
-    ap.add_argument("--segmenter-seed", type=int, default=1)
-    ap.add_argument("--confusion-seed", type=int, default=1000,
-                    help="synth seed of the held-out scan whose eval.json is the CRF's confusion matrix (default 1000)")
+    ap.add_argument("--first-seed", type=int, default=301, help="synth seed of the first scored scan (default 301)")
+    ap.add_argument("--fit-seed", type=int, default=400,
+                    help="synth seed of the held-out scan the W^D curves are fitted on (default 400)")
+    ap.add_argument("--frames", type=int, default=0, help="frames per scan (default: synth's, ScanNet's 1,500)")
+    ap.add_argument("--size", default="", help="synth --size WxH for both images (default: synth's ScanNet sizes)")
+    ap.add_argument("--sources", default="simulated,simulated-independent,onnx:tools/models/rdfnet_lite.onnx",
+                    help="comma-separated --semantics SPECs")
+    ap.add_argument("--every", type=int, default=10, help="render-labels --every (default 10)")
     args = ap.parse_args()
-    if 1 <= args.confusion_seed <= args.scans:
-        ap.error(f"--confusion-seed {args.confusion_seed} is one of the scored scans' seeds (1..{args.scans})")
+    scored_seeds = [args.first_seed + k for k in range(args.scans)]
+    if args.fit_seed in scored_seeds:
+        ap.error(f"--fit-seed {args.fit_seed} is a scored scan's seed")
+    sources = [s for s in args.sources.split(",") if s]
     os.makedirs(args.out, exist_ok=True)
-    confusion = held_out_confusion(args)
+    started = time.time()
+
+    print(f"== held-out scan (seed {args.fit_seed}): W^D per source", flush=True)
+    fit_scan = synth(args, "heldout_00", args.fit_seed)
+    curves = {s: fit_depth_weight(args, fit_scan, s) for s in sources}
+
     rows = []
-    for k in range(args.scans):
-        name = f"scene{k:04d}_00"
-        print(f"== {name}: {args.frames} frames, {args.size}, synth seed {k + 1}", flush=True)
-        scan = synth(args, name, k + 1)
-        row = {"scan": name}
-        geometry = os.path.join(args.out, name + "-geometry")
-        run([args.semfuse, "reconstruct", scan, "-o", geometry, "--quiet", "--decode-threads", "2"])
-        g = json.load(open(os.path.join(geometry, "report.json")))
-        row["geometry_ms"] = median(g, "integrate")
-        for weights in ("naive", "adaptive"):
-            out = os.path.join(args.out, f"{name}-{weights}")
-            run([args.semfuse, "reconstruct", scan, "-o", out, "--quiet", "--semantics",
-                 f"simulated:{args.segmenter_seed}", "--weights", weights, "--export-probs", "--color", "rgb"])
-            run([args.semfuse, "eval", out, "--gt", scan, "--quiet"])
-            r = json.load(open(os.path.join(out, "report.json")))
-            e = json.load(open(os.path.join(out, "eval.json")))
-            row[weights] = {
-                "scannet_miou": e["scannet"]["miou"],
-                "voxel_miou": e["voxel"]["miou"],
-                "voxel_accuracy": e["voxel"].get("global_accuracy"),
-                "integrate_ms": median(r, "integrate") + median(r, "semantics"),
-                "vertices": r["mesh"]["vertices"],
-            }
-            row[weights + "_crf"] = refine_and_score(args, out, out + "-crf", scan)
-            row[weights + "_crf_confusion"] = refine_and_score(args, out, out + "-crf-confusion", scan,
-                                                               ("--crf-confusion", confusion))
-            row["miou_2d"] = r["semantics"]["source_2d"]["mean_iou"]
-            row["bytes_per_voxel"] = r["semantics"]["bytes_per_voxel"]
-        rows.append(row)
+    for k, seed in enumerate(scored_seeds):
+        name = f"scene{seed:04d}_00"
+        print(f"== {name} (synth seed {seed})", flush=True)
+        scan = synth(args, name, seed)
+        for source in sources:
+            for weights in ("naive", "adaptive"):
+                out = os.path.join(args.out, f"{name}-{source_tag(source)}-{weights}")
+                row = {"scan": name, "source": source, "weights": weights}
+                row.update(fuse(args, scan, out, source, weights, curves[source]))
+                rows.append(row)
+
+    def mean(source, weights, stage, key):
+        return statistics.mean(r[stage][key] for r in rows if r["source"] == source and r["weights"] == weights)
 
     print()
-    print("| scan | 2D input mIoU | naive: ScanNet mIoU | naive: voxel mIoU | adaptive: ScanNet mIoU | adaptive: voxel mIoU |"
-          " geometry ms/frame | semantic ms/frame | ratio |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
-    for r in rows:
-        ratio = r["adaptive"]["integrate_ms"] / r["geometry_ms"] if r["geometry_ms"] else float("nan")
-        print(f"| {r['scan']} | {100 * r['miou_2d']:.1f} | {100 * r['naive']['scannet_miou']:.1f} |"
-              f" {100 * r['naive']['voxel_miou']:.1f} | {100 * r['adaptive']['scannet_miou']:.1f} |"
-              f" {100 * r['adaptive']['voxel_miou']:.1f} | {r['geometry_ms']:.1f} | {r['adaptive']['integrate_ms']:.1f} |"
-              f" {ratio:.2f} |")
-    mean = lambda f: statistics.mean(f(r) for r in rows)
-    print(f"| mean | {100 * mean(lambda r: r['miou_2d']):.1f} | {100 * mean(lambda r: r['naive']['scannet_miou']):.1f} |"
-          f" {100 * mean(lambda r: r['naive']['voxel_miou']):.1f} | {100 * mean(lambda r: r['adaptive']['scannet_miou']):.1f} |"
-          f" {100 * mean(lambda r: r['adaptive']['voxel_miou']):.1f} | | | |")
+    print(f"Table 1 (adaptive weights, means over {args.scans} scans); {SEED_002}")
+    print("| source | CRF | 2D input | projected | 3D ScanNet | 3D voxel | coverage |")
+    print("|---|---|---:|---:|---:|---:|---:|")
+    for source in sources:
+        for stage, crf in (("fused", "no"), ("crf", "yes")):
+            m = lambda key: pct(mean(source, "adaptive", stage, key))
+            print(f"| {source} | {crf} | {m('miou_2d')} | {m('projected')} | {m('scannet')} | {m('voxel')} |"
+                  f" {m('coverage')} |")
     print()
-    print("CRF (identity: the default confusion; held-out: the held-out scan's eval.json)")
-    print("| scan | weights | vertices | ScanNet mIoU | + CRF, identity | + CRF, held-out |"
-          " voxel mIoU | + CRF, identity | + CRF, held-out | CRF s | lattice points |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
-    settings = lambda r, w: (r[w], r[w + "_crf"], r[w + "_crf_confusion"])
-    for r in rows:
-        for w in ("naive", "adaptive"):
-            fused, crf, held = settings(r, w)
-            print(f"| {r['scan']} | {w} | {fused['vertices']} |"
-                  f" {100 * fused['scannet_miou']:.1f} | {100 * crf['scannet_miou']:.1f} | {100 * held['scannet_miou']:.1f} |"
-                  f" {100 * fused['voxel_miou']:.1f} | {100 * crf['voxel_miou']:.1f} | {100 * held['voxel_miou']:.1f} |"
-                  f" {crf['crf_ms'] / 1000:.1f} | {crf['lattice_points']} |")
-    for w in ("naive", "adaptive"):
-        m = lambda i, key: 100 * mean(lambda r: settings(r, w)[i][key])
-        print(f"| mean | {w} | | {m(0, 'scannet_miou'):.1f} | {m(1, 'scannet_miou'):.1f} | {m(2, 'scannet_miou'):.1f} |"
-              f" {m(0, 'voxel_miou'):.1f} | {m(1, 'voxel_miou'):.1f} | {m(2, 'voxel_miou'):.1f} | | |")
-    json.dump({"command": " ".join(sys.argv), "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-               "confusion": confusion, "rows": rows},
-              open(os.path.join(args.out, "results.json"), "w"), indent=2)
-    print(f"\nwrote {os.path.join(args.out, 'results.json')}")
+    print("Adaptive against naive (no CRF): ScanNet protocol and projected mIoU")
+    print("| scan | source | naive ScanNet | adaptive ScanNet | naive projected | adaptive projected |")
+    print("|---|---|---:|---:|---:|---:|")
+    for source in sources:
+        for seed in scored_seeds:
+            name = f"scene{seed:04d}_00"
+            pick = {r["weights"]: r["fused"] for r in rows if r["scan"] == name and r["source"] == source}
+            print(f"| {name} | {source} | {pct(pick['naive']['scannet'])} | {pct(pick['adaptive']['scannet'])} |"
+                  f" {pct(pick['naive']['projected'])} | {pct(pick['adaptive']['projected'])} |")
+        print(f"| mean | {source} | {pct(mean(source, 'naive', 'fused', 'scannet'))} |"
+              f" {pct(mean(source, 'adaptive', 'fused', 'scannet'))} | {pct(mean(source, 'naive', 'fused', 'projected'))} |"
+              f" {pct(mean(source, 'adaptive', 'fused', 'projected'))} |")
+    results = os.path.join(args.out, "results.json")
+    with open(results, "w") as f:
+        json.dump({"command": " ".join(sys.argv), "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                   "seconds": round(time.time() - started), "depth_weights": curves, "rows": rows}, f, indent=2)
+    print(f"\nwrote {results} ({time.time() - started:.0f} s)")
 
 
 if __name__ == "__main__":
