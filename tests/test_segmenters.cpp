@@ -712,7 +712,7 @@ TEST_F(SyntheticScan, SimulatedMiouIsThatOfARealNetwork) {
   const auto map = host::find_scannet_label_map(scene());
   ASSERT_TRUE(map);
   for (uint64_t seed : {1u, 2u}) {
-    auto sim = host::make_segmenter("simulated:" + std::to_string(seed), scan->info(), ClassSet::scannet20(), &*map);
+    auto sim = host::make_segmenter("simulated-independent:" + std::to_string(seed), scan->info(), ClassSet::scannet20(), &*map);
     for (size_t i = 0; i < scan->info().frame_count; ++i) sim->segment(scan->read_frame(i), i);
     const host::SegmentationStats s = *sim->stats();
     EXPECT_EQ(s.frames, 20u);
@@ -740,7 +740,7 @@ TEST_F(SyntheticScan, SegmentersDeclareTheAnnotationsTheyRead) {
   const auto map = host::find_scannet_label_map(scene());
   ASSERT_TRUE(map);
   const ClassSet classes = ClassSet::scannet20();
-  for (const std::string spec : {"simulated:5", "labels"}) {
+  for (const std::string spec : {"simulated:5", "simulated-independent:5", "labels"}) {
     const auto declared = host::make_segmenter(spec, scan->info(), classes, &*map)->annotations_read();
     EXPECT_TRUE(declared.labels) << spec;
     for (size_t position : {size_t(0), size_t(3)}) {
@@ -772,9 +772,12 @@ TEST_F(SyntheticScan, SegmentersSayHowLargeTheirOutputIs) {
   EXPECT_EQ(annotation, 4 * uint64_t(std::max(info.color_width * info.color_height, info.depth_width * info.depth_height)));
   const fs::path dir = fresh_dir("output-pixels");
   const ClassSet classes = ClassSet::scannet20();
-  for (const std::string spec : {"simulated", "labels"}) {
+  for (const std::string spec : {"simulated-independent", "labels"}) {
     EXPECT_EQ(host::make_segmenter(spec, info, classes, &*map)->output_pixels(info), annotation) << spec;
   }
+  // The simulated network's output is at the depth image's resolution.
+  EXPECT_EQ(host::make_segmenter("simulated", info, classes, &*map)->output_pixels(info),
+            uint64_t(info.depth_width) * info.depth_height);
   EXPECT_EQ(host::make_segmenter("png:" + dir.string(), info, classes, nullptr)->output_pixels(info), annotation);
   EXPECT_EQ(host::make_segmenter("npy:" + dir.string(), info, classes, nullptr)->output_pixels(info),
             uint64_t(std::max(info.color_width * info.color_height, info.depth_width * info.depth_height)));
@@ -787,9 +790,13 @@ TEST_F(SyntheticScan, FactoryMakesEverySource) {
   const ClassSet classes = ClassSet::scannet20();
   const host::ScanInfo& info = scan->info();
   EXPECT_EQ(host::make_segmenter("simulated", info, classes, &*map)->describe(),
-            "simulated (seed 1, built-in confusions)");
+            "simulated network (seed 1, rdfnet_lite's confusions)");
   EXPECT_EQ(host::make_segmenter("simulated:17", info, classes, &*map)->describe(),
-            "simulated (seed 17, built-in confusions)");
+            "simulated network (seed 17, rdfnet_lite's confusions)");
+  EXPECT_EQ(host::make_segmenter("simulated-independent", info, classes, &*map)->describe(),
+            "simulated-independent (seed 1, built-in confusions)");
+  EXPECT_EQ(host::make_segmenter("simulated-independent:17", info, classes, &*map)->describe(),
+            "simulated-independent (seed 17, built-in confusions)");
   EXPECT_EQ(host::make_segmenter("labels", info, classes, &*map)->describe(), "labels (2D ground truth, one-hot)");
   const fs::path dir = fresh_dir("factory");
   EXPECT_EQ(host::make_segmenter("npy:" + dir.string(), info, classes, nullptr)->describe(), "npy:" + dir.string());
@@ -809,6 +816,7 @@ TEST_F(SyntheticScan, FactoryMakesEverySource) {
   expect_invalid("simulated:x", "the seed 'x' is not a non-negative integer");
   expect_invalid("simulated:", "the seed ''");
   expect_invalid("simulated:3:", "no confusion file");
+  expect_invalid("simulated-independent:y", "the seed 'y' is not a non-negative integer (simulated-independent");
   expect_invalid("npy:", "no folder");
   EXPECT_THROW(host::make_segmenter("npy:" + (dir / "absent").string(), info, classes, nullptr), ScanError);
   EXPECT_THROW(host::make_segmenter("simulated:3:" + (dir / "absent.txt").string(), info, classes, &*map), ScanError);
@@ -821,6 +829,7 @@ TEST_F(SyntheticScan, FactoryMakesEverySource) {
   host::ScanInfo unlabelled = info;
   unlabelled.has_labels = false;
   EXPECT_THROW(host::make_segmenter("simulated", unlabelled, classes, &*map), ScanError);
+  EXPECT_THROW(host::make_segmenter("simulated-independent", unlabelled, classes, &*map), ScanError);
   EXPECT_FALSE(host::find_scannet_label_map(dir));
 }
 

@@ -9,6 +9,7 @@
 #include "host/segmenters/file_segmenters.h"
 #include "host/segmenters/ground_truth_segmenter.h"
 #include "host/segmenters/onnx_segmenter.h"
+#include "host/segmenters/simulated_network.h"
 #include "host/segmenters/simulated_segmenter.h"
 
 namespace semfuse::host {
@@ -18,7 +19,9 @@ namespace fs = std::filesystem;
 const char* const kSemanticsSpecHelp =
     "npy:DIR (per-frame probabilities DIR/<frame>.npy), npy-logits:DIR (logits, softmaxed), "
     "png:DIR (per-frame argmax class ids DIR/<frame>.png), labels (the scan's 2D ground truth), "
-    "simulated[:SEED[:CONFUSION_FILE]] (a simulated 2D network), "
+    "simulated[:SEED[:CONFUSION_FILE]] (a simulated 2D network whose errors belong to the object and the 3D "
+    "region, as a trained network's), simulated-independent[:SEED[:CONFUSION_FILE]] (one that errs afresh in "
+    "every frame), "
     "onnx:MODEL.onnx (an ONNX network run by the sidecar, MODEL.json its contract)";
 
 namespace {
@@ -76,26 +79,35 @@ std::unique_ptr<Segmenter> make_segmenter(const std::string& spec, const ScanInf
     require_labels(spec, scan, label_map);
     return std::make_unique<GroundTruthSegmenter>(*label_map, classes);
   }
-  if (spec == "simulated" || starts_with(spec, "simulated:")) {
-    SimulatedSegmenterOptions options;
-    if (spec != "simulated") {
+  for (const std::string name : {"simulated", "simulated-independent"}) {
+    if (spec != name && !starts_with(spec, name + ":")) continue;
+    uint64_t seed = 1;
+    std::filesystem::path confusion_file;
+    if (spec != name) {
       // SEED, then everything after the next ':' is the file (paths may hold ':').
-      const std::string rest = spec.substr(std::string("simulated:").size());
+      const std::string rest = spec.substr(name.size() + 1);
       const size_t colon = rest.find(':');
-      const std::string seed = rest.substr(0, colon);
-      const auto [end, ec] = std::from_chars(seed.data(), seed.data() + seed.size(), options.seed);
-      if (seed.empty() || ec != std::errc() || end != seed.data() + seed.size()) {
-        throw std::invalid_argument("--semantics " + spec + ": the seed '" + seed +
-                                    "' is not a non-negative integer (simulated[:SEED[:CONFUSION_FILE]])");
+      const std::string seed_text = rest.substr(0, colon);
+      const auto [end, ec] = std::from_chars(seed_text.data(), seed_text.data() + seed_text.size(), seed);
+      if (seed_text.empty() || ec != std::errc() || end != seed_text.data() + seed_text.size()) {
+        throw std::invalid_argument("--semantics " + spec + ": the seed '" + seed_text + "' is not a non-negative integer (" +
+                                    name + "[:SEED[:CONFUSION_FILE]])");
       }
       if (colon != std::string::npos) {
-        options.confusion_file = rest.substr(colon + 1);
-        if (options.confusion_file.empty()) {
-          throw std::invalid_argument("--semantics " + spec + ": no confusion file after the seed");
-        }
+        confusion_file = rest.substr(colon + 1);
+        if (confusion_file.empty()) throw std::invalid_argument("--semantics " + spec + ": no confusion file after the seed");
       }
     }
-    require_labels("simulated", scan, label_map);
+    require_labels(name, scan, label_map);
+    if (name == "simulated") {
+      SimulatedNetworkOptions options;
+      options.seed = seed;
+      options.confusion_file = confusion_file;
+      return std::make_unique<SimulatedNetworkSegmenter>(*label_map, classes, options);
+    }
+    SimulatedSegmenterOptions options;
+    options.seed = seed;
+    options.confusion_file = confusion_file;
     return std::make_unique<SimulatedSegmenter>(*label_map, classes, options);
   }
   throw std::invalid_argument("--semantics: unknown source '" + spec + "'; expected " + kSemanticsSpecHelp);

@@ -3,10 +3,13 @@
 //
 //   npy:DIR, npy-logits:DIR, png:DIR     files a user's network wrote (file_segmenters.h)
 //   labels                               2D ground truth one-hot (ground_truth_segmenter.h)
-//   simulated[:SEED[:CONFUSION_FILE]]    the simulated segmenter (simulated_segmenter.h), seed 1 by default
+//   simulated[:SEED[:CONFUSION_FILE]]    a simulated network erring per object and 3D region
+//                                        (simulated_network.h), seed 1 by default
+//   simulated-independent[:SEED[:FILE]]  the simulated segmenter erring afresh per frame
+//                                        (simulated_segmenter.h), seed 1 by default
 //   onnx:MODEL.onnx                      an ONNX network in the sidecar (onnx_segmenter.h)
 //
-// `labels` and `simulated` need the scan's label-filt images and its label
+// `labels` and the simulated sources need the scan's label-filt images and its label
 // map (ScanNet label id -> nyu40).
 
 #include <filesystem>

@@ -65,7 +65,7 @@ SimulatedSegmenter::SimulatedSegmenter(const ScanNetLabelMap& map, const ClassSe
 
 std::string SimulatedSegmenter::describe() const {
   std::ostringstream s;
-  s << "simulated (seed " << options_.seed << ", "
+  s << "simulated-independent (seed " << options_.seed << ", "
     << (options_.confusion_file.empty() ? std::string("built-in confusions") : options_.confusion_file.string()) << ")";
   return s.str();
 }

@@ -18,6 +18,7 @@
 #include "host/segmenters/label_classes.h"
 #include "host/segmenters/segmentation_score.h"
 #include "host/segmenters/segmenter_factory.h"
+#include "host/segmenters/simulated_network.h"
 #include "host/segmenters/simulated_segmenter.h"
 
 namespace fs = std::filesystem;
@@ -49,23 +50,47 @@ void set_option(SimulatedSegmenterOptions& o, const std::string& setting) {
   throw std::invalid_argument("--set: no simulated segmenter option " + name);
 }
 
+void set_option(SimulatedNetworkOptions& o, const std::string& setting) {
+  const size_t eq = setting.find('=');
+  if (eq == std::string::npos) throw std::invalid_argument("--set expects NAME=VALUE, not " + setting);
+  const std::string name = setting.substr(0, eq);
+  const double value = std::stod(setting.substr(eq + 1));
+  double* fields[] = {&o.object_error_scale, &o.systematic_share, &o.direction_bin_degrees, &o.distance_bin_ratio,
+                      &o.partial_share, &o.chunk_size, &o.object_near_error, &o.object_far_error, &o.cell_size, &o.near_error,
+                      &o.mid_error, &o.far_error, &o.near_full, &o.near_depth, &o.far_depth, &o.far_full,
+                      &o.bleed_pixels, &o.bleed_share, &o.edge_step, &o.crease_degrees, &o.peak_min, &o.peak_max};
+  const char* names[] = {"object_error_scale", "systematic_share", "direction_bin_degrees", "distance_bin_ratio",
+                         "partial_share", "chunk_size", "object_near_error", "object_far_error", "cell_size", "near_error",
+                         "mid_error", "far_error", "near_full", "near_depth", "far_depth", "far_full",
+                         "bleed_pixels", "bleed_share", "edge_step", "crease_degrees", "peak_min", "peak_max"};
+  for (size_t i = 0; i < std::size(names); ++i) {
+    if (name == names[i]) {
+      *fields[i] = value;
+      return;
+    }
+  }
+  throw std::invalid_argument("--set: no simulated network option " + name);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 2 || std::string(argv[1]) == "--help") {
     std::fprintf(argc < 2 ? stderr : stdout,
                  "usage: semfuse-segmenter-score SCAN [--semantics SPEC] [--classes SET] [--frames START:END:STEP]\n"
-                 "                               [--set NAME=VALUE]...\n"
+                 "                               [--set NAME=VALUE]... [--confusion-out FILE]\n"
                  "Scores a 2D semantics source (default: simulated) against SCAN's label-filt images.\n"
                  "SPEC: %s\n"
-                 "--set changes one of the simulated segmenter's options (SimulatedSegmenterOptions,\n"
-                 "e.g. --set near_error=0.3), for tuning and ablations.\n",
+                 "--set changes one of a simulated source's options (SimulatedNetworkOptions for simulated,\n"
+                 "SimulatedSegmenterOptions for simulated-independent, e.g. --set near_error=0.3), for tuning.\n"
+                 "--confusion-out writes the pixel counts of (true, predicted) class pairs as a confusion file\n"
+                 "(`true_id predicted_id count` lines, ClassSet ids), which simulated:SEED:FILE reads.\n",
                  kSemanticsSpecHelp);
     return argc < 2 ? 2 : 0;
   }
   try {
     const fs::path scan_path = argv[1];
-    std::string spec = "simulated", class_spec = "scannet20", frames = "";
+    std::string spec = "simulated", class_spec = "scannet20", frames = "", confusion_out = "";
     std::vector<std::string> settings;
     for (int i = 2; i + 1 < argc; i += 2) {
       const std::string option = argv[i];
@@ -73,6 +98,7 @@ int main(int argc, char** argv) {
       else if (option == "--classes") class_spec = argv[i + 1];
       else if (option == "--frames") frames = argv[i + 1];
       else if (option == "--set") settings.push_back(argv[i + 1]);
+      else if (option == "--confusion-out") confusion_out = argv[i + 1];
       else throw std::invalid_argument("unknown option " + option);
     }
     const auto scan = open_scan(scan_path);
@@ -81,11 +107,17 @@ int main(int argc, char** argv) {
     if (!map) throw ScanError(scan_path.string() + ": no " + kScanNetLabelMapName + " to read the labels with");
     std::unique_ptr<Segmenter> segmenter = make_segmenter(spec, scan->info(), classes, &*map);
     if (!settings.empty()) {
-      auto* simulated = dynamic_cast<SimulatedSegmenter*>(segmenter.get());
-      if (!simulated) throw std::invalid_argument("--set applies to the simulated segmenter only");
-      SimulatedSegmenterOptions o = simulated->options();
-      for (const std::string& setting : settings) set_option(o, setting);
-      segmenter = std::make_unique<SimulatedSegmenter>(*map, classes, o);
+      if (auto* network = dynamic_cast<SimulatedNetworkSegmenter*>(segmenter.get())) {
+        SimulatedNetworkOptions o = network->options();
+        for (const std::string& setting : settings) set_option(o, setting);
+        segmenter = std::make_unique<SimulatedNetworkSegmenter>(*map, classes, o);
+      } else if (auto* simulated = dynamic_cast<SimulatedSegmenter*>(segmenter.get())) {
+        SimulatedSegmenterOptions o = simulated->options();
+        for (const std::string& setting : settings) set_option(o, setting);
+        segmenter = std::make_unique<SimulatedSegmenter>(*map, classes, o);
+      } else {
+        throw std::invalid_argument("--set applies to the simulated sources only");
+      }
     }
     const LabelClassTable table = LabelClassTable::from_scannet_ids(*map, classes);
     SegmentationScore score(classes);
@@ -93,6 +125,7 @@ int main(int argc, char** argv) {
     const double band_edges[kBands] = {0.5, 1, 2, 3, 4, 5, 1e9};
     std::vector<uint64_t> band_pixels(kBands, 0), band_wrong(kBands, 0);
     double segment_ms = 0;
+    std::vector<uint64_t> confusion(classes.size() * classes.size(), 0);  // true-major
     const FrameSelection selection = frames.empty() ? FrameSelection{} : FrameSelection::parse(frames);
     for (size_t position : selection.positions(scan->info().frame_count)) {
       const Frame frame = scan->read_frame(position);
@@ -115,7 +148,9 @@ int main(int argc, char** argv) {
           int b = 0;
           while (z >= band_edges[b]) ++b;
           ++band_pixels[b];
-          band_wrong[b] += argmax_class(at_depth, p) != std::optional<uint32_t>(static_cast<uint32_t>(t));
+          const std::optional<uint32_t> predicted = argmax_class(at_depth, p);
+          band_wrong[b] += predicted != std::optional<uint32_t>(static_cast<uint32_t>(t));
+          if (predicted) ++confusion[static_cast<size_t>(t) * classes.size() + *predicted];
         }
       }
     }
@@ -135,6 +170,19 @@ int main(int argc, char** argv) {
       }
     }
     std::printf("\n");
+    if (!confusion_out.empty()) {
+      std::FILE* f = std::fopen(confusion_out.c_str(), "w");
+      if (!f) throw std::runtime_error("cannot write " + confusion_out);
+      std::fprintf(f, "# %s on %s: pixels with depth, true_id predicted_id count\n", segmenter->describe().c_str(),
+                   scan_path.string().c_str());
+      for (size_t t = 0; t < classes.size(); ++t) {
+        for (size_t k = 0; k < classes.size(); ++k) {
+          const uint64_t count = confusion[t * classes.size() + k];
+          if (count) std::fprintf(f, "%u %u %llu\n", unsigned{classes[t].id}, unsigned{classes[k].id}, static_cast<unsigned long long>(count));
+        }
+      }
+      std::fclose(f);
+    }
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "semfuse-segmenter-score: %s\n", e.what());
