@@ -167,6 +167,70 @@ TEST(SimulatedNetwork, MistakesFollowRdfnetLitesConfusions) {
   EXPECT_GT(cabinets, views / 2);
 }
 
+host::SimulatedNetworkOptions only_bleeding() {
+  host::SimulatedNetworkOptions o;
+  o.object_error_scale = o.object_near_error = o.object_far_error = 0;
+  o.near_error = o.mid_error = o.far_error = 0;
+  o.bleed_pixels = 8;  // 2 pixels at 160 wide
+  o.bleed_share = 1;
+  return o;
+}
+
+// At a depth step the nearer object's label spills onto the wall behind,
+// by the radius, never the other way.
+TEST(SimulatedNetwork, LabelsBleedOntoTheFartherSideOfADepthStep) {
+  host::SimulatedNetworkSegmenter sim(label_map(), ClassSet::scannet20(), only_bleeding());
+  const ClassConfidences c = sim.segment(object_before_wall(3, 0.0), 0);
+  const uint32_t chair = 4, wall = 0;
+  for (uint32_t v = 0; v < kHeight; ++v)
+    for (uint32_t u = 0; u < kWidth; ++u) {
+      const bool inside = u >= 55 && u < 105 && v >= 40 && v < 80;
+      const bool grown = u + 2 >= 55 && u < 107 && v + 2 >= 40 && v < 82;
+      ASSERT_EQ(host::argmax_class(c, v * kWidth + u), grown ? chair : wall) << u << "," << v << (inside ? " inside" : "");
+    }
+}
+
+// A room's corner seen from inside: two planes meeting at u = 80 with
+// normals more than 90 degrees apart and no depth step. One of the two
+// objects' labels (the same for every view) spills across by the radius.
+TEST(SimulatedNetwork, LabelsBleedAcrossCreases) {
+  int left_won = 0, right_won = 0;
+  for (uint64_t seed = 0; seed < 8; ++seed) {
+    host::SimulatedNetworkOptions o = only_bleeding();
+    o.seed = seed;
+    host::SimulatedNetworkSegmenter sim(label_map(), ClassSet::scannet20(), o);
+    Frame f = object_before_wall(3, 0.0);
+    f.label_width = kWidth;
+    f.label_height = kHeight;
+    f.labels.assign(kWidth * kHeight, 1);
+    f.instances.assign(kWidth * kHeight, 1);
+    for (uint32_t v = 0; v < kHeight; ++v)
+      for (uint32_t u = 0; u < kWidth; ++u) {
+        f.depth[v * kWidth + u] = static_cast<uint16_t>(2000 + 20 * std::abs(static_cast<int>(u) - 80));
+        if (u >= 80) f.labels[v * kWidth + u] = 3, f.instances[v * kWidth + u] = 3;
+      }
+    std::vector<uint32_t> changed;
+    for (int turn : {0, 1}) {
+      const ClassConfidences c = sim.segment(f, 0);
+      uint32_t count = 0;
+      for (uint32_t v = 10; v < kHeight - 10; ++v)
+        for (uint32_t u = 0; u < kWidth; ++u) {
+          const uint32_t truth = u >= 80 ? 4 : 0, got = host::argmax_class(c, v * kWidth + u).value();
+          if (got == truth) continue;
+          ++count;
+          EXPECT_TRUE(u >= 78 && u < 82) << "seed " << seed << " at " << u << "," << v;
+          (u < 80 ? right_won : left_won) += turn == 0;
+        }
+      changed.push_back(count);
+      f.camera_to_world = object_before_wall(3, 150.0).camera_to_world;  // the same wins from afar
+    }
+    EXPECT_GT(changed[0], 0u) << "seed " << seed;
+    EXPECT_EQ(changed[0], changed[1]) << "seed " << seed;
+  }
+  EXPECT_GT(left_won, 0);
+  EXPECT_GT(right_won, 0);
+}
+
 TEST(SimulatedNetwork, NearAndFarDepthHurt) {
   host::SimulatedNetworkSegmenter sim(label_map(), ClassSet::scannet20());
   EXPECT_GT(sim.error_rate(0.3), 3 * sim.error_rate(2.0));

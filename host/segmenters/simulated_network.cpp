@@ -138,6 +138,7 @@ struct ObjectView {
 // What a 3D cell does from one viewing bin.
 struct CellDraws {
   double error, error_class, bleed;
+  double jitter;  // of the confidence peak, the same from every view
 };
 
 }  // namespace
@@ -277,7 +278,8 @@ ClassConfidences SimulatedNetworkSegmenter::segment(const Frame& frame, size_t) 
   std::vector<uint64_t> part(n, 0);
   std::unordered_map<uint64_t, ObjectView> objects;
   {
-    uint64_t last_object = ~uint64_t{0};
+    uint64_t last_object = ~uint64_t{0}, last_part = 0;
+    ObjectView* view_of_part = nullptr;  // unordered_map keeps it valid
     double phase = 0;
     for (size_t p = 0; p < n; ++p) {
       if (truth[p] < 0) continue;
@@ -292,7 +294,11 @@ ClassConfidences SimulatedNetworkSegmenter::segment(const Frame& frame, size_t) 
                             static_cast<uint64_t>(std::floor(x.z() + phase)), 1});
       }
       part[p] = hash_words({o.seed, object[p], chunk});
-      ObjectView& view = objects[part[p]];
+      if (part[p] != last_part) {
+        last_part = part[p];
+        view_of_part = &objects[part[p]];
+      }
+      ObjectView& view = *view_of_part;
       view.truth = truth[p];
       if (depth[p] > 0) {
         view.sum += world(p);
@@ -350,7 +356,7 @@ ClassConfidences SimulatedNetworkSegmenter::segment(const Frame& frame, size_t) 
           const Eigen::Vector3d centre = (Eigen::Vector3d(cx, cy, cz).array() + 0.5 - phase).matrix() * o.cell_size;
           const uint64_t view = viewing_bin(eye, centre, cell, o);
           it = cells.emplace(cell, CellDraws{hash_uniform({cell, view, kCellError}), hash_uniform({cell, view, kCellClass}),
-                                             hash_uniform({cell, view, kCellBleed})})
+                                             hash_uniform({cell, view, kCellBleed}), hash_uniform({cell, kPeakJitter})})
                    .first;
         }
         last = cell;
@@ -361,9 +367,15 @@ ClassConfidences SimulatedNetworkSegmenter::segment(const Frame& frame, size_t) 
   }
 
   std::vector<int16_t> predicted = truth;
+  uint64_t last_part = 0;
+  const ObjectView* view_of_part = nullptr;
   for (size_t p = 0; p < n; ++p) {
     if (truth[p] < 0) continue;
-    const ObjectView& view = objects.at(part[p]);
+    if (part[p] != last_part || !view_of_part) {
+      last_part = part[p];
+      view_of_part = &objects.at(part[p]);
+    }
+    const ObjectView& view = *view_of_part;
     if (view.coverage <= 0) continue;
     // Partial verdicts cover the object's 3D cells below its coverage, the
     // same cells from every view; pixels without depth go with the whole.
@@ -394,15 +406,25 @@ ClassConfidences SimulatedNetworkSegmenter::segment(const Frame& frame, size_t) 
         const size_t p = static_cast<size_t>(v) * width + u;
         const size_t l = p - radius, r = p + radius, t = p - static_cast<size_t>(radius) * width,
                      b = p + static_cast<size_t>(radius) * width;
-        if (!(depth[l] > 0 && depth[r] > 0 && depth[t] > 0 && depth[b] > 0)) continue;
+        // No normal across a depth step: that edge is the step's to bleed.
+        const float step = static_cast<float>(o.edge_step + 0.05 * depth[p]);
+        const auto near = [&](size_t q) { return depth[q] > 0 && std::abs(depth[q] - depth[p]) < step; };
+        if (!(depth[p] > 0 && near(l) && near(r) && near(t) && near(b))) continue;
         const Eigen::Vector3f n3 = (camera[r] - camera[l]).cross(camera[b] - camera[t]);
         if (n3.norm() > 0) normal[p] = n3.normalized();
       }
     }
     const float crease_cos = static_cast<float>(std::cos(o.crease_degrees * std::numbers::pi / 180.0));
     std::vector<float> priority(n, kFar);
+    uint64_t last_object = ~uint64_t{0};
+    float last_priority = 0;
     for (size_t p = 0; p < n; ++p) {
-      if (truth[p] >= 0) priority[p] = static_cast<float>(hash_uniform({o.seed, object[p], kPriority}));
+      if (truth[p] < 0) continue;
+      if (object[p] != last_object) {
+        last_object = object[p];
+        last_priority = static_cast<float>(hash_uniform({o.seed, object[p], kPriority}));
+      }
+      priority[p] = last_priority;
     }
     std::vector<float> least_priority;
     std::vector<int16_t> least_label;
@@ -458,7 +480,7 @@ ClassConfidences SimulatedNetworkSegmenter::segment(const Frame& frame, size_t) 
     }
     const double quality =
         worst > o.mid_error ? std::clamp(1.0 - (error_rate(depth[p]) - o.mid_error) / (worst - o.mid_error), 0.0, 1.0) : 1.0;
-    const double jitter = draws_of[p] ? hash_uniform({cell_of[p], kPeakJitter}) : 0.5;
+    const double jitter = draws_of[p] ? draws_of[p]->jitter : 0.5;
     double peak = o.peak_min + (o.peak_max - o.peak_min) * quality * (0.4 + 0.6 * jitter);
     if (kp != static_cast<size_t>(t)) peak = o.peak_min + 0.4 * (peak - o.peak_min);
     const double rest = 1.0 - peak;

@@ -58,7 +58,7 @@ struct SimulatedNetworkOptions {
   // Object verdicts.
   double object_error_scale = 1.5;   // scales each class's 1 - diagonal
   double systematic_share = 0.45;    // share of that error that holds from every direction
-  double direction_bin_degrees = 60; // width of the azimuth and elevation bins
+  double direction_bin_degrees = 40; // width of the azimuth and elevation bins
   double distance_bin_ratio = 2.0;   // the distance bins' far / near edge
   double partial_share = 0.3;        // share of wrong verdicts that cover only part of the object
   double chunk_size = 2.0;           // metres: an object's parts within chunks this size have verdicts of their own
