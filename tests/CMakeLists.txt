@@ -214,6 +214,14 @@ set_tests_properties(cli.synth_help PROPERTIES PASS_REGULAR_EXPRESSION "usage: s
 add_test(NAME cli.synth_bad_size COMMAND sh -c "$<TARGET_FILE:semfuse> synth --out x --size 64by48 2>&1; echo exit=$?")
 set_tests_properties(cli.synth_bad_size PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION
                      "^semfuse synth: --size: expects WxH, e.g. 640x480, not '64by48' \\(see --help\\)\nexit=2")
+# ScanNet's sizes and length by default; --size (one camera) excludes the two cameras' sizes.
+add_test(NAME cli.synth_scannet_defaults COMMAND semfuse synth --help)
+set_tests_properties(cli.synth_scannet_defaults PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION
+                     "default[ \n]+1500\\).*--depth-size WxH[^\n]*\n?[^\n]*default[ \n]+640x480\\).*--color-size WxH.*default[ \n]+1296x968\\)")
+add_test(NAME cli.synth_size_excludes_camera_sizes
+         COMMAND sh -c "$<TARGET_FILE:semfuse> synth --out x --size 64x48 --color-size 160x120 2>&1; echo exit=$?")
+set_tests_properties(cli.synth_size_excludes_camera_sizes PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION
+                     "^semfuse synth: --(size|color-size) excludes --(size|color-size) \\(see --help\\)\nexit=2")
 add_test(NAME cli.synth_needs_out COMMAND semfuse synth --frames 3)
 set_tests_properties(cli.synth_needs_out PROPERTIES WILL_FAIL TRUE TIMEOUT 30)
 set(synth_interrupt_dir "${CMAKE_CURRENT_BINARY_DIR}/synth-interrupt")

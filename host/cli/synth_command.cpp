@@ -26,7 +26,10 @@ handheld camera path, with Kinect-like depth noise and shaded, textured colour.
 Writes DIR/NAME/ with NAME.sens, the ground-truth mesh (NAME_vh_clean_2.ply,
 NAME_vh_clean_2.labels.ply), NAME_vh_clean_2.0.010000.segs.json,
 NAME.aggregation.json, scannetv2-labels.combined.tsv, and label-filt/ and
-instance-filt/ PNGs per frame. Same options and seed, same bytes.)";
+instance-filt/ PNGs per frame. As in ScanNet, depth (640x480) and colour
+(1296x968, with the label-filt and instance-filt images) come from two
+cameras, each with ScanNet's intrinsics scaled to its size; --size gives one
+camera both. Same options and seed, same bytes.)";
 
 // "640x480": each side 16 .. 4096 pixels, what write_synthetic_scan renders.
 std::pair<uint32_t, uint32_t> parse_image_size(const std::string& text) {
@@ -42,8 +45,25 @@ void check_scene_name(const std::string& name) {
   }
 }
 
-int write_scan(synth::SynthOptions options, const std::string& size, bool quiet) {
-  std::tie(options.width, options.height) = parse_image_size(size);
+// The cameras' sizes as the options give them.
+struct SizeArgs {
+  std::string size;  // both images, one camera (today's --size)
+  std::string depth_size = "640x480", color_size = "1296x968";
+};
+
+void apply_sizes(const SizeArgs& sizes, synth::SynthOptions& options) {
+  if (!sizes.size.empty()) {
+    std::tie(options.width, options.height) = parse_image_size(sizes.size);
+    options.color_size.reset();
+    return;
+  }
+  std::tie(options.width, options.height) = parse_image_size(sizes.depth_size);
+  const auto [w, h] = parse_image_size(sizes.color_size);
+  options.color_size = ImageSize{w, h};
+}
+
+int write_scan(synth::SynthOptions options, const SizeArgs& sizes, bool quiet) {
+  apply_sizes(sizes, options);
   const std::atomic<bool>& stop = install_interrupt_handler();
   // DIR checked, locked and ready to be written before any work.
   const std::unique_ptr<OutputFolder> folder = synth::open_synthetic_scan_folder(options);
@@ -75,7 +95,8 @@ int write_scan(synth::SynthOptions options, const std::string& size, bool quiet)
 void add_synth_command(CommandLine& semfuse) {
   struct Args {
     synth::SynthOptions options;
-    std::string out, size = "640x480";
+    std::string out;
+    SizeArgs sizes;
     bool no_noise = false, quiet = false;
   };
   auto args = std::make_shared<Args>();
@@ -84,7 +105,7 @@ void add_synth_command(CommandLine& semfuse) {
       semfuse.add_command("synth", "write a synthetic ScanNet-style scan with exact ground truth", kAbout, [args] {
         args->options.out_dir = args->out;
         args->options.sensor_noise = !args->no_noise;
-        return write_scan(args->options, args->size, args->quiet);
+        return write_scan(args->options, args->sizes, args->quiet);
       });
   cmd.footer("Environment: SEMFUSE_DEVICE=<index|name> picks the Vulkan device.");
   cmd.add_option("--out", args->out, "folder to write the scene folder into")->type_name("DIR")->required();
@@ -92,9 +113,20 @@ void add_synth_command(CommandLine& semfuse) {
   cmd.add_option("--frames", o.frames, "number of frames (ScanNet scans have 1,000-3,000)")
       ->type_name("N")
       ->check(in_range(1, 100000));
-  cmd.add_option("--size", args->size, "image size, e.g. 160x120 for tests")
+  const auto size_check = parsed_by([](const std::string& text) { parse_image_size(text); }, "16 .. 4096 a side");
+  CLI::Option* depth_size =
+      cmd.add_option("--depth-size", args->sizes.depth_size, "depth image size (ScanNet's depth camera)")
+          ->type_name("WxH")
+          ->check(size_check);
+  CLI::Option* color_size = cmd.add_option("--color-size", args->sizes.color_size,
+                                           "colour image size, also of label-filt and instance-filt (ScanNet's colour camera)")
+                                ->type_name("WxH")
+                                ->check(size_check);
+  cmd.add_option("--size", args->sizes.size, "one camera for depth and colour at this size, e.g. 160x120 for tests")
       ->type_name("WxH")
-      ->check(parsed_by([](const std::string& text) { parse_image_size(text); }, "16 .. 4096 a side"));
+      ->check(size_check)
+      ->excludes(depth_size)
+      ->excludes(color_size);
   cmd.add_option("--seed", o.seed, "random seed for room, path and noise")
       ->type_name("S")
       ->check(whole_number<uint64_t>());

@@ -29,6 +29,18 @@ engine::PinholeIntrinsics scannet_like_intrinsics(uint32_t width, uint32_t heigh
   return {577.87f * s, 577.87f * s, 0.5f * (width - 1.0f), 0.5f * (height - 1.0f)};
 }
 
+// ScanNet's colour camera at 1296x968 (fx = fy = 1170.19, principal point
+// (647.75, 483.75), as its scans' metadata give them), scaled to the
+// requested size with pixel centres kept on integers. It sees the depth
+// camera's field of view: 1170.19 / 1296 = 577.87 / 640.
+engine::PinholeIntrinsics scannet_color_intrinsics(const ImageSize& size) {
+  const float sx = static_cast<float>(size.width) / kScanNetColorSize.width;
+  const float sy = static_cast<float>(size.height) / kScanNetColorSize.height;
+  return {1170.19f * sx, 1170.19f * sy, (647.75f + 0.5f) * sx - 0.5f, (483.75f + 0.5f) * sy - 0.5f};
+}
+
+bool valid_size(uint32_t width, uint32_t height) { return width >= 16 && height >= 16 && width <= 4096 && height <= 4096; }
+
 Eigen::Matrix4f intrinsic_matrix(const engine::PinholeIntrinsics& k) {
   Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
   m(0, 0) = k.fx;
@@ -94,6 +106,19 @@ void write_ground_truth(const fs::path& dir, const std::string& name, const Synt
   write_scannet_label_map(files.label_map, label_map);
 }
 
+// A rendering as the sensor models take it.
+CleanView clean_view(const engine::RenderedView& view, const engine::PinholeIntrinsics& k, const Eigen::Matrix4d& pose) {
+  CleanView clean;
+  clean.width = view.width;
+  clean.height = view.height;
+  clean.depth = view.depth.data();
+  clean.albedo = view.rgba.data();
+  clean.instances = view.instance.data();
+  clean.intrinsics = k;
+  clean.camera_to_world = pose;
+  return clean;
+}
+
 void write_png(const fs::path& path, const cv::Mat& image) {
   if (!cv::imwrite(path.string(), image)) throw std::runtime_error(path.string() + ": cannot write the image");
 }
@@ -102,8 +127,9 @@ void write_png(const fs::path& path, const cv::Mat& image) {
 
 std::unique_ptr<OutputFolder> open_synthetic_scan_folder(const SynthOptions& options) {
   if (options.frames < 1) throw std::invalid_argument("synth: --frames must be at least 1");
-  if (options.width < 16 || options.height < 16 || options.width > 4096 || options.height > 4096) {
-    throw std::invalid_argument("synth: --size must be between 16x16 and 4096x4096");
+  if (!valid_size(options.width, options.height) ||
+      (options.color_size && !valid_size(options.color_size->width, options.color_size->height))) {
+    throw std::invalid_argument("synth: image sizes must be between 16x16 and 4096x4096");
   }
   if (options.name.empty() || options.name.find('/') != std::string::npos || options.name == "." ||
       options.name == ".." || options.name == kStagingFolderName) {
@@ -145,14 +171,19 @@ SynthSummary write_synthetic_scan(engine::vk::Context& context, const SynthOptio
   }
 
   const engine::PinholeIntrinsics k = scannet_like_intrinsics(options.width, options.height);
+  // The colour camera: the depth camera itself unless it has its own size.
+  const ImageSize color_size = options.color_size.value_or(ImageSize{options.width, options.height});
+  const engine::PinholeIntrinsics kc = options.color_size ? scannet_color_intrinsics(color_size) : k;
   SensHeader header;
   header.sensor_name = "semfuse synth";
-  header.color_intrinsic = intrinsic_matrix(k);
+  header.color_intrinsic = intrinsic_matrix(kc);
   header.depth_intrinsic = intrinsic_matrix(k);
   header.color_compression = SensColorCompression::jpeg;
   header.depth_compression = SensDepthCompression::zlib;
-  header.color_width = header.depth_width = options.width;
-  header.color_height = header.depth_height = options.height;
+  header.depth_width = options.width;
+  header.depth_height = options.height;
+  header.color_width = color_size.width;
+  header.color_height = color_size.height;
   header.depth_shift = 1000.0f;
   SensWriter sens(partial / (options.name + ".sens"), header, options.jpeg_quality);
 
@@ -165,12 +196,14 @@ SynthSummary write_synthetic_scan(engine::vk::Context& context, const SynthOptio
   view_mesh.indices = m.mesh.indices;
   const engine::RenderMesh gpu_mesh(context, view_mesh);
   engine::MeshRenderer renderer(context, options.width, options.height);
+  std::unique_ptr<engine::MeshRenderer> color_renderer;
+  if (options.color_size) color_renderer = std::make_unique<engine::MeshRenderer>(context, color_size.width, color_size.height);
 
   const std::vector<Eigen::Matrix4d> poses = handheld_path(room, options.frames, options.seed ^ 0x7261636B);
   DepthSensorModel depth_model;
   depth_model.enabled = options.sensor_noise;
   depth_model.baseline_focal = 0.075f * k.fx;
-  engine::RenderedView view;
+  engine::RenderedView view, color_view;
   for (size_t i = 0; i < poses.size(); ++i) {
     if (options.interrupted && options.interrupted()) throw std::runtime_error("synth: interrupted");
     engine::RenderCamera camera;
@@ -181,27 +214,30 @@ SynthSummary write_synthetic_scan(engine::vk::Context& context, const SynthOptio
     camera.near_m = 0.05f;
     camera.far_m = 20.0f;
     renderer.render(gpu_mesh, camera, view);
+    // What the colour camera sees, from the same pose.
+    const engine::RenderedView& seen = color_renderer ? color_view : view;
+    if (color_renderer) {
+      engine::RenderCamera color_camera = camera;
+      color_camera.width = color_size.width;
+      color_camera.height = color_size.height;
+      color_camera.intrinsics = kc;
+      color_renderer->render(gpu_mesh, color_camera, color_view);
+    }
 
-    CleanView clean;
-    clean.width = view.width;
-    clean.height = view.height;
-    clean.depth = view.depth.data();
-    clean.albedo = view.rgba.data();
-    clean.instances = view.instance.data();
-    clean.intrinsics = k;
-    clean.camera_to_world = poses[i];
+    const CleanView clean = clean_view(view, k, poses[i]);
     // One random stream per frame: frames do not depend on each other.
     Random rng(options.seed * 0x9E3779B97F4A7C15ull + i * 0xBF58476D1CE4E5B9ull + 1);
     const std::vector<uint16_t> depth = simulate_depth(clean, depth_model, rng);
-    const std::vector<uint8_t> rgb = simulate_color(clean, room, options.sensor_noise, rng);
+    const std::vector<uint8_t> rgb =
+        simulate_color(color_renderer ? clean_view(seen, kc, poses[i]) : clean, room, options.sensor_noise, rng);
     sens.add_frame(rgb, depth, poses[i], i * 33333, i * 33333);
 
-    cv::Mat labels(static_cast<int>(view.height), static_cast<int>(view.width), CV_16UC1);
-    cv::Mat instances(static_cast<int>(view.height), static_cast<int>(view.width), CV_8UC1);
+    cv::Mat labels(static_cast<int>(seen.height), static_cast<int>(seen.width), CV_16UC1);
+    cv::Mat instances(static_cast<int>(seen.height), static_cast<int>(seen.width), CV_8UC1);
     uint16_t* label_pixels = labels.ptr<uint16_t>();  // fresh Mats are continuous
     uint8_t* instance_pixels = instances.ptr<uint8_t>();
-    for (size_t p = 0; p < view.pixel_count(); ++p) {
-      const uint16_t inst = view.instance[p];
+    for (size_t p = 0; p < seen.pixel_count(); ++p) {
+      const uint16_t inst = seen.instance[p];
       label_pixels[p] = inst <= room.objects.size() ? object_label_id[inst] : 0;
       instance_pixels[p] = static_cast<uint8_t>(std::min<uint16_t>(inst, 255));
     }

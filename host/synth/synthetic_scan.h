@@ -13,6 +13,11 @@
 //   <out>/<name>/scannetv2-labels.combined.tsv             label map
 //   <out>/<name>/label-filt/<i>.png, instance-filt/<i>.png 2D ground truth
 //
+// As in ScanNet, colour may come from a camera of its own (1296x968 beside
+// 640x480 depth, each with ScanNet's intrinsics scaled to its size, one
+// field of view): the room is then rendered once per camera, and the
+// label-filt and instance-filt images are the colour camera's.
+//
 // <out> is an output folder (host/runtime/output_folder.h) whose one entry
 // is the folder <name>: written whole in <out>'s staging folder and renamed
 // into place when complete (an existing one, with `overwrite`, moved aside
@@ -22,7 +27,10 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
+
+#include "host/scan/pixel_budget.h"  // ImageSize
 
 namespace semfuse::engine::vk {
 class Context;
@@ -34,11 +42,20 @@ class OutputFolder;
 
 namespace semfuse::host::synth {
 
+// ScanNet's colour camera (1296x968) beside its 640x480 depth.
+inline constexpr ImageSize kScanNetDepthSize{640, 480}, kScanNetColorSize{1296, 968};
+
 struct SynthOptions {
   std::filesystem::path out_dir;  // the scene folder is out_dir / name
   std::string name = "scene0000_00";
-  int frames = 300;
-  uint32_t width = 640, height = 480;
+  int frames = 1500;  // ScanNet's scans have 1,000-3,000
+  // The depth camera: ScanNet's depth intrinsics scaled to this size.
+  uint32_t width = kScanNetDepthSize.width, height = kScanNetDepthSize.height;
+  // The colour camera, with ScanNet's colour intrinsics scaled to this size;
+  // label-filt and instance-filt are at its size. Unset: the depth camera
+  // takes the colour too (one size, one intrinsics). `semfuse synth` sets
+  // kScanNetColorSize unless told --size.
+  std::optional<ImageSize> color_size;
   uint64_t seed = 1;
   bool sensor_noise = true;  // false: exact depth (rounded to mm) and noise-free colour
   int jpeg_quality = 90;
