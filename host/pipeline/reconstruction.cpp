@@ -198,6 +198,7 @@ bool Reconstruction::fuse_and_mesh(const ScanSource& source, const ProgressCallb
       break;
     }
     result.timings.add("decode", frame->decode_ms);
+    result.timings.add("registration", frame->registration_ms);
     // gpu_idle: how long fusion (and so the GPU) waited for this frame's
     // decoding (and segmentation); near zero when the workers keep ahead.
     result.timings.add("gpu_idle", wait_ms);

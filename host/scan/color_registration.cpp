@@ -37,12 +37,35 @@ uint32_t sample_bilinear(const uint8_t* rgb, uint32_t width, uint32_t height, do
 
 }  // namespace
 
+uint32_t color_reduction_for(const RigCamera& color, const RigCamera& depth) {
+  uint32_t reduction = 1;
+  while (reduction < 8) {
+    const uint32_t next = 2 * reduction;
+    if ((color.width + next - 1) / next < depth.width || (color.height + next - 1) / next < depth.height) break;
+    reduction = next;
+  }
+  return reduction;
+}
+
+RigCamera reduced_camera(const RigCamera& color, uint32_t reduction) {
+  RigCamera out = color;
+  const float r = static_cast<float>(reduction);
+  out.width = (color.width + reduction - 1) / reduction;
+  out.height = (color.height + reduction - 1) / reduction;
+  out.intrinsics.fx = color.intrinsics.fx / r;
+  out.intrinsics.fy = color.intrinsics.fy / r;
+  out.intrinsics.cx = (color.intrinsics.cx + 0.5f) / r - 0.5f;
+  out.intrinsics.cy = (color.intrinsics.cy + 0.5f) / r - 0.5f;
+  return out;
+}
+
 ColorRegistration::ColorRegistration(const RigCamera& depth, const RigCamera& color) : depth_(depth), color_(color) {
   const Eigen::Matrix4d depth_to_color = color.camera_to_rig.inverse() * depth.camera_to_rig;
   rotation_ = depth_to_color.topLeftCorner<3, 3>();
   translation_ = depth_to_color.topRightCorner<3, 1>();
   identity_ = depth.width == color.width && depth.height == color.height &&
               same_intrinsics(depth.intrinsics, color.intrinsics) && depth.camera_to_rig == color.camera_to_rig;
+  separable_ = depth.camera_to_rig == color.camera_to_rig;
 
   const engine::PinholeIntrinsics& kd = depth.intrinsics;
   const engine::PinholeIntrinsics& kc = color.intrinsics;
@@ -58,11 +81,53 @@ ColorRegistration::ColorRegistration(const RigCamera& depth, const RigCamera& co
     ray_y_[v] = (v - double(kd.cy)) / kd.fy;
     plain_v_[v] = kc.fy * ray_y_[v] + kc.cy;
   }
+  const auto taps = [](const std::vector<double>& at, uint32_t size) {
+    Taps t;
+    for (const double p : at) {
+      const double x = std::clamp(p, 0.0, double(size - 1));
+      const uint32_t x0 = static_cast<uint32_t>(x);
+      t.first.push_back(x0);
+      t.second.push_back(std::min(x0 + 1, size - 1));
+      t.weight.push_back(static_cast<uint32_t>(std::lround((x - x0) * 256.0)));
+    }
+    return t;
+  };
+  if (separable_) {
+    columns_ = taps(plain_u_, color.width);
+    rows_ = taps(plain_v_, color.height);
+  }
+}
+
+// Bilinear in fixed point, weights in 1/256 along each axis: each depth
+// row blends its two colour rows once (contiguous, so it vectorises), then
+// each depth pixel blends two samples of that; one rounding at the end.
+std::vector<uint32_t> ColorRegistration::apply_separable(const uint8_t* rgb) const {
+  std::vector<uint32_t> out(size_t(depth_.width) * depth_.height);
+  uint32_t* dst = out.data();
+  const size_t stride = size_t(color_.width) * 3;
+  std::vector<uint16_t> blended(stride);
+  for (uint32_t v = 0; v < depth_.height; ++v) {
+    const uint8_t* top = rgb + rows_.first[v] * stride;
+    const uint8_t* bottom = rgb + rows_.second[v] * stride;
+    const uint16_t wy = static_cast<uint16_t>(rows_.weight[v]), wt = static_cast<uint16_t>(256 - wy);
+    for (size_t i = 0; i < stride; ++i) blended[i] = static_cast<uint16_t>(top[i] * wt + bottom[i] * wy);
+    for (uint32_t u = 0; u < depth_.width; ++u) {
+      const uint16_t* a = blended.data() + columns_.first[u] * 3;
+      const uint16_t* b = blended.data() + columns_.second[u] * 3;
+      const uint32_t wx = columns_.weight[u], wl = 256 - wx;
+      const uint32_t r = (a[0] * wl + b[0] * wx + 32768u) >> 16;
+      const uint32_t g = (a[1] * wl + b[1] * wx + 32768u) >> 16;
+      const uint32_t bl = (a[2] * wl + b[2] * wx + 32768u) >> 16;
+      *dst++ = 0xFF000000u | (bl << 16) | (g << 8) | r;
+    }
+  }
+  return out;
 }
 
 std::vector<uint32_t> ColorRegistration::apply(const uint8_t* rgb, const uint16_t* depth, float depth_unit) const {
   const size_t pixels = size_t(depth_.width) * depth_.height;
   if (identity_) return engine::pack_rgba(rgb, pixels);
+  if (separable_) return apply_separable(rgb);
   const engine::PinholeIntrinsics& kc = color_.intrinsics;
   std::vector<uint32_t> out(pixels);
   for (uint32_t v = 0; v < depth_.height; ++v) {

@@ -39,7 +39,8 @@ struct Frame {
   std::vector<uint16_t> labels;     // label ids (ScanNet ids), 0 = unannotated
   std::vector<uint16_t> instances;  // instance ids, 0 = none
   uint32_t label_width = 0, label_height = 0;
-  double decode_ms = 0.0;        // time spent reading and decoding
+  double decode_ms = 0.0;        // time spent reading and decoding, but for registering colour:
+  double registration_ms = 0.0;  // time spent registering colour to depth (color_registration.h)
 };
 
 struct ScanInfo {

@@ -150,12 +150,14 @@ Frame ScanNetExportSource::read_frame(size_t i) const {
   }
   cv::Mat rgb;
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  const engine::Stopwatch registration_clock;
   f.rgba = registration_->apply(rgb.ptr<uint8_t>(), f.depth.data(), f.depth_unit);
+  f.registration_ms = registration_clock.elapsed_ms();
 
   f.camera_to_world = e.camera_to_world;
   f.pose_valid = is_usable_pose(f.camera_to_world);
   labels_.read_into(f.index, f, reads_labels(), reads_instances());
-  f.decode_ms = clock.elapsed_ms();
+  f.decode_ms = clock.elapsed_ms() - f.registration_ms;
   return f;
 }
 

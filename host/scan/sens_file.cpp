@@ -208,8 +208,16 @@ void SensReader::read_at(uint64_t offset, void* out, size_t bytes, const char* w
   }
 }
 
-SensImages SensReader::read_frame(size_t i) const {
+std::pair<uint32_t, uint32_t> reduced_color_size(uint32_t width, uint32_t height, uint32_t reduction) {
+  return {(width + reduction - 1) / reduction, (height + reduction - 1) / reduction};
+}
+
+SensImages SensReader::read_frame(size_t i, uint32_t color_reduction) const {
   if (i >= frames_.size()) throw std::out_of_range("frame position out of range");
+  if (color_reduction != 1 && (header_.color_compression != SensColorCompression::jpeg ||
+                               (color_reduction != 2 && color_reduction != 4 && color_reduction != 8))) {
+    throw std::invalid_argument("SensReader: colour is reduced by 2, 4 or 8, and only JPEG colour");
+  }
   const SensFrameRecord& rec = frames_[i];
   const std::string where = path_.string() + ": frame " + std::to_string(i);
   std::vector<unsigned char> bytes(rec.color_bytes + rec.depth_bytes);
@@ -219,7 +227,10 @@ SensImages SensReader::read_frame(size_t i) const {
   const SensHeader& h = header_;
   SensImages out;
 
-  const size_t color_pixels = size_t(h.color_width) * h.color_height;
+  const auto [color_width, color_height] = reduced_color_size(h.color_width, h.color_height, color_reduction);
+  out.rgb_width = color_width;
+  out.rgb_height = color_height;
+  const size_t color_pixels = size_t(color_width) * color_height;
   if (h.color_compression == SensColorCompression::raw) {
     if (rec.color_bytes != color_pixels * 3) {
       throw ScanError(where + ": raw colour holds " + std::to_string(rec.color_bytes) + " bytes, expected " +
@@ -239,14 +250,19 @@ SensImages SensReader::read_frame(size_t i) const {
     cv::Mat bgr;
     try {
       const cv::Mat encoded(1, static_cast<int>(rec.color_bytes), CV_8UC1, const_cast<unsigned char*>(color));
-      if (rec.color_bytes > 0) bgr = cv::imdecode(encoded, cv::IMREAD_COLOR);
+      const int flags = color_reduction == 8   ? cv::IMREAD_REDUCED_COLOR_8
+                        : color_reduction == 4 ? cv::IMREAD_REDUCED_COLOR_4
+                        : color_reduction == 2 ? cv::IMREAD_REDUCED_COLOR_2
+                                               : cv::IMREAD_COLOR;
+      if (rec.color_bytes > 0) bgr = cv::imdecode(encoded, flags);
     } catch (const cv::Exception& e) {
       throw ScanError(where + ": colour " + kind + " does not decode (" + e.what() + ")");
     }
     if (bgr.empty()) throw ScanError(where + ": colour " + kind + " does not decode (corrupt image data)");
-    if (uint32_t(bgr.cols) != h.color_width || uint32_t(bgr.rows) != h.color_height) {
+    if (uint32_t(bgr.cols) != color_width || uint32_t(bgr.rows) != color_height) {
       throw ScanError(where + ": colour " + kind + " is " + size_text(bgr.cols, bgr.rows) + ", the header says " +
-                      size_text(h.color_width, h.color_height));
+                      size_text(h.color_width, h.color_height) +
+                      (color_reduction > 1 ? " (" + size_text(color_width, color_height) + " reduced)" : ""));
     }
     out.rgb.resize(color_pixels * 3);
     cv::Mat rgb(bgr.rows, bgr.cols, CV_8UC3, out.rgb.data());

@@ -16,6 +16,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace semfuse::host {
@@ -53,11 +54,17 @@ struct SensFrameRecord {
   uint64_t color_bytes = 0, depth_bytes = 0;
 };
 
-// A decoded frame: RGB8 (R G B bytes) at colour size, uint16 at depth size.
+// A decoded frame: RGB8 (R G B bytes) at colour size (or reduced, see
+// read_frame), uint16 at depth size.
 struct SensImages {
   std::vector<uint8_t> rgb;
+  uint32_t rgb_width = 0, rgb_height = 0;
   std::vector<uint16_t> depth;
 };
+
+// The colour image's size when read at 1 / `reduction` of each side: what
+// libjpeg's DCT scaling gives, ceil(width / reduction) x ceil(height / reduction).
+std::pair<uint32_t, uint32_t> reduced_color_size(uint32_t width, uint32_t height, uint32_t reduction);
 
 class SensReader {
  public:
@@ -77,7 +84,11 @@ class SensReader {
 
   // Reads frame i's bytes (pread: no shared file position, so any number of
   // threads may call this at once) and decodes them, checking every size.
-  SensImages read_frame(size_t i) const;
+  // JPEG colour may be decoded at 1 / `color_reduction` (2, 4 or 8) of
+  // each side (reduced_color_size) by libjpeg's DCT scaling, which does a
+  // fraction of the full decode's work; other colour compressions take 1
+  // only (std::invalid_argument otherwise).
+  SensImages read_frame(size_t i, uint32_t color_reduction = 1) const;
 
  private:
   void read_at(uint64_t offset, void* out, size_t bytes, const char* what) const;

@@ -24,7 +24,8 @@ SensSource::SensSource(const std::filesystem::path& file, std::string layout, co
   check_intrinsics_fit(color.intrinsics, color.width, color.height, name + ": colour intrinsic");
   color.camera_to_rig = h.color_extrinsic.cast<double>();
   check_rigid_transform(color.camera_to_rig, name + ": colour extrinsic");
-  registration_.emplace(depth, color);
+  if (h.color_compression == SensColorCompression::jpeg) color_reduction_ = color_reduction_for(color, depth);
+  registration_.emplace(depth, reduced_camera(color, color_reduction_));
 
   info_.layout = std::move(layout);
   info_.frame_count = reader_.frame_count();
@@ -49,19 +50,21 @@ SensSource::SensSource(const std::filesystem::path& file, std::string layout, co
 
 Frame SensSource::read_frame(size_t i) const {
   const engine::Stopwatch clock;
-  SensImages images = reader_.read_frame(i);
+  SensImages images = reader_.read_frame(i, color_reduction_);
   Frame f;
   f.index = static_cast<uint32_t>(i);
   f.width = info_.depth_width;
   f.height = info_.depth_height;
   f.depth_unit = info_.depth_unit;
   f.intrinsics = info_.depth_intrinsics;
+  const engine::Stopwatch registration_clock;
   f.rgba = registration_->apply(images.rgb.data(), images.depth.data(), f.depth_unit);
+  f.registration_ms = registration_clock.elapsed_ms();
   f.depth = std::move(images.depth);
   f.camera_to_world = reader_.frame(i).camera_to_world.cast<double>();
   f.pose_valid = is_usable_pose(f.camera_to_world);
   labels_.read_into(f.index, f, reads_labels(), reads_instances());
-  f.decode_ms = clock.elapsed_ms();
+  f.decode_ms = clock.elapsed_ms() - f.registration_ms;
   return f;
 }
 

@@ -30,6 +30,9 @@ class SensSource : public ScanSource {
  private:
   SensReader reader_;
   ScanInfo info_;
+  // JPEG colour is decoded reduced by this (1: at full size), and the
+  // registration samples the reduced image.
+  uint32_t color_reduction_ = 1;
   std::optional<ColorRegistration> registration_;
   FrameLabels labels_;
 };
