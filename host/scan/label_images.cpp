@@ -1,10 +1,13 @@
 #include "host/scan/label_images.h"
 
 #include <opencv2/imgcodecs.hpp>
+#include <fstream>
+#include <iterator>
 #include <regex>
 #include <set>
 
 #include "host/scan/frame_number.h"
+#include "host/scan/gray_png.h"
 #include "host/scan/image_signature.h"
 
 namespace semfuse::host {
@@ -65,21 +68,31 @@ bool LabelImageSet::read(uint32_t frame_number, std::vector<uint16_t>* pixels, u
                          uint32_t* height) const {
   const auto it = entries_.find(frame_number);
   if (it == entries_.end()) return false;
-  cv::Mat image;
   const std::string where = archive_ ? path_.string() + ": " + it->second : it->second;
+  std::vector<uint8_t> bytes;
+  if (archive_) {
+    bytes = archive_->read(it->second);
+  } else {
+    std::ifstream in(it->second, std::ios::binary);
+    if (!in) throw ScanError(where + ": cannot be read");
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    if (in.bad()) throw ScanError(where + ": cannot be read");
+  }
+  if (!has_image_signature(bytes, ImageFormat::png)) {
+    throw ScanError(where + ": not a readable PNG image (it does not start with the PNG signature)");
+  }
+  if (const std::optional<ImageSize> size = png_size(bytes)) budget_.check(where, *size);
+  // Grey 8- and 16-bit images (what annotations are) the fast way, any
+  // other PNG through OpenCV.
+  if (std::optional<GrayImage> gray = decode_gray_png(bytes, where, budget_.pixels())) {
+    *width = gray->width;
+    *height = gray->height;
+    *pixels = std::move(gray->pixels);
+    return true;
+  }
+  cv::Mat image;
   try {
-    if (archive_) {
-      const std::vector<uint8_t> bytes = archive_->read(it->second);
-      if (!has_image_signature(bytes, ImageFormat::png)) {
-        throw ScanError(where + ": not a readable PNG image (it does not start with the PNG signature)");
-      }
-      if (const std::optional<ImageSize> size = png_size(bytes)) budget_.check(where, *size);
-      image = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
-    } else {
-      require_image_file(it->second, ImageFormat::png);
-      if (const std::optional<ImageSize> size = png_file_size(it->second)) budget_.check(where, *size);
-      image = cv::imread(it->second, cv::IMREAD_UNCHANGED);
-    }
+    image = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception& ex) {
     throw ScanError(where + ": not a readable PNG image (" + ex.what() + ")");
   }

@@ -45,6 +45,7 @@ set(reader_sources
     host/io/gltf_reader.cpp host/io/ply_mesh_reader.cpp host/io/vertex_labels.cpp
     host/runtime/atomic_file.cpp host/runtime/mapped_file.cpp
     host/scan/camera_checks.cpp host/scan/camera_files.cpp host/scan/class_names.cpp host/scan/frame_folder_source.cpp host/scan/frame_number.cpp
+    host/scan/gray_png.cpp
     host/scan/image_signature.cpp host/scan/message_text.cpp
     host/scan/ply_reader.cpp host/scan/scannet_annotations.cpp host/scan/scannet_label_map.cpp
     host/scan/sens_file.cpp host/scan/zip_archive.cpp

@@ -281,6 +281,9 @@ def main():
                     z.writestr(info, (scene / m).read_bytes(), compress_type=method)
             put(out, "zip", name, path.read_bytes())
 
+        for kind in ("label-filt", "instance-filt"):
+            put(out, "gray_png", kind + ".png", (scene / kind / "0.png").read_bytes())
+
         sidecar_seeds(out)
 
         for contract in sorted((args.source / "tests/data/models").glob("*.json")) + [
