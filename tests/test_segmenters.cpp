@@ -772,8 +772,11 @@ TEST_F(SyntheticScan, SegmentersSayHowLargeTheirOutputIs) {
   EXPECT_EQ(annotation, 4 * uint64_t(std::max(info.color_width * info.color_height, info.depth_width * info.depth_height)));
   const fs::path dir = fresh_dir("output-pixels");
   const ClassSet classes = ClassSet::scannet20();
+  // Made from annotation images, taken at the depth pixels where finer
+  // (host/segmenters/annotations_at_depth.h).
+  const uint64_t depth = uint64_t(info.depth_width) * info.depth_height;
   for (const std::string spec : {"simulated", "labels"}) {
-    EXPECT_EQ(host::make_segmenter(spec, info, classes, &*map)->output_pixels(info), annotation) << spec;
+    EXPECT_EQ(host::make_segmenter(spec, info, classes, &*map)->output_pixels(info), depth) << spec;
   }
   EXPECT_EQ(host::make_segmenter("png:" + dir.string(), info, classes, nullptr)->output_pixels(info), annotation);
   EXPECT_EQ(host::make_segmenter("npy:" + dir.string(), info, classes, nullptr)->output_pixels(info),

@@ -1,6 +1,7 @@
 #include "host/segmenters/ground_truth_segmenter.h"
 
 #include "host/scan/pixel_budget.h"
+#include "host/segmenters/annotations_at_depth.h"
 #include "host/segmenters/file_segmenters.h"
 
 namespace semfuse::host {
@@ -13,13 +14,13 @@ std::string label_image_name(const Frame& frame) {
 }
 
 uint64_t GroundTruthSegmenter::output_pixels(const ScanInfo& scan) const {
-  return PixelBudget::for_annotations(scan).pixels();
+  return annotation_pixels_at_depth(scan);
 }
 
 ClassConfidences GroundTruthSegmenter::segment(const Frame& frame, size_t) {
   if (frame.labels.empty()) return ClassConfidences{0, 0, classes_, {}};
-  return one_hot(table_.classes_of(frame.labels, label_image_name(frame)), frame.label_width, frame.label_height,
-                 classes_);
+  const AnnotationsAtDepth at(frame);
+  return one_hot(table_.classes_of(at.labels(), label_image_name(frame)), at.width(), at.height(), classes_);
 }
 
 }  // namespace semfuse::host

@@ -9,6 +9,7 @@
 #include <unordered_map>
 
 #include "host/scan/pixel_budget.h"
+#include "host/segmenters/annotations_at_depth.h"
 #include "host/segmenters/ground_truth_segmenter.h"
 #include "host/segmenters/noise_fields.h"
 
@@ -81,15 +82,17 @@ double SimulatedSegmenter::error_rate(double z) const {
 }
 
 uint64_t SimulatedSegmenter::output_pixels(const ScanInfo& scan) const {
-  return PixelBudget::for_annotations(scan).pixels();
+  return annotation_pixels_at_depth(scan);
 }
 
 ClassConfidences SimulatedSegmenter::segment(const Frame& frame, size_t) {
   if (frame.labels.empty()) return ClassConfidences{0, 0, classes_, {}};
   const SimulatedSegmenterOptions& o = options_;
-  const uint32_t width = frame.label_width, height = frame.label_height;
+  const AnnotationsAtDepth at(frame);
+  const uint32_t width = at.width(), height = at.height();
   const size_t n = static_cast<size_t>(width) * height;
-  const std::vector<int16_t> truth = table_.classes_of(frame.labels, label_image_name(frame));
+  const std::vector<int16_t> truth = table_.classes_of(at.labels(), label_image_name(frame));
+  const std::span<const uint16_t> instances = at.instances();
   const double scale = width / 640.0;
   const uint64_t frame_key = hash_words({o.seed, frame.index});
   const CellField cells(hash_words({frame_key, kErrorField}), width, height, o.cell_pixels * scale);
@@ -114,7 +117,7 @@ ClassConfidences SimulatedSegmenter::segment(const Frame& frame, size_t) {
   // each object's windows start at its own phase so verdicts do not all
   // change on the same frame.
   {
-    const bool have_instances = frame.instances.size() == n;
+    const bool have_instances = instances.size() == n;
     const auto decide = [&](uint64_t object, int16_t t) {
       const double phase = hash_uniform({o.seed, object, kObjectPhase}) * o.object_hold_frames;
       const uint64_t window = static_cast<uint64_t>(std::floor((frame.index + phase) / o.object_hold_frames));
@@ -139,7 +142,7 @@ ClassConfidences SimulatedSegmenter::segment(const Frame& frame, size_t) {
     for (size_t p = 0; p < n; ++p) {
       const int16_t t = truth[p];
       if (t < 0) continue;
-      const uint64_t object = have_instances ? (static_cast<uint64_t>(frame.instances[p]) << 16) | static_cast<uint64_t>(t)
+      const uint64_t object = have_instances ? (static_cast<uint64_t>(instances[p]) << 16) | static_cast<uint64_t>(t)
                                              : (uint64_t{1} << 40) | static_cast<uint64_t>(t);
       // Runs of one object along a row are the rule: look up only on change.
       if (object != last_object) {

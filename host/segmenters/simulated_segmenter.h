@@ -22,7 +22,8 @@
 // on which thread. The segmenter scores its own argmax against the ground
 // truth of the frames it produced (stats()).
 //
-// Output is at the label images' resolution. Pixels that are unannotated,
+// Output is at the label images' resolution, or the depth image's where
+// that is coarser (annotations_at_depth.h). Pixels that are unannotated,
 // or whose class is outside the set, carry no information; so does a frame
 // without a label image (and it is not scored).
 
@@ -69,7 +70,7 @@ class SimulatedSegmenter : public Segmenter {
   // The labels as the truth it corrupts and scores against, the instances
   // for its per-object errors.
   Annotations annotations_read() const override { return {.labels = true, .instances = true}; }
-  uint64_t output_pixels(const ScanInfo& scan) const override;  // the label images' pixel budget
+  uint64_t output_pixels(const ScanInfo& scan) const override;  // annotation_pixels_at_depth
   std::optional<SegmentationStats> stats() const override { return score_.stats(); }
 
   // The chance that a cell at `depth_m` metres is mislabelled (0: no depth).
