@@ -63,7 +63,7 @@ bench: build
 # Seed 002's Table 1 on synthetic ScanNet-style scans (results in out/bench-accuracy/).
 bench-accuracy: build
 	$(PYTHON) tools/bench/bench_accuracy.py --semfuse $(BUILD)/semfuse --out out/bench-accuracy \
-	  --scans 3 --frames 1000 --size 640x480
+	  --scans 3 --frames 1000 --depth-size 640x480 --color-size 1296x968
 
 # The CRF on 300k- and 1M-vertex meshes: GPU mean field against the
 # single-threaded CPU permutohedral mean field, one run (out/bench-crf/).

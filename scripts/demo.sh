@@ -24,8 +24,8 @@ else
   echo "== $sample not found: skipping the real-frame demo"
 fi
 
-echo "== synthetic ScanNet-style scan: 200 frames, 640x480, sensor noise"
-"$semfuse" synth --out "$out" --name scene0000_00 --frames 200 --size 640x480 --seed 7 --force
+echo "== synthetic ScanNet-style scan: 200 frames, depth 640x480 and colour 1296x968 as ScanNet's, sensor noise"
+"$semfuse" synth --out "$out" --name scene0000_00 --frames 200 --depth-size 640x480 --color-size 1296x968 --seed 7 --force
 "$semfuse" info "$out/scene0000_00"
 "$semfuse" reconstruct "$out/scene0000_00" -o "$out/scene0000_00-mesh" --preview
 "$build/semfuse-mesh-error" "$out/scene0000_00" "$out/scene0000_00-mesh/mesh.ply"

@@ -35,11 +35,22 @@ def median(report, key):
     return t["median"] if t else 0.0
 
 
+def size_args(args):
+    """synth's cameras: ScanNet's two (--depth-size, --color-size) unless --size gives one."""
+    if args.size:
+        return ["--size", args.size]
+    return ["--depth-size", args.depth_size, "--color-size", args.color_size]
+
+
+def size_text(args):
+    return args.size if args.size else f"depth {args.depth_size}, colour {args.color_size}"
+
+
 def synth(args, name, seed):
     scan = os.path.join(args.out, name)
     if not os.path.exists(os.path.join(scan, name + ".sens")):
         run([args.semfuse, "synth", "--out", args.out, "--name", name, "--frames", str(args.frames),
-             "--size", args.size, "--seed", str(seed), "--force", "--quiet"])
+             *size_args(args), "--seed", str(seed), "--force", "--quiet"])
     return scan
 
 
@@ -75,7 +86,9 @@ def main():
     ap.add_argument("--out", default="out/bench-accuracy")
     ap.add_argument("--scans", type=int, default=3)
     ap.add_argument("--frames", type=int, default=1000)
-    ap.add_argument("--size", default="640x480")
+    ap.add_argument("--depth-size", default="640x480", help="synth's depth camera (default ScanNet's 640x480)")
+    ap.add_argument("--color-size", default="1296x968", help="synth's colour camera (default ScanNet's 1296x968)")
+    ap.add_argument("--size", help="one camera for depth and colour instead (synth --size)")
     ap.add_argument("--segmenter-seed", type=int, default=1)
     ap.add_argument("--confusion-seed", type=int, default=1000,
                     help="synth seed of the held-out scan whose eval.json is the CRF's confusion matrix (default 1000)")
@@ -87,7 +100,7 @@ def main():
     rows = []
     for k in range(args.scans):
         name = f"scene{k:04d}_00"
-        print(f"== {name}: {args.frames} frames, {args.size}, synth seed {k + 1}", flush=True)
+        print(f"== {name}: {args.frames} frames, {size_text(args)}, synth seed {k + 1}", flush=True)
         scan = synth(args, name, k + 1)
         row = {"scan": name}
         geometry = os.path.join(args.out, name + "-geometry")
