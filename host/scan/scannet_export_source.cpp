@@ -101,6 +101,8 @@ ScanNetExportSource::ScanNetExportSource(const fs::path& dir) : dir_(dir) {
   check_intrinsics_fit(depth.intrinsics, depth.width, depth.height, (intrinsic / "intrinsic_depth.txt").string());
   check_intrinsics_fit(color.intrinsics, color.width, color.height, (intrinsic / "intrinsic_color.txt").string());
   registration_.emplace(depth, color);
+  jpeg_reduction_ = color_reduction_for(color, depth);
+  jpeg_registration_.emplace(depth, reduced_camera(color, jpeg_reduction_));
 
   info_.layout = "scannet export";
   info_.frame_count = entries_.size();
@@ -141,17 +143,26 @@ Frame ScanNetExportSource::read_frame(size_t i) const {
   }
   f.depth.assign(depth.ptr<uint16_t>(), depth.ptr<uint16_t>() + size_t(f.width) * f.height);
 
-  require_image_file(e.color, image_format_of(e.color));
-  const cv::Mat bgr = cv::imread(e.color.string(), cv::IMREAD_COLOR);
+  const ImageFormat color_format = image_format_of(e.color);
+  require_image_file(e.color, color_format);
+  // JPEG colour finer than depth through libjpeg's DCT scaling (the
+  // reduced size rounds up, as reduced_camera's).
+  const bool reduced = color_format == ImageFormat::jpeg && jpeg_reduction_ > 1;
+  const int flags = !reduced ? cv::IMREAD_COLOR
+                    : jpeg_reduction_ == 2 ? cv::IMREAD_REDUCED_COLOR_2
+                    : jpeg_reduction_ == 4 ? cv::IMREAD_REDUCED_COLOR_4
+                                           : cv::IMREAD_REDUCED_COLOR_8;
+  const cv::Mat bgr = cv::imread(e.color.string(), flags);
   if (bgr.empty()) throw ScanError(e.color.string() + ": missing or not a readable image");
-  if (uint32_t(bgr.cols) != info_.color_width || uint32_t(bgr.rows) != info_.color_height) {
-    throw ScanError(e.color.string() + ": " + size_text(bgr.cols, bgr.rows) + " differs from the scan's " +
-                    size_text(int(info_.color_width), int(info_.color_height)));
+  const uint32_t r = reduced ? jpeg_reduction_ : 1;
+  if (uint32_t(bgr.cols) != (info_.color_width + r - 1) / r || uint32_t(bgr.rows) != (info_.color_height + r - 1) / r) {
+    throw ScanError(e.color.string() + ": " + size_text(bgr.cols, bgr.rows) + (reduced ? " reduced" : "") +
+                    " differs from the scan's " + size_text(int(info_.color_width), int(info_.color_height)));
   }
   cv::Mat rgb;
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
   const engine::Stopwatch registration_clock;
-  f.rgba = registration_->apply(rgb.ptr<uint8_t>(), f.depth.data(), f.depth_unit);
+  f.rgba = (reduced ? jpeg_registration_ : registration_)->apply(rgb.ptr<uint8_t>(), f.depth.data(), f.depth_unit);
   f.registration_ms = registration_clock.elapsed_ms();
 
   f.camera_to_world = e.camera_to_world;

@@ -8,7 +8,8 @@
 // with frames numbered 0..N-1 (sorted numerically; gaps allowed), plus the
 // optional 2D annotations label-filt/ and instance-filt/ as folders or as
 // ScanNet's <scene>_2d-label-filt.zip / _2d-instance-filt.zip archives.
-// Colour is registered to depth as for .sens (host/scan/color_registration.h).
+// Colour is registered to depth as for .sens (host/scan/color_registration.h),
+// JPEG colour finer than depth decoded reduced as there.
 
 #include <filesystem>
 #include <optional>
@@ -42,6 +43,9 @@ class ScanNetExportSource : public ScanSource {
   std::vector<Entry> entries_;
   ScanInfo info_;
   std::optional<ColorRegistration> registration_;
+  // For JPEG colour, decoded reduced by jpeg_reduction_ (1: at full size).
+  uint32_t jpeg_reduction_ = 1;
+  std::optional<ColorRegistration> jpeg_registration_;
   FrameLabels labels_;
 };
 
