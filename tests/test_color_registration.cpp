@@ -48,6 +48,10 @@ TEST(ColorRegistration, ReducedCameraKeepsPixelCentres) {
   EXPECT_FLOAT_EQ(c.intrinsics.cx, 323.625f);
   EXPECT_FLOAT_EQ(c.intrinsics.cy, 241.625f);
   EXPECT_EQ(host::reduced_camera(camera(81, 61, 10, 40, 30), 2).width, 41u);
+  // Unreduced, the very camera (so equal cameras stay an identity registration).
+  const RigCamera sample = camera(640, 480, 615.195f, 255.73f, 247.519f);  // cx + 0.5 rounds: 256.23
+  EXPECT_EQ(host::reduced_camera(sample, 1).intrinsics.cx, sample.intrinsics.cx);
+  EXPECT_TRUE(host::ColorRegistration(sample, host::reduced_camera(sample, 1)).is_identity());
 }
 
 // Cameras on one rig pose: every depth pixel's colour lies on its ray, so

@@ -48,6 +48,9 @@ uint32_t color_reduction_for(const RigCamera& color, const RigCamera& depth) {
 }
 
 RigCamera reduced_camera(const RigCamera& color, uint32_t reduction) {
+  // Unreduced, the very camera: (c + 0.5) - 0.5 need not give c back in
+  // floats, and equal cameras must stay equal (ColorRegistration::is_identity).
+  if (reduction == 1) return color;
   RigCamera out = color;
   const float r = static_cast<float>(reduction);
   out.width = (color.width + reduction - 1) / reduction;

@@ -228,8 +228,7 @@ SynthSummary write_synthetic_scan(engine::vk::Context& context, const SynthOptio
     // One random stream per frame: frames do not depend on each other.
     Random rng(options.seed * 0x9E3779B97F4A7C15ull + i * 0xBF58476D1CE4E5B9ull + 1);
     const std::vector<uint16_t> depth = simulate_depth(clean, depth_model, rng);
-    const std::vector<uint8_t> rgb =
-        simulate_color(color_renderer ? clean_view(seen, kc, poses[i]) : clean, room, options.sensor_noise, rng);
+    const std::vector<uint8_t> rgb = simulate_color(clean_view(seen, kc, poses[i]), room, options.sensor_noise, rng);
     sens.add_frame(rgb, depth, poses[i], i * 33333, i * 33333);
 
     cv::Mat labels(static_cast<int>(seen.height), static_cast<int>(seen.width), CV_16UC1);
