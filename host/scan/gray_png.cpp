@@ -59,6 +59,15 @@ bool unfilter(uint8_t type, uint8_t* row, const uint8_t* above, size_t n, size_t
   }
 }
 
+// Under libFuzzer (tests/fuzz) checksums are not checked, so that mutated
+// inputs reach the chunk, filter and pixel code instead of stopping at a
+// CRC or an Adler-32 no mutation gets right.
+#ifdef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
+constexpr bool kCheckSums = false;
+#else
+constexpr bool kCheckSums = true;
+#endif
+
 }  // namespace
 
 std::optional<GrayImage> decode_gray_png(std::span<const uint8_t> bytes, const std::string& where,
@@ -77,7 +86,7 @@ std::optional<GrayImage> decode_gray_png(std::span<const uint8_t> bytes, const s
     const bool header = std::memcmp(type, "IHDR", 4) == 0, image_data = std::memcmp(type, "IDAT", 4) == 0;
     if (header || image_data) {
       const uint32_t crc = big_endian(data + length);
-      if (libdeflate_crc32(0, type, size_t(length) + 4) != crc) corrupt(where, "bad chunk CRC");
+      if (kCheckSums && libdeflate_crc32(0, type, size_t(length) + 4) != crc) corrupt(where, "bad chunk CRC");
     }
     if (!have_header && !header) corrupt(where, "IHDR is not the first chunk");
     if (header) {
@@ -113,7 +122,10 @@ std::optional<GrayImage> decode_gray_png(std::span<const uint8_t> bytes, const s
   if (!inflater) throw std::bad_alloc();
   size_t got = 0;
   const libdeflate_result rc =
-      libdeflate_zlib_decompress(inflater.get(), compressed.data(), compressed.size(), raw.data(), raw.size(), &got);
+      kCheckSums || compressed.size() < 2
+          ? libdeflate_zlib_decompress(inflater.get(), compressed.data(), compressed.size(), raw.data(), raw.size(), &got)
+          : libdeflate_deflate_decompress(inflater.get(), compressed.data() + 2, compressed.size() - 2, raw.data(),
+                                          raw.size(), &got);
   if (rc != LIBDEFLATE_SUCCESS || got != raw.size()) corrupt(where, "image data corrupt or of the wrong size");
 
   GrayImage image;

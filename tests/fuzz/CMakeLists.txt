@@ -27,6 +27,9 @@ endif()
 set(sanitizers address,undefined)
 add_compile_options(-O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,${sanitizers}
                     -fno-sanitize-recover=all -D_GLIBCXX_ASSERTIONS -ffp-contract=off)
+# libFuzzer's convention: a reader may skip checksums no mutation gets right
+# (host/scan/gray_png.cpp does).
+add_compile_definitions(FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION)
 add_link_options(-fsanitize=${sanitizers})
 
 find_package(Threads REQUIRED)

@@ -36,6 +36,19 @@ def run(*argv):
     subprocess.run([str(a) for a in argv], check=True, stdout=subprocess.DEVNULL)
 
 
+def stored_gray_png(bits, width=7, height=5):
+    """A small grey PNG whose image data is a stored (uncompressed) deflate
+    stream, rows cycling through the five filters: mutated filter bytes and
+    samples still inflate (gray_png skips checksums under the fuzzer)."""
+    row = width * bits // 8
+    raw = b"".join(bytes([y % 5]) + bytes((x * 37 + y * 11) % 256 for x in range(row)) for y in range(height))
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, bits, 0, 0, 0, 0)) +
+            chunk(b"IDAT", zlib.compress(raw, 0)) + chunk(b"IEND", b""))
+
+
 def put(out, harness, name, data):
     folder = out / harness
     folder.mkdir(parents=True, exist_ok=True)
@@ -283,6 +296,8 @@ def main():
 
         for kind in ("label-filt", "instance-filt"):
             put(out, "gray_png", kind + ".png", (scene / kind / "0.png").read_bytes())
+        for bits in (8, 16):
+            put(out, "gray_png", "stored-%d.png" % bits, stored_gray_png(bits))
 
         sidecar_seeds(out)
 
