@@ -772,12 +772,12 @@ TEST_F(SyntheticScan, SegmentersSayHowLargeTheirOutputIs) {
   EXPECT_EQ(annotation, 4 * uint64_t(std::max(info.color_width * info.color_height, info.depth_width * info.depth_height)));
   const fs::path dir = fresh_dir("output-pixels");
   const ClassSet classes = ClassSet::scannet20();
-  for (const std::string spec : {"simulated-independent", "labels"}) {
-    EXPECT_EQ(host::make_segmenter(spec, info, classes, &*map)->output_pixels(info), annotation) << spec;
+  // Made from annotation images, taken at the depth pixels where finer
+  // (host/segmenters/annotations_at_depth.h).
+  const uint64_t depth = uint64_t(info.depth_width) * info.depth_height;
+  for (const std::string spec : {"simulated", "simulated-independent", "labels"}) {
+    EXPECT_EQ(host::make_segmenter(spec, info, classes, &*map)->output_pixels(info), depth) << spec;
   }
-  // The simulated network's output is at the depth image's resolution.
-  EXPECT_EQ(host::make_segmenter("simulated", info, classes, &*map)->output_pixels(info),
-            uint64_t(info.depth_width) * info.depth_height);
   EXPECT_EQ(host::make_segmenter("png:" + dir.string(), info, classes, nullptr)->output_pixels(info), annotation);
   EXPECT_EQ(host::make_segmenter("npy:" + dir.string(), info, classes, nullptr)->output_pixels(info),
             uint64_t(std::max(info.color_width * info.color_height, info.depth_width * info.depth_height)));

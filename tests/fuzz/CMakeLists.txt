@@ -27,6 +27,9 @@ endif()
 set(sanitizers address,undefined)
 add_compile_options(-O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,${sanitizers}
                     -fno-sanitize-recover=all -D_GLIBCXX_ASSERTIONS -ffp-contract=off)
+# libFuzzer's convention: a reader may skip checksums no mutation gets right
+# (host/scan/gray_png.cpp does).
+add_compile_definitions(FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION)
 add_link_options(-fsanitize=${sanitizers})
 
 find_package(Threads REQUIRED)
@@ -45,6 +48,7 @@ set(reader_sources
     host/io/gltf_reader.cpp host/io/ply_mesh_reader.cpp host/io/vertex_labels.cpp
     host/runtime/atomic_file.cpp host/runtime/mapped_file.cpp
     host/scan/camera_checks.cpp host/scan/camera_files.cpp host/scan/class_names.cpp host/scan/frame_folder_source.cpp host/scan/frame_number.cpp
+    host/scan/gray_png.cpp
     host/scan/image_signature.cpp host/scan/message_text.cpp
     host/scan/ply_reader.cpp host/scan/scannet_annotations.cpp host/scan/scannet_label_map.cpp
     host/scan/sens_file.cpp host/scan/zip_archive.cpp
