@@ -250,8 +250,11 @@ uint64_t checksum(const ClassConfidences& c) {
 }
 
 // `simulated-independent` is the simulated segmenter of before the network
-// took the name `simulated`: the same bytes as that class, and as it gave
-// before (the checksum was taken from it before the rename).
+// took the name `simulated`: the same bytes as that class, and a pinned
+// checksum. This frame's labels are twice the depth image's size, which the
+// segmenter samples to depth first since ScanNet's sizes came (issue 22,
+// item 3), so the checksum is the one of that change; on label images at
+// depth size its output is the one before the rename.
 TEST(SimulatedNetwork, SimulatedIndependentIsTheEarlierSegmenterUnchanged) {
   const ClassSet classes = ClassSet::scannet20();
   host::ScanInfo info;
@@ -267,7 +270,7 @@ TEST(SimulatedNetwork, SimulatedIndependentIsTheEarlierSegmenterUnchanged) {
     EXPECT_EQ(named->segment(f, index).values, direct.segment(f, index).values) << index;
   }
   const ClassConfidences c = host::make_segmenter("simulated-independent", info, classes, &map)->segment(object_before_wall(3, 0.0, 5), 5);
-  EXPECT_EQ(checksum(c), 0x11515e995f039b80ull) << std::hex << checksum(c);
+  EXPECT_EQ(checksum(c), 0xad0d2ee65fba3376ull) << std::hex << checksum(c);
   EXPECT_EQ(host::make_segmenter("simulated:7", info, classes, &map)->describe(),
             "simulated network (seed 7, rdfnet_lite's confusions)");
 }
