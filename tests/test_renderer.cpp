@@ -226,7 +226,7 @@ void expect_matches(const engine::RenderedView& gpu, const engine::RenderedView&
 
 bool all_zero(const engine::RenderedView& v) {
   auto zero = [](const auto& xs) { return std::all_of(xs.begin(), xs.end(), [](auto x) { return x == 0; }); };
-  return zero(v.depth) && zero(v.rgba) && zero(v.label) && zero(v.instance);
+  return zero(v.depth) && zero(v.rgba) && zero(v.label) && zero(v.instance) && zero(v.triangle);
 }
 
 class Renderer : public GpuTest {
@@ -248,6 +248,48 @@ class Renderer : public GpuTest {
 TEST_F(Renderer, MatchesRayCasterAt160x120) { compare_room(160, 120); }
 
 TEST_F(Renderer, MatchesRayCasterAt320x240) { compare_room(320, 240); }
+
+// Triangle ids (gl_PrimitiveID + 1) name the ray caster's triangle inside
+// every triangle, are 0 exactly where there is no surface, and leave the
+// other images byte for byte what the plain renderer draws.
+TEST_F(Renderer, TriangleIdsMatchTheRayCaster) {
+  if (!ctx().limits().fragment_primitive_id) GTEST_SKIP() << "no geometryShader feature on this device";
+  const SceneMesh scene = furnished_room();
+  const engine::RenderMesh mesh(ctx(), scene.view());
+  const reference::RayCaster caster(scene.view());
+  const uint32_t w = 160, h = 120;
+  engine::MeshRenderer plain(ctx(), w, h);
+  engine::MeshRenderer with_ids(ctx(), w, h, true);
+  EXPECT_TRUE(with_ids.triangle_ids());
+  EXPECT_TRUE(plain.render(mesh, room_cameras(w, h)[0]).triangle.empty());
+  for (const engine::RenderCamera& camera : room_cameras(w, h)) {
+    const engine::RenderedView gpu = with_ids.render(mesh, camera);
+    const engine::RenderedView ref = caster.render(camera);
+    const engine::RenderedView base = plain.render(mesh, camera);
+    ASSERT_EQ(gpu.triangle.size(), gpu.pixel_count());
+    EXPECT_EQ(std::memcmp(gpu.depth.data(), base.depth.data(), gpu.depth.size() * sizeof(float)), 0);
+    EXPECT_EQ(gpu.rgba, base.rgba);
+    EXPECT_EQ(gpu.label, base.label);
+    EXPECT_EQ(gpu.instance, base.instance);
+    size_t interior = 0, mismatches = 0, empty_mismatches = 0;
+    for (uint32_t v = 1; v + 1 < h; ++v) {
+      for (uint32_t u = 1; u + 1 < w; ++u) {
+        const size_t p = size_t(v) * w + u;
+        empty_mismatches += (gpu.triangle[p] == 0) != (gpu.depth[p] == 0.0f);
+        bool inside = ref.triangle[p] != 0;
+        for (int dv = -1; dv <= 1 && inside; ++dv) {
+          for (int du = -1; du <= 1; ++du) inside = inside && ref.triangle[size_t(v + dv) * w + (u + du)] == ref.triangle[p];
+        }
+        if (!inside) continue;
+        ++interior;
+        mismatches += gpu.triangle[p] != ref.triangle[p];
+      }
+    }
+    EXPECT_GE(interior, w * h / 4);  // the comparison must not pass for want of pixels
+    EXPECT_EQ(mismatches, 0u);
+    EXPECT_EQ(empty_mismatches, 0u);
+  }
+}
 
 TEST_F(Renderer, ClipsAtNearAndFarPlanesLikeTheRayCaster) {
   const SceneMesh scene = furnished_room();

@@ -26,14 +26,17 @@ static_assert(sizeof(CameraPush) == 80);
 constexpr VkFormat kDepthFormat = VK_FORMAT_R32_SFLOAT;
 constexpr VkFormat kColorFormat = VK_FORMAT_R8G8B8A8_UNORM;
 constexpr VkFormat kIdFormat = VK_FORMAT_R16_UINT;
+constexpr VkFormat kTriangleFormat = VK_FORMAT_R32_UINT;
 constexpr VkFormat kDepthBufferFormat = VK_FORMAT_D32_SFLOAT;
-constexpr uint32_t kColorAttachments = 4;  // depth, colour, label, instance
+// Depth, colour, label, instance and, with triangle ids, triangle.
+constexpr uint32_t kMaxColorAttachments = 5;
 
 const char* format_name(VkFormat format) {
   switch (format) {
     case VK_FORMAT_R32_SFLOAT: return "R32_SFLOAT";
     case VK_FORMAT_R8G8B8A8_UNORM: return "R8G8B8A8_UNORM";
     case VK_FORMAT_R16_UINT: return "R16_UINT";
+    case VK_FORMAT_R32_UINT: return "R32_UINT";
     case VK_FORMAT_D32_SFLOAT: return "D32_SFLOAT";
     case VK_FORMAT_R32G32B32_SFLOAT: return "R32G32B32_SFLOAT";
     case VK_FORMAT_R16G16_UINT: return "R16G16_UINT";
@@ -161,8 +164,13 @@ RenderMesh::RenderMesh(vk::Context& context, const LabelledMeshView& mesh, const
                               [&](void* dst) { std::memcpy(dst, mesh.indices.data(), indices * 4); });
 }
 
-MeshRenderer::MeshRenderer(vk::Context& context, uint32_t width, uint32_t height)
-    : context_(context), width_(width), height_(height), recorder_(context, 4) {
+MeshRenderer::MeshRenderer(vk::Context& context, uint32_t width, uint32_t height, bool triangle_ids)
+    : context_(context),
+      width_(width),
+      height_(height),
+      triangle_ids_(triangle_ids),
+      color_attachments_(triangle_ids ? 5 : 4),
+      recorder_(context, 4) {
   if (!(context.queue_flags() & VK_QUEUE_GRAPHICS_BIT)) {
     throw std::runtime_error("Vulkan device '" + context.device_name() +
                              "': the queue semfuse uses cannot do graphics, and the renderer needs a queue that "
@@ -178,13 +186,20 @@ MeshRenderer::MeshRenderer(vk::Context& context, uint32_t width, uint32_t height
                              " is outside 1x1 .. " + std::to_string(max_w) + "x" + std::to_string(max_h) +
                              " on this device");
   }
-  if (l.maxColorAttachments < kColorAttachments || l.maxFragmentOutputAttachments < kColorAttachments) {
-    throw std::runtime_error("Vulkan device '" + context.device_name() + "' has fewer than 4 colour attachments");
+  if (l.maxColorAttachments < color_attachments_ || l.maxFragmentOutputAttachments < color_attachments_) {
+    throw std::runtime_error("Vulkan device '" + context.device_name() + "' has fewer than " +
+                             std::to_string(color_attachments_) + " colour attachments");
+  }
+  if (triangle_ids && !context.limits().fragment_primitive_id) {
+    throw std::runtime_error("Vulkan device '" + context.device_name() +
+                             "' has no geometryShader feature, which the renderer's triangle ids need "
+                             "(gl_PrimitiveID in a fragment shader)");
   }
   const VkFormatFeatureFlags attachment = VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BIT | VK_FORMAT_FEATURE_TRANSFER_SRC_BIT;
   require_format(context, kDepthFormat, attachment, false, "a colour attachment");
   require_format(context, kColorFormat, attachment, false, "a colour attachment");
   require_format(context, kIdFormat, attachment, false, "a colour attachment");
+  if (triangle_ids) require_format(context, kTriangleFormat, attachment, false, "a colour attachment");
   require_format(context, kDepthBufferFormat, VK_FORMAT_FEATURE_DEPTH_STENCIL_ATTACHMENT_BIT, false,
                  "a depth attachment");
   require_format(context, VK_FORMAT_R32G32B32_SFLOAT, VK_FORMAT_FEATURE_VERTEX_BUFFER_BIT, true, "a vertex attribute");
@@ -196,15 +211,16 @@ MeshRenderer::MeshRenderer(vk::Context& context, uint32_t width, uint32_t height
   color_image_ = vk::Image(context, {width, height, kColorFormat, color_usage}, "render colour");
   label_image_ = vk::Image(context, {width, height, kIdFormat, color_usage}, "render label");
   instance_image_ = vk::Image(context, {width, height, kIdFormat, color_usage}, "render instance");
+  if (triangle_ids) triangle_image_ = vk::Image(context, {width, height, kTriangleFormat, color_usage}, "render triangle");
   depth_buffer_ = vk::Image(context,
                             {width, height, kDepthBufferFormat, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT,
                              VK_IMAGE_ASPECT_DEPTH_BIT},
                             "render depth buffer");
 
   const VkDeviceSize pixels = VkDeviceSize(width) * height;
-  const VkDeviceSize texel_bytes[4] = {4, 4, 2, 2};
+  const VkDeviceSize texel_bytes[kMaxColorAttachments] = {4, 4, 2, 2, 4};
   VkDeviceSize offset = 0;
-  for (int i = 0; i < 4; ++i) {
+  for (uint32_t i = 0; i < color_attachments_; ++i) {
     readback_offsets_[i] = offset;
     offset = align_up(offset + pixels * texel_bytes[i], 16);  // copy offsets must be multiples of 4
   }
@@ -235,9 +251,10 @@ void MeshRenderer::release() {
 }
 
 void MeshRenderer::create_render_pass() {
-  VkAttachmentDescription attachments[kColorAttachments + 1]{};
-  const VkFormat formats[kColorAttachments] = {kDepthFormat, kColorFormat, kIdFormat, kIdFormat};
-  for (uint32_t i = 0; i < kColorAttachments; ++i) {
+  const uint32_t n = color_attachments_;
+  VkAttachmentDescription attachments[kMaxColorAttachments + 1]{};
+  const VkFormat formats[kMaxColorAttachments] = {kDepthFormat, kColorFormat, kIdFormat, kIdFormat, kTriangleFormat};
+  for (uint32_t i = 0; i < n; ++i) {
     attachments[i].format = formats[i];
     attachments[i].samples = VK_SAMPLE_COUNT_1_BIT;
     attachments[i].loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
@@ -247,7 +264,7 @@ void MeshRenderer::create_render_pass() {
     attachments[i].initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;  // every render clears everything
     attachments[i].finalLayout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;
   }
-  VkAttachmentDescription& depth = attachments[kColorAttachments];
+  VkAttachmentDescription& depth = attachments[n];
   depth.format = kDepthBufferFormat;
   depth.samples = VK_SAMPLE_COUNT_1_BIT;
   depth.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
@@ -257,12 +274,12 @@ void MeshRenderer::create_render_pass() {
   depth.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
   depth.finalLayout = VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
 
-  VkAttachmentReference color_refs[kColorAttachments];
-  for (uint32_t i = 0; i < kColorAttachments; ++i) color_refs[i] = {i, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL};
-  VkAttachmentReference depth_ref{kColorAttachments, VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL};
+  VkAttachmentReference color_refs[kMaxColorAttachments];
+  for (uint32_t i = 0; i < n; ++i) color_refs[i] = {i, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL};
+  VkAttachmentReference depth_ref{n, VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL};
   VkSubpassDescription subpass{};
   subpass.pipelineBindPoint = VK_PIPELINE_BIND_POINT_GRAPHICS;
-  subpass.colorAttachmentCount = kColorAttachments;
+  subpass.colorAttachmentCount = n;
   subpass.pColorAttachments = color_refs;
   subpass.pDepthStencilAttachment = &depth_ref;
 
@@ -286,7 +303,7 @@ void MeshRenderer::create_render_pass() {
   deps[1].dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
 
   VkRenderPassCreateInfo rpci{VK_STRUCTURE_TYPE_RENDER_PASS_CREATE_INFO};
-  rpci.attachmentCount = kColorAttachments + 1;
+  rpci.attachmentCount = n + 1;
   rpci.pAttachments = attachments;
   rpci.subpassCount = 1;
   rpci.pSubpasses = &subpass;
@@ -296,11 +313,13 @@ void MeshRenderer::create_render_pass() {
 }
 
 void MeshRenderer::create_framebuffer() {
-  const VkImageView views[kColorAttachments + 1] = {depth_image_.view(), color_image_.view(), label_image_.view(),
-                                                    instance_image_.view(), depth_buffer_.view()};
+  VkImageView views[kMaxColorAttachments + 1] = {depth_image_.view(), color_image_.view(), label_image_.view(),
+                                                 instance_image_.view()};
+  if (triangle_ids_) views[4] = triangle_image_.view();
+  views[color_attachments_] = depth_buffer_.view();
   VkFramebufferCreateInfo fci{VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO};
   fci.renderPass = render_pass_;
-  fci.attachmentCount = kColorAttachments + 1;
+  fci.attachmentCount = color_attachments_ + 1;
   fci.pAttachments = views;
   fci.width = width_;
   fci.height = height_;
@@ -316,7 +335,8 @@ void MeshRenderer::create_pipeline() {
   plci.pPushConstantRanges = &pcr;
   SEMFUSE_VK_CHECK(vkCreatePipelineLayout(device, &plci, nullptr, &layout_));
 
-  const char* names[2] = {"render/label_mesh.vert", "render/label_mesh.frag"};
+  const char* names[2] = {"render/label_mesh.vert",
+                          triangle_ids_ ? "render/label_mesh_triangles.frag" : "render/label_mesh.frag"};
   const VkShaderStageFlagBits stage_bits[2] = {VK_SHADER_STAGE_VERTEX_BIT, VK_SHADER_STAGE_FRAGMENT_BIT};
   VkShaderModule modules[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
   VkPipelineShaderStageCreateInfo stages[2]{};
@@ -378,14 +398,14 @@ void MeshRenderer::create_pipeline() {
   depth.depthWriteEnable = VK_TRUE;
   depth.depthCompareOp = VK_COMPARE_OP_GREATER;  // reversed z; a tie keeps the triangle drawn first
 
-  VkPipelineColorBlendAttachmentState blend[kColorAttachments]{};
+  VkPipelineColorBlendAttachmentState blend[kMaxColorAttachments]{};
   for (auto& b : blend) {
     b.blendEnable = VK_FALSE;
     b.colorWriteMask =
         VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT;
   }
   VkPipelineColorBlendStateCreateInfo blend_state{VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO};
-  blend_state.attachmentCount = kColorAttachments;
+  blend_state.attachmentCount = color_attachments_;
   blend_state.pAttachments = blend;
 
   VkGraphicsPipelineCreateInfo gpci{VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO};
@@ -429,17 +449,15 @@ void MeshRenderer::render(const RenderMesh& mesh, const RenderCamera& camera, Re
   recorder_.begin();
   VkCommandBuffer cmd = recorder_.handle();
   recorder_.mark("render");
-  VkClearValue clears[kColorAttachments + 1]{};
-  clears[0].color.float32[0] = 0.0f;  // no surface: depth 0
-  clears[1].color.float32[0] = 0.0f;  // colour (0, 0, 0, 0)
-  clears[2].color.uint32[0] = 0;      // label 0
-  clears[3].color.uint32[0] = 0;      // instance 0
-  clears[4].depthStencil = {0.0f, 0};  // reversed z: 0 is the far plane
+  // All zero: no surface is depth 0, colour (0, 0, 0, 0), label, instance
+  // and triangle 0; the depth buffer's 0 is the far plane (reversed z).
+  VkClearValue clears[kMaxColorAttachments + 1]{};
+  clears[color_attachments_].depthStencil = {0.0f, 0};
   VkRenderPassBeginInfo rpbi{VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO};
   rpbi.renderPass = render_pass_;
   rpbi.framebuffer = framebuffer_;
   rpbi.renderArea = {{0, 0}, {width_, height_}};
-  rpbi.clearValueCount = kColorAttachments + 1;
+  rpbi.clearValueCount = color_attachments_ + 1;
   rpbi.pClearValues = clears;
   vkCmdBeginRenderPass(cmd, &rpbi, VK_SUBPASS_CONTENTS_INLINE);
   if (mesh.index_count_ > 0) {
@@ -454,8 +472,9 @@ void MeshRenderer::render(const RenderMesh& mesh, const RenderCamera& camera, Re
   vkCmdEndRenderPass(cmd);
 
   recorder_.mark("readback");
-  const vk::Image* images[kColorAttachments] = {&depth_image_, &color_image_, &label_image_, &instance_image_};
-  for (uint32_t i = 0; i < kColorAttachments; ++i) {
+  const vk::Image* images[kMaxColorAttachments] = {&depth_image_, &color_image_, &label_image_, &instance_image_,
+                                                  &triangle_image_};
+  for (uint32_t i = 0; i < color_attachments_; ++i) {
     VkBufferImageCopy region{};
     region.bufferOffset = readback_offsets_[i];
     region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
@@ -467,13 +486,14 @@ void MeshRenderer::render(const RenderMesh& mesh, const RenderCamera& camera, Re
   recorder_.submit_and_wait();
 
   readback_.invalidate();
-  out.reset(width_, height_);
+  out.reset(width_, height_, triangle_ids_);
   const size_t pixels = out.pixel_count();
   const auto* base = static_cast<const uint8_t*>(readback_.mapped());
   std::memcpy(out.depth.data(), base + readback_offsets_[0], pixels * sizeof(float));
   std::memcpy(out.rgba.data(), base + readback_offsets_[1], pixels * 4);
   std::memcpy(out.label.data(), base + readback_offsets_[2], pixels * sizeof(uint16_t));
   std::memcpy(out.instance.data(), base + readback_offsets_[3], pixels * sizeof(uint16_t));
+  if (triangle_ids_) std::memcpy(out.triangle.data(), base + readback_offsets_[4], pixels * sizeof(uint32_t));
 }
 
 }  // namespace semfuse::engine

@@ -20,6 +20,9 @@
 // - label and instance (R16_UINT): flat, from the provoking vertex, which
 //   is Vulkan's default, the first index of each triangle: a triangle's
 //   values are its first vertex's;
+// - triangle (R32_UINT, only when the renderer is built with triangle ids):
+//   the triangle's index in the index list / 3, plus 1, from gl_PrimitiveID;
+//   what a caller needs to tell which triangles a camera saw;
 // - back faces are drawn like front faces: scans see both sides of thin
 //   things and reconstructed meshes can be open, so culling would punch
 //   holes where a camera looks at a surface from behind.
@@ -77,16 +80,20 @@ class RenderMesh {
 class MeshRenderer {
  public:
   // Builds the render pass, pipeline, attachments and readback buffer for
-  // width x height images. Throws std::runtime_error when the queue cannot
-  // do graphics, an attachment format is unsupported or the size exceeds the
-  // device's framebuffer limits.
-  MeshRenderer(vk::Context& context, uint32_t width, uint32_t height);
+  // width x height images; with `triangle_ids` a fifth attachment holds
+  // each pixel's triangle (RenderedView::triangle). Throws
+  // std::runtime_error when the queue cannot do graphics, an attachment
+  // format is unsupported, the size exceeds the device's framebuffer limits,
+  // or triangle ids are asked of a device without
+  // DeviceLimits::fragment_primitive_id.
+  MeshRenderer(vk::Context& context, uint32_t width, uint32_t height, bool triangle_ids = false);
   ~MeshRenderer();
   MeshRenderer(const MeshRenderer&) = delete;
   MeshRenderer& operator=(const MeshRenderer&) = delete;
 
   uint32_t width() const { return width_; }
   uint32_t height() const { return height_; }
+  bool triangle_ids() const { return triangle_ids_; }
 
   // Records the draw, submits, waits and reads back. The camera must be
   // valid (RenderCamera::validate) and of this renderer's size
@@ -105,13 +112,16 @@ class MeshRenderer {
 
   vk::Context& context_;
   uint32_t width_ = 0, height_ = 0;
+  bool triangle_ids_ = false;
+  uint32_t color_attachments_ = 4;  // 5 with triangle ids
   vk::Image depth_image_;     // camera z, R32_SFLOAT
   vk::Image color_image_;     // R8G8B8A8_UNORM
   vk::Image label_image_;     // R16_UINT
   vk::Image instance_image_;  // R16_UINT
+  vk::Image triangle_image_;  // R32_UINT, with triangle ids only
   vk::Image depth_buffer_;    // D32_SFLOAT, reversed z
-  vk::Buffer readback_;       // the four colour attachments, one after another
-  VkDeviceSize readback_offsets_[4] = {0, 0, 0, 0};
+  vk::Buffer readback_;       // the colour attachments, one after another
+  VkDeviceSize readback_offsets_[5] = {0, 0, 0, 0, 0};
   VkRenderPass render_pass_ = VK_NULL_HANDLE;
   VkFramebuffer framebuffer_ = VK_NULL_HANDLE;
   VkPipelineLayout layout_ = VK_NULL_HANDLE;

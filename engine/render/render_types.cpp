@@ -65,7 +65,7 @@ void RenderCamera::validate() const {
 
 Eigen::Matrix4d RenderCamera::world_to_camera() const { return rigid_inverse(camera_to_world); }
 
-void RenderedView::reset(uint32_t w, uint32_t h) {
+void RenderedView::reset(uint32_t w, uint32_t h, bool triangles) {
   width = w;
   height = h;
   const size_t n = pixel_count();
@@ -73,6 +73,11 @@ void RenderedView::reset(uint32_t w, uint32_t h) {
   rgba.assign(4 * n, 0);
   label.assign(n, 0);
   instance.assign(n, 0);
+  if (triangles) {
+    triangle.assign(n, 0);
+  } else {
+    triangle.clear();
+  }
 }
 
 }  // namespace semfuse::engine

@@ -62,10 +62,15 @@ struct RenderedView {
   std::vector<uint8_t> rgba;       // 4 per pixel: interpolated vertex colour, alpha 255; all 0 = no surface
   std::vector<uint16_t> label;     // the triangle's first vertex's label; 0 = none or no surface
   std::vector<uint16_t> instance;  // likewise for the instance
+  // The triangle's index in the mesh's triangle list plus 1; 0 = no surface.
+  // Only from a renderer built with triangle ids (else empty); the ray
+  // caster always fills it.
+  std::vector<uint32_t> triangle;
 
   size_t pixel_count() const { return static_cast<size_t>(width) * height; }
-  // Sizes every image for width x height and zeroes it.
-  void reset(uint32_t width, uint32_t height);
+  // Sizes every image for width x height and zeroes it; `triangle` too with
+  // `triangles`, else it is emptied.
+  void reset(uint32_t width, uint32_t height, bool triangles = false);
 };
 
 }  // namespace semfuse::engine

@@ -385,6 +385,7 @@ void Context::create_device() {
   VkPhysicalDeviceFeatures supported{};
   vkGetPhysicalDeviceFeatures(physical_device_, &supported);
   limits_.max_draw_indexed_index_value = supported.fullDrawIndexUint32 ? UINT32_MAX - 1 : (1u << 24) - 1;
+  limits_.fragment_primitive_id = supported.geometryShader == VK_TRUE;
 
   const float priority = 1.0f;
   VkDeviceQueueCreateInfo qci{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
@@ -399,6 +400,7 @@ void Context::create_device() {
   f2.pNext = &f12;
   f2.features.shaderInt64 = VK_TRUE;
   f2.features.fullDrawIndexUint32 = supported.fullDrawIndexUint32;
+  f2.features.geometryShader = supported.geometryShader;
 
   const char* extensions[] = {VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME};
   VkDeviceCreateInfo dci{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};

@@ -34,6 +34,10 @@ struct DeviceLimits {
   // fullDrawIndexUint32 (enabled where supported; 2^32 - 1 is the primitive
   // restart value), else 2^24 - 1, the least maxDrawIndexedIndexValue.
   uint32_t max_draw_indexed_index_value = 0;
+  // A fragment shader may read gl_PrimitiveID (SPIR-V's Geometry capability,
+  // the geometryShader feature; enabled where supported): the renderer's
+  // triangle-id output needs it.
+  bool fragment_primitive_id = false;
 };
 
 struct PhysicalDeviceSummary {

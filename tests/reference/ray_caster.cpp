@@ -147,7 +147,7 @@ std::optional<RayCaster::Hit> RayCaster::cast(const Eigen::Vector3d& origin, con
 engine::RenderedView RayCaster::render(const engine::RenderCamera& camera) const {
   camera.validate();
   engine::RenderedView view;
-  view.reset(camera.width, camera.height);
+  view.reset(camera.width, camera.height, true);
   const Eigen::Matrix3d rotation = camera.camera_to_world.topLeftCorner<3, 3>();
   const Eigen::Vector3d origin = camera.camera_to_world.topRightCorner<3, 1>();
   const engine::PinholeIntrinsics& k = camera.intrinsics;
@@ -169,6 +169,7 @@ engine::RenderedView RayCaster::render(const engine::RenderCamera& camera) const
       view.rgba[4 * pixel + 3] = 255;
       view.label[pixel] = labels_[tri[0]];
       view.instance[pixel] = instances_[tri[0]];
+      view.triangle[pixel] = hit->triangle + 1;
     }
   }
   return view;

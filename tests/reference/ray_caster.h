@@ -9,6 +9,7 @@
 //   coordinates, rounded to the nearest integer, alpha 255;
 // - label and instance: the hit triangle's first vertex's, as the
 //   rasterizer's provoking-vertex rule gives;
+// - triangle: the hit triangle's index plus 1 (the renderer's triangle ids);
 // - both sides of a triangle are hit; between hits at exactly the same depth
 //   the lower triangle index wins, as the rasterizer's first-drawn rule.
 // Pixels on an edge two triangles share hit one of them (edges count as
