@@ -656,12 +656,21 @@ TEST_F(EvalSynthetic, GroundTruthScoresOneAndPerturbedLabelsScoreWhatTheyShould)
   host::synth::SynthOptions so;
   so.out_dir = root;
   so.name = "scene0000_00";
-  so.frames = 1;  // the ground-truth mesh does not depend on the frames
+  so.frames = 1;
   so.width = 160;
   so.height = 120;
   so.seed = 5;
   const host::synth::SynthSummary summary = host::synth::write_synthetic_scan(ctx(), so);
+  // The whole room as the ground truth (one frame sees a corner of it), so
+  // that all 20 classes and the ceiling are scored: labels.ply and the mesh
+  // replaced by the complete ones; segs and aggregation, which describe the
+  // observed mesh, go (no instances are scored here).
   const fs::path labels_ply = summary.scene_dir / "scene0000_00_vh_clean_2.labels.ply";
+  fs::copy_file(summary.scene_dir / "scene0000_00_complete.labels.ply", labels_ply, fs::copy_options::overwrite_existing);
+  fs::copy_file(summary.scene_dir / "scene0000_00_complete.ply", summary.scene_dir / "scene0000_00_vh_clean_2.ply",
+                fs::copy_options::overwrite_existing);
+  fs::remove(summary.scene_dir / "scene0000_00_vh_clean_2.0.010000.segs.json");
+  fs::remove(summary.scene_dir / "scene0000_00.aggregation.json");
 
   host::SceneEvalOptions o;
   o.prediction = labels_ply;

@@ -689,7 +689,8 @@ TEST(Simulated, OptionsAreChecked) {
   bad([](auto& o) { o.bleed_share = -0.1; });
 }
 
-// A tiny synthetic ScanNet scan (rendered on the test's GPU), once per binary.
+// A tiny synthetic ScanNet scan (rendered on the test's GPU), once per binary:
+// every 75th frame of a 1,500-frame walk, so it sees the whole room.
 class SyntheticScan : public GpuTest {
  protected:
   static const fs::path& scene() {
@@ -698,6 +699,7 @@ class SyntheticScan : public GpuTest {
       host::synth::SynthOptions o;
       o.out_dir = out;
       o.frames = 20;
+      o.frame_step = 75;  // 20 views spread over a ScanNet-length walk through the room
       o.width = 160;
       o.height = 120;
       o.seed = 3;

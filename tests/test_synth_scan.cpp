@@ -85,14 +85,18 @@ TEST_F(SynthScan, WritesAScanNetShapedScan) {
   EXPECT_GT(holes, 0u);
   EXPECT_LT(holes, depth.size() / 4);
 
+  // The ground truth is what the 20 frames saw; the complete room beside it
+  // holds every benchmark class.
   const host::ScanNetGroundTruth gt = host::load_scannet_ground_truth(scene, "scene0000_00");
   ASSERT_EQ(gt.nyu40_labels.size(), gt.mesh.vertex_count());
   ASSERT_EQ(gt.instances.size(), gt.mesh.vertex_count());
-  std::set<uint16_t> classes(gt.nyu40_labels.begin(), gt.nyu40_labels.end());
+  EXPECT_EQ(std::set<uint16_t>(gt.instances.begin(), gt.instances.end()).size(), summary.objects_observed);
+  const host::ScanNetLabeledMesh complete = host::read_scannet_labels_ply(scene / "scene0000_00_complete.labels.ply");
+  std::set<uint16_t> classes(complete.labels.begin(), complete.labels.end());
   for (uint16_t c : {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 14, 16, 24, 28, 33, 34, 36, 39}) {
     EXPECT_TRUE(classes.count(c)) << "class " << c;
   }
-  EXPECT_EQ(std::set<uint16_t>(gt.instances.begin(), gt.instances.end()).size(), summary.objects);
+  EXPECT_GT(complete.mesh.vertex_count(), gt.mesh.vertex_count());
 
   // 2D ground truth for every frame, ScanNet label ids and instance ids.
   for (int i : {0, 19}) {
@@ -119,6 +123,29 @@ TEST_F(SynthScan, SameSeedSameBytes) {
   ASSERT_EQ(fa.size(), fb.size());
   for (const auto& [name, bytes] : fa) EXPECT_TRUE(fb.at(name) == bytes) << name << " differs between runs";
   EXPECT_FALSE(fa.at("scene0000_00/scene0000_00.sens") == fc.at("scene0000_00/scene0000_00.sens"));
+}
+
+// --frame-step K writes every K-th frame of the K-times longer walk.
+TEST_F(SynthScan, FrameStepKeepsEveryKthFrameOfTheLongerWalk) {
+  const fs::path all_dir = fresh_dir("step-all"), step_dir = fresh_dir("step-4");
+  auto every = tiny(all_dir, 9, 12);
+  every.sensor_noise = false;  // the noise is drawn per written frame
+  host::synth::write_synthetic_scan(ctx(), every);
+  auto stepped = tiny(step_dir, 9, 3);
+  stepped.sensor_noise = false;
+  stepped.frame_step = 4;
+  host::synth::write_synthetic_scan(ctx(), stepped);
+  const host::SensReader all(all_dir / "scene0000_00" / "scene0000_00.sens");
+  const host::SensReader step(step_dir / "scene0000_00" / "scene0000_00.sens");
+  ASSERT_EQ(step.frame_count(), 3u);
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(step.frame(i).camera_to_world, all.frame(4 * i).camera_to_world) << "frame " << i;
+    EXPECT_EQ(step.read_frame(i).depth, all.read_frame(4 * i).depth) << "frame " << i;
+  }
+  EXPECT_NE(step.frame(1).camera_to_world, all.frame(1).camera_to_world);
+  auto bad = tiny(fresh_dir("step-bad"), 9, 3);
+  bad.frame_step = 0;
+  EXPECT_THROW(host::synth::write_synthetic_scan(ctx(), bad), std::invalid_argument);
 }
 
 TEST_F(SynthScan, InterruptedOrRefusedLeavesNothingBehind) {

@@ -24,9 +24,12 @@ constexpr const char* kAbout = R"(Generates a synthetic indoor scan in ScanNet's
 of all 20 ScanNet benchmark classes, each object an instance) rendered along a
 handheld camera path, with Kinect-like depth noise and shaded, textured colour.
 Writes DIR/NAME/ with NAME.sens, the ground-truth mesh (NAME_vh_clean_2.ply,
-NAME_vh_clean_2.labels.ply), NAME_vh_clean_2.0.010000.segs.json,
-NAME.aggregation.json, scannetv2-labels.combined.tsv, and label-filt/ and
-instance-filt/ PNGs per frame. Same options and seed, same bytes.)";
+NAME_vh_clean_2.labels.ply: like ScanNet's, only the surface the frames
+observed), NAME_vh_clean_2.0.010000.segs.json, NAME.aggregation.json,
+scannetv2-labels.combined.tsv, label-filt/ and instance-filt/ PNGs per frame,
+the whole room as NAME_complete.ply and NAME_complete.labels.ply, and
+NAME_synth.json (the share of the room observed). Same options and seed,
+same bytes.)";
 
 // "640x480": each side 16 .. 4096 pixels, what write_synthetic_scan renders.
 std::pair<uint32_t, uint32_t> parse_image_size(const std::string& text) {
@@ -65,7 +68,12 @@ int write_scan(synth::SynthOptions options, const std::string& size, bool quiet)
   progress.finish();
   if (!quiet) {
     std::fprintf(stderr, "semfuse synth: %zu frames of a room with %zu objects (%zu vertices) -> %s\n", summary.frames,
-                 summary.objects, summary.vertices, summary.scene_dir.string().c_str());
+                 summary.objects, summary.complete_vertices, summary.scene_dir.string().c_str());
+    std::fprintf(stderr,
+                 "semfuse synth: the frames observed %.1f%% of the room's surface (%.1f of %.1f m2): %zu vertices, "
+                 "%zu objects in the ground truth\n",
+                 100.0 * summary.observed_area_share(), summary.observed_area_m2, summary.complete_area_m2,
+                 summary.vertices, summary.objects_observed);
   }
   return exit_status_after_validation(context, 0);
 }
@@ -92,6 +100,9 @@ void add_synth_command(CommandLine& semfuse) {
   cmd.add_option("--frames", o.frames, "number of frames (ScanNet scans have 1,000-3,000)")
       ->type_name("N")
       ->check(in_range(1, 100000));
+  cmd.add_option("--frame-step", o.frame_step, "write every K-th frame of a path --frames x K long")
+      ->type_name("K")
+      ->check(in_range(1, 1000));
   cmd.add_option("--size", args->size, "image size, e.g. 160x120 for tests")
       ->type_name("WxH")
       ->check(parsed_by([](const std::string& text) { parse_image_size(text); }, "16 .. 4096 a side"));

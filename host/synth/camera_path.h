@@ -1,9 +1,15 @@
 #pragma once
-// A handheld-like camera path through a synthetic room: walking loops
-// around the room's middle at head height, panning across the far walls and
-// furniture, with hand shake on top. Poses are camera-to-world in ScanNet's
-// convention (x right, y down, z forward; world z up), each aimed with the
-// simulated cameras' look_at (host/simulation/camera.h).
+// A handheld camera path through a synthetic room, shaped like a ScanNet
+// capture: the camera is carried at about head height along a loop through
+// the room's free floor (floor_plan.h), through its middle as well as along
+// its walls, and back to where it started, so places are seen again; at
+// each of a sequence of gaze points it turns to look at a piece of surface
+// it has looked at least so far, within a few metres and facing it: the
+// floor at its feet (pitched well down), furniture tops, walls above the
+// furniture (pitched up). Hand shake on top. Poses are camera-to-world in
+// ScanNet's convention (x right, y down, z forward; world z up), each aimed
+// with the simulated cameras' look_at (host/simulation/camera.h). Same room,
+// frames and seed, same poses.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -13,6 +19,7 @@
 
 namespace semfuse::host::synth {
 
+// `frames` poses at 30 Hz.
 std::vector<Eigen::Matrix4d> handheld_path(const SynthRoom& room, int frames, uint64_t seed);
 
 }  // namespace semfuse::host::synth

@@ -37,7 +37,7 @@ struct SynthRoom {
 };
 
 struct RoomOptions {
-  float max_edge = 0.05f;  // longest ground-truth triangle edge, metres
+  float max_edge = 0.04f;  // longest ground-truth triangle edge, metres
 };
 
 // The raw category names objects carry, with their NYU40 class; a scan's

@@ -2,17 +2,23 @@
 
 #include <opencv2/imgcodecs.hpp>
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <set>
 #include <stdexcept>
 #include <system_error>
 
+#include <nlohmann/json.hpp>
+
+#include "engine/fusion/fusion_types.h"
 #include "engine/render/mesh_renderer.h"
+#include "host/runtime/atomic_file.h"
 #include "host/runtime/output_folder.h"
 #include "host/scan/scannet_annotations.h"
 #include "host/scan/scannet_label_map.h"
 #include "host/scan/sens_file.h"
 #include "host/synth/camera_path.h"
+#include "host/synth/observed_surface.h"
 #include "host/synth/room_generator.h"
 #include "host/synth/sensor_model.h"
 
@@ -58,10 +64,7 @@ ScanNetLabelMap synth_label_map(const SynthRoom& room) {
   return ScanNetLabelMap(std::move(entries));
 }
 
-void write_ground_truth(const fs::path& dir, const std::string& name, const SynthRoom& room,
-                        const ScanNetLabelMap& label_map) {
-  const ScanNetGroundTruthFiles files = scannet_ground_truth_paths(dir, name);
-  const engine::TriangleMesh& m = room.mesh.mesh;
+ScanNetMesh scannet_mesh(const engine::TriangleMesh& m) {
   ScanNetMesh mesh;
   mesh.positions = m.positions;
   mesh.indices = m.indices;
@@ -69,20 +72,32 @@ void write_ground_truth(const fs::path& dir, const std::string& name, const Synt
   for (size_t v = 0; v < m.vertex_count(); ++v) {
     mesh.colors.insert(mesh.colors.end(), {m.colors[3 * v], m.colors[3 * v + 1], m.colors[3 * v + 2], 255});
   }
+  return mesh;
+}
+
+// The ground truth of `gt` (the observed part of the room): mesh, labels,
+// segments and objects. Segment ids stay the room's (segs.json holds ids,
+// not a range), so a segment none of whose vertices was seen is simply
+// absent; an object none of whose vertices was seen gets no segment group.
+// Object ids stay the room's too, as the instance-filt images use them.
+// Returns the number of objects written.
+size_t write_ground_truth(const fs::path& dir, const std::string& name, const LabelledMesh& gt,
+                          const std::vector<SynthObject>& objects, const ScanNetLabelMap& label_map) {
+  const ScanNetGroundTruthFiles files = scannet_ground_truth_paths(dir, name);
+  const ScanNetMesh mesh = scannet_mesh(gt.mesh);
   write_scannet_mesh_ply(files.mesh, mesh);
-  write_scannet_labels_ply(files.labels_mesh, mesh, room.mesh.labels);
+  write_scannet_labels_ply(files.labels_mesh, mesh, gt.labels);
 
   ScanNetSegmentation segs = ScanNetSegmentation::for_scene(name);
-  segs.seg_indices = room.mesh.segments;
+  segs.seg_indices = gt.segments;
   write_scannet_segs_json(files.segs, segs);
 
   // One segment group per object, holding the segments of its vertices.
-  std::vector<std::set<uint32_t>> object_segments(room.objects.size());
-  for (size_t v = 0; v < room.mesh.segments.size(); ++v) {
-    object_segments[room.mesh.instances[v] - 1].insert(room.mesh.segments[v]);
-  }
+  std::vector<std::set<uint32_t>> object_segments(objects.size());
+  for (size_t v = 0; v < gt.segments.size(); ++v) object_segments[gt.instances[v] - 1].insert(gt.segments[v]);
   ScanNetAggregation aggregation = ScanNetAggregation::for_scene(name);
-  for (const SynthObject& o : room.objects) {
+  for (const SynthObject& o : objects) {
+    if (object_segments[o.object_id].empty()) continue;
     ScanNetSegGroup g;
     g.id = o.object_id;
     g.object_id = o.object_id;
@@ -92,6 +107,41 @@ void write_ground_truth(const fs::path& dir, const std::string& name, const Synt
   }
   write_scannet_aggregation_json(files.aggregation, aggregation);
   write_scannet_label_map(files.label_map, label_map);
+  return aggregation.seg_groups.size();
+}
+
+// The whole room, for completion scoring: NAME_complete.ply and .labels.ply,
+// in the layout of the ground-truth mesh.
+void write_complete_mesh(const fs::path& dir, const std::string& name, const LabelledMesh& room_mesh) {
+  const ScanNetMesh mesh = scannet_mesh(room_mesh.mesh);
+  write_scannet_mesh_ply(dir / (name + "_complete.ply"), mesh);
+  write_scannet_labels_ply(dir / (name + "_complete.labels.ply"), mesh, room_mesh.labels);
+}
+
+// A float length as the decimal it was written as (0.04, not 0.0399999991).
+double metres(float m) { return std::round(static_cast<double>(m) * 1e6) / 1e6; }
+
+// NAME_synth.json: how the scan was made and how much of the room it saw
+// (docs/ground-truth.md). No timings, so same options, same bytes.
+void write_synth_record(const fs::path& path, const SynthOptions& options, const engine::TsdfParams& fused,
+                        const SynthSummary& s) {
+  nlohmann::ordered_json j;
+  j["generator"] = "semfuse synth";
+  j["scene"] = options.name;
+  j["seed"] = options.seed;
+  j["frames"] = s.frames;
+  j["frame_step"] = options.frame_step;
+  j["depth_size"] = {options.width, options.height};
+  j["sensor_noise"] = options.sensor_noise;
+  j["max_edge_m"] = metres(options.max_edge);
+  j["observed_if"] = {{"min_pixels", 1}, {"depth_min_m", metres(fused.depth_min)},
+                       {"depth_max_m", metres(fused.depth_max)}};
+  j["complete"] = {{"mesh", options.name + "_complete.ply"}, {"vertices", s.complete_vertices},
+                   {"triangles", s.complete_triangles}, {"objects", s.objects}, {"area_m2", s.complete_area_m2}};
+  j["observed"] = {{"mesh", options.name + "_vh_clean_2.ply"}, {"vertices", s.vertices},
+                   {"triangles", s.triangles},       {"objects", s.objects_observed},
+                   {"area_m2", s.observed_area_m2},  {"area_share", s.observed_area_share()}};
+  write_file_atomically(path, j.dump(2) + "\n");
 }
 
 void write_png(const fs::path& path, const cv::Mat& image) {
@@ -102,6 +152,9 @@ void write_png(const fs::path& path, const cv::Mat& image) {
 
 std::unique_ptr<OutputFolder> open_synthetic_scan_folder(const SynthOptions& options) {
   if (options.frames < 1) throw std::invalid_argument("synth: --frames must be at least 1");
+  if (options.frame_step < 1 || static_cast<int64_t>(options.frames) * options.frame_step > 200000) {
+    throw std::invalid_argument("synth: --frame-step must be at least 1, and --frames times it at most 200000");
+  }
   if (options.width < 16 || options.height < 16 || options.width > 4096 || options.height > 4096) {
     throw std::invalid_argument("synth: --size must be between 16x16 and 4096x4096");
   }
@@ -134,7 +187,6 @@ SynthSummary write_synthetic_scan(engine::vk::Context& context, const SynthOptio
   room_options.max_edge = options.max_edge;
   const SynthRoom room = generate_room(options.seed, room_options);
   const ScanNetLabelMap label_map = synth_label_map(room);
-  write_ground_truth(partial, options.name, room, label_map);
 
   // ScanNet label id per object, for the label-filt images.
   std::vector<uint16_t> object_label_id(room.objects.size() + 1, 0);
@@ -164,9 +216,16 @@ SynthSummary write_synthetic_scan(engine::vk::Context& context, const SynthOptio
   view_mesh.instances = m.instances;
   view_mesh.indices = m.mesh.indices;
   const engine::RenderMesh gpu_mesh(context, view_mesh);
-  engine::MeshRenderer renderer(context, options.width, options.height);
+  // Triangle ids tell which triangles each frame saw (observed_surface.h).
+  engine::MeshRenderer renderer(context, options.width, options.height, true);
+  const engine::TsdfParams fused;  // the depth range reconstruct integrates by default
+  SurfaceObservations observations(m.mesh.triangle_count(), fused.depth_min, fused.depth_max);
 
-  const std::vector<Eigen::Matrix4d> poses = handheld_path(room, options.frames, options.seed ^ 0x7261636B);
+  // Every frame_step-th pose of a path frames * frame_step long.
+  const std::vector<Eigen::Matrix4d> path =
+      handheld_path(room, options.frames * options.frame_step, options.seed ^ 0x7261636B);
+  std::vector<Eigen::Matrix4d> poses;
+  for (size_t i = 0; i < path.size(); i += static_cast<size_t>(options.frame_step)) poses.push_back(path[i]);
   DepthSensorModel depth_model;
   depth_model.enabled = options.sensor_noise;
   depth_model.baseline_focal = 0.075f * k.fx;
@@ -193,6 +252,7 @@ SynthSummary write_synthetic_scan(engine::vk::Context& context, const SynthOptio
     // One random stream per frame: frames do not depend on each other.
     Random rng(options.seed * 0x9E3779B97F4A7C15ull + i * 0xBF58476D1CE4E5B9ull + 1);
     const std::vector<uint16_t> depth = simulate_depth(clean, depth_model, rng);
+    observations.add_frame(view.triangle, depth);
     const std::vector<uint8_t> rgb = simulate_color(clean, room, options.sensor_noise, rng);
     sens.add_frame(rgb, depth, poses[i], i * 33333, i * 33333);
 
@@ -210,14 +270,25 @@ SynthSummary write_synthetic_scan(engine::vk::Context& context, const SynthOptio
     if (options.progress) options.progress(i + 1, poses.size());
   }
   sens.finish();
-  if (!folder.publish(options.interrupted)) throw std::runtime_error("synth: interrupted");
 
+  // The ground truth is what the frames saw; the whole room goes beside it.
+  const std::vector<uint8_t> observed = observations.observed();
+  const LabelledMesh gt = keep_triangles(m, observed);
   SynthSummary summary;
-  summary.scene_dir = folder.path() / options.name;
   summary.frames = poses.size();
   summary.objects = room.objects.size();
-  summary.vertices = m.mesh.vertex_count();
-  summary.triangles = m.mesh.triangle_count();
+  summary.objects_observed = write_ground_truth(partial, options.name, gt, room.objects, label_map);
+  write_complete_mesh(partial, options.name, m);
+  summary.vertices = gt.mesh.vertex_count();
+  summary.triangles = gt.mesh.triangle_count();
+  summary.complete_vertices = m.mesh.vertex_count();
+  summary.complete_triangles = m.mesh.triangle_count();
+  summary.complete_area_m2 = triangle_area(m.mesh);
+  summary.observed_area_m2 = triangle_area(m.mesh, observed);
+  write_synth_record(partial / (options.name + "_synth.json"), options, fused, summary);
+
+  if (!folder.publish(options.interrupted)) throw std::runtime_error("synth: interrupted");
+  summary.scene_dir = folder.path() / options.name;
   return summary;
 }
 

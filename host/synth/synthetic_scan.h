@@ -3,13 +3,18 @@
 // A procedural room (room_generator.h) is rendered with the engine's
 // rasterizer along a handheld path (camera_path.h); the sensor models
 // (sensor_model.h) turn the clean renderings into noisy depth and shaded
-// colour. The scan is written in ScanNet's own layout:
+// colour. Like ScanNet's, the ground-truth mesh holds the surface the scan
+// observed (observed_surface.h): the room's triangles that some frame saw
+// with a depth measurement the fusion keeps. The scan is written in
+// ScanNet's own layout:
 //
 //   <out>/<name>/<name>.sens                               RGB-D frames and poses
-//   <out>/<name>/<name>_vh_clean_2.ply                     ground-truth mesh
+//   <out>/<name>/<name>_vh_clean_2.ply                     ground-truth mesh: what the frames saw
 //   <out>/<name>/<name>_vh_clean_2.labels.ply              ... with nyu40 labels
 //   <out>/<name>/<name>_vh_clean_2.0.010000.segs.json      segments
 //   <out>/<name>/<name>.aggregation.json                   objects
+//   <out>/<name>/<name>_complete.ply, _complete.labels.ply the whole room
+//   <out>/<name>/<name>_synth.json                         how it was made, the share observed
 //   <out>/<name>/scannetv2-labels.combined.tsv             label map
 //   <out>/<name>/label-filt/<i>.png, instance-filt/<i>.png 2D ground truth
 //
@@ -38,11 +43,15 @@ struct SynthOptions {
   std::filesystem::path out_dir;  // the scene folder is out_dir / name
   std::string name = "scene0000_00";
   int frames = 300;
+  // Write every frame_step-th frame of a path frames * frame_step long (as
+  // ScanNet's 25k-frame set keeps every 100th): a short scan over a whole
+  // capture's walk.
+  int frame_step = 1;
   uint32_t width = 640, height = 480;
   uint64_t seed = 1;
   bool sensor_noise = true;  // false: exact depth (rounded to mm) and noise-free colour
   int jpeg_quality = 90;
-  float max_edge = 0.05f;    // ground-truth mesh resolution, metres
+  float max_edge = 0.04f;    // ground-truth mesh resolution, metres
   bool overwrite = false;    // replace an existing scene folder
   // Called after each frame with (done, total).
   std::function<void(size_t, size_t)> progress;
@@ -53,8 +62,13 @@ struct SynthOptions {
 struct SynthSummary {
   std::filesystem::path scene_dir;
   size_t frames = 0;
-  size_t objects = 0;
-  size_t vertices = 0, triangles = 0;
+  size_t objects = 0;                  // in the room
+  size_t objects_observed = 0;         // with a vertex in the ground truth
+  size_t vertices = 0, triangles = 0;  // the ground-truth (observed) mesh
+  size_t complete_vertices = 0, complete_triangles = 0;
+  double complete_area_m2 = 0.0, observed_area_m2 = 0.0;
+
+  double observed_area_share() const { return complete_area_m2 > 0.0 ? observed_area_m2 / complete_area_m2 : 0.0; }
 };
 
 // Checks the options and opens `options.out_dir` for the scan (created,
