@@ -24,8 +24,11 @@ else
   echo "== $sample not found: skipping the real-frame demo"
 fi
 
-echo "== synthetic ScanNet-style scan: 200 frames, depth 640x480 and colour 1296x968 as ScanNet's, sensor noise"
-"$semfuse" synth --out "$out" --name scene0000_00 --frames 200 --depth-size 640x480 --color-size 1296x968 --seed 7 --force
+# Every 7th frame of a 1,400-frame walk: the whole room in 200 frames, as
+# ScanNet's 25k-frame set keeps every 100th.
+echo "== synthetic ScanNet-style scan: 200 frames (every 7th of a walk), depth 640x480 and colour 1296x968 as ScanNet's, sensor noise"
+"$semfuse" synth --out "$out" --name scene0000_00 --frames 200 --frame-step 7 --depth-size 640x480 --color-size 1296x968 \
+  --seed 7 --force
 "$semfuse" info "$out/scene0000_00"
 "$semfuse" reconstruct "$out/scene0000_00" -o "$out/scene0000_00-mesh" --preview
 "$build/semfuse-mesh-error" "$out/scene0000_00" "$out/scene0000_00-mesh/mesh.ply"
