@@ -14,6 +14,7 @@
 
 #include "host/segmenters/ground_truth_segmenter.h"
 #include "host/segmenters/noise_fields.h"
+#include "host/segmenters/simulated_soft_output.h"
 
 namespace semfuse::host {
 
@@ -462,10 +463,8 @@ ClassConfidences SimulatedNetworkSegmenter::segment(const Frame& frame, size_t) 
     }
   }
 
-  // 4. Soft outputs, as simulated-independent's: the peak shrinks near, far
-  // and where the prediction is wrong; of the rest a tenth goes to every
-  // class, the others to the prediction's look-alikes (half to the true
-  // class when it is wrong). The rest stays below 0.5 < peak.
+  // 4. Soft outputs, as simulated-independent's (simulated_soft_output.h):
+  // the argmax is the prediction.
   ClassConfidences out = ClassConfidences::zeros(width, height, classes_);
   const uint32_t nc = classes_;
   const double worst = std::max(o.near_error, o.far_error);
@@ -473,27 +472,11 @@ ClassConfidences SimulatedNetworkSegmenter::segment(const Frame& frame, size_t) 
     const int16_t t = truth[p];
     if (t < 0) continue;
     const size_t kp = static_cast<size_t>(predicted[p]);
-    float* dst = out.values.data() + p * nc;
-    if (nc == 1) {
-      dst[0] = 1.0f;
-      continue;
-    }
     const double quality =
         worst > o.mid_error ? std::clamp(1.0 - (error_rate(depth[p]) - o.mid_error) / (worst - o.mid_error), 0.0, 1.0) : 1.0;
     const double jitter = draws_of[p] ? draws_of[p]->jitter : 0.5;
-    double peak = o.peak_min + (o.peak_max - o.peak_min) * quality * (0.4 + 0.6 * jitter);
-    if (kp != static_cast<size_t>(t)) peak = o.peak_min + 0.4 * (peak - o.peak_min);
-    const double rest = 1.0 - peak;
-    const double even = 0.1 * rest / (nc - 1);
-    double alike = 0.9 * rest;
-    if (kp != static_cast<size_t>(t)) {
-      dst[t] += static_cast<float>(0.5 * alike);
-      alike *= 0.5;
-    }
-    const float* row = &mistake_rows_[kp * nc];
-    const float e = static_cast<float>(even), a = static_cast<float>(alike);
-    for (size_t c = 0; c < nc; ++c) dst[c] += e + a * row[c];
-    dst[kp] = static_cast<float>(peak);
+    add_soft_output(out.values.data() + p * nc, nc, static_cast<size_t>(t), kp, quality, jitter,
+                    {o.peak_min, o.peak_max}, &mistake_rows_[kp * nc]);
   }
 
   score_.add_labels(predicted, truth);

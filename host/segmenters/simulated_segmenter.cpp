@@ -12,6 +12,7 @@
 #include "host/segmenters/annotations_at_depth.h"
 #include "host/segmenters/ground_truth_segmenter.h"
 #include "host/segmenters/noise_fields.h"
+#include "host/segmenters/simulated_soft_output.h"
 
 namespace semfuse::host {
 
@@ -260,11 +261,7 @@ ClassConfidences SimulatedSegmenter::segment(const Frame& frame, size_t) {
     }
   }
 
-  // 5. Soft outputs. The peak shrinks where errors are likely (near, far)
-  // and where the prediction is wrong; of the rest, a tenth is spread over
-  // every class, and the others go to the predicted class's look-alikes
-  // (half to the true class when the prediction is wrong). The rest never
-  // exceeds 1 - peak_min < 0.5 < peak, so the argmax is the prediction.
+  // 5. Soft outputs (simulated_soft_output.h): the argmax is the prediction.
   ClassConfidences out = ClassConfidences::zeros(width, height, classes_);
   const uint32_t nc = classes_;
   const double worst = std::max(o.near_error, o.far_error);
@@ -273,25 +270,9 @@ ClassConfidences SimulatedSegmenter::segment(const Frame& frame, size_t) {
     const int16_t t = truth[p];
     if (t < 0) continue;
     const size_t k = static_cast<size_t>(predicted[p]);
-    float* dst = out.values.data() + p * nc;
-    if (nc == 1) {
-      dst[0] = 1.0f;
-      continue;
-    }
     const double quality = worst > o.mid_error ? std::clamp(1.0 - (error_rate(depth[p]) - o.mid_error) / (worst - o.mid_error), 0.0, 1.0) : 1.0;
-    double peak = o.peak_min + (o.peak_max - o.peak_min) * quality * (0.4 + 0.6 * peak_jitter[cells.cell_of(p)]);
-    if (k != static_cast<size_t>(t)) peak = o.peak_min + 0.4 * (peak - o.peak_min);
-    const double rest = 1.0 - peak;
-    const double even = 0.1 * rest / (nc - 1);
-    double alike = 0.9 * rest;
-    if (k != static_cast<size_t>(t)) {
-      dst[t] += static_cast<float>(0.5 * alike);
-      alike *= 0.5;
-    }
-    const float* row = &mistake_rows_[k * nc];  // 0 at k
-    const float e = static_cast<float>(even), a = static_cast<float>(alike);
-    for (size_t c = 0; c < nc; ++c) dst[c] += e + a * row[c];
-    dst[k] = static_cast<float>(peak);
+    add_soft_output(out.values.data() + p * nc, nc, static_cast<size_t>(t), k, quality, peak_jitter[cells.cell_of(p)],
+                    {o.peak_min, o.peak_max}, &mistake_rows_[k * nc]);  // the row is 0 at k
   }
 
   // The argmax of every pixel is its prediction (see above).
