@@ -597,6 +597,14 @@ echo exit=$rc; ls -A '${reconstruct_interrupt_dir}/onnx-out' 2>/dev/null | wc -l
 set_tests_properties(semantic.onnx_interrupt PROPERTIES FIXTURES_REQUIRED interrupt_scan
                      PASS_REGULAR_EXPRESSION "exit=130[^0-9]*left=0" TIMEOUT 120 ENVIRONMENT "${test_env}")
 
+# No two entries that ctest may run at once write one output folder (the
+# CI run of 494804e failed on two that did).
+add_test(NAME ctest.outputs_not_shared
+         COMMAND ${python_command} "${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_test_outputs.py" "${CMAKE_CTEST_COMMAND}"
+                 "${PROJECT_BINARY_DIR}")
+set_tests_properties(ctest.outputs_not_shared PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "test outputs ok"
+                     SKIP_RETURN_CODE 77)
+
 # The readers under libFuzzer: fuzz.seeds and one fuzz.<reader> per harness.
 include("${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz.cmake")
 
