@@ -3,7 +3,6 @@
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <vector>
 
 #include "host/scan/scan_source.h"
@@ -14,11 +13,9 @@ DepthWeightFile read_depth_weight_file(const std::filesystem::path& path) {
   const std::string name = path.string();
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ScanError(name + ": cannot open the W^D file");
-  std::ostringstream text;
-  text << in.rdbuf();
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(text.str());
+    j = nlohmann::json::parse(in);
   } catch (const nlohmann::json::exception&) {
     throw ScanError(name + ": not JSON (a W^D file is what `semfuse fit-depth-weight --json` writes)");
   }
