@@ -598,7 +598,7 @@ set_tests_properties(semantic.onnx_interrupt PROPERTIES FIXTURES_REQUIRED interr
                      PASS_REGULAR_EXPRESSION "exit=130[^0-9]*left=0" TIMEOUT 120 ENVIRONMENT "${test_env}")
 
 # No two entries that ctest may run at once write one output folder (the
-# CI run of 494804e failed on two that did).
+# CI run of 0d40f23 failed on two that did).
 add_test(NAME ctest.outputs_not_shared
          COMMAND ${python_command} "${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_test_outputs.py" "${CMAKE_CTEST_COMMAND}"
                  "${PROJECT_BINARY_DIR}")

@@ -9,7 +9,7 @@ writes. Two entries may share one only when ctest orders them: one sets up
 a fixture the other requires (directly or through other fixtures), one
 depends on the other, or both hold one RESOURCE_LOCK. Anything else can run
 together under `ctest -j` and meet the folder's lock (host/runtime/
-folder_lock.h) or each other's files: the CI run of 494804e failed so, once
+folder_lock.h) or each other's files: the CI run of 0d40f23 failed so, once
 in 395 entries. Relative paths are left out (the usage-error entries name
 `-o y` and fail before any folder is opened). Prints "test outputs ok" or
 each shared folder with its entries.
